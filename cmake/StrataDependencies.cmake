@@ -1,0 +1,21 @@
+# Every dependency is a Debian 12 package installed by scripts/setup; see the README's table.
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+
+# teem: Debian's TeemConfig.cmake points into the package build tree, so find the library directly.
+find_library(TEEM_LIBRARY teem REQUIRED)
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+add_library(strata_teem INTERFACE)
+target_link_libraries(strata_teem INTERFACE ${TEEM_LIBRARY})
+target_include_directories(strata_teem SYSTEM INTERFACE ${TEEM_INCLUDE_DIR})
+
+# niftilib: Debian's NIFTIConfig.cmake names a libznz path that does not exist, so find it directly.
+find_library(NIFTIIO_LIBRARY niftiio REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+add_library(strata_nifti INTERFACE)
+target_link_libraries(strata_nifti INTERFACE ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB m)
+target_include_directories(strata_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})

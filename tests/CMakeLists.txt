@@ -1,0 +1,27 @@
+# One test program per test file (tests/<module>/test_<name>.cpp), registered with CTest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests find the shared real data here; absent data skips, except under CI=true where it fails.
+get_filename_component(STRATA_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data ABSOLUTE)
+
+add_library(strata_test_support STATIC support/support.cpp)
+target_include_directories(strata_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(strata_test_support PUBLIC strata GTest::gtest)
+target_compile_definitions(strata_test_support PUBLIC
+  STRATA_SHARED_DATA="${STRATA_SHARED_DATA}"
+  STRATA_CLI="$<TARGET_FILE:strata_cli>")
+
+file(GLOB_RECURSE STRATA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+foreach(src ${STRATA_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  get_filename_component(dir ${src} DIRECTORY)
+  get_filename_component(module ${dir} NAME)
+  set(target ${module}_${name})
+  add_executable(${target} ${src})
+  target_compile_options(${target} PRIVATE ${STRATA_WARNINGS})
+  target_link_libraries(${target} PRIVATE strata_test_support GTest::gtest_main)
+  add_dependencies(${target} strata_cli)
+  gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "STRATA_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+endforeach()

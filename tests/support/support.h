@@ -1,0 +1,50 @@
+#pragma once
+// Helpers shared by the tests: where the real data lives, scratch directories, running the CLI.
+#include <filesystem>
+#include <string>
+
+namespace strata::test {
+
+/// ../shared/data from the project's root.
+std::filesystem::path shared_data();
+
+/// Skips the current test when the shared data folder is absent, but fails it under CI=true
+/// (see ../shared/data/MANIFEST.md).  Use as:  STRATA_REQUIRE_SHARED_DATA();
+bool shared_data_present();
+#define STRATA_REQUIRE_SHARED_DATA()                                              \
+  do {                                                                            \
+    if (!::strata::test::shared_data_present()) {                                 \
+      if (std::getenv("CI") && std::string(std::getenv("CI")) == "true")          \
+        FAIL() << "shared data missing at " << ::strata::test::shared_data();     \
+      GTEST_SKIP() << "shared data missing at " << ::strata::test::shared_data(); \
+    }                                                                             \
+  } while (0)
+
+/// A fresh empty directory for the current test, removed by the destructor.
+class ScratchDir {
+ public:
+  ScratchDir();
+  ~ScratchDir();
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+
+/// Runs the strata command-line tool with `args` (a shell-quoted argument string).
+CliResult run_cli(const std::string& args);
+
+/// Writes bytes to a file.
+void write_file(const std::filesystem::path& p, const std::string& bytes);
+std::string read_file(const std::filesystem::path& p);
+
+}  // namespace strata::test

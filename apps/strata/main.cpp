@@ -1,1 +1,50 @@
-int main() { return 0; }
+// strata: boundary-aware texturing of volume data, from the command line.
+// Exit codes: 0 success, 1 internal error, 2 bad input or bad usage (one line naming the reason).
+#include <cstdio>
+#include <exception>
+#include <map>
+
+#include "commands.h"
+#include "strata/util/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Strata: boundary-aware texturing of volume data (Unified Boundary-Aware Texturing for "
+      "Interactive Volume Rendering)",
+      "strata"};
+  app.set_version_flag("--version", "strata 0.1.0");
+  app.require_subcommand(1);
+  strata::cli::Globals globals;
+  app.add_flag("-q,--quiet", globals.quiet, "No progress bars on stderr");
+
+  std::map<CLI::App*, strata::cli::Run> runs;
+  auto reg = [&](strata::cli::Run (*add)(CLI::App&, const strata::cli::Globals&)) {
+    const std::size_t before = app.get_subcommands({}).size();
+    strata::cli::Run run = add(app, globals);
+    runs[app.get_subcommands({})[before]] = std::move(run);
+  };
+  reg(&strata::cli::add_info);
+  reg(&strata::cli::add_phantom);
+  reg(&strata::cli::add_classify);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    for (auto* sub : app.get_subcommands())
+      if (auto it = runs.find(sub); it != runs.end()) return it->second();
+    return 2;
+  } catch (const strata::InputError& e) {
+    std::fprintf(stderr, "strata: error: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "strata: error: out of memory\n");
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "strata: internal error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -222,7 +222,15 @@ Volume read_nrrd(const fs::path& path, const ReadOptions& opt) {
 
   // Pass 2: the data.
   NrrdPtr full(nrrdNew());
-  if (nrrdLoad(full.get(), path.c_str(), nullptr)) throw InputError(path.string(), teem_error());
+  if (nrrdLoad(full.get(), path.c_str(), nullptr)) {
+    const std::string why = teem_error();
+    if (nio->encoding == nrrdEncodingGzip || nio->encoding == nrrdEncodingBzip2)
+      throw InputError(path.string(), std::string(nio->encoding->name) +
+                                          " data is corrupt or truncated (" + why + ")");
+    if (nio->encoding == nrrdEncodingRaw)
+      throw InputError(path.string(), "raw data is truncated (" + why + ")");
+    throw InputError(path.string(), why);
+  }
   if (!full->data) throw InputError(path.string(), "no voxel data was read");
   Volume v = make_volume(type, g);
   std::visit(

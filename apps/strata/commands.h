@@ -1,0 +1,19 @@
+#pragma once
+// The subcommands of the strata tool.  Each registers itself on the app and returns the function
+// that runs it; errors are thrown (strata::InputError -> exit 2) and handled once in main().
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace strata::cli {
+
+struct Globals {
+  bool quiet = false;  ///< no progress bars
+};
+
+using Run = std::function<int()>;
+
+Run add_info(CLI::App& app, const Globals& g);
+Run add_phantom(CLI::App& app, const Globals& g);
+Run add_classify(CLI::App& app, const Globals& g);
+
+}  // namespace strata::cli

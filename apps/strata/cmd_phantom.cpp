@@ -4,8 +4,4 @@ Run add_phantom(CLI::App& app, const Globals&) {
   app.add_subcommand("phantom", "Synthetic volumes with known answers");
   return [] { return 2; };
 }
-Run add_classify(CLI::App& app, const Globals&) {
-  app.add_subcommand("classify", "Outer mask");
-  return [] { return 2; };
-}
 }  // namespace strata::cli

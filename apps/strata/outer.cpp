@@ -1,0 +1,46 @@
+#include "outer.h"
+
+#include "strata/util/error.h"
+#include "strata/volume/io.h"
+
+namespace strata::cli {
+
+void add_outer_options(CLI::App* sub, OuterArgs& a) {
+  sub->add_option("--outer", a.spec,
+                  "Outer object: iso:V (value >= V), range:A:B, label:N or mask:FILE")
+      ->required();
+  sub->add_flag("--largest", a.clean.largest, "Keep only the largest connected component");
+  sub->add_flag("--fill-cavities", a.clean.fill_cavities, "Fill enclosed background cavities");
+  sub->add_option("--open", a.clean.open_radius, "Morphological opening, ball radius in voxels")
+      ->check(CLI::Range(0, 64));
+  sub->add_option("--close", a.clean.close_radius, "Morphological closing, ball radius in voxels")
+      ->check(CLI::Range(0, 64));
+  sub->add_flag("--any-topology", a.any_topology,
+                "Do not require genus 0 (the parametrization needs it; classify can skip it)");
+}
+
+OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
+                          const ProgressFn& progress) {
+  const OuterSpec spec = parse_spec(a.spec);
+  if (progress) progress("classify", 0.0);
+  Mask m;
+  if (spec.kind == OuterSpec::Kind::mask) {
+    const Volume mv = read_volume(spec.file);
+    if (mv.geom().dims != v.geom().dims)
+      throw InputError(spec.file, "mask dims differ from those of " + file);
+    m = classify(mv, spec);
+    m.geom = v.geom();
+  } else {
+    m = classify(v, spec);
+  }
+  if (progress) progress("classify", 0.3);
+  m = clean_mask(std::move(m), a.clean);
+  if (progress) progress("classify", 0.7);
+  OuterMask out{std::move(m), {}};
+  out.topology = analyze_topology(out.mask);
+  if (progress) progress("classify", 1.0);
+  if (!a.any_topology) require_genus0(out.topology, file + " (" + a.spec + ")");
+  return out;
+}
+
+}  // namespace strata::cli

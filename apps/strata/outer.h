@@ -1,0 +1,33 @@
+#pragma once
+// The outer-mask options shared by every subcommand that takes --outer SPEC (classify now;
+// skeleton, cut and parametrize later): the same flags, the same meaning, the same checks.
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "strata/util/progress.h"
+#include "strata/volume/classify.h"
+#include "strata/volume/grid.h"
+#include "strata/volume/topology.h"
+
+namespace strata::cli {
+
+struct OuterArgs {
+  std::string spec;
+  MaskOptions clean;
+  bool any_topology = false;
+};
+
+/// Adds --outer, --largest, --fill-cavities, --open, --close and --any-topology to `sub`.
+void add_outer_options(CLI::App* sub, OuterArgs& a);
+
+struct OuterMask {
+  Mask mask;
+  Topology topology;
+};
+
+/// Classifies `v` (read from `file`) by the spec, cleans the mask, and checks that the object is
+/// genus 0 unless --any-topology was given (InputError with what was found and what to try).
+OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
+                          const ProgressFn& progress);
+
+}  // namespace strata::cli

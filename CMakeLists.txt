@@ -17,6 +17,12 @@ if(STRATA_WERROR)
   list(APPEND STRATA_WARNINGS -Werror)
 endif()
 
+if(STRATA_FUZZ)
+  # Coverage instrumentation for the library; the fuzz targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 if(STRATA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

@@ -12,6 +12,13 @@ target_compile_definitions(strata_test_support PUBLIC
   STRATA_SHARED_DATA="${STRATA_SHARED_DATA}"
   STRATA_CLI="$<TARGET_FILE:strata_cli>")
 
+# Sanitizer runs: teem's own error-path leaks are suppressed (cmake/lsan.supp), UB aborts the test.
+set(STRATA_TEST_ENV "STRATA_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/cmake/lsan.supp:print_suppressions=0"
+    "ASAN_OPTIONS=fast_unwind_on_malloc=0"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
 file(GLOB_RECURSE STRATA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(src ${STRATA_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -23,5 +30,5 @@ foreach(src ${STRATA_TEST_SOURCES})
   target_link_libraries(${target} PRIVATE strata_test_support GTest::gtest_main strata_nifti)
   add_dependencies(${target} strata_cli)
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "STRATA_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+                       PROPERTIES ENVIRONMENT "${STRATA_TEST_ENV}")
 endforeach()

@@ -207,6 +207,17 @@ void check_raw_length(const NrrdIoState* nio, const fs::path& path, std::size_t 
 }  // namespace
 
 Volume read_nrrd(const fs::path& path, const ReadOptions& opt) {
+  // Only NRRD itself: teem would otherwise try its other formats (PNM, plain text tables) on a
+  // file that merely has a .nrrd name.
+  {
+    char magic[9] = {};
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    const std::size_t got = f ? std::fread(magic, 1, sizeof magic, f) : 0;
+    if (f) std::fclose(f);
+    if (got < 9 || std::memcmp(magic, "NRRD000", 7) != 0 || magic[7] < '1' || magic[7] > '9' ||
+        (magic[8] != '\n' && magic[8] != '\r'))
+      throw InputError(path.string(), "not a NRRD file (it does not start with NRRD000x)");
+  }
   // Pass 1: the header only, so that sizes are checked before anything is allocated.
   NrrdPtr header(nrrdNew());
   NioPtr nio(nrrdIoStateNew());
@@ -218,6 +229,11 @@ Volume read_nrrd(const fs::path& path, const ReadOptions& opt) {
   const std::size_t bytes =
       checked_voxel_count(g.dims, bytes_of(type), path.string()) * bytes_of(type);
   check_fits_in_memory(path, bytes, opt);
+  for (const auto& f : data_files(nio.get(), path)) {
+    std::error_code ec;
+    if (fs::exists(f, ec) && !fs::is_regular_file(f, ec))
+      throw InputError(path.string(), "data file " + f.string() + " is not a regular file");
+  }
   check_raw_length(nio.get(), path, bytes);
 
   // Pass 2: the data.

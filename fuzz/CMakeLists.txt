@@ -1,0 +1,18 @@
+# libFuzzer targets, one per reader; built with clang (preset "fuzz") and run briefly in CI by
+# scripts/fuzz with fixed seeds, so a run is reproducible.
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "STRATA_FUZZ needs clang (use the fuzz preset)")
+endif()
+foreach(reader nrrd metaimage nifti)
+  if(reader STREQUAL "nrrd")
+    set(ext ".nrrd")
+  elseif(reader STREQUAL "metaimage")
+    set(ext ".mha")
+  else()
+    set(ext ".nii.gz")
+  endif()
+  add_executable(fuzz_${reader} fuzz_reader.cpp)
+  target_compile_definitions(fuzz_${reader} PRIVATE STRATA_FUZZ_EXT="${ext}")
+  target_link_libraries(fuzz_${reader} PRIVATE strata)
+  target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer)
+endforeach()

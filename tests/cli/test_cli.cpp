@@ -1,0 +1,178 @@
+// The strata tool end to end: info, phantom, classify, --help, exit codes, one-line errors, and
+// no output left behind on failure.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+
+#include "strata/util/progress.h"
+#include "strata/volume/io.h"
+#include "support/support.h"
+
+using namespace strata;
+using strata::test::run_cli;
+using strata::test::ScratchDir;
+
+namespace {
+
+void expect_one_line_error(const strata::test::CliResult& r, const std::string& needle) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "more than one line: " << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "expected \"" << needle << "\" in " << r.err;
+}
+
+std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+}  // namespace
+
+TEST(Cli, InfoJsonOnSharedScans) {
+  STRATA_REQUIRE_SHARED_DATA();
+  const auto d = strata::test::shared_data();
+  {
+    const auto r = run_cli("info --json " + q(d / "cranium-ct/cranium.nhdr"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["dims"], nlohmann::json({256, 256, 108}));
+    EXPECT_EQ(j["type"], "int16");
+    EXPECT_EQ(j["min"], -1024);
+    EXPECT_EQ(j["max"], 2986);
+    EXPECT_NEAR(j["spacing"][2].get<double>(), 1.5, 1e-9);
+    EXPECT_LE(j["quantiles"]["p1"].get<double>(), j["quantiles"]["p50"].get<double>());
+    EXPECT_LE(j["quantiles"]["p50"].get<double>(), j["quantiles"]["p99"].get<double>());
+    std::size_t total = 0;
+    for (auto c : j["histogram"]["counts"]) total += c.get<std::size_t>();
+    EXPECT_EQ(total, 256u * 256u * 108u);
+  }
+  {
+    const auto r = run_cli("info --json " + q(d / "tooth-ct/tooth.nhdr"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["dims"], nlohmann::json({103, 94, 161}));
+    EXPECT_EQ(j["type"], "uint16");
+    EXPECT_EQ(j["max"], 1300);
+  }
+  {
+    const auto r = run_cli("info --json " + q(d / "brain-skull-labels/BrainSkull.nrrd"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["type"], "uint8");
+    EXPECT_NEAR(j["origin"][2].get<double>(), 403.624, 1e-9);
+  }
+}
+
+TEST(Cli, HelpForEverySubcommand) {
+  for (const char* sub : {"info", "phantom", "classify"}) {
+    SCOPED_TRACE(sub);
+    const auto r = run_cli(std::string(sub) + " --help");
+    EXPECT_EQ(r.exit_code, 0);
+    EXPECT_NE(r.out.find(sub), std::string::npos);
+  }
+  EXPECT_NE(run_cli("classify --help").out.find("--fill-cavities"), std::string::npos);
+  EXPECT_EQ(run_cli("").exit_code, 2);
+  EXPECT_EQ(run_cli("frobnicate").exit_code, 2);
+  EXPECT_EQ(run_cli("phantom sphere -o x.nrrd --size 3").exit_code, 2);
+}
+
+TEST(Cli, BadInputIsOneLineExit2AndLeavesNoOutput) {
+  ScratchDir dir;
+  strata::test::write_file(dir / "trunc.nrrd", "NRRD0004\ntype: short\ndimension: 3\n"
+                                               "sizes: 8 8 8\nendian: little\nencoding: raw\n\nxx");
+  strata::test::write_file(dir / "empty.nii", "");
+  const auto out = dir / "mask.nrrd";
+  expect_one_line_error(run_cli("info " + q(dir / "trunc.nrrd")), "trunc.nrrd");
+  expect_one_line_error(run_cli("classify " + q(dir / "trunc.nrrd") + " --outer iso:1 -o " + q(out)),
+                        "truncated");
+  expect_one_line_error(run_cli("info " + q(dir / "empty.nii")), "empty");
+  expect_one_line_error(run_cli("info " + q(dir.path())), "directory");
+  expect_one_line_error(run_cli("phantom pyramid -o " + q(out)), "unknown kind");
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // Only the inputs are left: no temporaries, no partial output.
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path())) ++files;
+  EXPECT_EQ(files, 2u);
+}
+
+TEST(Cli, PhantomClassifyInfoChain) {
+  ScratchDir dir;
+  const auto vol = dir / "sphere.nrrd", mask = dir / "mask.nrrd";
+  auto r = run_cli("phantom sphere --size 40 -o " + q(vol));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << "no progress bar when stderr is not a terminal: " << r.err;
+  const auto facts = nlohmann::json::parse(strata::test::read_file(dir / "sphere.json"));
+  const double radius = facts["layers"][0]["radius"].get<double>();
+  r = run_cli("classify " + q(vol) + " --outer iso:500 --json -o " + q(mask));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["components"], 1);
+  EXPECT_EQ(j["handles"], 0);
+  const double analytic = 4.0 / 3.0 * M_PI * radius * radius * radius;
+  EXPECT_NEAR(j["voxels"].get<double>(), analytic, 0.03 * analytic);
+  const Volume m = read_volume(mask);
+  EXPECT_EQ(m.type(), VoxelType::u8);
+  EXPECT_EQ(m.geom().dims, (Index3{40, 40, 40}));
+  r = run_cli("info --json " + q(mask));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["nonzero"], j["voxels"]);
+}
+
+TEST(Cli, PhantomIsDeterministic) {
+  ScratchDir dir;
+  for (const char* name : {"a.nrrd", "b.nrrd"})
+    ASSERT_EQ(run_cli("phantom hand --size 32 --noise 30 --seed 9 -o " + q(dir / name)).exit_code, 0);
+  ASSERT_EQ(run_cli("phantom hand --size 32 --noise 30 --seed 10 -o " + q(dir / "c.nrrd")).exit_code, 0);
+  const Volume a = read_volume(dir / "a.nrrd"), b = read_volume(dir / "b.nrrd"),
+               c = read_volume(dir / "c.nrrd");
+  EXPECT_EQ(std::get<Grid<float>>(a.grid).data, std::get<Grid<float>>(b.grid).data);
+  EXPECT_NE(std::get<Grid<float>>(a.grid).data, std::get<Grid<float>>(c.grid).data);
+}
+
+TEST(Cli, ClassifyRejectsTorusAndSuggestsAFix) {
+  ScratchDir dir;
+  const auto vol = dir / "torus.nrrd";
+  ASSERT_EQ(run_cli("phantom torus --closure 1 --size 48 -o " + q(vol)).exit_code, 0);
+  const auto r = run_cli("classify " + q(vol) + " --outer iso:500 -o " + q(dir / "m.nrrd"));
+  expect_one_line_error(r, "genus 1");
+  EXPECT_NE(r.err.find("--close"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.nrrd"));
+  // An open torus segment is genus 0 and passes.
+  ASSERT_EQ(run_cli("phantom torus --closure 0.75 --size 48 -o " + q(vol)).exit_code, 0);
+  EXPECT_EQ(run_cli("classify " + q(vol) + " --outer iso:500 -o " + q(dir / "m.nrrd")).exit_code, 0);
+}
+
+TEST(Cli, ClassifyReportsComponentsAndLargestKeepsOne) {
+  ScratchDir dir;
+  Geometry g;
+  g.dims = {30, 20, 20};
+  Grid<std::int16_t> two(g, 0);
+  for (int k = 0; k < 20; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 30; ++i) {
+        const double a = std::hypot(i - 7.0, j - 10.0, k - 10.0), b = std::hypot(i - 21.0, j - 10.0, k - 10.0);
+        if (a < 5 || b < 4) two(i, j, k) = 100;
+      }
+  write_volume(dir / "two.mha", two);
+  const auto r = run_cli("classify " + q(dir / "two.mha") + " --outer label:100 -o " + q(dir / "m.nrrd"));
+  expect_one_line_error(r, "2 components");
+  EXPECT_NE(r.err.find("--largest"), std::string::npos);
+  const auto ok = run_cli("classify " + q(dir / "two.mha") + " --outer label:100 --largest --json -o " +
+                          q(dir / "m.nrrd"));
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(ok.out)["components"], 1);
+  // mask:FILE uses another file's nonzero voxels on the same grid.
+  const auto viamask = run_cli("classify " + q(dir / "two.mha") + " --outer mask:" + q(dir / "m.nrrd") +
+                               " --json -o " + q(dir / "m2.nrrd"));
+  ASSERT_EQ(viamask.exit_code, 0) << viamask.err;
+  EXPECT_EQ(nlohmann::json::parse(viamask.out)["voxels"], nlohmann::json::parse(ok.out)["voxels"]);
+}
+
+TEST(Progress, FormatShowsStagePercentAndEta) {
+  const std::string s = format_progress("relax", 0.25, 10.0, 20);
+  EXPECT_NE(s.find("relax"), std::string::npos);
+  EXPECT_NE(s.find(" 25%"), std::string::npos);
+  EXPECT_NE(s.find("ETA 0:30"), std::string::npos);  // 10 s for a quarter: 30 s left
+  EXPECT_NE(s.find("[#####               ]"), std::string::npos);
+  EXPECT_NE(format_progress("x", 1.0, 5.0).find("100%"), std::string::npos);
+  EXPECT_EQ(format_progress("x", 1.0, 5.0).find("ETA"), std::string::npos);
+}

@@ -197,7 +197,14 @@ Design onion_design(const PhantomOptions& opt) {
 
 Design cylinder_design(const PhantomOptions& opt) {
   const Frame f = make_frame(opt.size, 0.375);
-  const std::array<double, 2> rad{0.25 * f.s, 0.125 * f.s}, height{0.75 * f.s, 0.55 * f.s};
+  // Heights snapped so that the flat caps lie halfway between voxel centres (no ties at the
+  // isovalue, and the voxel count of a layer is its volume up to the disc's lattice error).
+  auto snap_height = [&](double h) {
+    const double top = std::round(f.c[2] + h / 2 - 0.5) + 0.5;
+    return 2.0 * (top - f.c[2]);
+  };
+  const std::array<double, 2> rad{0.25 * f.s, 0.125 * f.s},
+      height{snap_height(0.75 * f.s), snap_height(0.55 * f.s)};
   const std::array<const char*, 2> names{"cylinder", "inner cylinder"};
   Design d;
   d.facts["layers"] = json::array();
@@ -281,14 +288,19 @@ Design hand_design(const PhantomOptions& opt) {
     const char* name;
     double bx, by, angle_deg, length, radius;
   };
-  const std::array<Finger, 5> fingers{{{"thumb", -0.09, -0.11, -60, 0.22, 0.045},
-                                       {"index", -0.10, -0.02, -22, 0.28, 0.040},
-                                       {"middle", -0.035, -0.02, -7, 0.31, 0.040},
-                                       {"ring", 0.035, -0.02, 7, 0.29, 0.040},
-                                       {"little", 0.10, -0.02, 22, 0.23, 0.037}}};
-  const Ellipsoid palm{at(0, -0.06), {0.16 * f.s, 0.15 * f.s, 0.075 * f.s}};
-  const RoundCone wrist{at(0, -0.12), at(0, -0.34), 0.065 * f.s, 0.065 * f.s};
-  // Bones: the same axes, thinner; at least one voxel inside the flesh.
+  const std::array<Finger, 5> fingers{{{"thumb", -0.12, -0.13, -75, 0.20, 0.042},
+                                       {"index", -0.12, -0.02, -24, 0.27, 0.037},
+                                       {"middle", -0.04, -0.03, -8, 0.33, 0.037},
+                                       {"ring", 0.04, -0.03, 8, 0.31, 0.037},
+                                       {"little", 0.12, -0.045, 24, 0.25, 0.035}}};
+  const Ellipsoid palm{at(0, -0.06), {0.16 * f.s, 0.15 * f.s, 0.09 * f.s}};
+  const RoundCone wrist{at(0, -0.12), at(0, -0.34), 0.055 * f.s, 0.055 * f.s};
+  // Adjacent fingers do not touch (bases 0.08 apart, radii <= 0.037) and the thumb leaves the palm
+  // clear of the index: crotches where two capsules meet just outside the palm make thin wedges
+  // that voxelise into tunnels.  The voxelised hand and bone are genus 0 for sizes 40..256
+  // (Euler characteristic checked).
+  // Bones: the same axes, thinner, at least one voxel inside the flesh; a metacarpal joins each
+  // finger bone to the middle of the palm bone.
   auto bone_radius = [&](double r) { return std::min(0.5 * r, r - 1.0); };
   const double palm_inset = std::max(1.5, 0.03 * f.s);
   const Ellipsoid palm_bone{
@@ -306,8 +318,11 @@ Design hand_design(const PhantomOptions& opt) {
                       g.radius * f.s, g.radius * f.s};
     const double br = bone_radius(c.ra);
     const RoundCone b{c.a, c.b, br, br};
+    // The metacarpal joins the finger bone to the middle of the palm bone.
+    const RoundCone m{palm_bone.c, c.a, br, br};
     flesh.parts.push_back(c);
     bone.parts.push_back(b);
+    bone.parts.push_back(m);
     json j = round_cone_json(c);
     j["name"] = g.name;
     j["tip"] = capsule_tip(c);
@@ -315,6 +330,7 @@ Design hand_design(const PhantomOptions& opt) {
     jf.push_back(j);
     json k = round_cone_json(b);
     k["name"] = g.name;
+    k["metacarpal"] = round_cone_json(m);
     jb.push_back(k);
   }
   d.layers = {flesh, bone};
@@ -342,7 +358,7 @@ Design tooth_design(const PhantomOptions& opt) {
   const double oz = 0.05;
   auto at = [&](double x, double z) { return f.at(x, 0.0, z + oz); };
   const double s = f.s;
-  const double d1 = 0.03 * s;  // enamel thickness; the canals stay >= 0.03 s inside the dentin
+  const double d1 = 0.03 * s;  // enamel thickness
   const Ellipsoid crown{at(0, 0.15), {0.25 * s, 0.22 * s, 0.18 * s}};
   std::array<RoundCone, 2> roots, dentin_roots, canals;
   for (int i = 0; i < 2; ++i) {
@@ -350,8 +366,9 @@ Design tooth_design(const PhantomOptions& opt) {
     const Vec3 a = at(side * 0.11, 0.05), b = at(side * 0.16, -0.37);
     roots[i] = {a, b, 0.10 * s, 0.06 * s};
     dentin_roots[i] = {a, b, 0.10 * s - d1, 0.06 * s - d1};
-    // The canal runs 70% down the root, narrowing; it stays >= d2 inside the dentin.
-    canals[i] = {a, add(a, mul(sub(b, a), 0.7)), 0.035 * s, 0.02 * s};
+    // The canal runs from inside the pulp chamber 70% down the root, narrowing; it stays about
+    // 0.025 s inside the dentin.
+    canals[i] = {at(side * 0.09, 0.11), add(a, mul(sub(b, a), 0.7)), 0.033 * s, 0.02 * s};
   }
   const Ellipsoid dentin_crown{crown.c,
                                {crown.radii[0] - d1, crown.radii[1] - d1, crown.radii[2] - d1}};

@@ -5,15 +5,18 @@
 // (in voxel units).  The background is 0 and each layer adds 1000 with a one-voxel-wide linear
 // ramp across its boundary, so the isovalue 500 selects the outer object, 1500 the second layer
 // and 2500 the third, and the iso-surface at the midpoint is exactly the zero set of the layer's
-// signed distance.  Layers are at least one voxel apart (for sizes >= 32), so the ramps do not
-// overlap.  What each phantom is for (figures of the paper):
+// signed distance.  Layers are at least one voxel apart (for sizes >= 40), so the ramps do not
+// overlap.  Noise is additive Gaussian: Box-Muller on two splitmix64 hashes of (seed, voxel index),
+// so it is reproducible across platforms and independent of the (parallel) generation order.  What
+// each phantom is for (figures of the paper):
 //   sphere   - Fig. 7: the simplest genus-0 object; parametrization of a ball.
 //   onion    - layers of interest: three concentric spheres, one isovalue per layer.
 //   cylinder - Fig. 2: a capped cylinder (flat caps, sharp rims) with a thinner inner cylinder.
 //   torus    - Fig. 13: a torus segment (round end caps) that closes into a real torus (genus 1,
 //              rejected by the genus-0 pipeline) as torus_closure -> 1; an inner shorter segment.
 //   hand     - Figs. 8/12: palm, five fingers, wrist stub, and an inner "bone" layer; a branching
-//              genus-0 object whose curve skeleton has six leaves.
+//              genus-0 object whose curve skeleton has six leaves (both layers voxelise to genus 0
+//              for sizes 40..256; the bones are thin below size 64).
 //   tooth    - Fig. 12: crown and two roots with enamel / dentin / pulp layers.
 // `facts` records the analytic answer (centres, radii, capsule endpoints, volumes, genus, the
 // expected skeleton), all in voxel index coordinates (spacing 1, origin 0, identity direction).

@@ -87,11 +87,14 @@ int main(int argc, char** argv) {
     const double mha = median_seconds(5, [&] { read_volume(tmp / "c.mha"); });
     row("read cranium 256x256x108 i16: raw vs gzip NRRD", raw, "raw", gz, "gzip");
     row("read cranium: raw NRRD vs zlib MetaImage", raw, "raw", mha, "zlib .mha");
-    const double wgz = median_seconds(3, [&] { write_volume(tmp / "w.nrrd", v, {.compress = true}); });
-    const double wraw = median_seconds(3, [&] { write_volume(tmp / "w.nrrd", v, {.compress = false}); });
+    const double wgz =
+        median_seconds(3, [&] { write_volume(tmp / "w.nrrd", v, {.compress = true}); });
+    const double wraw =
+        median_seconds(3, [&] { write_volume(tmp / "w.nrrd", v, {.compress = false}); });
     row("write cranium: raw vs gzip NRRD", wraw, "raw", wgz, "gzip");
   } else {
-    std::printf("| (cranium CT not found at %s: read benchmarks skipped) | | | |\n", cranium.c_str());
+    std::printf("| (cranium CT not found at %s: read benchmarks skipped) | | | |\n",
+                cranium.c_str());
   }
 
   const Mask s = sphere(96, 30);

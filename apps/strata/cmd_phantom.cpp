@@ -1,12 +1,12 @@
 // strata phantom KIND -o FILE: synthetic volumes with known answers (and FILE's .json sidecar with
 // the analytic facts), standing in for CT scans in tests, benchmarks and the demo.
-#include <nlohmann/json.hpp>
-
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
+#include "strata/util/progress.h"
 #include "strata/volume/io.h"
 #include "strata/volume/phantom.h"
 
@@ -55,7 +55,8 @@ int run_phantom(const PhantomArgs& a, const Globals& g) {
 Run add_phantom(CLI::App& app, const Globals& g) {
   auto a = std::make_shared<PhantomArgs>();
   auto* sub = app.add_subcommand(
-      "phantom", "Synthetic volume with known answers: sphere, onion, cylinder, torus, hand, tooth");
+      "phantom",
+      "Synthetic volume with known answers: sphere, onion, cylinder, torus, hand, tooth");
   sub->add_option("KIND", a->kind, "sphere | onion | cylinder | torus | hand | tooth")->required();
   sub->add_option("-o,--output", a->output, "Output volume (.nrrd, .nhdr, .mha, .mhd)")->required();
   sub->add_option("--size", a->opt.size, "Voxels along each axis")->check(CLI::Range(8, 1024));

@@ -2,9 +2,8 @@
 // no output left behind on failure.
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "strata/util/progress.h"
 #include "strata/volume/io.h"
@@ -23,7 +22,13 @@ void expect_one_line_error(const strata::test::CliResult& r, const std::string& 
   EXPECT_NE(r.err.find(needle), std::string::npos) << "expected \"" << needle << "\" in " << r.err;
 }
 
-std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+/// Shell-quotes a path.  (Built with append: GCC 12 warns falsely (-Wrestrict) on "'" + s + "'".)
+std::string q(const std::filesystem::path& p) {
+  std::string s(1, '\'');
+  s.append(p.string());
+  s.push_back('\'');
+  return s;
+}
 
 }  // namespace
 
@@ -77,13 +82,14 @@ TEST(Cli, HelpForEverySubcommand) {
 
 TEST(Cli, BadInputIsOneLineExit2AndLeavesNoOutput) {
   ScratchDir dir;
-  strata::test::write_file(dir / "trunc.nrrd", "NRRD0004\ntype: short\ndimension: 3\n"
-                                               "sizes: 8 8 8\nendian: little\nencoding: raw\n\nxx");
+  strata::test::write_file(dir / "trunc.nrrd",
+                           "NRRD0004\ntype: short\ndimension: 3\n"
+                           "sizes: 8 8 8\nendian: little\nencoding: raw\n\nxx");
   strata::test::write_file(dir / "empty.nii", "");
   const auto out = dir / "mask.nrrd";
   expect_one_line_error(run_cli("info " + q(dir / "trunc.nrrd")), "trunc.nrrd");
-  expect_one_line_error(run_cli("classify " + q(dir / "trunc.nrrd") + " --outer iso:1 -o " + q(out)),
-                        "truncated");
+  expect_one_line_error(
+      run_cli("classify " + q(dir / "trunc.nrrd") + " --outer iso:1 -o " + q(out)), "truncated");
   expect_one_line_error(run_cli("info " + q(dir / "empty.nii")), "empty");
   expect_one_line_error(run_cli("info " + q(dir.path())), "directory");
   expect_one_line_error(run_cli("phantom pyramid -o " + q(out)), "unknown kind");
@@ -120,8 +126,10 @@ TEST(Cli, PhantomClassifyInfoChain) {
 TEST(Cli, PhantomIsDeterministic) {
   ScratchDir dir;
   for (const char* name : {"a.nrrd", "b.nrrd"})
-    ASSERT_EQ(run_cli("phantom hand --size 32 --noise 30 --seed 9 -o " + q(dir / name)).exit_code, 0);
-  ASSERT_EQ(run_cli("phantom hand --size 32 --noise 30 --seed 10 -o " + q(dir / "c.nrrd")).exit_code, 0);
+    ASSERT_EQ(run_cli("phantom hand --size 32 --noise 30 --seed 9 -o " + q(dir / name)).exit_code,
+              0);
+  ASSERT_EQ(
+      run_cli("phantom hand --size 32 --noise 30 --seed 10 -o " + q(dir / "c.nrrd")).exit_code, 0);
   const Volume a = read_volume(dir / "a.nrrd"), b = read_volume(dir / "b.nrrd"),
                c = read_volume(dir / "c.nrrd");
   EXPECT_EQ(std::get<Grid<float>>(a.grid).data, std::get<Grid<float>>(b.grid).data);
@@ -138,7 +146,8 @@ TEST(Cli, ClassifyRejectsTorusAndSuggestsAFix) {
   EXPECT_FALSE(std::filesystem::exists(dir / "m.nrrd"));
   // An open torus segment is genus 0 and passes.
   ASSERT_EQ(run_cli("phantom torus --closure 0.75 --size 48 -o " + q(vol)).exit_code, 0);
-  EXPECT_EQ(run_cli("classify " + q(vol) + " --outer iso:500 -o " + q(dir / "m.nrrd")).exit_code, 0);
+  EXPECT_EQ(run_cli("classify " + q(vol) + " --outer iso:500 -o " + q(dir / "m.nrrd")).exit_code,
+            0);
 }
 
 TEST(Cli, ClassifyReportsComponentsAndLargestKeepsOne) {
@@ -149,20 +158,23 @@ TEST(Cli, ClassifyReportsComponentsAndLargestKeepsOne) {
   for (int k = 0; k < 20; ++k)
     for (int j = 0; j < 20; ++j)
       for (int i = 0; i < 30; ++i) {
-        const double a = std::hypot(i - 7.0, j - 10.0, k - 10.0), b = std::hypot(i - 21.0, j - 10.0, k - 10.0);
+        const double a = std::hypot(i - 7.0, j - 10.0, k - 10.0),
+                     b = std::hypot(i - 21.0, j - 10.0, k - 10.0);
         if (a < 5 || b < 4) two(i, j, k) = 100;
       }
   write_volume(dir / "two.mha", two);
-  const auto r = run_cli("classify " + q(dir / "two.mha") + " --outer label:100 -o " + q(dir / "m.nrrd"));
+  const auto r =
+      run_cli("classify " + q(dir / "two.mha") + " --outer label:100 -o " + q(dir / "m.nrrd"));
   expect_one_line_error(r, "2 components");
   EXPECT_NE(r.err.find("--largest"), std::string::npos);
-  const auto ok = run_cli("classify " + q(dir / "two.mha") + " --outer label:100 --largest --json -o " +
-                          q(dir / "m.nrrd"));
+  const auto ok = run_cli("classify " + q(dir / "two.mha") +
+                          " --outer label:100 --largest --json -o " + q(dir / "m.nrrd"));
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
   EXPECT_EQ(nlohmann::json::parse(ok.out)["components"], 1);
   // mask:FILE uses another file's nonzero voxels on the same grid.
-  const auto viamask = run_cli("classify " + q(dir / "two.mha") + " --outer mask:" + q(dir / "m.nrrd") +
-                               " --json -o " + q(dir / "m2.nrrd"));
+  const auto viamask =
+      run_cli("classify " + q(dir / "two.mha") + " --outer mask:" + q(dir / "m.nrrd") +
+              " --json -o " + q(dir / "m2.nrrd"));
   ASSERT_EQ(viamask.exit_code, 0) << viamask.err;
   EXPECT_EQ(nlohmann::json::parse(viamask.out)["voxels"], nlohmann::json::parse(ok.out)["voxels"]);
 }

@@ -19,3 +19,8 @@ find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 add_library(strata_nifti INTERFACE)
 target_link_libraries(strata_nifti INTERFACE ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB m)
 target_include_directories(strata_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
+
+# Step 1: FFT convolution of the potential field (double precision, threads) and 3x3 eigen-analysis.
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_library(FFTW3_THREADS_LIBRARY fftw3_threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -28,6 +28,12 @@ if(STRATA_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Sanitizer options and suppressions compiled into each executable (see the file's comment).
+set(STRATA_SANITIZER_DEFAULTS "")
+if(STRATA_SANITIZE OR STRATA_FUZZ)
+  set(STRATA_SANITIZER_DEFAULTS ${CMAKE_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+endif()
+
 include(cmake/StrataDependencies.cmake)
 
 add_subdirectory(src)

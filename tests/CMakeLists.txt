@@ -12,11 +12,6 @@ target_compile_definitions(strata_test_support PUBLIC
   STRATA_SHARED_DATA="${STRATA_SHARED_DATA}"
   STRATA_CLI="$<TARGET_FILE:strata_cli>")
 
-# Sanitizer runs: teem's own error-path leaks are suppressed (cmake/lsan.supp), UB aborts the test.
-set(STRATA_TEST_ENV "STRATA_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp"
-    "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/cmake/lsan.supp:print_suppressions=0"
-    "ASAN_OPTIONS=fast_unwind_on_malloc=0"
-    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 file(GLOB_RECURSE STRATA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
@@ -25,10 +20,10 @@ foreach(src ${STRATA_TEST_SOURCES})
   get_filename_component(dir ${src} DIRECTORY)
   get_filename_component(module ${dir} NAME)
   set(target ${module}_${name})
-  add_executable(${target} ${src})
+  add_executable(${target} ${src} ${STRATA_SANITIZER_DEFAULTS})
   target_compile_options(${target} PRIVATE ${STRATA_WARNINGS})
   target_link_libraries(${target} PRIVATE strata_test_support GTest::gtest_main strata_nifti)
   add_dependencies(${target} strata_cli)
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "${STRATA_TEST_ENV}")
+                       PROPERTIES ENVIRONMENT "STRATA_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
 endforeach()

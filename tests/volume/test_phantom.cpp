@@ -272,9 +272,11 @@ TEST(Phantom, SphereCentroidAndSharpTransition) {
   EXPECT_EQ(p.facts["expected_skeleton"]["nodes"], 1);
   Vec3 sum{0, 0, 0};
   double count = 0;
+  const PhantomDistance field = phantom_distance_field(PhantomKind::sphere, o);
+  EXPECT_EQ(field(0, center), phantom_signed_distance(PhantomKind::sphere, o, 0, center));
   for (std::size_t v = 0; v < p.volume.size(); ++v) {
     const Vec3 x = pos(p.volume.geom, v);
-    const double sd = phantom_signed_distance(PhantomKind::sphere, o, 0, x);
+    const double sd = field(0, x);
     EXPECT_NEAR(sd, dist(x, center) - p.facts["layers"][0]["radius"].get<double>(), 1e-9);
     if (sd < -1) {
       ASSERT_GE(p.volume.data[v], 999.0f);

@@ -18,18 +18,18 @@
 namespace strata {
 
 struct FieldOptions {
-  int order = 6;             ///< m, in [1, 10] (the paper uses 6 and 10)
-  bool use_fft = true;       ///< false: the O(N_object * N_charges) direct sum (reference)
-  std::size_t max_bytes = 0; ///< refuse when the estimate exceeds this; 0 = memory available now
+  int order = 6;              ///< m, in [1, 10] (the paper uses 6 and 10)
+  bool use_fft = true;        ///< false: the O(N_object * N_charges) direct sum (reference)
+  std::size_t max_bytes = 0;  ///< refuse when the estimate exceeds this; 0 = memory available now
 };
 
 /// The unit force field on the mask's grid.
 struct PotentialField {
-  Geometry geom;                  ///< the mask's geometry (index space is what matters)
-  std::vector<Vec3> force;        ///< unit vectors at object voxels, (0,0,0) elsewhere
+  Geometry geom;                     ///< the mask's geometry (index space is what matters)
+  std::vector<Vec3> force;           ///< unit vectors at object voxels, (0,0,0) elsewhere
   std::vector<std::uint8_t> inside;  ///< 1 at object voxels (the original, unexpanded mask)
   int order = 6;
-  std::size_t charges = 0;        ///< number of charges used
+  std::size_t charges = 0;  ///< number of charges used
 
   /// Trilinear interpolation of `force` at continuous index p (zero outside the grid).
   Vec3 at(const Vec3& p) const;

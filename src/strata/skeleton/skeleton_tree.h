@@ -49,8 +49,9 @@ struct SkeletonTree {
 };
 
 struct TreeOptions {
-  double min_spur_voxels = 4;   ///< leaf branches shorter than this are removed
-  double join_distance = 1.5;   ///< a segment whose both ends lie this close to the tree closes a cycle: skipped
+  double min_spur_voxels = 4;  ///< leaf branches shorter than this are removed
+  double join_distance =
+      1.5;  ///< a segment whose both ends lie this close to the tree closes a cycle: skipped
 };
 
 /// Builds the tree from the traced segments and the critical points (continuous index coords).

@@ -33,6 +33,7 @@ struct SkeletonBranch {
   int a = -1, b = -1;
   std::vector<Index3> voxels;
   Vec3 dir_a{}, dir_b{};  ///< at a: pointing from the branch out through a; likewise at b
+  ///< (index space: from the voxel min(3, len - 1) steps inside toward the end voxel, unit)
 };
 
 struct SkeletonTree {
@@ -49,13 +50,26 @@ struct SkeletonTree {
 };
 
 struct TreeOptions {
-  double min_spur_voxels = 4;   ///< leaf branches shorter than this are removed
-  double join_distance = 1.5;   ///< a segment whose both ends lie this close to the tree closes a cycle: skipped
+  double min_spur_voxels = 4;  ///< leaf branches shorter than this are removed
+  double join_distance =
+      1.5;  ///< a segment whose both ends lie this close to the tree closes a cycle: skipped
 };
 
 /// Builds the tree from the traced segments and the critical points (continuous index coords).
 /// `mask` gives the grid; voxels are rounded and joined by 26-connected lines.  With no segment
-/// the tree is one node at the critical point nearest the mask's deepest voxel.
+/// the tree is one node at the critical point nearest the mask's deepest voxel (largest distance
+/// to the background), or at that voxel when there is no critical point either.
+///
+/// Details: a segment is split where it leaves the grid or the mask (pieces under 2 voxels are
+/// dropped); critical points outside the mask, or within one voxel of a segment, are ignored.
+/// Items are added closest first (the longest piece starts); an item's voxels within
+/// max(sqrt 3, join_distance) of the tree touch it: parts between two touching places would
+/// close a cycle and are dropped (so is a segment whose two ends both touch), the other parts
+/// hang from the tree by a straight connector (or the shortest path in the mask where the line
+/// leaves it).  Leaf branches with fewer than min_spur_voxels voxels beyond their fork are
+/// pruned, the shortest first, never below one branch.  Output is independent of the order of
+/// the inputs up to ties; nodes are sorted by voxel (k, j, i).  Throws InputError for an empty
+/// mask.
 SkeletonTree build_skeleton_tree(const std::vector<SkeletonSegment>& segments,
                                  const std::vector<Vec3>& critical_points, const Mask& mask,
                                  const TreeOptions& opt = {});

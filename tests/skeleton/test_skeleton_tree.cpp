@@ -244,6 +244,22 @@ TEST(SkeletonTree, SegmentLeavingTheMaskIsClipped) {
   EXPECT_EQ(t.branches[0].voxels.size(), 16u);  // z = 20 .. 35
 }
 
+TEST(SkeletonTree, ConnectorFollowsTheMaskAroundACorner) {
+  // An L: the straight line between the two arms' closest voxels cuts the corner outside.
+  Geometry g;
+  g.dims = {40, 40, 40};
+  Mask m(g, 0);
+  for (std::int64_t k = 15; k <= 25; ++k)
+    for (std::int64_t j = 3; j <= 35; ++j)
+      for (std::int64_t i = 3; i <= 35; ++i) m(i, j, k) = (i <= 12 || j <= 12) ? 1 : 0;
+  const SkeletonTree t =
+      build_skeleton_tree({seg({8, 30, 20}, {8, 18, 20}), seg({18, 8, 20}, {32, 8, 20})}, {}, m);
+  expect_valid(t, m);
+  ASSERT_EQ(t.branches.size(), 1u);
+  EXPECT_EQ(t.leaves(), 2u);
+  EXPECT_GE(t.branches[0].voxels.size(), 13u + 15u + 10u);  // both arms and the bridge
+}
+
 namespace {
 
 std::vector<SkeletonSegment> messy_input() {
@@ -265,7 +281,7 @@ TEST(SkeletonTree, InvariantsOnAMessyInput) {
   const SkeletonTree t = build_skeleton_tree(messy_input(), {{30, 30, 10}, {8, 30, 30}}, m);
   expect_valid(t, m);
   EXPECT_GE(t.forks(), 2u);
-  // Every voxel of the inputs inside the mask lies within a few voxels of the tree.
+  // The critical points away from the segments became leaves of the tree.
   const std::vector<Index3> all = t.all_voxels();
   for (const Index3& c : std::vector<Index3>{{30, 30, 10}, {8, 30, 30}})
     EXPECT_TRUE(std::any_of(all.begin(), all.end(), [&](const Index3& v) { return v == c; }));

@@ -27,7 +27,7 @@ foreach(src ${STRATA_TEST_SOURCES})
   set(target ${module}_${name})
   add_executable(${target} ${src})
   target_compile_options(${target} PRIVATE ${STRATA_WARNINGS})
-  target_link_libraries(${target} PRIVATE strata_test_support GTest::gtest_main strata_nifti)
+  target_link_libraries(${target} PRIVATE strata_test_support GTest::gtest_main strata_nifti Eigen3::Eigen)
   add_dependencies(${target} strata_cli)
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "${STRATA_TEST_ENV}")

@@ -10,6 +10,7 @@
 // are those of F, and divergence and Jacobians are taken of the unit field, as in pfSkel.
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "strata/util/progress.h"
@@ -18,18 +19,21 @@
 namespace strata {
 
 struct FieldOptions {
-  int order = 6;             ///< m, in [1, 10] (the paper uses 6 and 10)
-  bool use_fft = true;       ///< false: the O(N_object * N_charges) direct sum (reference)
-  std::size_t max_bytes = 0; ///< refuse when the estimate exceeds this; 0 = memory available now
+  int order = 6;              ///< m, in [1, 10] (the paper uses 6 and 10)
+  bool use_fft = true;        ///< false: the O(N_object * N_charges) direct sum (reference)
+  std::size_t max_bytes = 0;  ///< refuse when the estimate exceeds this; 0 = memory available now
+  /// Worker threads (FFTW and the direct sum); 0 = std::thread::hardware_concurrency().  The
+  /// result is bitwise identical whatever the count.
+  int threads = 0;
 };
 
 /// The unit force field on the mask's grid.
 struct PotentialField {
-  Geometry geom;                  ///< the mask's geometry (index space is what matters)
-  std::vector<Vec3> force;        ///< unit vectors at object voxels, (0,0,0) elsewhere
+  Geometry geom;                     ///< the mask's geometry (index space is what matters)
+  std::vector<Vec3> force;           ///< unit vectors at object voxels, (0,0,0) elsewhere
   std::vector<std::uint8_t> inside;  ///< 1 at object voxels (the original, unexpanded mask)
   int order = 6;
-  std::size_t charges = 0;        ///< number of charges used
+  std::size_t charges = 0;  ///< number of charges used
 
   /// Trilinear interpolation of `force` at continuous index p (zero outside the grid).
   Vec3 at(const Vec3& p) const;
@@ -48,8 +52,25 @@ PotentialField potential_field(const Mask& mask, const FieldOptions& opt = {},
 
 /// The unnormalized force F at every voxel of the grid (charges from `charges`, nonzero = charge)
 /// by FFT or by direct sum; exposed for the tests and benchmarks that compare the two.
+/// Both throw InputError("potential field", ...) for m outside [1, 10].  The direct sum leaves
+/// (0,0,0) where `where` is zero; each voxel's sum runs over the charges in scan order.
 std::vector<Vec3> raw_force_fft(const Mask& charges, int order);
 std::vector<Vec3> raw_force_direct(const Mask& charges, int order, const Mask* where = nullptr);
+/// The same with an explicit thread count (0 = hardware concurrency); results do not depend on it.
+std::vector<Vec3> raw_force_fft(const Mask& charges, int order, int threads);
+std::vector<Vec3> raw_force_direct(const Mask& charges, int order, const Mask* where, int threads);
+
+/// FFT size used for a linear convolution over n samples: the smallest L >= 2n - 1 whose prime
+/// factors are all in {2, 3, 5, 7}.
+std::int64_t fft_size_for(std::int64_t n);
+
+/// Divergence of the interpolated unit field at continuous index p by central differences with
+/// step h (algorithms.md §1.7): sum_a (F_a(p + h e_a) - F_a(p - h e_a)) / (2h).  Sinks are < 0.
+double divergence_at(const PotentialField& f, const Vec3& p, double h = 0.5);
+
+/// Jacobian of the interpolated unit field at p, row-major: J[3a + b] = dF_a/dx_b, by central
+/// differences with step h.
+std::array<double, 9> jacobian_at(const PotentialField& f, const Vec3& p, double h = 0.5);
 
 /// The charge voxels of `mask`: boundary voxels (6-neighbourhood) of the mask dilated by one
 /// layer with the 6-neighbourhood.  The grid must leave two empty layers around the object

@@ -64,8 +64,7 @@ bool bitwise_equal(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
 }
 
-void expect_fft_matches_direct(PhantomKind kind, int order) {
-  const Mask obj = pad(phantom_mask(kind, 48), 2);
+void expect_fft_matches_direct(const Mask& obj, const std::string& name, int order) {
   const Mask q = charge_voxels(obj);
   const auto fft = raw_force_fft(q, order);
   const auto direct = raw_force_direct(q, order, &obj);
@@ -86,10 +85,14 @@ void expect_fft_matches_direct(PhantomKind kind, int order) {
     }
   }
   std::printf("[ measured ] %s m=%d: max relative error %.2e, max angle %.2e deg (%zu voxels)\n",
-              std::string(to_string(kind)).c_str(), order, emax / fmax, amax, compared);
-  EXPECT_LT(emax / fmax, 1e-6) << to_string(kind) << " m=" << order;
-  EXPECT_LT(amax, 1e-3) << to_string(kind) << " m=" << order << " over " << compared << " voxels";
+              name.c_str(), order, emax / fmax, amax, compared);
+  EXPECT_LT(emax / fmax, 1e-6) << name << " m=" << order;
+  EXPECT_LT(amax, 1e-3) << name << " m=" << order << " over " << compared << " voxels";
   EXPECT_GT(compared, 1000u);
+}
+void expect_fft_matches_direct(PhantomKind kind, int order) {
+  const Mask obj = pad(phantom_mask(kind, 48), 2);
+  expect_fft_matches_direct(obj, std::string(to_string(kind)), order);
 }
 
 }  // namespace
@@ -112,6 +115,18 @@ TEST(PotentialField, FftEqualsDirectSumOnHandOrder6) {
 }
 TEST(PotentialField, FftEqualsDirectSumOnHandOrder10) {
   expect_fft_matches_direct(PhantomKind::hand, 10);
+}
+
+TEST(PotentialField, FftEqualsDirectSumOnToothOrder6) {
+  expect_fft_matches_direct(PhantomKind::tooth, 6);
+}
+TEST(PotentialField, FftEqualsDirectSumOnToothOrder10) {
+  expect_fft_matches_direct(PhantomKind::tooth, 10);
+}
+TEST(PotentialField, FftEqualsDirectSumDeepInsideASphereOrder10) {
+  // The hard case of algorithms.md §1.3: |F| falls like R^(2-m) deep inside a thick object while
+  // the FFT round-off stays ~ eps * max|K|.
+  expect_fft_matches_direct(sphere_mask(48, 21), "sphere", 10);
 }
 
 TEST(PotentialField, FftAndDirectUnitFieldsAgreeThroughTheCrop) {
@@ -331,4 +346,20 @@ TEST(PotentialField, SphereCentreIsASinkWithNegativeJacobianEigenvalues) {
   }
   // The trace of the Jacobian is the divergence.
   EXPECT_NEAR(J[0] + J[4] + J[8], divergence_at(f, {c, c, c}, 0.5), 1e-12);
+}
+
+TEST(PotentialField, ReportsMonotoneProgressEndingAtOne) {
+  const Mask m = sphere_mask(24, 9);
+  for (bool fft : {true, false}) {
+    std::vector<double> seen;
+    potential_field(m, {.order = 6, .use_fft = fft, .threads = 2},
+                    [&](std::string_view stage, double f) {
+                      EXPECT_EQ(stage, "potential field");
+                      seen.push_back(f);
+                    });
+    ASSERT_GE(seen.size(), 3u) << fft;
+    EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end())) << fft;
+    EXPECT_EQ(seen.front(), 0.0);
+    EXPECT_EQ(seen.back(), 1.0);
+  }
 }

@@ -98,12 +98,13 @@ void expect_fft_matches_direct(PhantomKind kind, int order) {
 }  // namespace
 
 TEST(PotentialField, FftSizesHaveSmallPrimeFactors) {
-  EXPECT_EQ(fft_size_for(1), 1);
-  EXPECT_EQ(fft_size_for(48), 96);  // 2*48 - 1 = 95 = 5 * 19 -> 96 = 2^5 * 3
-  EXPECT_EQ(fft_size_for(53), 105);
+  EXPECT_EQ(fft_size_for(1), 4);
+  EXPECT_EQ(fft_size_for(48), 96);   // 2*48 - 1 = 95 = 5 * 19 -> 96 = 2^5 * 3
+  EXPECT_EQ(fft_size_for(53), 108);  // 105 is odd, 106 = 2 * 53
   for (std::int64_t n : {5, 17, 33, 100, 131}) {
     std::int64_t l = fft_size_for(n), r = l;
     EXPECT_GE(l, 2 * n - 1);
+    EXPECT_EQ(l % 2, 0);
     for (std::int64_t p : {2, 3, 5, 7})
       while (r % p == 0) r /= p;
     EXPECT_EQ(r, 1) << l;

@@ -2,11 +2,13 @@
 #include "strata/skeleton/potential_field.h"
 
 #include <fftw3.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -76,17 +78,24 @@ void ensure_fftw_threads() {
   std::call_once(once, [] { fftw_init_threads(); });
 }
 
-struct FftwFree {
-  void operator()(void* p) const { fftw_free(p); }
+/// Large buffers on 2 MiB boundaries with transparent huge pages requested: the FFT buffers are
+/// touched once each, and with 4 KiB pages the page faults cost as much as a transform.
+struct FreeBuffer {
+  void operator()(void* p) const { std::free(p); }
 };
 template <class T>
-using FftwPtr = std::unique_ptr<T, FftwFree>;
+using Buffer = std::unique_ptr<T, FreeBuffer>;
 
 template <class T>
-FftwPtr<T> fftw_alloc(std::size_t n) {
-  void* p = fftw_malloc(sizeof(T) * std::max<std::size_t>(n, 1));
+Buffer<T> alloc_buffer(std::size_t n) {
+  constexpr std::size_t huge = std::size_t{2} << 20;
+  const std::size_t bytes = (sizeof(T) * std::max<std::size_t>(n, 1) + huge - 1) / huge * huge;
+  void* p = std::aligned_alloc(huge, bytes);
   if (!p) throw std::bad_alloc();
-  return FftwPtr<T>(static_cast<T*>(p));
+#ifdef MADV_HUGEPAGE
+  madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+  return Buffer<T>(static_cast<T*>(p));
 }
 
 struct PlanDeleter {
@@ -102,6 +111,12 @@ std::array<std::int64_t, 3> fft_dims(const Index3& n) {
 }
 
 /// The FFT convolution F = K * chi on the grid of `charges`; progress in [0, 1].
+///
+/// chi is transformed with one r2c FFT of the padded size L (even on every axis).  The kernel
+/// spectra need no full-size FFT: K_c is odd along axis c and even along the other two, so its DFT
+/// is -i times a 3D sine transform (RODFT00, size L_c/2 - 1) along c and cosine transforms
+/// (REDFT00, size L_a/2 + 1) along the others, taken over one octant of offsets: an eighth of the
+/// data.  Then three c2r FFTs of the products.
 std::vector<Vec3> fft_force(const Mask& charges, int m, int threads,
                             const std::function<void(double)>& report) {
   const Index3 n = charges.dims();
@@ -111,13 +126,23 @@ std::vector<Vec3> fft_force(const Mask& charges, int m, int threads,
   const std::size_t real_n = lx * ly * lz;
   const std::size_t cx = lx / 2 + 1;
   const std::size_t cplx_n = cx * ly * lz;
+  // Octant sizes: even axis L/2 + 1 samples (offsets 0..L/2), odd axis L/2 - 1 (offsets 1..L/2-1).
+  std::array<std::array<std::size_t, 3>, 3> oct{};
+  std::size_t oct_max = 0;
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (std::size_t a = 0; a < 3; ++a)
+      oct[c][a] = static_cast<std::size_t>(a == c ? L[a] / 2 - 1 : L[a] / 2 + 1);
+    oct_max = std::max(oct_max, oct[c][0] * oct[c][1] * oct[c][2]);
+  }
 
-  auto R = fftw_alloc<double>(real_n);
-  auto X = fftw_alloc<fftw_complex>(cplx_n);
-  auto K = fftw_alloc<fftw_complex>(cplx_n);
+  auto R = alloc_buffer<double>(real_n);
+  auto X = alloc_buffer<fftw_complex>(cplx_n);
+  auto P = alloc_buffer<fftw_complex>(cplx_n);
+  auto T = alloc_buffer<double>(oct_max);
 
   ensure_fftw_threads();
   Plan forward, backward;
+  std::array<Plan, 3> kernel;
   {
     std::lock_guard lock(fftw_planner_mutex());
     fftw_plan_with_nthreads(threads);
@@ -125,9 +150,16 @@ std::vector<Vec3> fft_force(const Mask& charges, int m, int threads,
     forward.reset(fftw_plan_dft_r2c_3d(static_cast<int>(lz), static_cast<int>(ly),
                                        static_cast<int>(lx), R.get(), X.get(), FFTW_ESTIMATE));
     backward.reset(fftw_plan_dft_c2r_3d(static_cast<int>(lz), static_cast<int>(ly),
-                                        static_cast<int>(lx), K.get(), R.get(), FFTW_ESTIMATE));
+                                        static_cast<int>(lx), P.get(), R.get(), FFTW_ESTIMATE));
+    for (std::size_t c = 0; c < 3; ++c) {
+      auto kind = [&](std::size_t a) { return a == c ? FFTW_RODFT00 : FFTW_REDFT00; };
+      kernel[c].reset(fftw_plan_r2r_3d(static_cast<int>(oct[c][2]), static_cast<int>(oct[c][1]),
+                                       static_cast<int>(oct[c][0]), T.get(), T.get(), kind(2),
+                                       kind(1), kind(0), FFTW_ESTIMATE));
+    }
   }
-  if (!forward || !backward) throw std::runtime_error("potential field: FFTW planning failed");
+  if (!forward || !backward || !kernel[0] || !kernel[1] || !kernel[2])
+    throw std::runtime_error("potential field: FFTW planning failed");
 
   const int steps = 7;
   int step = 0;
@@ -139,66 +171,88 @@ std::vector<Vec3> fft_force(const Mask& charges, int m, int threads,
   // chi in the corner [0, n) of the zero-padded array.
   std::fill(R.get(), R.get() + real_n, 0.0);
   for (std::int64_t k = 0; k < n[2]; ++k)
-    for (std::int64_t j = 0; j < n[1]; ++j)
+    for (std::int64_t j = 0; j < n[1]; ++j) {
+      const std::uint8_t* src = &charges.data[charges.geom.linear(0, j, k)];
+      double* dst = R.get() + lx * (static_cast<std::size_t>(j) + ly * static_cast<std::size_t>(k));
       for (std::int64_t i = 0; i < n[0]; ++i)
-        if (charges(i, j, k)) R.get()[i + lx * (j + ly * k)] = 1.0;
+        if (src[i]) dst[i] = 1.0;
+    }
   fftw_execute_dft_r2c(forward.get(), R.get(), X.get());
   tick();
 
-  // Wrapped offset of padded index t along an axis of padded size l and grid size nn: t for
-  // t < nn, t - l for t > l - nn; other entries are never read by the cropped output (they stay 0).
-  auto offset = [](std::int64_t t, std::int64_t l, std::int64_t nn, std::int64_t& d) {
-    if (t < nn) {
-      d = t;
-      return true;
-    }
-    if (t > l - nn) {
-      d = t - l;
-      return true;
-    }
-    return false;
-  };
-
   std::vector<Vec3> out(charges.size(), Vec3{0, 0, 0});
   const double scale = 1.0 / static_cast<double>(real_n);
-  for (int c = 0; c < 3; ++c) {
-    std::fill(R.get(), R.get() + real_n, 0.0);
-    for (std::int64_t k = 0; k < L[2]; ++k) {
-      std::int64_t dz;
-      if (!offset(k, L[2], n[2], dz)) continue;
-      for (std::int64_t j = 0; j < L[1]; ++j) {
-        std::int64_t dy;
-        if (!offset(j, L[1], n[1], dy)) continue;
-        double* row =
-            R.get() + lx * (static_cast<std::size_t>(j) + ly * static_cast<std::size_t>(k));
-        for (std::int64_t i = 0; i < L[0]; ++i) {
-          std::int64_t dx;
-          if (!offset(i, L[0], n[0], dx)) continue;
+  for (std::size_t c = 0; c < 3; ++c) {
+    // Kernel samples on the octant; offsets |d_a| >= n_a are never read by the cropped output
+    // and stay zero (the kernel is sampled on -(n-1)..(n-1)).
+    const auto& o = oct[c];
+    const std::int64_t first[3] = {c == 0, c == 1, c == 2};  // odd axis starts at offset 1
+    double* t = T.get();
+    for (std::size_t k = 0; k < o[2]; ++k) {
+      const std::int64_t dz = static_cast<std::int64_t>(k) + first[2];
+      for (std::size_t j = 0; j < o[1]; ++j) {
+        const std::int64_t dy = static_cast<std::int64_t>(j) + first[1];
+        double* row = t + o[0] * (j + o[1] * k);
+        for (std::size_t i = 0; i < o[0]; ++i) {
+          const std::int64_t dx = static_cast<std::int64_t>(i) + first[0];
           const std::int64_t r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 == 0) continue;
+          const bool used = dx < n[0] && dy < n[1] && dz < n[2] && r2 > 0;
           const double comp = static_cast<double>(c == 0 ? dx : c == 1 ? dy : dz);
-          row[i] = comp * inverse_power(static_cast<double>(r2), m);
+          row[i] = used ? comp * inverse_power(static_cast<double>(r2), m) : 0.0;
         }
       }
     }
-    fftw_execute_dft_r2c(forward.get(), R.get(), K.get());
+    fftw_execute(kernel[c].get());
     tick();
-    fftw_complex* kk = K.get();
+    // P = FFT(K_c) * X with FFT(K_c)(k) = -i T(k'), k' the octant index of frequency k.
+    // Octant index of frequency kf; the sine transform is odd in k (sign), the cosine even.
+    auto octant_index = [](std::size_t kf, std::size_t l, bool odd, std::size_t& idx,
+                           double& sign) {
+      const std::size_t f = std::min(kf, l - kf);
+      if (odd) {
+        if (f == 0 || 2 * f == l) return false;  // the sine transform vanishes there
+        idx = f - 1;
+        if (f != kf) sign = -sign;
+      } else {
+        idx = f;
+      }
+      return true;
+    };
+    fftw_complex* pp = P.get();
     const fftw_complex* xx = X.get();
-    for (std::size_t q = 0; q < cplx_n; ++q) {
-      const double re = kk[q][0] * xx[q][0] - kk[q][1] * xx[q][1];
-      const double im = kk[q][0] * xx[q][1] + kk[q][1] * xx[q][0];
-      kk[q][0] = re * scale;
-      kk[q][1] = im * scale;
+    for (std::size_t kz = 0; kz < lz; ++kz) {
+      std::size_t iz = 0;
+      double sz = scale;
+      const bool okz = octant_index(kz, lz, c == 2, iz, sz);
+      for (std::size_t ky = 0; ky < ly; ++ky) {
+        std::size_t iy = 0;
+        double sy = sz;
+        const bool oky = okz && octant_index(ky, ly, c == 1, iy, sy);
+        const std::size_t base = cx * (ky + ly * kz);
+        const double* trow = t + o[0] * (iy + o[1] * iz);
+        for (std::size_t kx = 0; kx < cx; ++kx) {
+          std::size_t ix = 0;
+          double sx = sy;
+          const std::size_t q = base + kx;
+          if (!oky || !octant_index(kx, lx, c == 0, ix, sx)) {
+            pp[q][0] = pp[q][1] = 0.0;
+            continue;
+          }
+          const double tv = trow[ix] * sx;
+          pp[q][0] = tv * xx[q][1];
+          pp[q][1] = -tv * xx[q][0];
+        }
+      }
     }
-    fftw_execute_dft_c2r(backward.get(), K.get(), R.get());
+    fftw_execute_dft_c2r(backward.get(), P.get(), R.get());
     tick();
     for (std::int64_t k = 0; k < n[2]; ++k)
-      for (std::int64_t j = 0; j < n[1]; ++j)
-        for (std::int64_t i = 0; i < n[0]; ++i)
-          out[charges.geom.linear(i, j, k)][static_cast<std::size_t>(c)] =
-              R.get()[static_cast<std::size_t>(i) +
-                      lx * (static_cast<std::size_t>(j) + ly * static_cast<std::size_t>(k))];
+      for (std::int64_t j = 0; j < n[1]; ++j) {
+        const double* src =
+            R.get() + lx * (static_cast<std::size_t>(j) + ly * static_cast<std::size_t>(k));
+        const std::size_t dst = charges.geom.linear(0, j, k);
+        for (std::int64_t i = 0; i < n[0]; ++i) out[dst + static_cast<std::size_t>(i)][c] = src[i];
+      }
   }
   return out;
 }
@@ -255,8 +309,10 @@ std::string gib(std::size_t b) {
 }  // namespace
 
 std::int64_t fft_size_for(std::int64_t n) {
-  std::int64_t l = std::max<std::int64_t>(2 * n - 1, 1);
-  for (;; ++l) {
+  // Even (the kernel spectra use the kernel's symmetry about L/2) and >= 4.
+  std::int64_t l = std::max<std::int64_t>(2 * n - 1, 4);
+  l += l % 2;
+  for (;; l += 2) {
     std::int64_t r = l;
     for (std::int64_t p : {2, 3, 5, 7})
       while (r % p == 0) r /= p;
@@ -273,7 +329,13 @@ std::size_t potential_field_bytes(const Index3& dims, bool use_fft) {
     const std::size_t real_n = checked_voxel_count({L[0], L[1], L[2]}, sizeof(double), kSubject);
     const std::size_t cplx_n =
         static_cast<std::size_t>(L[0] / 2 + 1) * static_cast<std::size_t>(L[1] * L[2]);
-    bytes += real_n * sizeof(double) + 2 * cplx_n * sizeof(fftw_complex);
+    // R (real), X and P (half spectra), T (kernel octant), each rounded up to 2 MiB pages.
+    const std::size_t oct_n = static_cast<std::size_t>(L[0] / 2 + 1) *
+                              static_cast<std::size_t>(L[1] / 2 + 1) *
+                              static_cast<std::size_t>(L[2] / 2 + 1);
+    constexpr std::size_t huge = std::size_t{2} << 20;
+    bytes += real_n * sizeof(double) + 2 * cplx_n * sizeof(fftw_complex) + oct_n * sizeof(double) +
+             4 * huge;
   } else {
     // The charge list (three doubles a charge); charges are at most the grid's voxels.
     bytes += nvox * 3 * sizeof(double);

@@ -60,8 +60,8 @@ std::vector<Vec3> raw_force_direct(const Mask& charges, int order, const Mask* w
 std::vector<Vec3> raw_force_fft(const Mask& charges, int order, int threads);
 std::vector<Vec3> raw_force_direct(const Mask& charges, int order, const Mask* where, int threads);
 
-/// FFT size used for a linear convolution over n samples: the smallest L >= 2n - 1 whose prime
-/// factors are all in {2, 3, 5, 7}.
+/// FFT size used for a linear convolution over n samples: the smallest even L >= max(2n - 1, 4)
+/// whose prime factors are all in {2, 3, 5, 7}.
 std::int64_t fft_size_for(std::int64_t n);
 
 /// Divergence of the interpolated unit field at continuous index p by central differences with

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   reg(&strata::cli::add_info);
   reg(&strata::cli::add_phantom);
   reg(&strata::cli::add_classify);
+  reg(&strata::cli::add_skeleton);
 
   try {
     app.parse(argc, argv);

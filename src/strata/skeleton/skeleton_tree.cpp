@@ -531,6 +531,20 @@ SkeletonTree build_skeleton_tree(const std::vector<SkeletonSegment>& segments,
   }
 
   // Prune short leaf branches, the shortest first, one at a time, keeping at least one branch.
+  // "Short" is absolute (min_spur_voxels) or relative to the depth at the fork.
+  Grid<float> depth;
+  if (opt.spur_depth_factor > 0) {
+    Mask background(mask.geom);
+    for (std::size_t n = 0; n < mask.size(); ++n) background.data[n] = !mask.data[n];
+    depth = distance_to_mask(background);
+  }
+  auto too_short = [&](const RawBranch& b, bool leaf_front) {
+    const double removed = static_cast<double>(b.ids.size() - 1);
+    if (removed < opt.min_spur_voxels) return true;
+    if (opt.spur_depth_factor <= 0) return false;
+    const Index3& fork = tg.voxels[leaf_front ? b.ids.back() : b.ids.front()];
+    return removed < opt.spur_depth_factor * depth(fork[0], fork[1], fork[2]);
+  };
   std::vector<RawBranch> raw = chains(tg);
   while (raw.size() > 1) {
     int victim = -1;
@@ -539,8 +553,7 @@ SkeletonTree build_skeleton_tree(const std::vector<SkeletonSegment>& segments,
       const bool leaf_front = tg.degree(b.ids.front()) == 1;
       const bool leaf_back = tg.degree(b.ids.back()) == 1;
       if (leaf_front == leaf_back) continue;  // inner branch (or the whole tree)
-      const double removed = static_cast<double>(b.ids.size() - 1);
-      if (removed >= opt.min_spur_voxels) continue;
+      if (!too_short(b, leaf_front)) continue;
       if (victim < 0 || b.ids.size() < raw[victim].ids.size()) victim = static_cast<int>(i);
     }
     if (victim < 0) break;

@@ -51,6 +51,11 @@ struct SkeletonTree {
 
 struct TreeOptions {
   double min_spur_voxels = 4;  ///< leaf branches shorter than this are removed
+  /// Leaf branches shorter than this times the object's depth (distance to the background) at
+  /// their fork are removed too: such a branch never leaves the largest ball inside the object
+  /// around its fork, so it stands for a bump of the surface (noise in a scan), not for a limb.
+  /// 0 (the default here) turns the rule off; curve_skeleton uses 1.
+  double spur_depth_factor = 0.0;
   double join_distance =
       1.5;  ///< a segment whose both ends lie this close to the tree closes a cycle: skipped
 };

@@ -37,9 +37,7 @@ Vec3 as_vec(const Index3& v) { return {double(v[0]), double(v[1]), double(v[2])}
 /// normal to the branch (a disc of radius depth + 2).  Voxels within 3 voxels of a fork are not
 /// judged: there the cross-section is not defined.
 void expect_inside_and_centred(const SkeletonTree& t, const Mask& m, double ratio) {
-  Mask background(m.geom);
-  for (std::size_t n = 0; n < m.size(); ++n) background.data[n] = !m.data[n];
-  const Grid<float> dt = distance_to_mask(background);
+  const Grid<float> dt = depth_in(m);
   auto depth = [&](const Vec3& p) {
     return dt.at_or(std::llround(p[0]), std::llround(p[1]), std::llround(p[2]), 0.0f);
   };

@@ -143,9 +143,9 @@ struct Tracer {
 std::vector<Vec3> divergence_seeds(const PotentialField& field, double percent,
                                    double medial_tolerance, bool ridge) {
   const auto& d = field.geom.dims;
-  Mask background(field.geom);
-  for (std::size_t n = 0; n < background.size(); ++n) background.data[n] = !field.inside[n];
-  const Grid<float> depth = distance_to_mask(background);
+  Mask object(field.geom);
+  object.data = field.inside;
+  const Grid<float> depth = depth_in(object);
   // On the medial ridge the distance to the background does not grow toward any neighbour
   // (by more than half a voxel, for axes that pass between voxel centres); off it, it grows by
   // about one voxel toward the ridge.  A sphere's ridge is its centre only; a limb's is its axis.

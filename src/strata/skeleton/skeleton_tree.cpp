@@ -534,9 +534,7 @@ SkeletonTree build_skeleton_tree(const std::vector<SkeletonSegment>& segments,
   // "Short" is absolute (min_spur_voxels) or relative to the depth at the fork.
   Grid<float> depth;
   if (opt.spur_depth_factor > 0) {
-    Mask background(mask.geom);
-    for (std::size_t n = 0; n < mask.size(); ++n) background.data[n] = !mask.data[n];
-    depth = distance_to_mask(background);
+    depth = depth_in(mask);
   }
   auto too_short = [&](const RawBranch& b, bool leaf_front) {
     const double removed = static_cast<double>(b.ids.size() - 1);

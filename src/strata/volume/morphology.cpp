@@ -234,4 +234,10 @@ Mask largest_component(const Mask& m) {
   return out;
 }
 
+Grid<float> depth_in(const Mask& m) {
+  Mask background(m.geom);
+  for (std::size_t n = 0; n < m.size(); ++n) background.data[n] = !m.data[n];
+  return distance_to_mask(background);
+}
+
 }  // namespace strata

@@ -27,6 +27,10 @@ Grid<float> squared_distance_to_mask(const Mask& m);
 /// sqrt(squared_distance_to_mask(m)): distance to the nearest object voxel, 0 inside.
 Grid<float> distance_to_mask(const Mask& m);
 
+/// Depth of each object voxel: the distance to the nearest background voxel inside the grid
+/// (0 on the background).  The skeleton's medial tests and spur pruning use it.
+Grid<float> depth_in(const Mask& m);
+
 /// Signed distance: outside the object, +distance to the nearest object voxel (>= 1); inside,
 /// -distance to the nearest background voxel (<= -1), where everything outside the grid counts as
 /// background (so an object touching the border has -1 there).  +infinity everywhere when m is

@@ -18,6 +18,7 @@ struct SkeletonArgs {
   SkeletonOptions opt;
   bool direct = false;
   bool json = false;
+  double max_memory_mib = 0;
 };
 
 nlohmann::ordered_json summary(const SkeletonResult& r) {
@@ -43,6 +44,7 @@ int run_skeleton(SkeletonArgs& a, const Globals& g) {
   const Volume v = read_volume(a.file);
   const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
   a.opt.use_fft = !a.direct;
+  a.opt.max_bytes = static_cast<std::size_t>(a.max_memory_mib * 1024.0 * 1024.0);
   const SkeletonResult r = curve_skeleton(om.mask, a.opt, bar.callback());
   bar.finish();
   write_skeleton_vtp(a.output, r.tree);
@@ -74,6 +76,10 @@ Run add_skeleton(CLI::App& app, const Globals& g) {
                   "Percentage of low-divergence seeds for level 1 (paper: 45, 55, 60)")
       ->check(CLI::Range(0.0, 100.0));
   sub->add_flag("--direct", a->direct, "Direct-sum field instead of FFT (slow reference)");
+  sub->add_option("--max-memory", a->max_memory_mib,
+                  "Refuse (exit 2) if the field needs more than this many MiB (default: the "
+                  "memory available)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--json", a->json, "Print a JSON summary");
   return [a, &g] { return run_skeleton(*a, g); };
 }

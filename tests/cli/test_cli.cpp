@@ -68,7 +68,7 @@ TEST(Cli, InfoJsonOnSharedScans) {
 }
 
 TEST(Cli, HelpForEverySubcommand) {
-  for (const char* sub : {"info", "phantom", "classify"}) {
+  for (const char* sub : {"info", "phantom", "classify", "skeleton"}) {
     SCOPED_TRACE(sub);
     const auto r = run_cli(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0);
@@ -177,6 +177,30 @@ TEST(Cli, ClassifyReportsComponentsAndLargestKeepsOne) {
               " --json -o " + q(dir / "m2.nrrd"));
   ASSERT_EQ(viamask.exit_code, 0) << viamask.err;
   EXPECT_EQ(nlohmann::json::parse(viamask.out)["voxels"], nlohmann::json::parse(ok.out)["voxels"]);
+}
+
+TEST(Cli, SkeletonWritesPolydataAndJson) {
+  ScratchDir dir;
+  const auto vol = dir / "hand.nrrd", vtp = dir / "hand.vtp";
+  ASSERT_EQ(run_cli("phantom hand --size 48 -o " + q(vol)).exit_code, 0);
+  const auto r = run_cli("skeleton " + q(vol) + " --outer iso:500 --json -o " + q(vtp));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"nodes", "leaves", "forks", "segments", "is_tree", "seconds"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_TRUE(j["is_tree"].get<bool>());
+  EXPECT_EQ(j["nodes"].get<int>(), j["segments"].get<int>() + 1);
+  EXPECT_EQ(j["leaves"], 6);
+  const std::string text = strata::test::read_file(vtp);
+  EXPECT_NE(text.find("<VTKFile type=\"PolyData\""), std::string::npos);
+  EXPECT_NE(text.find("NumberOfLines=\"" + std::to_string(j["segments"].get<int>()) + "\""),
+            std::string::npos);
+  // Too little memory for the field, and an order out of range: exit 2, nothing written.
+  const auto out = dir / "none.vtp";
+  expect_one_line_error(
+      run_cli("skeleton " + q(vol) + " --outer iso:500 --max-memory 0.5 -o " + q(out)), "memory");
+  EXPECT_EQ(run_cli("skeleton " + q(vol) + " --outer iso:500 --order 11 -o " + q(out)).exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST(Progress, FormatShowsStagePercentAndEta) {

@@ -202,3 +202,18 @@ TEST(CurveSkeleton, ToothCtIsATreeInsideTheObject) {
   std::printf("tooth CT: %zu nodes, %zu leaves, %zu forks, %.2f s\n", r.tree.nodes.size(),
               r.tree.leaves(), r.tree.forks(), r.seconds());
 }
+
+TEST(CurveSkeleton, CraniumHeadMaskIsATreeInsideTheObject) {
+  STRATA_REQUIRE_SHARED_DATA();
+  const Volume v = read_volume(strata::test::shared_data() / "cranium-ct/cranium.nhdr");
+  // The skin envelope (InVesalius: -142 HU and up); closing by 3 voxels seals the nostrils and
+  // ear canals, which otherwise make handles.
+  Mask m = clean_mask(classify(v, parse_spec("iso:-142")),
+                      {.largest = true, .fill_cavities = true, .close_radius = 3});
+  const SkeletonResult r = curve_skeleton(m);
+  EXPECT_TRUE(r.tree.is_tree());
+  EXPECT_GE(r.tree.nodes.size(), 2u);
+  for (const auto& x : r.tree.all_voxels()) ASSERT_TRUE(m.at_or(x[0], x[1], x[2], 0));
+  std::printf("cranium head mask: %zu nodes, %zu leaves, %zu forks, %.2f s\n", r.tree.nodes.size(),
+              r.tree.leaves(), r.tree.forks(), r.seconds());
+}

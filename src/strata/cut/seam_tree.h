@@ -1,0 +1,52 @@
+#pragma once
+// Step 2a of the paper (§3.2, Fig. 5): the seam tree on the outer surface, isomorphic to the
+// skeleton tree.  One seam node per skeleton node, placed on the outer surface (leaves: the
+// branch's end direction extended to the surface; forks: the surface voxel that keeps the seam
+// tree short; a single-node skeleton: two surface points across from each other), starting at a
+// leaf and proceeding breadth-first; seam nodes joined by Dijkstra's shortest paths over the
+// outer-surface voxels, with penalties for flat (low-curvature) and exposed (highly visible)
+// voxels, each voxel used by at most one path (except the seam nodes the paths share).
+#include <string>
+#include <vector>
+
+#include "strata/skeleton/skeleton_tree.h"
+#include "strata/volume/grid.h"
+
+namespace strata {
+
+/// Outer-surface voxels: object voxels with a background 6-neighbour (outside the grid counts as
+/// background).
+Mask outer_surface(const Mask& outer);
+
+struct SeamOptions {
+  double curvature_weight = 1.0;   ///< alpha in the edge weight (documented in seam_tree.cpp)
+  double visibility_weight = 1.0;  ///< beta in the edge weight
+  int start_leaf = -1;             ///< skeleton node to start at; -1: the first leaf
+};
+
+/// The seam tree.  nodes[i] is the seam node of skeleton node i.  paths[i] is the seam segment of
+/// skeleton branch i, from nodes[branch.a] to nodes[branch.b] (both included), a 26-connected
+/// chain of outer-surface voxels.  For a single-node skeleton (no branch) there are two seam
+/// nodes and one path between them; `single_node` is then true.
+struct SeamTree {
+  struct Path {
+    int a = -1, b = -1;  ///< indices into nodes
+    std::vector<Index3> voxels;
+  };
+  std::vector<Index3> nodes;
+  std::vector<Path> paths;
+  bool single_node = false;
+  double length = 0;  ///< total Euclidean length of the paths (voxel units)
+};
+
+/// Places the seam nodes and connects them.  Throws InputError("seam tree", ...) when a seam node
+/// cannot be placed or two seam nodes cannot be connected without reusing a seam voxel.
+SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOptions& opt = {});
+
+/// True when the seam tree has the skeleton tree's structure: node i <-> node i, path i joins the
+/// seam nodes of branch i's ends, paths share no voxel except common end nodes, every voxel is on
+/// the outer surface, every path is 26-connected.  `why` (if given) says what fails.
+bool seam_is_isomorphic(const SeamTree& seam, const SkeletonTree& skeleton, const Mask& outer,
+                        std::string* why = nullptr);
+
+}  // namespace strata

@@ -1,0 +1,41 @@
+#pragma once
+// The mass-spring lattice of §3.3, cut open: one mass per object voxel, zero-rest-length springs
+// to the 18-neighbourhood (6 face + 12 in-plane diagonal neighbours), and every spring whose
+// segment crosses a triangle of the cut geometry removed (exact segment-triangle test, with the
+// triangles voxelized into a grid of buckets so each spring is tested against few triangles).
+// Step 4 (the relaxation) solves on this lattice.
+#include <cstdint>
+#include <vector>
+
+#include "strata/cut/cut_geometry.h"
+#include "strata/volume/grid.h"
+
+namespace strata {
+
+/// The 18 neighbour offsets, each direction once per pair: the 9 with a positive leading
+/// non-zero component (so every spring is listed once).
+const std::array<Index3, 9>& spring_offsets();
+
+struct SpringLattice {
+  Geometry geom;
+  std::vector<std::int32_t> mass_of_voxel;           ///< per grid voxel: mass index, or -1 outside
+  std::vector<Index3> masses;                        ///< voxel of each mass, in scan order
+  std::vector<std::array<std::int32_t, 2>> springs;  ///< kept springs (mass indices, a < b)
+  std::size_t springs_total = 0;                     ///< springs before cutting
+  std::size_t springs_cut = 0;                       ///< removed because they cross the cut
+};
+
+/// Does the segment p-q cross triangle (a, b, c)?  Exact orientation predicates on the
+/// coordinates; a point on the triangle's plane counts as lying on its positive side, so a
+/// closed loop of springs that crosses the cut sheet is cut exactly once even where it passes
+/// through a voxel on the sheet.
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                              const Vec3& c);
+
+/// The lattice of `outer` with the springs crossing `cut` removed.
+SpringLattice cut_lattice(const Mask& outer, const CutGeometry& cut);
+
+/// Connected components of the kept springs (mass -> component id, ids from 0 in scan order).
+std::vector<std::int32_t> lattice_components(const SpringLattice& lattice, int* count = nullptr);
+
+}  // namespace strata

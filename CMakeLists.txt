@@ -24,6 +24,9 @@ if(STRATA_FUZZ)
 endif()
 
 if(STRATA_SANITIZE)
+  # GCC 12 reports false -Wmaybe-uninitialized inside libstdc++ (std::function in <regex>) when
+  # the sanitizers instrument it; the release build keeps the warning as an error.
+  list(APPEND STRATA_WARNINGS -Wno-maybe-uninitialized)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()

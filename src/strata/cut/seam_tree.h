@@ -22,7 +22,17 @@ struct SeamOptions {
   double curvature_weight = 1.0;   ///< alpha in the edge weight (documented in seam_tree.cpp)
   double visibility_weight = 1.0;  ///< beta in the edge weight
   int start_leaf = -1;             ///< skeleton node to start at; -1: the first leaf
+  /// Leaves after the first: candidates are the visible surface voxels within leaf_radius of the
+  /// exit point of the extended branch, scored |s - exit| + leaf_previous_weight * |s - previous|.
+  double leaf_radius = 2.5;
+  double leaf_previous_weight = 0.25;
 };
+
+/// Flatness of outer-surface voxel v, in [0, 1] (1 = flat): see seam_tree.cpp.
+double surface_flatness(const Mask& outer, const Index3& v);
+/// Visibility (openness) of outer-surface voxel v, in [0, 1]: the fraction of the 26 ray
+/// directions from v that leave the object's bounding box without hitting the object.
+double surface_visibility(const Mask& outer, const Index3& v);
 
 /// The seam tree.  nodes[i] is the seam node of skeleton node i.  paths[i] is the seam segment of
 /// skeleton branch i, from nodes[branch.a] to nodes[branch.b] (both included), a 26-connected

@@ -6,13 +6,13 @@
 // node's voxel centre to the candidate's centre, sampled every 0.25 voxel (rounded to voxels),
 // stays inside the object.  "Previous seam node" is the seam node of the BFS parent.
 //  * Leaf: march from the leaf voxel along the branch's outward end direction in 0.25-voxel steps
-//    until the rounded position leaves the object (or the grid); that first outside point is the
-//    exit point e.  Candidates are the visible outer-surface voxels within opt.leaf_radius (2.5)
-//    of e.  The first (start) leaf takes the one nearest to e.  The other leaves take the one
-//    minimizing |s - e| + opt.leaf_previous_weight (0.25) * |s - previous|: the exit point
-//    dominates, the previous seam node only breaks near-ties toward a shorter seam (the paper's
-//    "connectivity with the previous seam-node").  When no candidate within the radius is
-//    visible, every surface voxel is a candidate (same score).
+//    until the rounded position leaves the object (or the grid); the last sample inside (within
+//    0.25 voxel of the boundary crossing) is the exit point e.  Candidates are the visible
+//    outer-surface voxels within opt.leaf_radius (2.5) of e.  The first (start) leaf takes the one
+//    nearest to e.  The other leaves take the one minimizing |s - e| + opt.leaf_previous_weight
+//    (0.25) * |s - previous|: the exit point dominates, the previous seam node only breaks
+//    near-ties toward a shorter seam (the paper's "connectivity with the previous seam-node"). When
+//    no candidate within the radius is visible, every surface voxel is a candidate (same score).
 //  * Fork and any other non-leaf node: the visible surface voxel minimizing
 //    |s - node| + |s - previous| (just |s - node| for a start node without previous).
 //  * Single-node skeleton (no branch): s1 = the visible surface voxel nearest to the node; s2 =
@@ -106,11 +106,13 @@ Vec3 exit_point(const Mask& m, const Vec3& from, const Vec3& dir) {
   const Index3& d = m.dims();
   const double limit =
       2.0 * std::sqrt(static_cast<double>(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+  Vec3 last = from;
   for (double t = 0; t <= limit; t += kStep) {
     const Vec3 p{from[0] + t * dir[0], from[1] + t * dir[1], from[2] + t * dir[2]};
-    if (!inside(m, round3(p))) return p;
+    if (!inside(m, round3(p))) return last;
+    last = p;
   }
-  return from;  // unreachable for a finite grid
+  return last;  // unreachable for a finite grid
 }
 
 std::string str(const Index3& v) {

@@ -21,7 +21,7 @@ Mask outer_surface(const Mask& outer);
 struct SeamOptions {
   double curvature_weight = 1.0;   ///< alpha in the edge weight (documented in seam_tree.cpp)
   double visibility_weight = 1.0;  ///< beta in the edge weight
-  int start_leaf = -1;             ///< skeleton node to start at; -1: the first leaf
+  int start_leaf = -1;  ///< skeleton leaf to start at (InputError if not a leaf); -1: the first
   /// Leaves after the first: candidates are the visible surface voxels within leaf_radius of the
   /// exit point of the extended branch, scored |s - exit| + leaf_previous_weight * |s - previous|.
   double leaf_radius = 2.5;

@@ -4,6 +4,16 @@
 // whose move gives the shorter distance between the cursors moves (ties move the seam cursor), and
 // when one reaches its end the rest is a fan.  A single-node skeleton gives a fan from the node
 // to its seam path.
+//
+// Details: vertices are shared per (voxel, kind), so the triangles of a strip (and strips meeting
+// at a skeleton node or seam node) share vertices.  Every triangle of a strip is wound the same
+// way, as a half of the quad (k, s, s', k'): a seam move s -> s' with the skeleton cursor at k
+// gives (s, s', k), a skeleton move k -> k' with the seam cursor at s gives (k', k, s) (the new
+// position first, so that a planar strip has one normal: the lattice's segment test needs it).
+// The single-node fan is (s_j, s_j+1, node).  Triangles of zero area (collinear or repeated
+// voxels) are skipped; the others still cover the strip.  Throws InputError("cut geometry", ...)
+// when the seam tree does not match the skeleton (number of paths, empty polylines, a
+// single-node seam with a skeleton of more than one node).
 #include <array>
 #include <filesystem>
 #include <vector>

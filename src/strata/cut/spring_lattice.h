@@ -28,11 +28,17 @@ struct SpringLattice {
 /// Does the segment p-q cross triangle (a, b, c)?  Exact orientation predicates on the
 /// coordinates; a point on the triangle's plane counts as lying on its positive side, so a
 /// closed loop of springs that crosses the cut sheet is cut exactly once even where it passes
-/// through a voxel on the sheet.
+/// through a voxel on the sheet.  The triangle is closed (edges and vertices included, so the
+/// triangles of a strip leave no gap); a segment in the triangle's plane never crosses; a
+/// degenerate (zero-area) triangle is never crossed.  The signs are exact for coordinates that
+/// are multiples of 1/2 (voxel centres) with differences below 2^15.
 bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
                               const Vec3& c);
 
-/// The lattice of `outer` with the springs crossing `cut` removed.
+/// The lattice of `outer` with the springs crossing `cut` removed.  Springs are listed in scan
+/// order of their first voxel, then in spring_offsets() order; each is tested only against the
+/// triangles bucketed (4^3-voxel cells, bounding boxes grown by one voxel) in the cells it
+/// touches.  Deterministic.
 SpringLattice cut_lattice(const Mask& outer, const CutGeometry& cut);
 
 /// Connected components of the kept springs (mass -> component id, ids from 0 in scan order).

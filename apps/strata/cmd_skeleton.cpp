@@ -80,6 +80,11 @@ Run add_skeleton(CLI::App& app, const Globals& g) {
                   "Refuse (exit 2) if the field needs more than this many MiB (default: the "
                   "memory available)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option(
+         "--skeleton-open", a->opt.open_radius,
+         "Compute the skeleton of the outer mask opened by this radius (voxels): no branches "
+         "into thin appendages or surface noise; the tree stays inside the mask")
+      ->check(CLI::Range(0, 64));
   sub->add_flag("--json", a->json, "Print a JSON summary");
   return [a, &g] { return run_skeleton(*a, g); };
 }

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   reg(&strata::cli::add_phantom);
   reg(&strata::cli::add_classify);
   reg(&strata::cli::add_skeleton);
+  reg(&strata::cli::add_cut);
 
   try {
     app.parse(argc, argv);

@@ -68,7 +68,7 @@ TEST(Cli, InfoJsonOnSharedScans) {
 }
 
 TEST(Cli, HelpForEverySubcommand) {
-  for (const char* sub : {"info", "phantom", "classify", "skeleton"}) {
+  for (const char* sub : {"info", "phantom", "classify", "skeleton", "cut"}) {
     SCOPED_TRACE(sub);
     const auto r = run_cli(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0);
@@ -199,8 +199,34 @@ TEST(Cli, SkeletonWritesPolydataAndJson) {
   const auto out = dir / "none.vtp";
   expect_one_line_error(
       run_cli("skeleton " + q(vol) + " --outer iso:500 --max-memory 0.5 -o " + q(out)), "memory");
-  EXPECT_EQ(run_cli("skeleton " + q(vol) + " --outer iso:500 --order 11 -o " + q(out)).exit_code, 2);
+  EXPECT_EQ(run_cli("skeleton " + q(vol) + " --outer iso:500 --order 11 -o " + q(out)).exit_code,
+            2);
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(Cli, CutWritesSeamTreeCutGeometryAndSummary) {
+  ScratchDir dir;
+  const auto vol = dir / "hand.nrrd", out = dir / "cut";
+  ASSERT_EQ(run_cli("phantom hand --size 48 -o " + q(vol)).exit_code, 0);
+  const auto r = run_cli("cut " + q(vol) + " --outer iso:500 --json -o " + q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key :
+       {"seam_nodes", "seam_length", "triangles", "springs_total", "springs_cut", "isomorphic"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_TRUE(j["isomorphic"].get<bool>());
+  EXPECT_EQ(j["seam_nodes"], j["skeleton"]["nodes"]);
+  EXPECT_GT(j["springs_cut"].get<int>(), 0);
+  EXPECT_EQ(nlohmann::json::parse(strata::test::read_file(out / "cut.json")), j);
+  const std::string ply = strata::test::read_file(out / "cut_geometry.ply");
+  EXPECT_EQ(ply.rfind("ply\n", 0), 0u);
+  EXPECT_NE(ply.find("element face " + std::to_string(j["triangles"].get<int>())),
+            std::string::npos);
+  EXPECT_NE(strata::test::read_file(out / "seam_tree.vtp").find("PolyData"), std::string::npos);
+  // An output path that is a file is refused.
+  strata::test::write_file(dir / "file", "x");
+  expect_one_line_error(run_cli("cut " + q(vol) + " --outer iso:500 -o " + q(dir / "file")),
+                        "not a directory");
 }
 
 TEST(Progress, FormatShowsStagePercentAndEta) {

@@ -291,7 +291,8 @@ TEST(SeamTree, PathThatMustCrossTheSeamTreeThrows) {
                 straight_branch(1, 3, {10, 10, 5}, {10, 18, 5})};
   ASSERT_TRUE(t.is_tree());
   try {
-    (void)seam_tree(m, t);
+    // Weight 1 puts the fork's seam node next to the first one (the crowding SeamOptions warns of).
+    (void)seam_tree(m, t, {.fork_previous_weight = 1.0});
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_EQ(e.subject(), "seam tree");

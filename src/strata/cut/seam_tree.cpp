@@ -14,7 +14,8 @@
 //    near-ties toward a shorter seam (the paper's "connectivity with the previous seam-node"). When
 //    no candidate within the radius is visible, every surface voxel is a candidate (same score).
 //  * Fork and any other non-leaf node: the visible surface voxel minimizing
-//    |s - node| + |s - previous| (just |s - node| for a start node without previous).
+//    |s - node| + opt.fork_previous_weight (0.5) * |s - previous| (just |s - node| for a start
+//    node without previous); see SeamOptions for why not 1.
 //  * Single-node skeleton (no branch): s1 = the visible surface voxel nearest to the node; s2 =
 //    the leaf rule applied to the ray from the node in the direction away from s1 (so the two
 //    lie across from each other).
@@ -418,7 +419,7 @@ SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOp
       }
       if (id < 0)  // fork, other inner node, or a leaf without a direction
         id = best_visible(s, c, all_ids(s), [&](const Vec3& v) {
-          return dist(v, c) + (prev ? dist(v, *prev) : 0.0);
+          return dist(v, c) + (prev ? opt.fork_previous_weight * dist(v, *prev) : 0.0);
         });
       out.nodes[u] = take(id, "skeleton node " + std::to_string(u) + " " + str(nd.voxel));
       seam_id[u] = id;

@@ -26,6 +26,13 @@ struct SeamOptions {
   /// exit point of the extended branch, scored |s - exit| + leaf_previous_weight * |s - previous|.
   double leaf_radius = 2.5;
   double leaf_previous_weight = 0.25;
+  /// Forks: the visible surface voxel minimizing |s - node| + fork_previous_weight * |s -
+  /// previous|. With weight 1 (the paper's words taken literally) every voxel on the straight line
+  /// from the node to a visible previous seam node ties, and the nearest to the previous wins: fork
+  /// seam nodes then crowd around the first leaf's seam node and later paths find the surface there
+  /// used up (seen on the cranium CT).  Below 1 the node's own nearest surface dominates and the
+  /// previous seam node breaks ties toward a short seam tree.
+  double fork_previous_weight = 0.5;
 };
 
 /// Flatness of outer-surface voxel v, in [0, 1] (1 = flat): see seam_tree.cpp.

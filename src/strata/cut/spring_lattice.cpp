@@ -210,4 +210,40 @@ std::vector<std::int32_t> lattice_components(const SpringLattice& lattice, int* 
   return id;
 }
 
+std::size_t reattach_pockets(SpringLattice& lattice, std::size_t max_pocket) {
+  int count = 0;
+  const std::vector<std::int32_t> comp = lattice_components(lattice, &count);
+  if (count <= 1) return 0;
+  std::vector<std::size_t> size(static_cast<std::size_t>(count), 0);
+  for (auto c : comp) ++size[static_cast<std::size_t>(c)];
+  const auto largest =
+      static_cast<std::int32_t>(std::max_element(size.begin(), size.end()) - size.begin());
+  auto pocket = [&](std::int32_t m) {
+    const std::int32_t c = comp[static_cast<std::size_t>(m)];
+    return c != largest && size[static_cast<std::size_t>(c)] <= max_pocket;
+  };
+  // Every 18-neighbour spring of a pocket mass that is not kept was cut: restore it.
+  std::vector<std::array<std::int32_t, 2>> restored;
+  for (std::size_t m = 0; m < lattice.masses.size(); ++m) {
+    if (!pocket(static_cast<std::int32_t>(m))) continue;
+    const Index3 v = lattice.masses[m];
+    for (const Index3& o : spring_offsets())
+      for (int sgn : {1, -1}) {
+        const Index3 w{v[0] + sgn * o[0], v[1] + sgn * o[1], v[2] + sgn * o[2]};
+        if (!lattice.geom.contains(w[0], w[1], w[2])) continue;
+        const std::int32_t n = lattice.mass_of_voxel[lattice.geom.linear(w[0], w[1], w[2])];
+        if (n < 0 || comp[static_cast<std::size_t>(n)] == comp[m]) continue;
+        const auto a = std::min(static_cast<std::int32_t>(m), n),
+                   b = std::max(static_cast<std::int32_t>(m), n);
+        restored.push_back({a, b});
+      }
+  }
+  std::sort(restored.begin(), restored.end());
+  restored.erase(std::unique(restored.begin(), restored.end()), restored.end());
+  lattice.springs.insert(lattice.springs.end(), restored.begin(), restored.end());
+  std::sort(lattice.springs.begin(), lattice.springs.end());
+  lattice.springs_cut -= std::min(lattice.springs_cut, restored.size());
+  return restored.size();
+}
+
 }  // namespace strata

@@ -41,6 +41,14 @@ bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const
 /// touches.  Deterministic.
 SpringLattice cut_lattice(const Mask& outer, const CutGeometry& cut);
 
+/// Where cut sheets meet at a steep angle (at forks, and in the fans that finish a strip), a few
+/// voxels can end up with every spring crossing some triangle: pockets cut off from the object.
+/// They carry no meaning for the parametrization (the cut is meant to open the object, not to
+/// split it), so this restores the removed springs of every component of at most `max_pocket`
+/// masses that is not the largest.  Returns the number of springs restored (springs_cut is
+/// reduced by as much).
+std::size_t reattach_pockets(SpringLattice& lattice, std::size_t max_pocket = 64);
+
 /// Connected components of the kept springs (mass -> component id, ids from 0 in scan order).
 std::vector<std::int32_t> lattice_components(const SpringLattice& lattice, int* count = nullptr);
 

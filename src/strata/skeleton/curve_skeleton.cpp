@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "strata/util/error.h"
+#include "strata/volume/morphology.h"
 
 namespace strata {
 
@@ -19,6 +20,19 @@ SkeletonResult curve_skeleton(const Mask& outer, const SkeletonOptions& opt,
   if (opt.divergence_percent < 0 || opt.divergence_percent > 100)
     throw InputError("skeleton", "divergence percentage " + std::to_string(opt.divergence_percent) +
                                      " is outside 0..100");
+  if (opt.open_radius < 0)
+    throw InputError("skeleton", "open radius " + std::to_string(opt.open_radius) + " is negative");
+  if (opt.open_radius > 0) {
+    Mask smooth = largest_component(open(outer, opt.open_radius));
+    bool any = false;
+    for (auto x : smooth.data) any = any || x;
+    if (!any)
+      throw InputError("skeleton", "opening by " + std::to_string(opt.open_radius) +
+                                       " voxels removes the whole object; use a smaller radius");
+    SkeletonOptions inner = opt;
+    inner.open_radius = 0;
+    return curve_skeleton(smooth, inner, progress);
+  }
   SkeletonResult r;
   auto t = std::chrono::steady_clock::now();
   const PotentialField field = potential_field(outer,

@@ -20,8 +20,14 @@ struct SkeletonOptions {
   bool use_fft = true;
   std::size_t max_bytes = 0;  ///< memory limit for the field, 0 = available memory
   int threads = 0;            ///< field threads, 0 = all cores (results do not depend on it)
+  /// Compute the skeleton of the mask opened by a ball of this radius (largest component kept):
+  /// thin appendages (a head's ears in a CT) and surface noise then give no branches, while the
+  /// tree still lies inside the original mask, whose surface the seam tree uses.  The paper
+  /// (§3.2): "where this outermost surface is subject to noise, morphological operators can be
+  /// applied".  0 = the mask as it is.
+  int open_radius = 0;
   PathlineOptions pathlines{};
-  TreeOptions tree{.spur_depth_factor = 1.0};
+  TreeOptions tree{.spur_depth_factor = 1.0, .thin_branch_fraction = 0.1};
 };
 
 struct SkeletonResult {

@@ -533,15 +533,27 @@ SkeletonTree build_skeleton_tree(const std::vector<SkeletonSegment>& segments,
   // Prune short leaf branches, the shortest first, one at a time, keeping at least one branch.
   // "Short" is absolute (min_spur_voxels) or relative to the depth at the fork.
   Grid<float> depth;
-  if (opt.spur_depth_factor > 0) {
+  float deepest = 0;
+  if (opt.spur_depth_factor > 0 || opt.thin_branch_fraction > 0) {
     depth = depth_in(mask);
+    for (const Index3& v : tg.voxels) deepest = std::max(deepest, depth(v[0], v[1], v[2]));
   }
   auto too_short = [&](const RawBranch& b, bool leaf_front) {
     const double removed = static_cast<double>(b.ids.size() - 1);
     if (removed < opt.min_spur_voxels) return true;
-    if (opt.spur_depth_factor <= 0) return false;
     const Index3& fork = tg.voxels[leaf_front ? b.ids.back() : b.ids.front()];
-    return removed < opt.spur_depth_factor * depth(fork[0], fork[1], fork[2]);
+    if (opt.spur_depth_factor > 0 &&
+        removed < opt.spur_depth_factor * depth(fork[0], fork[1], fork[2]))
+      return true;
+    if (opt.thin_branch_fraction > 0) {
+      float thickest = 0;
+      for (std::size_t k = 0; k + 1 < b.ids.size(); ++k) {
+        const Index3& v = tg.voxels[leaf_front ? b.ids[k] : b.ids[b.ids.size() - 1 - k]];
+        thickest = std::max(thickest, depth(v[0], v[1], v[2]));
+      }
+      if (thickest < opt.thin_branch_fraction * deepest) return true;
+    }
+    return false;
   };
   std::vector<RawBranch> raw = chains(tg);
   while (raw.size() > 1) {

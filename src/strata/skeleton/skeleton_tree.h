@@ -56,6 +56,11 @@ struct TreeOptions {
   /// around its fork, so it stands for a bump of the surface (noise in a scan), not for a limb.
   /// 0 (the default here) turns the rule off; curve_skeleton uses 1.
   double spur_depth_factor = 0.0;
+  /// Leaf branches that stay thinner than this fraction of the tree's deepest voxel (their
+  /// deepest voxel, fork excluded) are removed too, repeatedly, so that whole sub-trees in thin
+  /// appendages go (a head's ears and nose tip in a CT: sheet-like flaps a few voxels thick whose
+  /// curve-skeleton is a tangle of short branches).  0 turns the rule off; curve_skeleton uses 0.1.
+  double thin_branch_fraction = 0.0;
   double join_distance =
       1.5;  ///< a segment whose both ends lie this close to the tree closes a cycle: skipped
 };

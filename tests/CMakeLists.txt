@@ -10,6 +10,7 @@ target_include_directories(strata_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(strata_test_support PUBLIC strata GTest::gtest)
 target_compile_definitions(strata_test_support PUBLIC
   STRATA_SHARED_DATA="${STRATA_SHARED_DATA}"
+  STRATA_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   STRATA_CLI="$<TARGET_FILE:strata_cli>")
 
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)

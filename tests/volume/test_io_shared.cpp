@@ -73,6 +73,20 @@ TEST(SharedData, HeadsqFromSlicePattern) {
             static_cast<std::int16_t>(c(2 * (5 + 64 * 7)) | (c(2 * (5 + 64 * 7) + 1) << 8)));
 }
 
+TEST(SharedData, HeadsqExampleHeaderReadsTheSlices) {
+  STRATA_REQUIRE_SHARED_DATA();
+  // examples/headsq-ct.nhdr names the slices relative to itself (checkout and shared/ are
+  // siblings, as ../shared/data/MANIFEST.md requires).
+  const Volume v =
+      read_volume(std::filesystem::path(STRATA_SOURCE_DIR) / "examples/headsq-ct.nhdr");
+  EXPECT_EQ(v.geom().dims, (Index3{64, 64, 93}));
+  const std::string q50 = strata::test::read_file(shared_data() / "headsq-ct/quarter.50");
+  const auto& g = std::get<Grid<std::int16_t>>(v.grid);
+  const auto b = [&](std::size_t i) { return static_cast<unsigned char>(q50[i]); };
+  EXPECT_EQ(g(31, 17, 49),
+            static_cast<std::int16_t>(b(2 * (31 + 64 * 17)) | (b(2 * (31 + 64 * 17) + 1) << 8)));
+}
+
 TEST(SharedData, BrainSkullLabelsGzipWithSpaceDirections) {
   STRATA_REQUIRE_SHARED_DATA();
   for (const char* name : {"Brain.nrrd", "Skull.nrrd", "BrainSkull.nrrd"}) {

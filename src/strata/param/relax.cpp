@@ -1,0 +1,380 @@
+// The relaxation of step 4 (§3.3): per-coordinate Laplacian solves on the cut lattice, Hooke or
+// mixed cubic springs (IRLS), PCG or the plain Gauss-Seidel reference.
+//
+// The lattice is turned into an adjacency list (per mass: neighbours in increasing mass order,
+// with the index of the spring), which serves all the pieces: the assembly of L_ff (whose columns
+// come out sorted, so it is written straight into Eigen's compressed storage), the Gauss-Seidel
+// sweeps, and the residuals, which are always recomputed from the springs rather than taken from
+// the solver's recursive estimate.
+#include "strata/param/relax.h"
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "strata/util/error.h"
+
+namespace strata {
+
+namespace {
+
+constexpr double kEta = 0.7;          ///< IRLS damping: x <- (1 - eta) x + eta x_new
+constexpr int kGaussSeidelCheck = 8;  ///< Gauss-Seidel: sweeps between residual checks
+
+struct Adjacency {
+  std::vector<std::size_t> start;    ///< per mass, into nbr/spring; size masses + 1
+  std::vector<std::int32_t> nbr;     ///< neighbour masses, increasing per mass
+  std::vector<std::int32_t> spring;  ///< the spring to each neighbour
+};
+
+Adjacency build_adjacency(const SpringLattice& lattice) {
+  const std::size_t n = lattice.masses.size();
+  Adjacency adj;
+  adj.start.assign(n + 1, 0);
+  for (const auto& s : lattice.springs) {
+    ++adj.start[static_cast<std::size_t>(s[0]) + 1];
+    ++adj.start[static_cast<std::size_t>(s[1]) + 1];
+  }
+  for (std::size_t m = 0; m < n; ++m) adj.start[m + 1] += adj.start[m];
+  std::vector<std::size_t> fill(adj.start.begin(), adj.start.end() - 1);
+  std::vector<std::pair<std::int32_t, std::int32_t>> entry(adj.start[n]);
+  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
+    const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
+    const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
+    const auto si = static_cast<std::int32_t>(s);
+    entry[fill[a]++] = {static_cast<std::int32_t>(b), si};
+    entry[fill[b]++] = {static_cast<std::int32_t>(a), si};
+  }
+  adj.nbr.resize(entry.size());
+  adj.spring.resize(entry.size());
+  for (std::size_t m = 0; m < n; ++m) {
+    const auto first = entry.begin() + static_cast<std::ptrdiff_t>(adj.start[m]);
+    const auto last = entry.begin() + static_cast<std::ptrdiff_t>(adj.start[m + 1]);
+    std::sort(first, last);
+    for (std::size_t e = adj.start[m]; e < adj.start[m + 1]; ++e) {
+      adj.nbr[e] = entry[e].first;
+      adj.spring[e] = entry[e].second;
+    }
+  }
+  return adj;
+}
+
+/// One scalar system: the masses fixed in this coordinate and the spring weights (empty: all 1).
+struct System {
+  const Adjacency& adj;
+  const std::vector<std::uint8_t>& fixed;
+  const std::vector<double>& weight;
+  double w(std::size_t e) const {
+    return weight.empty() ? 1.0 : weight[static_cast<std::size_t>(adj.spring[e])];
+  }
+};
+
+/// |b - A x| / |b| over the free masses, where b_i = sum over fixed neighbours of w x_j and
+/// (b - A x)_i = sum over all neighbours of w (x_j - x_i): the force on free mass i.  Where b = 0
+/// the absolute residual |A x|.
+double relative_residual(const System& sys, const std::vector<double>& x) {
+  double num = 0, den = 0;
+  const std::size_t n = sys.fixed.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (sys.fixed[i]) continue;
+    double r = 0, b = 0;
+    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
+      const double wj = sys.w(e);
+      r += wj * (x[j] - x[i]);
+      if (sys.fixed[j]) b += wj * x[j];
+    }
+    num += r * r;
+    den += b * b;
+  }
+  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
+/// |b| == 0: the solution is x_f = 0 (L_ff is SPD).  Returns true when it applied.
+bool solve_trivial(const System& sys, std::vector<double>& x) {
+  const std::size_t n = sys.fixed.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (sys.fixed[i]) continue;
+    double b = 0;
+    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e)
+      if (sys.fixed[static_cast<std::size_t>(sys.adj.nbr[e])])
+        b += sys.w(e) * x[static_cast<std::size_t>(sys.adj.nbr[e])];
+    if (b != 0) return false;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (!sys.fixed[i]) x[i] = 0;
+  return true;
+}
+
+struct LinearStats {
+  int iterations = 0;
+  double residual = 0;
+};
+
+template <class Preconditioner>
+int run_cg(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b, Eigen::VectorXd& xf,
+           const RelaxOptions& opt, bool* preconditioner_ok) {
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper, Preconditioner>
+      cg;
+  cg.setTolerance(opt.tolerance);
+  cg.setMaxIterations(opt.max_iterations);
+  cg.compute(A);
+  if (preconditioner_ok) {
+    *preconditioner_ok = cg.preconditioner().info() == Eigen::Success;
+    if (!*preconditioner_ok) return 0;
+  }
+  const Eigen::VectorXd guess = xf;
+  xf = cg.solveWithGuess(b, guess);
+  return static_cast<int>(cg.iterations());
+}
+
+LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOptions& opt) {
+  const std::size_t n = sys.fixed.size();
+  std::vector<std::int32_t> free_of(n, -1);
+  std::int32_t nf = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!sys.fixed[i]) free_of[i] = nf++;
+  if (nf == 0) return {};
+  if (solve_trivial(sys, x)) return {};
+
+  // Column i of L_ff: the free neighbours (in increasing order, so increasing free index) with
+  // the diagonal inserted in its place.
+  std::size_t nnz = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (sys.fixed[i]) continue;
+    ++nnz;
+    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e)
+      nnz += sys.fixed[static_cast<std::size_t>(sys.adj.nbr[e])] ? 0 : 1;
+  }
+  Eigen::SparseMatrix<double> A(nf, nf);
+  A.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+  int* outer = A.outerIndexPtr();
+  int* inner = A.innerIndexPtr();
+  double* val = A.valuePtr();
+  Eigen::VectorXd b(nf), xf(nf);
+  int k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (sys.fixed[i]) continue;
+    const std::int32_t fi = free_of[i];
+    outer[fi] = k;
+    double diag = 0, bi = 0;
+    int diag_at = -1;
+    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
+      const double wj = sys.w(e);
+      diag += wj;
+      if (sys.fixed[j]) {
+        bi += wj * x[j];
+        continue;
+      }
+      if (diag_at < 0 && free_of[j] > fi) diag_at = k++;
+      inner[k] = free_of[j];
+      val[k++] = -wj;
+    }
+    if (diag_at < 0) diag_at = k++;
+    inner[diag_at] = fi;
+    val[diag_at] = diag;
+    b[fi] = bi;
+    xf[fi] = x[i];
+  }
+  outer[nf] = k;
+
+  LinearStats st;
+  bool ic_ok = true;
+  st.iterations = run_cg<Eigen::IncompleteCholesky<double>>(A, b, xf, opt, &ic_ok);
+  if (!ic_ok) st.iterations = run_cg<Eigen::DiagonalPreconditioner<double>>(A, b, xf, opt, nullptr);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!sys.fixed[i]) x[i] = xf[free_of[i]];
+  st.residual = relative_residual(sys, x);
+  return st;
+}
+
+LinearStats solve_gauss_seidel(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
+                               const std::function<void(double)>& report) {
+  LinearStats st;
+  if (solve_trivial(sys, x)) return st;
+  const std::size_t n = sys.fixed.size();
+  const double r0 = relative_residual(sys, x);
+  st.residual = r0;
+  if (!(r0 > opt.tolerance)) return st;
+  const double span = std::log(r0 / opt.tolerance);
+  while (st.iterations < opt.max_iterations) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (sys.fixed[i]) continue;
+      double num = 0, den = 0;
+      for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
+        const double wj = sys.w(e);
+        num += wj * x[static_cast<std::size_t>(sys.adj.nbr[e])];
+        den += wj;
+      }
+      x[i] = num / den;
+    }
+    ++st.iterations;
+    if (st.iterations % kGaussSeidelCheck == 0 || st.iterations == opt.max_iterations) {
+      st.residual = relative_residual(sys, x);
+      if (st.residual <= opt.tolerance) break;
+      if (report) report(std::clamp(std::log(r0 / st.residual) / span, 0.0, 1.0));
+    }
+  }
+  return st;
+}
+
+LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
+                  const std::function<void(double)>& report) {
+  return opt.solver == RelaxSolver::pcg ? solve_pcg(sys, x, opt)
+                                        : solve_gauss_seidel(sys, x, opt, report);
+}
+
+double length(const std::array<std::vector<double>, 3>& x, const std::array<std::int32_t, 2>& s) {
+  const auto a = static_cast<std::size_t>(s[0]), b = static_cast<std::size_t>(s[1]);
+  const double d0 = x[0][a] - x[0][b], d1 = x[1][a] - x[1][b], d2 = x[2][a] - x[2][b];
+  return std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+}
+
+void check_input(const SpringLattice& lattice, const std::vector<Vec3>& value,
+                 const std::vector<std::array<bool, 3>>& fixed, const RelaxOptions& opt) {
+  const std::size_t n = lattice.masses.size();
+  if (value.size() != n)
+    throw InputError("relax", "value has " + std::to_string(value.size()) +
+                                  " entries, the lattice " + std::to_string(n) + " masses");
+  if (fixed.size() != n)
+    throw InputError("relax", "fixed has " + std::to_string(fixed.size()) +
+                                  " entries, the lattice " + std::to_string(n) + " masses");
+  for (const auto& s : lattice.springs)
+    if (s[0] < 0 || s[1] < 0 || static_cast<std::size_t>(s[0]) >= n ||
+        static_cast<std::size_t>(s[1]) >= n || s[0] == s[1])
+      throw InputError("relax", "spring (" + std::to_string(s[0]) + ", " + std::to_string(s[1]) +
+                                    ") is not a pair of distinct masses");
+  for (std::size_t m = 0; m < n; ++m)
+    for (int c = 0; c < 3; ++c)
+      if (fixed[m][static_cast<std::size_t>(c)] &&
+          !std::isfinite(value[m][static_cast<std::size_t>(c)]))
+        throw InputError("relax", "fixed value of mass " + std::to_string(m) + " coordinate " +
+                                      std::to_string(c) + " is not finite");
+  if (!(opt.tolerance > 0) || !std::isfinite(opt.tolerance))
+    throw InputError("relax", "tolerance must be positive");
+  if (opt.max_iterations < 1) throw InputError("relax", "max_iterations must be at least 1");
+  if (!(opt.cubic_beta >= 0) || !std::isfinite(opt.cubic_beta))
+    throw InputError("relax", "cubic_beta must be non-negative");
+  if (opt.cubic_iterations < 0) throw InputError("relax", "cubic_iterations must be >= 0");
+  if (opt.threads < 0) throw InputError("relax", "threads must be >= 0");
+}
+
+}  // namespace
+
+RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
+                  const std::vector<std::array<bool, 3>>& fixed, const RelaxOptions& opt,
+                  const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  check_input(lattice, value, fixed, opt);
+  const std::size_t n = lattice.masses.size();
+  RelaxResult res;
+
+  std::array<std::vector<double>, 3> x;
+  std::array<std::vector<std::uint8_t>, 3> fx;
+  for (std::size_t c = 0; c < 3; ++c) {
+    x[c].resize(n);
+    fx[c].resize(n);
+    for (std::size_t m = 0; m < n; ++m) {
+      const double v = value[m][c];
+      x[c][m] = std::isfinite(v) ? v : 0.0;
+      fx[c][m] = fixed[m][c] ? 1 : 0;
+    }
+  }
+
+  // Islands: components with no mass fixed in some coordinate; pin them at their mean.
+  int ncomp = 0;
+  const std::vector<std::int32_t> comp = lattice_components(lattice, &ncomp);
+  const auto nc = static_cast<std::size_t>(ncomp);
+  std::vector<std::uint8_t> island(nc, 0);
+  for (std::size_t c = 0; c < 3; ++c) {
+    std::vector<std::uint8_t> has_fixed(nc, 0);
+    std::vector<double> sum(nc, 0.0);
+    std::vector<std::size_t> count(nc, 0);
+    for (std::size_t m = 0; m < n; ++m) {
+      const auto k = static_cast<std::size_t>(comp[m]);
+      has_fixed[k] |= fx[c][m];
+      sum[k] += x[c][m];
+      ++count[k];
+    }
+    for (std::size_t m = 0; m < n; ++m) {
+      const auto k = static_cast<std::size_t>(comp[m]);
+      if (has_fixed[k]) continue;
+      island[k] = 1;
+      x[c][m] = sum[k] / static_cast<double>(count[k]);
+      fx[c][m] = 1;
+    }
+  }
+  for (std::size_t k = 0; k < nc; ++k) res.islands += island[k];
+  for (std::size_t m = 0; m < n; ++m)
+    if (island[static_cast<std::size_t>(comp[m])])
+      res.island_masses.push_back(static_cast<std::int32_t>(m));
+
+  const Adjacency adj = build_adjacency(lattice);
+  const bool cubic = opt.law == SpringLaw::cubic;
+  const double stages = 3.0 * (1.0 + (cubic ? opt.cubic_iterations : 0));
+  double stage = 0;
+  auto report = [&](double within) {
+    if (progress) progress("relax", std::min(1.0, (stage + within) / stages));
+  };
+  if (progress) progress("relax", 0.0);
+
+  // Hooke.
+  const std::vector<double> unit;
+  for (std::size_t c = 0; c < 3; ++c) {
+    const System sys{adj, fx[c], unit};
+    const LinearStats st = solve(sys, x[c], opt, report);
+    res.iterations += st.iterations;
+    res.relative_residual = std::max(res.relative_residual, st.residual);
+    ++stage;
+    report(0.0);
+  }
+
+  // Mixed cubic springs by IRLS.
+  if (cubic && !lattice.springs.empty()) {
+    double l0 = 0;
+    for (const auto& s : lattice.springs) l0 += length(x, s);
+    l0 /= static_cast<double>(lattice.springs.size());
+    std::vector<double> weight(lattice.springs.size(), 1.0);
+    auto update_weights = [&] {
+      for (std::size_t s = 0; s < weight.size(); ++s) {
+        const double l = length(x, lattice.springs[s]);
+        weight[s] = l0 > 0 ? 1.0 + opt.cubic_beta * l * l / (l0 * l0) : 1.0;
+      }
+    };
+    auto nonlinear_residual = [&] {
+      update_weights();
+      double r = 0;
+      for (std::size_t c = 0; c < 3; ++c)
+        r = std::max(r, relative_residual(System{adj, fx[c], weight}, x[c]));
+      return r;
+    };
+    res.relative_residual = nonlinear_residual();
+    for (int t = 0; t < opt.cubic_iterations && res.relative_residual > opt.tolerance; ++t) {
+      // `weight` holds the weights of the current positions (set by nonlinear_residual).
+      for (std::size_t c = 0; c < 3; ++c) {
+        std::vector<double> xn = x[c];
+        const LinearStats st = solve(System{adj, fx[c], weight}, xn, opt, report);
+        res.iterations += st.iterations;
+        for (std::size_t m = 0; m < n; ++m)  // fixed values stay bit-exact
+          if (!fx[c][m]) x[c][m] = (1.0 - kEta) * x[c][m] + kEta * xn[m];
+        ++stage;
+        report(0.0);
+      }
+      res.relative_residual = nonlinear_residual();
+    }
+  }
+
+  res.x.resize(n);
+  for (std::size_t m = 0; m < n; ++m) res.x[m] = {x[0][m], x[1][m], x[2][m]};
+  if (progress) progress("relax", 1.0);
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace strata

@@ -1,0 +1,85 @@
+#pragma once
+// The relaxation of step 4 (§3.3): the masses of the cut lattice settle at the equilibrium of
+// their springs with some coordinates of some masses held fixed.
+//
+// Hooke springs (zero rest length, equal stiffness): the equilibrium is linear and decouples by
+// coordinate (docs/algorithms.md §3.1).  For each coordinate c, with f the masses free in c and b
+// those fixed in c, it solves the graph Laplacian system of the kept springs
+//     L_ff x_f = -L_fb x_b.
+// Every free mass then sits at the mean of its spring neighbours.
+//
+// Cubic springs (the paper's "cubical function", §3.2 of the notes): the pure law f = k l^3/l0^2
+// is scale-free (l0 cancels out of the equilibrium), so this implements the MIXED law
+//     force along a spring of length l:  f(l) = k (l + beta l^3 / l0^2)
+//     energy:                            E(l) = k (l^2 / 2 + beta l^4 / (4 l0^2))
+// with k = 1 and l0 the mean length (over all kept springs, lengths in all three coordinates) of
+// the Hooke solution.  Long springs pull harder than Hooke's, so the stretch is spread more
+// evenly.  The energy is convex, so the equilibrium is unique.  It is found by IRLS (lagged
+// weights): start from the Hooke solution, then for each outer step set the weight of every
+// spring to w = 1 + beta l^2 / l0^2 from the current positions (l over all coordinates, which
+// couples them), solve the weighted Laplacian of each coordinate warm-started from the current
+// positions, and blend x <- 0.3 x + 0.7 x_new.  The weights are at least 1, so no spring
+// vanishes.  It stops after cubic_iterations outer steps, or earlier once the residual of the
+// nonlinear equilibrium is below `tolerance`.
+//
+// Islands: a connected component of the kept springs in which no mass is fixed in coordinate c
+// leaves coordinate c undetermined there (L_ff is singular).  Such components are found before
+// solving and pinned: every mass of the component gets, in coordinate c, the mean of the
+// component's initial values of c, and is treated as fixed in c from then on (also in the IRLS
+// steps).  A free mass without any kept spring is an island of its own.
+//
+// Solvers: PCG is Eigen's ConjugateGradient (Lower|Upper) with an IncompleteCholesky
+// preconditioner, falling back to a Jacobi (diagonal) preconditioner if the incomplete
+// factorization fails; Gauss-Seidel is plain sweeps in mass order, the reference.  Both stop at
+// the same relative residual |b - A x| / |b| of each coordinate (b = -L_fb x_b; where b = 0 the
+// solution is x_f = 0 exactly).  Everything is double precision and serial: the library is not
+// built with OpenMP, so Eigen's CG runs on one thread, and the result is deterministic whatever
+// the thread count (`threads` is accepted for interface stability and does not change anything).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "strata/cut/spring_lattice.h"
+#include "strata/util/progress.h"
+#include "strata/volume/grid.h"
+
+namespace strata {
+
+enum class SpringLaw { hooke, cubic };
+enum class RelaxSolver { pcg, gauss_seidel };  ///< gauss_seidel: the plain reference only
+
+struct RelaxOptions {
+  SpringLaw law = SpringLaw::hooke;
+  RelaxSolver solver = RelaxSolver::pcg;
+  double tolerance = 1e-8;     ///< relative residual |b - A x| / |b| (per coordinate)
+  int max_iterations = 20000;  ///< per linear solve (CG iterations or Gauss-Seidel sweeps)
+  double cubic_beta = 1.0;     ///< weight of the cubic term of the mixed law (>= 0)
+  int cubic_iterations = 10;   ///< IRLS outer steps at most
+  int threads = 0;             ///< accepted, no effect: the solve is serial (see above)
+};
+
+struct RelaxResult {
+  std::vector<Vec3> x;  ///< per mass
+  /// CG iterations (or Gauss-Seidel sweeps), summed over coordinates and IRLS steps.
+  int iterations = 0;
+  /// Worst over coordinates of |b - A x| / |b|; for cubic springs that of the nonlinear
+  /// equilibrium at the final positions (weights from the final spring lengths).
+  double relative_residual = 0;
+  /// Free masses of the components that had no fixed mass in some coordinate (sorted).
+  std::vector<std::int32_t> island_masses;
+  /// Number of such components (a component counts once however many coordinates it misses).
+  std::size_t islands = 0;
+  double seconds = 0;
+};
+
+/// value[m][c] is the fixed value of coordinate c of mass m where fixed[m][c]; elsewhere it is the
+/// initial guess (a non-finite guess counts as 0).  Each coordinate is solved on the kept springs
+/// of `lattice`.  Throws InputError when value or fixed does not have one entry per mass, a fixed
+/// value is not finite, a spring index is out of range, or an option is out of range.
+/// Reports progress("relax", fraction).
+RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
+                  const std::vector<std::array<bool, 3>>& fixed, const RelaxOptions& opt = {},
+                  const ProgressFn& progress = {});
+
+}  // namespace strata

@@ -1,0 +1,456 @@
+// The relaxation of step 4 (§3.3) on masks made directly (boxes, spheres) and their uncut
+// 18-neighbourhood lattices: exact reproduction of the functions the stencil is exact for, PCG
+// against the Gauss-Seidel reference, the maximum principle, islands, the mixed cubic law.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "strata/cut/spring_lattice.h"
+#include "strata/param/relax.h"
+#include "strata/util/error.h"
+
+using namespace strata;
+
+namespace {
+
+using Fixed = std::vector<std::array<bool, 3>>;
+
+SpringLattice uncut(const Mask& m) {
+  CutGeometry none;
+  none.geom = m.geom;
+  return cut_lattice(m, none);
+}
+
+Mask box(std::int64_t nx, std::int64_t ny, std::int64_t nz) {
+  Geometry g;
+  g.dims = {nx, ny, nz};
+  return Mask(g, 1);
+}
+
+/// A ball of radius r around the centre voxel of a (2r + 3)^3 grid.
+Mask sphere(int r) {
+  Geometry g;
+  const int n = 2 * r + 3;
+  g.dims = {n, n, n};
+  Mask m(g);
+  const int c = r + 1;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        m(i, j, k) = (i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c) <= r * r;
+  return m;
+}
+
+/// Position of mass m relative to the centre of the grid.
+Vec3 centred(const SpringLattice& L, std::size_t m) {
+  const Index3& v = L.masses[m];
+  Vec3 p;
+  for (std::size_t a = 0; a < 3; ++a)
+    p[a] = static_cast<double>(v[a]) - static_cast<double>(L.geom.dims[a] - 1) / 2.0;
+  return p;
+}
+
+/// A mass with one of its 18 spring neighbours outside the object (elsewhere the stencil is the
+/// full symmetric one).
+bool on_surface(const Mask& mask, const Index3& v) {
+  for (const Index3& d : spring_offsets())
+    for (std::int64_t s : {-1, 1})
+      if (!mask.at_or(v[0] + s * d[0], v[1] + s * d[1], v[2] + s * d[2], 0)) return true;
+  return false;
+}
+
+double max_abs_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double d = 0;
+  for (std::size_t m = 0; m < a.size(); ++m)
+    for (std::size_t c = 0; c < 3; ++c) d = std::max(d, std::abs(a[m][c] - b[m][c]));
+  return d;
+}
+
+bool all_finite(const std::vector<Vec3>& x) {
+  for (const auto& p : x)
+    for (double v : p)
+      if (!std::isfinite(v)) return false;
+  return true;
+}
+
+double spring_length_variance(const SpringLattice& L, const std::vector<Vec3>& x) {
+  double s = 0, s2 = 0;
+  for (const auto& sp : L.springs) {
+    const Vec3 &a = x[static_cast<std::size_t>(sp[0])], &b = x[static_cast<std::size_t>(sp[1])];
+    const double l = std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    s += l;
+    s2 += l * l;
+  }
+  const double n = static_cast<double>(L.springs.size());
+  return s2 / n - (s / n) * (s / n);
+}
+
+/// The stretched problem of the cubic tests: a ball with its surface fixed (all coordinates) to
+/// a non-linear map of the position, the interior guessed at 0.
+struct Stretched {
+  Mask mask;
+  SpringLattice lattice;
+  std::vector<Vec3> value;
+  Fixed fixed;
+};
+
+Stretched stretched(int r) {
+  Stretched s;
+  s.mask = sphere(r);
+  s.lattice = uncut(s.mask);
+  const std::size_t n = s.lattice.masses.size();
+  s.value.assign(n, {0, 0, 0});
+  s.fixed.assign(n, {false, false, false});
+  for (std::size_t m = 0; m < n; ++m) {
+    if (!on_surface(s.mask, s.lattice.masses[m])) continue;
+    const Vec3 p = centred(s.lattice, m);
+    const double x = p[0] / r, y = p[1] / r, z = p[2] / r;
+    s.value[m] = {x + 0.8 * x * x, y, z * (1.0 + 0.5 * x)};
+    s.fixed[m] = {true, true, true};
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(Relax, BoxReproducesLinearFunctionWithBothSolvers) {
+  const Mask mask = box(24, 6, 6);
+  const SpringLattice L = uncut(mask);
+  const std::size_t n = L.masses.size();
+  ASSERT_EQ(n, 24u * 36u);
+  std::vector<Vec3> value(n);
+  Fixed fixed(n);
+  for (std::size_t m = 0; m < n; ++m) {
+    const Index3& v = L.masses[m];
+    const bool end = v[0] == 0 || v[0] == 23;
+    value[m] = {end ? static_cast<double>(v[0]) / 23.0 : 0.5, 0.25 * static_cast<double>(v[1]),
+                -1.0 / 3.0 * static_cast<double>(v[2])};
+    fixed[m] = {end, true, true};
+  }
+  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver == RelaxSolver::pcg ? "pcg" : "gauss-seidel");
+    RelaxOptions opt;
+    opt.solver = solver;
+    opt.tolerance = 1e-10;
+    const RelaxResult r = relax(L, value, fixed, opt);
+    ASSERT_EQ(r.x.size(), n);
+    double err = 0;
+    for (std::size_t m = 0; m < n; ++m) {
+      err = std::max(err, std::abs(r.x[m][0] - static_cast<double>(L.masses[m][0]) / 23.0));
+      EXPECT_EQ(r.x[m][1], value[m][1]);
+      EXPECT_EQ(r.x[m][2], value[m][2]);
+    }
+    EXPECT_LT(err, 1e-6);
+    EXPECT_LE(r.relative_residual, opt.tolerance);
+    EXPECT_GT(r.iterations, 0);
+    EXPECT_EQ(r.islands, 0u);
+    EXPECT_TRUE(r.island_masses.empty());
+  }
+}
+
+TEST(Relax, BoxDefaultToleranceIsMetByBothSolvers) {
+  const Mask mask = box(24, 6, 6);
+  const SpringLattice L = uncut(mask);
+  const std::size_t n = L.masses.size();
+  std::vector<Vec3> value(n, {0, 0, 0});
+  Fixed fixed(n, {false, true, true});
+  for (std::size_t m = 0; m < n; ++m)
+    if (L.masses[m][0] == 0 || L.masses[m][0] == 23) {
+      value[m][0] = static_cast<double>(L.masses[m][0]) / 23.0;
+      fixed[m][0] = true;
+    }
+  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    RelaxOptions opt;
+    opt.solver = solver;
+    const RelaxResult r = relax(L, value, fixed, opt);
+    EXPECT_LE(r.relative_residual, 1e-8);
+    EXPECT_LT(r.iterations, opt.max_iterations);
+  }
+}
+
+TEST(Relax, SphereReproducesHarmonicQuadratics) {
+  // x y, x^2 - y^2 and y z are harmonic, and the symmetric 18-point stencil is exact for them:
+  // sum over the offsets of d_x d_y is 0, of d_x^2 and of d_y^2 both 10.
+  const int R = 10;
+  const Mask mask = sphere(R);
+  const SpringLattice L = uncut(mask);
+  const std::size_t n = L.masses.size();
+  auto h = [&](const Vec3& p) -> Vec3 {
+    const double x = p[0] / R, y = p[1] / R, z = p[2] / R;
+    return {x * y - 0.5 * z, x * x - y * y + 0.2 * y * z, x + 2 * y - z};
+  };
+  std::vector<Vec3> value(n, {0, 0, 0});
+  Fixed fixed(n, {false, false, false});
+  std::size_t surface = 0;
+  for (std::size_t m = 0; m < n; ++m)
+    if (on_surface(mask, L.masses[m])) {
+      value[m] = h(centred(L, m));
+      fixed[m] = {true, true, true};
+      ++surface;
+    }
+  ASSERT_GT(surface, 0u);
+  ASSERT_LT(surface, n);
+  RelaxOptions opt;
+  opt.tolerance = 1e-11;
+  const RelaxResult r = relax(L, value, fixed, opt);
+  double err = 0;
+  for (std::size_t m = 0; m < n; ++m) {
+    const Vec3 e = h(centred(L, m));
+    for (std::size_t c = 0; c < 3; ++c) err = std::max(err, std::abs(r.x[m][c] - e[c]));
+  }
+  EXPECT_LT(err, 1e-6);
+  EXPECT_LE(r.relative_residual, opt.tolerance);
+}
+
+TEST(Relax, PcgAgreesWithGaussSeidelAndMaximumPrincipleHolds) {
+  const Mask mask = sphere(8);
+  const SpringLattice L = uncut(mask);
+  const std::size_t n = L.masses.size();
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::vector<Vec3> value(n, {0, 0, 0});
+  Fixed fixed(n, {false, false, false});
+  Vec3 lo{1, 1, 1}, hi{0, 0, 0};
+  for (std::size_t m = 0; m < n; ++m)
+    if (on_surface(mask, L.masses[m])) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        value[m][c] = uni(rng);
+        lo[c] = std::min(lo[c], value[m][c]);
+        hi[c] = std::max(hi[c], value[m][c]);
+      }
+      fixed[m] = {true, true, true};
+    }
+  RelaxOptions opt;
+  opt.tolerance = 1e-10;
+  const RelaxResult pcg = relax(L, value, fixed, opt);
+  opt.solver = RelaxSolver::gauss_seidel;
+  const RelaxResult gs = relax(L, value, fixed, opt);
+  EXPECT_LE(pcg.relative_residual, 1e-10);
+  EXPECT_LE(gs.relative_residual, 1e-10);
+  EXPECT_LT(max_abs_diff(pcg.x, gs.x), 1e-5);
+  // PCG needs far fewer iterations than the reference.
+  EXPECT_LT(pcg.iterations * 3, gs.iterations);
+  double spread = 0;
+  for (std::size_t m = 0; m < n; ++m) {
+    if (fixed[m][0]) continue;
+    for (std::size_t c = 0; c < 3; ++c) {
+      EXPECT_GE(pcg.x[m][c], lo[c] - 1e-12);
+      EXPECT_LE(pcg.x[m][c], hi[c] + 1e-12);
+      spread = std::max(spread, std::abs(pcg.x[m][c] - 0.5));
+    }
+  }
+  EXPECT_GT(spread, 0.0);  // the interior moved off the initial guess
+}
+
+TEST(Relax, IslandWithoutFixedMassIsPinnedAtItsMean) {
+  // Two blocks 2 voxels apart (no spring between them); only the first has fixed masses, the
+  // second has one mass fixed in coordinate 2 only.
+  const Mask mask = [] {
+    Mask m = box(20, 5, 5);
+    for (int k = 0; k < 5; ++k)
+      for (int j = 0; j < 5; ++j)
+        for (int i = 8; i < 10; ++i) m(i, j, k) = 0;
+    return m;
+  }();
+  const SpringLattice L = uncut(mask);
+  const std::size_t n = L.masses.size();
+  int ncomp = 0;
+  lattice_components(L, &ncomp);
+  ASSERT_EQ(ncomp, 2);
+  std::vector<Vec3> value(n);
+  Fixed fixed(n, {false, false, false});
+  std::vector<std::int32_t> second;
+  Vec3 mean{0, 0, 0};
+  std::int32_t pinned2 = -1;
+  for (std::size_t m = 0; m < n; ++m) {
+    const Index3& v = L.masses[m];
+    value[m] = {static_cast<double>(v[0]), static_cast<double>(v[1] * v[2]),
+                7.0 - static_cast<double>(v[2])};
+    if (v[0] == 0) fixed[m] = {true, true, true};
+    if (v[0] >= 10) {
+      second.push_back(static_cast<std::int32_t>(m));
+      for (std::size_t c = 0; c < 3; ++c) mean[c] += value[m][c];
+      if (v[0] == 15 && v[1] == 2 && v[2] == 2) {
+        fixed[m][2] = true;
+        value[m][2] = 42.0;
+        pinned2 = static_cast<std::int32_t>(m);
+      }
+    }
+  }
+  ASSERT_GE(pinned2, 0);
+  for (std::size_t c = 0; c < 2; ++c) mean[c] /= static_cast<double>(second.size());
+  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    RelaxOptions opt;
+    opt.solver = solver;
+    const RelaxResult r = relax(L, value, fixed, opt);
+    EXPECT_EQ(r.islands, 1u);
+    EXPECT_EQ(r.island_masses, second);
+    EXPECT_TRUE(all_finite(r.x));
+    EXPECT_LE(r.relative_residual, opt.tolerance);
+    for (std::int32_t m : second) {
+      const auto& p = r.x[static_cast<std::size_t>(m)];
+      EXPECT_NEAR(p[0], mean[0], 1e-12);
+      EXPECT_NEAR(p[1], mean[1], 1e-12);
+      EXPECT_NEAR(p[2], 42.0, 1e-4);  // solved: one fixed value -> constant
+    }
+    // The first block: every free mass equals the fixed face (a constant harmonic function).
+    for (std::size_t m = 0; m < n; ++m)
+      if (L.masses[m][0] < 8) {
+        EXPECT_NEAR(r.x[m][0], 0.0, 1e-6);
+      }
+  }
+}
+
+TEST(Relax, LonelyFreeMassIsAnIsland) {
+  Mask mask = box(5, 1, 1);
+  mask(2, 0, 0) = 0;  // masses 0, 1 (voxels 0, 1) and 2 (voxel 3)
+  mask(4, 0, 0) = 0;  // so mass 2 has no spring
+  const SpringLattice L = uncut(mask);
+  ASSERT_EQ(L.masses.size(), 3u);
+  const std::vector<Vec3> value{{1, 1, 1}, {5, 5, 5}, {3, std::nan(""), 4}};
+  const Fixed fixed{{true, true, true}, {false, false, false}, {false, false, true}};
+  const RelaxResult r = relax(L, value, fixed);
+  EXPECT_EQ(r.islands, 1u);
+  EXPECT_EQ(r.island_masses, (std::vector<std::int32_t>{2}));
+  EXPECT_EQ(r.x[1], (Vec3{1, 1, 1}));
+  EXPECT_EQ(r.x[2], (Vec3{3, 0, 4}));  // its own values; the NaN guess counts as 0
+}
+
+TEST(Relax, CubicSpringsReachTheirEquilibriumAndSpreadStretchEvenly) {
+  const Stretched s = stretched(8);
+  RelaxOptions opt;
+  const RelaxResult hooke = relax(s.lattice, s.value, s.fixed, opt);
+  opt.law = SpringLaw::cubic;
+  opt.cubic_iterations = 80;
+  const RelaxResult cubic = relax(s.lattice, s.value, s.fixed, opt);
+  EXPECT_TRUE(all_finite(cubic.x));
+  EXPECT_LT(cubic.relative_residual, 1e-5);
+  EXPECT_GT(max_abs_diff(cubic.x, hooke.x), 1e-3);
+  for (std::size_t m = 0; m < s.value.size(); ++m)
+    if (s.fixed[m][0]) {
+      EXPECT_EQ(cubic.x[m], s.value[m]);
+    }
+  const double vh = spring_length_variance(s.lattice, hooke.x);
+  const double vc = spring_length_variance(s.lattice, cubic.x);
+  EXPECT_LT(vc, 0.95 * vh);
+  // The Hooke solution is not an equilibrium of the cubic law: run 0 IRLS steps and it reports
+  // the nonlinear residual of the Hooke positions.
+  opt.cubic_iterations = 0;
+  const RelaxResult none = relax(s.lattice, s.value, s.fixed, opt);
+  EXPECT_EQ(none.x, hooke.x);
+  EXPECT_GT(none.relative_residual, 1e-3);
+  // The default 10 steps already get much of the way.
+  opt.cubic_iterations = 10;
+  const RelaxResult ten = relax(s.lattice, s.value, s.fixed, opt);
+  EXPECT_LT(ten.relative_residual, 0.1 * none.relative_residual);
+  // Gauss-Seidel inner solves find the same equilibrium.
+  opt.cubic_iterations = 80;
+  opt.solver = RelaxSolver::gauss_seidel;
+  const RelaxResult cubic_gs = relax(s.lattice, s.value, s.fixed, opt);
+  EXPECT_LT(max_abs_diff(cubic_gs.x, cubic.x), 1e-4);
+}
+
+TEST(Relax, CubicKeepsLinearSolutionsAndBetaZeroIsHooke) {
+  // A linear field is in equilibrium under any law with symmetric stencil: cubic = Hooke.
+  const Mask mask = box(24, 6, 6);
+  const SpringLattice L = uncut(mask);
+  const std::size_t n = L.masses.size();
+  std::vector<Vec3> value(n);
+  Fixed fixed(n);
+  for (std::size_t m = 0; m < n; ++m) {
+    const Index3& v = L.masses[m];
+    const bool end = v[0] == 0 || v[0] == 23;
+    value[m] = {end ? static_cast<double>(v[0]) / 23.0 : 0.0, static_cast<double>(v[1]),
+                static_cast<double>(v[2])};
+    fixed[m] = {end, true, true};
+  }
+  RelaxOptions opt;
+  opt.law = SpringLaw::cubic;
+  opt.tolerance = 1e-10;
+  const RelaxResult r = relax(L, value, fixed, opt);
+  for (std::size_t m = 0; m < n; ++m)
+    EXPECT_NEAR(r.x[m][0], static_cast<double>(L.masses[m][0]) / 23.0, 1e-6);
+  EXPECT_LE(r.relative_residual, 1e-8);
+
+  const Stretched s = stretched(6);
+  RelaxOptions hooke;
+  const RelaxResult h = relax(s.lattice, s.value, s.fixed, hooke);
+  RelaxOptions zero;
+  zero.law = SpringLaw::cubic;
+  zero.cubic_beta = 0;
+  const RelaxResult z = relax(s.lattice, s.value, s.fixed, zero);
+  EXPECT_LT(max_abs_diff(h.x, z.x), 1e-7);
+  EXPECT_LE(z.relative_residual, 1e-8);
+}
+
+TEST(Relax, DeterministicWhateverTheThreadCount) {
+  const Stretched s = stretched(7);
+  RelaxOptions opt;
+  opt.law = SpringLaw::cubic;
+  const RelaxResult a = relax(s.lattice, s.value, s.fixed, opt);
+  const RelaxResult b = relax(s.lattice, s.value, s.fixed, opt);
+  opt.threads = 1;
+  const RelaxResult c = relax(s.lattice, s.value, s.fixed, opt);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.x, c.x);
+  EXPECT_EQ(a.iterations, c.iterations);
+  EXPECT_EQ(a.relative_residual, c.relative_residual);
+}
+
+TEST(Relax, ReportsProgress) {
+  const Stretched s = stretched(5);
+  RelaxOptions opt;
+  opt.law = SpringLaw::cubic;
+  opt.cubic_iterations = 3;
+  std::vector<double> seen;
+  relax(s.lattice, s.value, s.fixed, opt, [&](std::string_view stage, double f) {
+    EXPECT_EQ(stage, "relax");
+    seen.push_back(f);
+  });
+  ASSERT_GE(seen.size(), 5u);
+  EXPECT_EQ(seen.front(), 0.0);
+  EXPECT_EQ(seen.back(), 1.0);
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+}
+
+TEST(Relax, EmptyLatticeAndAllFixed) {
+  const SpringLattice empty;
+  const RelaxResult r = relax(empty, {}, {});
+  EXPECT_TRUE(r.x.empty());
+  EXPECT_EQ(r.islands, 0u);
+
+  const SpringLattice L = uncut(box(3, 3, 3));
+  const std::vector<Vec3> value(L.masses.size(), {1, 2, 3});
+  const RelaxResult all = relax(L, value, Fixed(L.masses.size(), {true, true, true}));
+  EXPECT_EQ(all.x, value);
+  EXPECT_EQ(all.iterations, 0);
+  EXPECT_EQ(all.relative_residual, 0.0);
+}
+
+TEST(Relax, BadInputIsAnInputError) {
+  const SpringLattice L = uncut(box(4, 4, 4));
+  const std::size_t n = L.masses.size();
+  const std::vector<Vec3> value(n, {0, 0, 0});
+  const Fixed fixed(n, {true, false, false});
+  EXPECT_THROW(relax(L, std::vector<Vec3>(n - 1), fixed), InputError);
+  EXPECT_THROW(relax(L, value, Fixed(n + 1)), InputError);
+  std::vector<Vec3> nan_fixed = value;
+  nan_fixed[3][0] = std::nan("");
+  EXPECT_THROW(relax(L, nan_fixed, fixed), InputError);
+  RelaxOptions opt;
+  opt.tolerance = 0;
+  EXPECT_THROW(relax(L, value, fixed, opt), InputError);
+  opt = {};
+  opt.max_iterations = 0;
+  EXPECT_THROW(relax(L, value, fixed, opt), InputError);
+  opt = {};
+  opt.cubic_beta = -1;
+  EXPECT_THROW(relax(L, value, fixed, opt), InputError);
+  SpringLattice broken = L;
+  broken.springs.push_back({0, static_cast<std::int32_t>(n)});
+  EXPECT_THROW(relax(broken, value, fixed), InputError);
+}

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "strata/cut/spring_lattice.h"
@@ -77,16 +78,21 @@ bool all_finite(const std::vector<Vec3>& x) {
   return true;
 }
 
-double spring_length_variance(const SpringLattice& L, const std::vector<Vec3>& x) {
-  double s = 0, s2 = 0;
+/// Variance and maximum of the lengths of the springs with a free end (those the relaxation
+/// moves).
+std::pair<double, double> free_spring_lengths(const SpringLattice& L, const Fixed& fixed,
+                                              const std::vector<Vec3>& x) {
+  double s = 0, s2 = 0, n = 0, longest = 0;
   for (const auto& sp : L.springs) {
-    const Vec3 &a = x[static_cast<std::size_t>(sp[0])], &b = x[static_cast<std::size_t>(sp[1])];
-    const double l = std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    const auto a = static_cast<std::size_t>(sp[0]), b = static_cast<std::size_t>(sp[1]);
+    if (fixed[a][0] && fixed[b][0]) continue;
+    const double l = std::hypot(x[a][0] - x[b][0], x[a][1] - x[b][1], x[a][2] - x[b][2]);
     s += l;
     s2 += l * l;
+    n += 1;
+    longest = std::max(longest, l);
   }
-  const double n = static_cast<double>(L.springs.size());
-  return s2 / n - (s / n) * (s / n);
+  return {s2 / n - (s / n) * (s / n), longest};
 }
 
 /// The stretched problem of the cubic tests: a ball with its surface fixed (all coordinates) to
@@ -334,9 +340,10 @@ TEST(Relax, CubicSpringsReachTheirEquilibriumAndSpreadStretchEvenly) {
     if (s.fixed[m][0]) {
       EXPECT_EQ(cubic.x[m], s.value[m]);
     }
-  const double vh = spring_length_variance(s.lattice, hooke.x);
-  const double vc = spring_length_variance(s.lattice, cubic.x);
-  EXPECT_LT(vc, 0.95 * vh);
+  const auto [vh, lh] = free_spring_lengths(s.lattice, s.fixed, hooke.x);
+  const auto [vc, lc] = free_spring_lengths(s.lattice, s.fixed, cubic.x);
+  EXPECT_LT(vc, 0.95 * vh);  // 0.90 here
+  EXPECT_LT(lc, 0.97 * lh);  // the longest spring 5.5% shorter
   // The Hooke solution is not an equilibrium of the cubic law: run 0 IRLS steps and it reports
   // the nonlinear residual of the Hooke positions.
   opt.cubic_iterations = 0;

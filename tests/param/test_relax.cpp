@@ -233,8 +233,13 @@ TEST(Relax, PcgAgreesWithGaussSeidelAndMaximumPrincipleHolds) {
   RelaxOptions opt;
   opt.tolerance = 1e-10;
   const RelaxResult pcg = relax(L, value, fixed, opt);
+  opt.preconditioner = RelaxPreconditioner::jacobi;
+  const RelaxResult jacobi = relax(L, value, fixed, opt);
   opt.solver = RelaxSolver::gauss_seidel;
   const RelaxResult gs = relax(L, value, fixed, opt);
+  EXPECT_LE(jacobi.relative_residual, 1e-10);
+  EXPECT_LT(max_abs_diff(pcg.x, jacobi.x), 1e-6);
+  EXPECT_NE(jacobi.iterations, pcg.iterations);  // a different preconditioner did run
   EXPECT_LE(pcg.relative_residual, 1e-10);
   EXPECT_LE(gs.relative_residual, 1e-10);
   EXPECT_LT(max_abs_diff(pcg.x, gs.x), 1e-5);

@@ -185,8 +185,9 @@ LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOpti
   outer[nf] = k;
 
   LinearStats st;
-  bool ic_ok = true;
-  st.iterations = run_cg<Eigen::IncompleteCholesky<double>>(A, b, xf, opt, &ic_ok);
+  bool ic_ok = false;
+  if (opt.preconditioner == RelaxPreconditioner::incomplete_cholesky)
+    st.iterations = run_cg<Eigen::IncompleteCholesky<double>>(A, b, xf, opt, &ic_ok);
   if (!ic_ok) st.iterations = run_cg<Eigen::DiagonalPreconditioner<double>>(A, b, xf, opt, nullptr);
   for (std::size_t i = 0; i < n; ++i)
     if (!sys.fixed[i]) x[i] = xf[free_of[i]];

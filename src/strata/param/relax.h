@@ -29,12 +29,15 @@
 // steps).  A free mass without any kept spring is an island of its own.
 //
 // Solvers: PCG is Eigen's ConjugateGradient (Lower|Upper) with an IncompleteCholesky
-// preconditioner, falling back to a Jacobi (diagonal) preconditioner if the incomplete
-// factorization fails; Gauss-Seidel is plain sweeps in mass order, the reference.  Both stop at
-// the same relative residual |b - A x| / |b| of each coordinate (b = -L_fb x_b; where b = 0 the
-// solution is x_f = 0 exactly).  Everything is double precision and serial: the library is not
-// built with OpenMP, so Eigen's CG runs on one thread, and the result is deterministic whatever
-// the thread count (`threads` is accepted for interface stability and does not change anything).
+// preconditioner (AMD ordering), falling back to a Jacobi (diagonal) preconditioner if the
+// incomplete factorization fails, or with the Jacobi preconditioner by choice: on these lattices
+// Jacobi takes about twice the iterations but skips Eigen's costly factorization, and is several
+// times faster overall (bench/bench_relax.cpp); Gauss-Seidel is plain sweeps in mass order, the
+// reference.  Both stop at the same relative residual |b - A x| / |b| of each coordinate (b = -L_fb
+// x_b; where b = 0 the solution is x_f = 0 exactly).  Everything is double precision and serial:
+// the library is not built with OpenMP, so Eigen's CG runs on one thread, and the result is
+// deterministic whatever the thread count (`threads` is accepted for interface stability and does
+// not change anything).
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -48,10 +51,12 @@ namespace strata {
 
 enum class SpringLaw { hooke, cubic };
 enum class RelaxSolver { pcg, gauss_seidel };  ///< gauss_seidel: the plain reference only
+enum class RelaxPreconditioner { incomplete_cholesky, jacobi };  ///< for pcg
 
 struct RelaxOptions {
   SpringLaw law = SpringLaw::hooke;
   RelaxSolver solver = RelaxSolver::pcg;
+  RelaxPreconditioner preconditioner = RelaxPreconditioner::incomplete_cholesky;
   double tolerance = 1e-8;     ///< relative residual |b - A x| / |b| (per coordinate)
   int max_iterations = 20000;  ///< per linear solve (CG iterations or Gauss-Seidel sweeps)
   double cubic_beta = 1.0;     ///< weight of the cubic term of the mixed law (>= 0)

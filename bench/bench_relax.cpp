@@ -77,14 +77,15 @@ RelaxResult timed(const Problem& p, const RelaxOptions& opt, int reps) {
 }  // namespace
 
 int main() {
-  std::printf("## Relaxation (step 4): PCG vs Gauss-Seidel\n\n");
+  std::printf("## Relaxation (step 4): PCG (incomplete Cholesky, Jacobi) vs Gauss-Seidel\n\n");
   std::printf("Ball of radius r, uncut 18-neighbourhood lattice, random surface values in one\n");
   std::printf(
       "coordinate, interior guess 0, tolerance 1e-8 (relative residual); best of 3 for PCG, one "
       "run of GS.\n\n");
   std::printf(
-      "| r | masses | PCG s | PCG iter | GS s | GS sweeps | GS/PCG time | max |x_pcg - x_gs| |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+      "| r | masses | PCG-IC s | iter | PCG-Jacobi s | iter | GS s | sweeps | GS/PCG-IC | "
+      "GS/PCG-Jacobi | max abs(x_pcg - x_gs) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int r : {12, 20, 32}) {
     const Problem p = ball(r, false);
     RelaxOptions opt;

@@ -232,6 +232,7 @@ TEST(Relax, PcgAgreesWithGaussSeidelAndMaximumPrincipleHolds) {
     }
   RelaxOptions opt;
   opt.tolerance = 1e-10;
+  opt.preconditioner = RelaxPreconditioner::incomplete_cholesky;
   const RelaxResult pcg = relax(L, value, fixed, opt);
   opt.preconditioner = RelaxPreconditioner::jacobi;
   const RelaxResult jacobi = relax(L, value, fixed, opt);

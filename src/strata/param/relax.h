@@ -56,7 +56,9 @@ enum class RelaxPreconditioner { incomplete_cholesky, jacobi };  ///< for pcg
 struct RelaxOptions {
   SpringLaw law = SpringLaw::hooke;
   RelaxSolver solver = RelaxSolver::pcg;
-  RelaxPreconditioner preconditioner = RelaxPreconditioner::incomplete_cholesky;
+  /// Jacobi by default: measured 3-7x faster than incomplete Cholesky on these lattices (about
+  /// twice the iterations, but IC's factorization with AMD ordering dominates; bench_relax).
+  RelaxPreconditioner preconditioner = RelaxPreconditioner::jacobi;
   double tolerance = 1e-8;     ///< relative residual |b - A x| / |b| (per coordinate)
   int max_iterations = 20000;  ///< per linear solve (CG iterations or Gauss-Seidel sweeps)
   double cubic_beta = 1.0;     ///< weight of the cubic term of the mixed law (>= 0)

@@ -23,14 +23,9 @@
 #include "support/support.h"
 
 using namespace strata;
+using strata::test::phantom_mask;
 
 namespace {
-
-Mask phantom_mask(PhantomKind kind, int size, nlohmann::json* facts = nullptr) {
-  const Phantom p = make_phantom(kind, {.size = size});
-  if (facts) *facts = p.facts;
-  return classify(Volume{p.volume}, parse_spec("iso:500"));
-}
 
 Vec3 as_vec(const Index3& v) {
   return {static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2])};

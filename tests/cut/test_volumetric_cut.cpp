@@ -14,14 +14,9 @@
 #include "support/support.h"
 
 using namespace strata;
+using strata::test::phantom_mask;
 
 namespace {
-
-Mask phantom_mask(PhantomKind kind, int size, nlohmann::json* facts = nullptr) {
-  const Phantom p = make_phantom(kind, {.size = size});
-  if (facts) *facts = p.facts;
-  return classify(Volume{p.volume}, parse_spec("iso:500"));
-}
 
 /// The invariants every cut must satisfy.
 void expect_valid_cut(const Mask& m, const SkeletonTree& skel, const Cut& c) {

@@ -12,14 +12,9 @@
 #include "support/support.h"
 
 using namespace strata;
+using strata::test::phantom_mask;
 
 namespace {
-
-Mask phantom_mask(PhantomKind kind, int size, nlohmann::json* facts = nullptr) {
-  const Phantom p = make_phantom(kind, {.size = size});
-  if (facts) *facts = p.facts;
-  return classify(Volume{p.volume}, parse_spec("iso:500"));
-}
 
 Vec3 vec(const nlohmann::json& j) {
   return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};

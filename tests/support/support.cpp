@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "strata/volume/classify.h"
+
 namespace strata::test {
 
 std::filesystem::path shared_data() { return STRATA_SHARED_DATA; }
@@ -44,6 +46,12 @@ CliResult run_cli(const std::string& args) {
   r.out = read_file(out);
   r.err = read_file(err);
   return r;
+}
+
+Mask phantom_mask(PhantomKind kind, int size, nlohmann::json* facts) {
+  const Phantom p = make_phantom(kind, {.size = size});
+  if (facts) *facts = p.facts;
+  return classify(Volume{p.volume}, parse_spec("iso:500"));
 }
 
 void write_file(const std::filesystem::path& p, const std::string& bytes) {

@@ -1,7 +1,11 @@
 #pragma once
 // Helpers shared by the tests: where the real data lives, scratch directories, running the CLI.
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
+
+#include "strata/volume/grid.h"
+#include "strata/volume/phantom.h"
 
 namespace strata::test {
 
@@ -42,6 +46,9 @@ struct CliResult {
 
 /// Runs the strata command-line tool with `args` (a shell-quoted argument string).
 CliResult run_cli(const std::string& args);
+
+/// The outer mask (isovalue 500) of a phantom of `size`^3; its facts JSON into `facts` if given.
+Mask phantom_mask(PhantomKind kind, int size, nlohmann::json* facts = nullptr);
 
 /// Writes bytes to a file.
 void write_file(const std::filesystem::path& p, const std::string& bytes);

@@ -89,6 +89,7 @@ int main() {
   for (int r : {12, 20, 32}) {
     const Problem p = ball(r, false);
     RelaxOptions opt;
+    opt.preconditioner = RelaxPreconditioner::incomplete_cholesky;
     const RelaxResult pcg = timed(p, opt, 3);
     opt.preconditioner = RelaxPreconditioner::jacobi;
     const RelaxResult jac = timed(p, opt, 3);

@@ -1,0 +1,267 @@
+// Step 3 (§3.3): <u, v> of the outer surface cut open along the seam tree; see boundary_uv.h.
+#include "strata/param/boundary_uv.h"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <unordered_set>
+
+#include "strata/util/error.h"
+
+namespace strata {
+
+namespace {
+
+struct Edge {
+  std::int32_t a, b;
+  double w;
+};
+
+struct Solved {
+  std::vector<double> x;
+  double residual = 0;
+  std::size_t islands = 0;
+};
+
+/// Weighted graph Laplacian with Dirichlet vertices: every free vertex at the weighted mean of its
+/// neighbours.  Free vertices not connected to any fixed vertex are pinned at 0.5.
+Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
+                       std::vector<double> x) {
+  Solved out;
+  std::vector<std::vector<std::pair<std::int32_t, double>>> adj(n);
+  for (const auto& e : edges) {
+    adj[static_cast<std::size_t>(e.a)].push_back({e.b, e.w});
+    adj[static_cast<std::size_t>(e.b)].push_back({e.a, e.w});
+  }
+  // Islands: free vertices not reachable from a fixed one.
+  std::vector<char> seen(n, 0);
+  std::vector<std::size_t> stack;
+  for (std::size_t i = 0; i < n; ++i)
+    if (fixed[i]) {
+      seen[i] = 1;
+      stack.push_back(i);
+    }
+  while (!stack.empty()) {
+    const std::size_t i = stack.back();
+    stack.pop_back();
+    for (const auto& [j, w] : adj[i])
+      if (!seen[static_cast<std::size_t>(j)]) {
+        seen[static_cast<std::size_t>(j)] = 1;
+        stack.push_back(static_cast<std::size_t>(j));
+      }
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (!seen[i]) {
+      fixed[i] = 1;
+      x[i] = 0.5;
+      ++out.islands;
+    }
+  std::vector<std::int32_t> free_index(n, -1);
+  std::int32_t nf = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!fixed[i]) free_index[i] = nf++;
+  if (nf == 0) {
+    out.x = std::move(x);
+    return out;
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(nf);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t fi = free_index[i];
+    if (fi < 0) continue;
+    double diag = 0;
+    for (const auto& [j, w] : adj[i]) {
+      diag += w;
+      const std::int32_t fj = free_index[static_cast<std::size_t>(j)];
+      if (fj >= 0)
+        trip.emplace_back(fi, fj, -w);
+      else
+        b[fi] += w * x[static_cast<std::size_t>(j)];
+    }
+    trip.emplace_back(fi, fi, diag);
+  }
+  Eigen::SparseMatrix<double> A(nf, nf);
+  A.setFromTriplets(trip.begin(), trip.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+  if (ldlt.info() != Eigen::Success)
+    throw InputError("boundary uv", "the Laplacian factorization failed");
+  const Eigen::VectorXd xf = ldlt.solve(b);
+  const double bn = b.norm();
+  out.residual = bn > 0 ? (b - A * xf).norm() / bn : (A * xf).norm();
+  for (std::size_t i = 0; i < n; ++i)
+    if (free_index[i] >= 0) x[i] = xf[free_index[i]];
+  out.x = std::move(x);
+  return out;
+}
+
+std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+         static_cast<std::uint32_t>(b);
+}
+
+}  // namespace
+
+BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
+  if (opt.virtual_layers < 0 || opt.virtual_layers > 64)
+    throw InputError("boundary uv", "virtual_layers must be in [0, 64]");
+  if (!(opt.virtual_weight > 0) || !std::isfinite(opt.virtual_weight))
+    throw InputError("boundary uv", "virtual_weight must be positive");
+  if (cut.seam.paths.size() != 1)
+    throw InputError("boundary uv", "seam tree with " + std::to_string(cut.seam.paths.size()) +
+                                        " paths: only a single seam path is supported");
+  const SpringLattice& lat = cut.lattice;
+  const Geometry& g = outer.geom;
+  const Mask surface = outer_surface(outer);
+
+  BoundaryUv r;
+  std::vector<std::int32_t> surf_of_voxel(g.voxel_count(), -1);
+  for (std::size_t n = 0; n < surface.data.size(); ++n)
+    if (surface.data[n]) {
+      surf_of_voxel[n] = static_cast<std::int32_t>(r.voxels.size());
+      r.voxels.push_back(g.unlinear(n));
+    }
+  const std::size_t N = r.voxels.size();
+  auto surf_at = [&](const Index3& v) -> std::int32_t {
+    return g.contains(v[0], v[1], v[2]) ? surf_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
+  };
+  auto mass_at = [&](const Index3& v) -> std::int32_t {
+    return g.contains(v[0], v[1], v[2]) ? lat.mass_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
+  };
+
+  // Seam voxels in path order, with chord-length v.
+  const auto& path = cut.seam.paths[0].voxels;
+  if (path.empty()) throw InputError("boundary uv", "the seam path is empty");
+  const std::size_t K = path.size();
+  r.seam_copy.assign(N, -1);
+  std::vector<std::int32_t> seam_surf(K);
+  std::vector<double> arc(K, 0.0);
+  for (std::size_t k = 0; k < K; ++k) {
+    const std::int32_t s = surf_at(path[k]);
+    if (s < 0) throw InputError("boundary uv", "a seam voxel is not on the outer surface");
+    if (r.seam_copy[static_cast<std::size_t>(s)] >= 0)
+      throw InputError("boundary uv", "the seam path visits a voxel twice");
+    r.seam_copy[static_cast<std::size_t>(s)] = static_cast<std::int32_t>(k);
+    seam_surf[k] = s;
+    if (k > 0) {
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double d = static_cast<double>(path[k][c] - path[k - 1][c]) * g.spacing[c];
+        d2 += d * d;
+      }
+      arc[k] = arc[k - 1] + std::sqrt(d2);
+    }
+  }
+  for (auto& a : arc) a = arc.back() > 0 ? a / arc.back() : 0.0;
+
+  auto is_end = [&](std::int32_t s) { return s == seam_surf.front() || s == seam_surf.back(); };
+  // Surface springs: kept ones, and removed ones touching a seam voxel.
+  std::unordered_set<std::uint64_t> kept;
+  kept.reserve(lat.springs.size() * 2);
+  for (const auto& s : lat.springs) kept.insert(pair_key(s[0], s[1]));
+  std::vector<Edge> edges_u, edges_v;  // u: cut open with B copies at N + k; v: merged copies
+  for (std::size_t p = 0; p < N; ++p) {
+    const Index3& vp = r.voxels[p];
+    const std::int32_t mp = mass_at(vp);
+    if (mp < 0) throw InputError("boundary uv", "a surface voxel has no lattice mass");
+    for (const auto& o : spring_offsets()) {
+      const Index3 vq{vp[0] + o[0], vp[1] + o[1], vp[2] + o[2]};
+      const std::int32_t q = surf_at(vq);
+      if (q < 0) continue;
+      const std::int32_t mq = mass_at(vq);
+      const auto pi = static_cast<std::int32_t>(p);
+      // The end nodes map to whole edges of the square (v = 0, v = 1): their u is undefined, so
+      // they are no u-neighbours (their neighbours' u is free there, as with a Neumann end).
+      const bool end_node = is_end(pi) || is_end(q);
+      if (kept.count(pair_key(mp, mq))) {
+        if (!end_node) edges_u.push_back({pi, q, 1.0});
+        edges_v.push_back({pi, q, 1.0});
+        continue;
+      }
+      const std::int32_t sp = r.seam_copy[p], sq = r.seam_copy[static_cast<std::size_t>(q)];
+      if (sp < 0 && sq < 0) continue;  // cut between two non-seam voxels: no edge
+      edges_v.push_back({pi, q, 1.0});
+      if ((sp >= 0 && sq >= 0) || end_node) continue;  // both fixed in u, or an end node
+      if (sp >= 0)
+        edges_u.push_back({static_cast<std::int32_t>(N) + sp, q, 1.0});
+      else
+        edges_u.push_back({pi, static_cast<std::int32_t>(N) + sq, 1.0});
+    }
+  }
+
+  // u: A copies at 0, B copies at 1.
+  std::vector<char> fixed_u(N + K, 0);
+  std::vector<double> x_u(N + K, 0.5);
+  for (std::size_t k = 0; k < K; ++k) {
+    const auto s = static_cast<std::size_t>(seam_surf[k]);
+    fixed_u[s] = 1;
+    x_u[s] = 0.0;
+    fixed_u[N + k] = 1;
+    x_u[N + k] = 1.0;
+  }
+  const Solved su = solve_dirichlet(N + K, edges_u, fixed_u, x_u);
+
+  // v: the loop (A copies forward, B copies back) in the merged graph.
+  std::vector<std::int32_t> loop;
+  std::vector<double> loop_v;
+  for (std::size_t k = 0; k < K; ++k) {
+    loop.push_back(seam_surf[k]);
+    loop_v.push_back(arc[k]);
+  }
+  for (std::size_t k = K; k-- > 0;) {
+    loop.push_back(seam_surf[k]);
+    loop_v.push_back(arc[k]);
+  }
+  const std::size_t L = loop.size();
+  const auto layers = static_cast<std::size_t>(opt.virtual_layers);
+  const std::size_t nv = N + layers * L;
+  std::vector<char> fixed_v(nv, 0);
+  std::vector<double> x_v(nv, 0.5);
+  if (layers == 0) {
+    for (std::size_t i = 0; i < L; ++i) {
+      fixed_v[static_cast<std::size_t>(loop[i])] = 1;
+      x_v[static_cast<std::size_t>(loop[i])] = loop_v[i];
+    }
+  } else {
+    auto ring = [&](std::size_t layer, std::size_t i) {  // layer 0: the loop itself
+      return layer == 0 ? loop[i % L] : static_cast<std::int32_t>(N + (layer - 1) * L + i % L);
+    };
+    for (std::size_t l = 1; l <= layers; ++l)
+      for (std::size_t i = 0; i < L; ++i) {
+        const std::int32_t me = ring(l, i);
+        edges_v.push_back({me, ring(l - 1, i), opt.virtual_weight});
+        edges_v.push_back({me, ring(l - 1, i + 1), opt.virtual_weight});
+        edges_v.push_back({me, ring(l, i + 1), opt.virtual_weight});
+      }
+    for (std::size_t i = 0; i < L; ++i) {
+      const auto me = static_cast<std::size_t>(ring(layers, i));
+      fixed_v[me] = 1;
+      x_v[me] = loop_v[i];
+    }
+  }
+  // Self-loops (the loop's turn at the end nodes joins a virtual vertex to one voxel twice: fine;
+  // a spring of a voxel to itself never occurs).
+  Solved sv = solve_dirichlet(nv, edges_v, fixed_v, x_v);
+  if (layers > 0) {
+    double lo = sv.x[0], hi = sv.x[0];
+    for (std::size_t i = 0; i < N; ++i) {
+      lo = std::min(lo, sv.x[i]);
+      hi = std::max(hi, sv.x[i]);
+    }
+    if (hi > lo)
+      for (std::size_t i = 0; i < N; ++i) sv.x[i] = (sv.x[i] - lo) / (hi - lo);
+  }
+
+  r.uv.resize(N);
+  for (std::size_t i = 0; i < N; ++i) r.uv[i] = {su.x[i], sv.x[i]};
+  r.copy_uv.resize(K);
+  for (std::size_t k = 0; k < K; ++k)
+    r.copy_uv[k] = {su.x[N + k], sv.x[static_cast<std::size_t>(seam_surf[k])]};
+  r.relative_residual = std::max(su.residual, sv.residual);
+  r.islands = su.islands + sv.islands;
+  return r;
+}
+
+}  // namespace strata

@@ -1,0 +1,71 @@
+#pragma once
+// Step 3 of the paper (§3.3): the <u, v> coordinates of the outer surface, cut open along the seam
+// tree, mapped into the unit square (docs/algorithms.md §2).
+//
+// Method, as implemented:
+//  1. Surface graph.  The vertices are the outer-surface voxels (outer_surface()).  The edges are
+//     the cut lattice's kept springs whose both ends are surface voxels.  Springs between surface
+//     voxels that the cut removed are not edges, except as in 2.
+//  2. Seam sides.  Every seam voxel s (every voxel of the seam path, end nodes included) is split
+//     into copy A, which keeps the kept springs of s (by the crossing rule of spring_lattice.h a
+//     voxel on the cut sheet counts as on its positive side: A is the positive side), and copy B,
+//     which gets the removed springs from s to non-seam surface neighbours.  The graph is then a
+//     disc whose boundary is the seam traversed on both sides.
+//  3. Boundary loop (single seam path only): the A copies along the path from nodes[a] to
+//     nodes[b], then the B copies back.
+//  4. Square.  Chord length (world units) along the path, normalized to [0, 1], is the v of both
+//     copies of a seam voxel; side A is u = 0 and side B is u = 1.  The two degenerate arcs of the
+//     loop (A(end) -> B(end), zero length in 3D) are the edges v = 0 and v = 1.  So the copies of
+//     every seam voxel are consistent: equal v, u = 0 and u = 1.
+//  5. Solve.  Uniform-weight graph Laplacian (convex combination), Dirichlet data on the loop,
+//     each coordinate separately, Eigen SimplicialLDLT.
+//     - u: the loop is fixed (u = 0 on A, u = 1 on B).  No virtual boundary in u: a free u on the
+//       seam cannot keep u_B = u_A + 1 inside [0, 1].
+//     - v, virtual_layers = 0: the loop is fixed (v = chord length); a plain Tutte/Floater map.
+//     - v, virtual_layers >= 1 (default 1): the virtual boundary of Lee, Kim, Lee (2002) in v only,
+//       with seam consistency kept by substitution: the two copies of a seam voxel share ONE v
+//       unknown (so in v the graph is the uncut surface graph; the removed surface springs that
+//       touch a seam voxel are edges again).  `virtual_layers` rings of virtual vertices lie
+//       outside the loop, one per loop vertex; ring-1 vertex i is joined to loop vertices i and
+//       i + 1, ring-k vertex i to ring-(k-1) vertices i and i + 1, and every ring vertex i to ring
+//       vertex i + 1, all with weight virtual_weight (real edges weigh 1).  The outermost ring is
+//       fixed at the loop's chord-length v; the loop's v floats.  v is finally rescaled affinely
+//       so that its range over the surface is exactly [0, 1] (equal v of the copies survives).
+//     Free vertices in a component of the graph without any Dirichlet vertex (none on the
+//     phantoms) are pinned at 0.5 and counted in `islands`.
+//
+// Limitations: seam trees with forks (more than one path) are not supported (InputError): their
+// loop is an Euler tour that visits each path twice, and the A/B side of each visit would have to
+// be decided from the adjacency with the previous loop vertex.  The map is not guaranteed
+// one-to-one (the voxel surface graph is not a planar triangulation).  Surface voxels next to the
+// seam's end nodes take the node's A or B copy as the crossing rule decides, so near the poles u
+// is pulled toward 0 or 1.
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "strata/cut/volumetric_cut.h"
+#include "strata/volume/grid.h"
+
+namespace strata {
+
+struct BoundaryUvOptions {
+  int virtual_layers = 1;       ///< rings of virtual vertices (v only); 0: fixed loop in v too
+  double virtual_weight = 1.0;  ///< weight of the virtual edges (> 0); real edges weigh 1
+};
+
+struct BoundaryUv {
+  std::vector<Index3> voxels;                  ///< outer-surface voxels (scan order)
+  std::vector<std::array<double, 2>> uv;       ///< per surface voxel; seam voxels: their A copy
+  std::vector<std::int32_t> seam_copy;         ///< per surface voxel: index into copy_uv, or -1
+  std::vector<std::array<double, 2>> copy_uv;  ///< uv of the B (negative-side) copy of each seam
+                                               ///< voxel, in seam-path order
+  double relative_residual = 0;                ///< worst |b - A x| / |b| over the two solves
+  std::size_t islands = 0;                     ///< free vertices pinned (see above)
+};
+
+/// Throws InputError("boundary uv", ...) when the seam tree has no path or more than one, a seam
+/// voxel is not on the outer surface, or an option is out of range.  Deterministic.
+BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt = {});
+
+}  // namespace strata

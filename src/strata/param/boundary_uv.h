@@ -37,9 +37,11 @@
 // Limitations: seam trees with forks (more than one path) are not supported (InputError): their
 // loop is an Euler tour that visits each path twice, and the A/B side of each visit would have to
 // be decided from the adjacency with the previous loop vertex.  The map is not guaranteed
-// one-to-one (the voxel surface graph is not a planar triangulation).  Surface voxels next to the
-// seam's end nodes take the node's A or B copy as the crossing rule decides, so near the poles u
-// is pulled toward 0 or 1.
+// one-to-one (the voxel surface graph is not a planar triangulation).  The seam's end nodes are
+// degenerate: each stands for a whole edge of the square (v = 0, v = 1), so in u they are no
+// neighbours of anything (their neighbours' u floats, a Neumann end), and in v they are single
+// Dirichlet points, so few voxels reach v < 0.1 or v > 0.9 (10 x 10 coverage of the square:
+// sphere 40 87 %, cylinder 48 90 %).
 #include <array>
 #include <cstdint>
 #include <vector>

@@ -10,23 +10,13 @@
 
 #include "strata/cut/spring_lattice.h"
 #include "strata/param/relax.h"
+#include "strata/volume/phantom.h"
 
 using namespace strata;
 
 namespace {
 
-Mask sphere(int r) {
-  Geometry g;
-  const int n = 2 * r + 3;
-  g.dims = {n, n, n};
-  Mask m(g);
-  const int c = r + 1;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        m(i, j, k) = (i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c) <= r * r;
-  return m;
-}
+Mask sphere(int r) { return centred_ball(r); }
 
 bool on_surface(const Mask& mask, const Index3& v) {
   for (const Index3& d : spring_offsets())

@@ -121,34 +121,27 @@ TEST(VolumetricCut, DeterministicForTheSameInput) {
 
 TEST(VolumetricCut, ToothCtAndCraniumHeadMask) {
   STRATA_REQUIRE_SHARED_DATA();
-  {
-    const Volume v = read_volume(strata::test::shared_data() / "tooth-ct/tooth.nhdr");
-    const Mask m =
-        clean_mask(classify(v, parse_spec("iso:500")), {.largest = true, .fill_cavities = true});
-    const SkeletonResult s = curve_skeleton(m);
+  auto check = [](const char* name, const Mask& m, const SkeletonOptions& so) {
+    const SkeletonResult s = curve_skeleton(m, so);
     const Cut c = volumetric_cut(m, s.tree);
     expect_valid_cut(m, s.tree, c);
     std::printf(
-        "tooth CT cut: %zu seam nodes, seam %.1f voxels, %zu triangles, %zu of %zu springs cut, "
-        "%.2f s\n",
-        c.seam.nodes.size(), c.seam.length, c.geometry.triangles.size(), c.lattice.springs_cut,
-        c.lattice.springs_total, c.seconds());
-  }
-  {
-    const Volume v = read_volume(strata::test::shared_data() / "cranium-ct/cranium.nhdr");
-    const Mask m = clean_mask(classify(v, parse_spec("iso:-142")),
-                              {.largest = true, .fill_cavities = true, .close_radius = 6});
-    // Closing by 6 voxels seals the airway's opening at the bottom of the scan (a deep narrow pit
-    // whose walls the seam paths would otherwise crowd); the ears are flaps a few voxels thick,
-    // and the skeleton of the mask opened by 6 voxels has no branch into them
-    // (SkeletonOptions::open_radius).
-    const SkeletonResult s = curve_skeleton(m, {.open_radius = 6});
-    const Cut c = volumetric_cut(m, s.tree);
-    expect_valid_cut(m, s.tree, c);
-    std::printf(
-        "cranium head cut: %zu seam nodes, seam %.1f voxels, %zu triangles, %zu of %zu springs "
-        "cut, %.2f s\n",
-        c.seam.nodes.size(), c.seam.length, c.geometry.triangles.size(), c.lattice.springs_cut,
-        c.lattice.springs_total, c.seconds());
-  }
+        "%s cut: %zu seam nodes, seam %.1f voxels, %zu triangles, %zu of %zu springs cut, %.2f s\n",
+        name, c.seam.nodes.size(), c.seam.length, c.geometry.triangles.size(),
+        c.lattice.springs_cut, c.lattice.springs_total, c.seconds());
+  };
+  const Volume tooth = read_volume(strata::test::shared_data() / "tooth-ct/tooth.nhdr");
+  check(
+      "tooth CT",
+      clean_mask(classify(tooth, parse_spec("iso:500")), {.largest = true, .fill_cavities = true}),
+      {});
+  const Volume head = read_volume(strata::test::shared_data() / "cranium-ct/cranium.nhdr");
+  // Closing by 6 voxels seals the airway's opening at the bottom of the scan (a deep narrow pit
+  // whose walls the seam paths would otherwise crowd); the ears are flaps a few voxels thick,
+  // and the skeleton of the mask opened by 6 voxels has no branch into them
+  // (SkeletonOptions::open_radius).
+  check("cranium head",
+        clean_mask(classify(head, parse_spec("iso:-142")),
+                   {.largest = true, .fill_cavities = true, .close_radius = 6}),
+        {.open_radius = 6});
 }

@@ -13,6 +13,7 @@
 #include "strata/cut/spring_lattice.h"
 #include "strata/param/relax.h"
 #include "strata/util/error.h"
+#include "strata/volume/phantom.h"
 
 using namespace strata;
 
@@ -32,19 +33,7 @@ Mask box(std::int64_t nx, std::int64_t ny, std::int64_t nz) {
   return Mask(g, 1);
 }
 
-/// A ball of radius r around the centre voxel of a (2r + 3)^3 grid.
-Mask sphere(int r) {
-  Geometry g;
-  const int n = 2 * r + 3;
-  g.dims = {n, n, n};
-  Mask m(g);
-  const int c = r + 1;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        m(i, j, k) = (i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c) <= r * r;
-  return m;
-}
+Mask sphere(int r) { return centred_ball(r); }
 
 /// Position of mass m relative to the centre of the grid.
 Vec3 centred(const SpringLattice& L, std::size_t m) {

@@ -517,4 +517,17 @@ Phantom make_phantom(PhantomKind kind, const PhantomOptions& opt) {
   return out;
 }
 
+Mask centred_ball(int r) {
+  Geometry g;
+  const int n = 2 * r + 3;
+  g.dims = {n, n, n};
+  Mask m(g);
+  const int c = r + 1;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        m(i, j, k) = (i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c) <= r * r;
+  return m;
+}
+
 }  // namespace strata

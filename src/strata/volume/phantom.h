@@ -65,6 +65,10 @@ Phantom make_phantom(PhantomKind kind, const PhantomOptions& opt);
 double phantom_signed_distance(PhantomKind kind, const PhantomOptions& opt, int layer,
                                const Vec3& p);
 
+/// A binary ball of radius r (lattice points within r of the centre voxel) in a (2r + 3)^3 grid,
+/// for tests and benchmarks that need a plain genus-0 mask without intensities.
+Mask centred_ball(int r);
+
 /// The same distance with the layers built once, for evaluating many points:
 /// `field(layer, p) == phantom_signed_distance(kind, opt, layer, p)`.
 using PhantomDistance = std::function<double(int layer, const Vec3& p)>;

@@ -241,3 +241,120 @@ TEST(BoundaryUv, RejectsBadOptions) {
   EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.virtual_layers = -1}), InputError);
   EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.virtual_weight = 0}), InputError);
 }
+
+namespace {
+
+/// Orientation agreement of the surface map: over the unit quads of surface voxels (split in
+/// triangles p, p + e_a, p + e_b) away from the seam, the fraction whose uv winding agrees with
+/// the majority, oriented against a local outward normal (away from the centroid of the object
+/// voxels within radius 3).
+double orientation_agreement(const Mask& mask, const BoundaryUv& r, const Cut& cut,
+                             std::size_t* counted) {
+  const Geometry& g = mask.geom;
+  std::vector<std::int32_t> idx(g.voxel_count(), -1);
+  for (std::size_t i = 0; i < r.voxels.size(); ++i) {
+    const auto& v = r.voxels[i];
+    idx[g.linear(v[0], v[1], v[2])] = static_cast<std::int32_t>(i);
+  }
+  std::vector<char> near_seam(g.voxel_count(), 0);
+  for (const auto& p : cut.seam.paths)
+    for (const Index3& s : p.voxels)
+      for (std::int64_t dz = -2; dz <= 2; ++dz)
+        for (std::int64_t dy = -2; dy <= 2; ++dy)
+          for (std::int64_t dx = -2; dx <= 2; ++dx)
+            if (g.contains(s[0] + dx, s[1] + dy, s[2] + dz))
+              near_seam[g.linear(s[0] + dx, s[1] + dy, s[2] + dz)] = 1;
+  auto at = [&](const Index3& v) {
+    return g.contains(v[0], v[1], v[2]) ? idx[g.linear(v[0], v[1], v[2])] : -1;
+  };
+  const Index3 e[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  std::size_t pos = 0, neg = 0;
+  for (std::size_t i = 0; i < r.voxels.size(); ++i) {
+    const Index3& p = r.voxels[i];
+    if (near_seam[g.linear(p[0], p[1], p[2])]) continue;
+    Vec3 c{0, 0, 0};
+    double n = 0;
+    for (std::int64_t dz = -3; dz <= 3; ++dz)
+      for (std::int64_t dy = -3; dy <= 3; ++dy)
+        for (std::int64_t dx = -3; dx <= 3; ++dx)
+          if (dx * dx + dy * dy + dz * dz <= 9 && mask.at_or(p[0] + dx, p[1] + dy, p[2] + dz, 0)) {
+            c = {c[0] + static_cast<double>(dx), c[1] + static_cast<double>(dy),
+                 c[2] + static_cast<double>(dz)};
+            n += 1;
+          }
+    const Vec3 normal{-c[0] / n, -c[1] / n, -c[2] / n};
+    for (int a = 0; a < 3; ++a)
+      for (int b = a + 1; b < 3; ++b) {
+        const Index3 q1{p[0] + e[a][0], p[1] + e[a][1], p[2] + e[a][2]};
+        const Index3 q2{p[0] + e[b][0], p[1] + e[b][1], p[2] + e[b][2]};
+        const std::int32_t j1 = at(q1), j2 = at(q2);
+        if (j1 < 0 || j2 < 0) continue;
+        const Vec3 n3 = cross(sub(to_vec(q1), to_vec(p)), sub(to_vec(q2), to_vec(p)));
+        const double o3 = dot(n3, normal);
+        if (std::abs(o3) < 0.3 * std::sqrt(dot(normal, normal))) continue;  // edge-on
+        const auto& u0 = r.uv[i];
+        const auto& u1 = r.uv[static_cast<std::size_t>(j1)];
+        const auto& u2 = r.uv[static_cast<std::size_t>(j2)];
+        const double area = (u1[0] - u0[0]) * (u2[1] - u0[1]) - (u1[1] - u0[1]) * (u2[0] - u0[0]);
+        if (area == 0) continue;
+        ((area > 0) == (o3 > 0) ? pos : neg)++;
+      }
+  }
+  if (counted) *counted = pos + neg;
+  return static_cast<double>(std::max(pos, neg)) /
+         static_cast<double>(std::max<std::size_t>(1, pos + neg));
+}
+
+bool on_perimeter(const std::array<double, 2>& uv) {
+  return std::min({uv[0], 1 - uv[0], uv[1], 1 - uv[1]}) < 1e-12;
+}
+
+}  // namespace
+
+// The hand's seam tree has forks: the Euler tour puts every visit of a seam voxel on the square's
+// perimeter, the two sides of each path on different points, and the map keeps one orientation.
+TEST(BoundaryUv, ForkedSeamTreeOfTheHand) {
+  const Case c = make_case(PhantomKind::hand, 64);
+  ASSERT_GT(c.cut.seam.paths.size(), 2u);
+  const BoundaryUv r = boundary_uv(c.mask, c.cut);
+  EXPECT_LT(r.relative_residual, 1e-8);
+  EXPECT_EQ(r.islands, 0u);
+  for (const auto& x : r.uv)
+    for (double t : x) {
+      ASSERT_GE(t, -1e-9);
+      ASSERT_LE(t, 1 + 1e-9);
+    }
+  ASSERT_EQ(r.seam_sides.size(), c.cut.seam.paths.size());
+  for (std::size_t p = 0; p < r.seam_sides.size(); ++p) {
+    const auto& s = r.seam_sides[p];
+    const std::size_t K = c.cut.seam.paths[p].voxels.size();
+    ASSERT_EQ(s.side[0].size(), K);
+    ASSERT_EQ(s.side[1].size(), K);
+    EXPECT_DOUBLE_EQ(s.arc.front(), 0.0);
+    EXPECT_DOUBLE_EQ(s.arc.back(), 1.0);
+    for (std::size_t k = 0; k < K; ++k) {
+      EXPECT_TRUE(on_perimeter(s.side[0][k]) && on_perimeter(s.side[1][k]));
+      if (k > 0 && k + 1 < K) {
+        const double d =
+            std::hypot(s.side[0][k][0] - s.side[1][k][0], s.side[0][k][1] - s.side[1][k][1]);
+        EXPECT_GT(d, 1e-6) << "path " << p << " voxel " << k;
+      }
+    }
+  }
+  std::set<int> cells;
+  for (const auto& x : r.uv)
+    cells.insert(std::clamp(static_cast<int>(x[0] * 10), 0, 9) * 10 +
+                 std::clamp(static_cast<int>(x[1] * 10), 0, 9));
+  std::size_t counted = 0;
+  const double agree = orientation_agreement(c.mask, r, c.cut, &counted);
+  ASSERT_GT(counted, 200u);
+  EXPECT_GT(agree, 0.9) << counted << " triangles";
+  EXPECT_GT(cells.size(), 50u);
+  std::printf("hand: %zu paths, coverage %zu %%, orientation agreement %.4f of %zu\n",
+              c.cut.seam.paths.size(), cells.size(), agree, counted);
+  std::size_t counted_sphere = 0;
+  const double agree_sphere = orientation_agreement(
+      sphere().mask, boundary_uv(sphere().mask, sphere().cut), sphere().cut, &counted_sphere);
+  std::printf("sphere: orientation agreement %.4f of %zu\n", agree_sphere, counted_sphere);
+  EXPECT_GT(agree_sphere, 0.95);
+}

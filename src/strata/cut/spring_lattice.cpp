@@ -138,7 +138,8 @@ SpringLattice cut_lattice(const Mask& outer, const CutGeometry& cut) {
   // Springs, in scan order of their first voxel, then in spring_offsets() order.
   std::vector<std::uint64_t> stamp(cut.triangles.size(), 0);
   std::uint64_t spring_id = 0;
-  auto crosses = [&](const Index3& v, const Index3& w) {
+  // The first triangle (bucket order) that the spring v-w crosses, or -1.
+  auto crossing = [&](const Index3& v, const Index3& w) -> std::int32_t {
     const Index3 lo{std::min(v[0], w[0]), std::min(v[1], w[1]), std::min(v[2], w[2])};
     const Index3 hi{std::max(v[0], w[0]), std::max(v[1], w[1]), std::max(v[2], w[2])};
     const Index3 clo{lo[0] / kCell, lo[1] / kCell, lo[2] / kCell};
@@ -157,10 +158,10 @@ SpringLattice cut_lattice(const Mask& outer, const CutGeometry& cut) {
             const auto& tri = cut.triangles[t];
             if (segment_crosses_triangle(p, q, cut.vertices[tri[0]], cut.vertices[tri[1]],
                                          cut.vertices[tri[2]]))
-              return true;
+              return static_cast<std::int32_t>(t);
           }
         }
-    return false;
+    return -1;
   };
   const auto& offs = spring_offsets();
   L.springs.reserve(L.masses.size() * 9);
@@ -172,11 +173,15 @@ SpringLattice cut_lattice(const Mask& outer, const CutGeometry& cut) {
       const std::int32_t mw = L.mass_of_voxel[g.linear(w[0], w[1], w[2])];
       if (mw < 0) continue;
       ++L.springs_total;
-      if (!cell_tris.empty() && crosses(v, w)) {
-        ++L.springs_cut;
-        continue;
-      }
       const auto mv = static_cast<std::int32_t>(m);
+      if (!cell_tris.empty()) {
+        const std::int32_t t = crossing(v, w);
+        if (t >= 0) {
+          ++L.springs_cut;
+          L.cut_springs.push_back({std::min(mv, mw), std::max(mv, mw), t});
+          continue;
+        }
+      }
       L.springs.push_back({std::min(mv, mw), std::max(mv, mw)});
     }
   }
@@ -243,6 +248,10 @@ std::size_t reattach_pockets(SpringLattice& lattice, std::size_t max_pocket) {
   lattice.springs.insert(lattice.springs.end(), restored.begin(), restored.end());
   std::sort(lattice.springs.begin(), lattice.springs.end());
   lattice.springs_cut -= std::min(lattice.springs_cut, restored.size());
+  std::erase_if(lattice.cut_springs, [&](const CutSpring& c) {
+    return std::binary_search(restored.begin(), restored.end(),
+                              std::array<std::int32_t, 2>{c.a, c.b});
+  });
   return restored.size();
 }
 

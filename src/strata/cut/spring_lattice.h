@@ -16,6 +16,13 @@ namespace strata {
 /// non-zero component (so every spring is listed once).
 const std::array<Index3, 9>& spring_offsets();
 
+/// A spring the cut removed, with the cut triangle it crosses (the first one found).  Step 3
+/// reads the side and the seam position of the voxels next to the cut from it.
+struct CutSpring {
+  std::int32_t a = -1, b = -1;  ///< mass indices, a < b
+  std::int32_t triangle = -1;   ///< index into CutGeometry::triangles
+};
+
 struct SpringLattice {
   Geometry geom;
   std::vector<std::int32_t> mass_of_voxel;           ///< per grid voxel: mass index, or -1 outside
@@ -23,6 +30,7 @@ struct SpringLattice {
   std::vector<std::array<std::int32_t, 2>> springs;  ///< kept springs (mass indices, a < b)
   std::size_t springs_total = 0;                     ///< springs before cutting
   std::size_t springs_cut = 0;                       ///< removed because they cross the cut
+  std::vector<CutSpring> cut_springs;                ///< the removed springs (springs_cut of them)
 };
 
 /// Does the segment p-q cross triangle (a, b, c)?  Exact orientation predicates on the

@@ -8,25 +8,11 @@
 #include <string>
 #include <unordered_set>
 
+#include "strata/param/boundary_uv_detail.h"
 #include "strata/util/error.h"
 
-namespace strata {
+namespace strata::uv_detail {
 
-namespace {
-
-struct Edge {
-  std::int32_t a, b;
-  double w;
-};
-
-struct Solved {
-  std::vector<double> x;
-  double residual = 0;
-  std::size_t islands = 0;
-};
-
-/// Weighted graph Laplacian with Dirichlet vertices: every free vertex at the weighted mean of its
-/// neighbours.  Free vertices not connected to any fixed vertex are pinned at 0.5.
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
                        std::vector<double> x) {
   Solved out;
@@ -102,16 +88,15 @@ std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
          static_cast<std::uint32_t>(b);
 }
 
-}  // namespace
+}  // namespace strata::uv_detail
 
-BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
-  if (opt.virtual_layers < 0 || opt.virtual_layers > 64)
-    throw InputError("boundary uv", "virtual_layers must be in [0, 64]");
-  if (!(opt.virtual_weight > 0) || !std::isfinite(opt.virtual_weight))
-    throw InputError("boundary uv", "virtual_weight must be positive");
-  if (cut.seam.paths.size() != 1)
-    throw InputError("boundary uv", "seam tree with " + std::to_string(cut.seam.paths.size()) +
-                                        " paths: only a single seam path is supported");
+namespace strata {
+
+namespace {
+
+using namespace uv_detail;
+
+BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
   const SpringLattice& lat = cut.lattice;
   const Geometry& g = outer.geom;
   const Mask surface = outer_surface(outer);
@@ -261,7 +246,26 @@ BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOption
     r.copy_uv[k] = {su.x[N + k], sv.x[static_cast<std::size_t>(seam_surf[k])]};
   r.relative_residual = std::max(su.residual, sv.residual);
   r.islands = su.islands + sv.islands;
+  SeamSideUv side;
+  side.arc = arc;
+  for (std::size_t k = 0; k < K; ++k) {
+    side.side[0].push_back(r.uv[static_cast<std::size_t>(seam_surf[k])]);
+    side.side[1].push_back(r.copy_uv[k]);
+  }
+  r.seam_sides.push_back(std::move(side));
   return r;
+}
+
+}  // namespace
+
+BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
+  if (opt.virtual_layers < 0 || opt.virtual_layers > 64)
+    throw InputError("boundary uv", "virtual_layers must be in [0, 64]");
+  if (!(opt.virtual_weight > 0) || !std::isfinite(opt.virtual_weight))
+    throw InputError("boundary uv", "virtual_weight must be positive");
+  if (cut.seam.paths.empty()) throw InputError("boundary uv", "the seam tree has no path");
+  if (cut.seam.paths.size() == 1) return single_path_uv(outer, cut, opt);
+  return tree_uv(outer, cut);
 }
 
 }  // namespace strata

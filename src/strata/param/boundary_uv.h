@@ -34,14 +34,30 @@
 //     Free vertices in a component of the graph without any Dirichlet vertex (none on the
 //     phantoms) are pinned at 0.5 and counted in `islands`.
 //
-// Limitations: seam trees with forks (more than one path) are not supported (InputError): their
-// loop is an Euler tour that visits each path twice, and the A/B side of each visit would have to
-// be decided from the adjacency with the previous loop vertex.  The map is not guaranteed
-// one-to-one (the voxel surface graph is not a planar triangulation).  The seam's end nodes are
-// degenerate: each stands for a whole edge of the square (v = 0, v = 1), so in u they are no
-// neighbours of anything (their neighbours' u floats, a Neumann end), and in v they are single
-// Dirichlet points, so few voxels reach v < 0.1 or v > 0.9 (10 x 10 coverage of the square:
-// sphere 40 87 %, cylinder 48 90 %).
+// Seam trees with forks (two or more paths), boundary_uv_tree.cpp:
+//  1. Euler tour.  The disc's boundary walks around the tree with the tree on its right (seen
+//     from outside).  The cut geometry's winding makes the positive side of path i (where its
+//     kept springs go) the left of the walk from nodes[a] to nodes[b]: that walk is side A, the
+//     walk back is side B.  At a seam node the walk turns into the next path clockwise around the
+//     outward normal (angles of the paths' first few voxels in the tangent plane), and at a leaf
+//     it turns back.  The tour visits every path once per side; it starts at the first leaf.
+//  2. Square.  Chord length along the tour, normalized to [0, 4), runs counter-clockwise around
+//     the unit square's perimeter from (0, 0): every visit of a seam voxel gets its own point of
+//     the perimeter, so the sides of a path are distinct edges of the square and both u and v
+//     jump across the seam (unlike the single path, whose sides differ in u only).
+//  3. Neighbours.  A non-seam surface voxel sees a seam voxel inside a path as its A visit when
+//     their spring is kept, as its B visit when it was cut; a seam node as the visit whose wedge
+//     (between the arriving and the leaving path, clockwise) contains the neighbour's angle.
+//  4. Solve.  The tour is fixed in both u and v (a Tutte/Floater map of the disc; the virtual
+//     boundary is not used here, since a floating tour cannot keep the visits of a seam voxel on
+//     corresponding points of the square's edges).
+// Throws InputError when the tour does not close (a seam tree that is not a tree on the surface).
+//
+// Limitations: the map is not guaranteed one-to-one (the voxel surface graph is not a planar
+// triangulation).  For a single seam path the end nodes are degenerate: each stands for a whole
+// edge of the square (v = 0, v = 1), so in u they are no neighbours of anything (their
+// neighbours' u floats, a Neumann end), and in v they are single Dirichlet points, so few voxels
+// reach v < 0.1 or v > 0.9 (10 x 10 coverage of the square: sphere 40 87 %, cylinder 48 90 %).
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -56,18 +72,29 @@ struct BoundaryUvOptions {
   double virtual_weight = 1.0;  ///< weight of the virtual edges (> 0); real edges weigh 1
 };
 
+/// The <u, v> of both sides of one seam path, per path voxel (nodes[a] first).  Side 0 (A) is
+/// the cut sheet's positive side (the kept springs of the seam voxels), side 1 (B) the other.
+/// Step 4 fixes the voxels next to the cut to these values, interpolated at their seam position.
+struct SeamSideUv {
+  std::vector<double> arc;                                 ///< chord length along the path, 0..1
+  std::array<std::vector<std::array<double, 2>>, 2> side;  ///< [A/B][path voxel]
+};
+
 struct BoundaryUv {
-  std::vector<Index3> voxels;                  ///< outer-surface voxels (scan order)
-  std::vector<std::array<double, 2>> uv;       ///< per surface voxel; seam voxels: their A copy
-  std::vector<std::int32_t> seam_copy;         ///< per surface voxel: index into copy_uv, or -1
+  std::vector<Index3> voxels;             ///< outer-surface voxels (scan order)
+  std::vector<std::array<double, 2>> uv;  ///< per surface voxel; seam voxels: their A copy
+  /// Single path only (empty for trees): per surface voxel an index into copy_uv, or -1.
+  std::vector<std::int32_t> seam_copy;
   std::vector<std::array<double, 2>> copy_uv;  ///< uv of the B (negative-side) copy of each seam
-                                               ///< voxel, in seam-path order
+                                               ///< voxel, in seam-path order (single path only)
+  std::vector<SeamSideUv> seam_sides;          ///< per seam path
   double relative_residual = 0;                ///< worst |b - A x| / |b| over the two solves
   std::size_t islands = 0;                     ///< free vertices pinned (see above)
 };
 
-/// Throws InputError("boundary uv", ...) when the seam tree has no path or more than one, a seam
-/// voxel is not on the outer surface, or an option is out of range.  Deterministic.
+/// Throws InputError("boundary uv", ...) when the seam tree has no path, a seam voxel is not on
+/// the outer surface, the Euler tour of a forked tree does not close, or an option is out of
+/// range.  The options apply to the single seam path.  Deterministic.
 BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt = {});
 
 }  // namespace strata

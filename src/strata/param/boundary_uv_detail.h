@@ -1,0 +1,34 @@
+#pragma once
+// Internals shared by the two halves of step 3 (boundary_uv.cpp: the single seam path;
+// boundary_uv_tree.cpp: seam trees with forks).  Not part of the library's interface.
+#include <cstdint>
+#include <vector>
+
+#include "strata/param/boundary_uv.h"
+
+namespace strata::uv_detail {
+
+struct Edge {
+  std::int32_t a, b;
+  double w;
+};
+
+struct Solved {
+  std::vector<double> x;
+  double residual = 0;
+  std::size_t islands = 0;
+};
+
+/// Weighted graph Laplacian with Dirichlet vertices: every free vertex at the weighted mean of its
+/// neighbours (Eigen SimplicialLDLT).  Free vertices not connected to any fixed vertex are pinned
+/// at 0.5 and counted in `islands`.
+Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
+                       std::vector<double> x);
+
+/// Order-free key of an unordered pair of indices.
+std::uint64_t pair_key(std::int32_t a, std::int32_t b);
+
+/// Step 3 for a seam tree with forks (two or more paths): see boundary_uv.h.
+BoundaryUv tree_uv(const Mask& outer, const Cut& cut);
+
+}  // namespace strata::uv_detail

@@ -1,0 +1,331 @@
+// Step 3 (§3.3) for seam trees with forks: the outer surface cut open along the whole tree is a
+// disc whose boundary is the Euler tour of the tree; the tour goes onto the unit square's
+// perimeter.  See boundary_uv.h for the method and the orientation argument.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <unordered_set>
+
+#include "strata/param/boundary_uv_detail.h"
+#include "strata/util/error.h"
+
+namespace strata::uv_detail {
+
+namespace {
+
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+Vec3 unit(Vec3 a) {
+  const double n = std::sqrt(dot(a, a));
+  if (n > 0)
+    for (auto& x : a) x /= n;
+  return a;
+}
+
+/// A point of the square's perimeter, counter-clockwise from (0, 0), t in [0, 4).
+std::array<double, 2> perimeter(double t) {
+  if (t < 1) return {t, 0};
+  if (t < 2) return {1, t - 1};
+  if (t < 3) return {3 - t, 1};
+  return {0, 4 - t};
+}
+
+/// The tangent frame of a seam node: outward normal (away from the centroid of the object voxels
+/// within radius 3) and two tangents; positions are index coordinates scaled by the spacing (a
+/// positive scaling keeps every orientation).
+struct NodeFrame {
+  Vec3 centre, n, e1, e2;
+  double angle(const Vec3& p) const {
+    const Vec3 d = sub(p, centre);
+    return std::atan2(dot(d, e2), dot(d, e1));
+  }
+};
+
+struct Visit {
+  std::int32_t surf = -1;  ///< surface voxel
+  std::array<double, 2> uv{};
+};
+
+/// A walk along one side of one path (the tour is a sequence of them).
+struct Traversal {
+  int path = -1;
+  int side = 0;                      ///< 0: A (nodes[a] -> nodes[b]), 1: B (back)
+  int from_node = -1, to_node = -1;  ///< seam node indices
+  int arrive = -1;                   ///< path the tour arrived at from_node by
+  std::size_t first_visit = 0;       ///< index of its first visit (the node visit at from_node)
+};
+
+}  // namespace
+
+BoundaryUv tree_uv(const Mask& outer, const Cut& cut) {
+  const SeamTree& seam = cut.seam;
+  const SpringLattice& lat = cut.lattice;
+  const Geometry& g = outer.geom;
+  const Mask surface = outer_surface(outer);
+  auto pos = [&](const Index3& v) -> Vec3 {
+    return {static_cast<double>(v[0]) * g.spacing[0], static_cast<double>(v[1]) * g.spacing[1],
+            static_cast<double>(v[2]) * g.spacing[2]};
+  };
+
+  BoundaryUv r;
+  std::vector<std::int32_t> surf_of_voxel(g.voxel_count(), -1);
+  for (std::size_t n = 0; n < surface.data.size(); ++n)
+    if (surface.data[n]) {
+      surf_of_voxel[n] = static_cast<std::int32_t>(r.voxels.size());
+      r.voxels.push_back(g.unlinear(n));
+    }
+  const std::size_t N = r.voxels.size();
+  auto surf_at = [&](const Index3& v) -> std::int32_t {
+    return g.contains(v[0], v[1], v[2]) ? surf_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
+  };
+  auto mass_at = [&](const Index3& v) -> std::int32_t {
+    return g.contains(v[0], v[1], v[2]) ? lat.mass_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
+  };
+
+  // Seam voxels: node (index into seam.nodes) or (path, position) inside a path.
+  const std::size_t P = seam.paths.size();
+  std::vector<std::int32_t> node_of_surf(N, -1), path_of_surf(N, -1), pos_of_surf(N, -1);
+  std::vector<std::vector<int>> node_paths(seam.nodes.size());
+  for (std::size_t i = 0; i < seam.nodes.size(); ++i) {
+    const std::int32_t s = surf_at(seam.nodes[i]);
+    if (s < 0) throw InputError("boundary uv", "a seam node is not on the outer surface");
+    node_of_surf[static_cast<std::size_t>(s)] = static_cast<std::int32_t>(i);
+  }
+  for (std::size_t p = 0; p < P; ++p) {
+    const auto& path = seam.paths[p];
+    if (path.voxels.size() < 2 || path.a < 0 || path.b < 0 ||
+        static_cast<std::size_t>(path.a) >= seam.nodes.size() ||
+        static_cast<std::size_t>(path.b) >= seam.nodes.size() ||
+        path.voxels.front() != seam.nodes[static_cast<std::size_t>(path.a)] ||
+        path.voxels.back() != seam.nodes[static_cast<std::size_t>(path.b)])
+      throw InputError("boundary uv",
+                       "seam path " + std::to_string(p) + " does not join its nodes");
+    node_paths[static_cast<std::size_t>(path.a)].push_back(static_cast<int>(p));
+    node_paths[static_cast<std::size_t>(path.b)].push_back(static_cast<int>(p));
+    for (std::size_t k = 1; k + 1 < path.voxels.size(); ++k) {
+      const std::int32_t s = surf_at(path.voxels[k]);
+      if (s < 0) throw InputError("boundary uv", "a seam voxel is not on the outer surface");
+      const auto su = static_cast<std::size_t>(s);
+      if (path_of_surf[su] >= 0 || node_of_surf[su] >= 0)
+        throw InputError("boundary uv", "two seam paths share a voxel");
+      path_of_surf[su] = static_cast<std::int32_t>(p);
+      pos_of_surf[su] = static_cast<std::int32_t>(k);
+    }
+  }
+
+  // Frames at the nodes, and the angle of each incident path (its voxel 3 steps from the node).
+  std::vector<NodeFrame> frame(seam.nodes.size());
+  for (std::size_t i = 0; i < seam.nodes.size(); ++i) {
+    const Index3& c = seam.nodes[i];
+    Vec3 sum{0, 0, 0};
+    double count = 0;
+    for (std::int64_t dz = -3; dz <= 3; ++dz)
+      for (std::int64_t dy = -3; dy <= 3; ++dy)
+        for (std::int64_t dx = -3; dx <= 3; ++dx) {
+          if (dx * dx + dy * dy + dz * dz > 9) continue;
+          if (!outer.at_or(c[0] + dx, c[1] + dy, c[2] + dz, 0)) continue;
+          const Vec3 q = pos({c[0] + dx, c[1] + dy, c[2] + dz});
+          for (int a = 0; a < 3; ++a) sum[a] += q[a];
+          count += 1;
+        }
+    NodeFrame& f = frame[i];
+    f.centre = pos(c);
+    f.n = count > 0 ? unit(sub(f.centre, {sum[0] / count, sum[1] / count, sum[2] / count}))
+                    : Vec3{0, 0, 1};
+    if (dot(f.n, f.n) == 0) f.n = {0, 0, 1};
+    const Vec3 helper = std::abs(f.n[0]) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+    f.e1 = unit(cross(helper, f.n));
+    f.e2 = cross(f.n, f.e1);
+  }
+  auto path_angle = [&](int p, int node) {
+    const auto& v = seam.paths[static_cast<std::size_t>(p)].voxels;
+    const std::size_t step = std::min<std::size_t>(3, v.size() - 1);
+    const bool at_a = seam.paths[static_cast<std::size_t>(p)].a == node;
+    const Index3& q = at_a ? v[step] : v[v.size() - 1 - step];
+    return frame[static_cast<std::size_t>(node)].angle(pos(q));
+  };
+  const double two_pi = 2 * std::numbers::pi;
+  auto cw_gap = [&](double from, double to) {  // clockwise angle from `from` to `to`, in (0, 2pi]
+    double d = std::fmod(from - to, two_pi);
+    if (d <= 0) d += two_pi;
+    return d;
+  };
+  // Arriving at `node` by path p, the tour leaves by the next path clockwise (p at a leaf).
+  auto next_path = [&](int node, int p) {
+    const auto& inc = node_paths[static_cast<std::size_t>(node)];
+    const double from = path_angle(p, node);
+    int best = p;
+    double best_gap = 3 * two_pi;
+    for (int q : inc) {
+      if (q == p && inc.size() > 1) continue;
+      const double gap = cw_gap(from, path_angle(q, node));
+      if (gap < best_gap) best_gap = gap, best = q;
+    }
+    return best;
+  };
+
+  // The tour, from the first leaf.
+  int start = -1;
+  for (std::size_t i = 0; i < seam.nodes.size() && start < 0; ++i)
+    if (node_paths[i].size() == 1) start = static_cast<int>(i);
+  if (start < 0) throw InputError("boundary uv", "the seam tree has no leaf");
+  std::vector<Traversal> tours;
+  std::vector<Visit> visits;
+  std::vector<std::array<int, 2>> walked(P, {0, 0});
+  {
+    int node = start, p = node_paths[static_cast<std::size_t>(start)][0];
+    int arrive = p;
+    for (std::size_t step = 0; step < 2 * P; ++step) {
+      const auto& path = seam.paths[static_cast<std::size_t>(p)];
+      Traversal t;
+      t.path = p;
+      t.side = path.a == node ? 0 : 1;
+      t.from_node = node;
+      t.to_node = t.side == 0 ? path.b : path.a;
+      t.arrive = arrive;
+      t.first_visit = visits.size();
+      ++walked[static_cast<std::size_t>(p)][static_cast<std::size_t>(t.side)];
+      const std::size_t K = path.voxels.size();
+      for (std::size_t i = 0; i + 1 < K; ++i) {
+        const Index3& v = t.side == 0 ? path.voxels[i] : path.voxels[K - 1 - i];
+        visits.push_back({surf_at(v), {}});
+      }
+      tours.push_back(t);
+      arrive = p;
+      node = t.to_node;
+      p = next_path(node, p);
+      if (node == start && step + 1 < 2 * P) break;
+    }
+    bool closed = node == start && tours.size() == 2 * P;
+    for (const auto& w : walked) closed = closed && w[0] == 1 && w[1] == 1;
+    if (!closed)
+      throw InputError("boundary uv", "the Euler tour of the seam tree does not close (" +
+                                          std::to_string(tours.size()) + " walks for " +
+                                          std::to_string(P) + " paths)");
+  }
+
+  // Perimeter positions by chord length along the tour.
+  const std::size_t V = visits.size();
+  std::vector<double> arc(V + 1, 0.0);
+  for (std::size_t i = 0; i < V; ++i) {
+    const Vec3 a = pos(r.voxels[static_cast<std::size_t>(visits[i].surf)]);
+    const Vec3 b = pos(r.voxels[static_cast<std::size_t>(visits[(i + 1) % V].surf)]);
+    const Vec3 d = sub(b, a);
+    arc[i + 1] = arc[i] + std::sqrt(dot(d, d));
+  }
+  for (std::size_t i = 0; i < V; ++i) visits[i].uv = perimeter(4.0 * arc[i] / arc[V]);
+
+  // Which visit a neighbour q of seam voxel s sees.
+  std::vector<std::array<std::size_t, 2>> path_walk(P);  // traversal index per path and side
+  for (std::size_t t = 0; t < tours.size(); ++t)
+    path_walk[static_cast<std::size_t>(tours[t].path)][static_cast<std::size_t>(tours[t].side)] = t;
+  auto inner_visit = [&](std::size_t t, std::size_t k) {  // path voxel k of walk t
+    const Traversal& tr = tours[t];
+    const std::size_t K = seam.paths[static_cast<std::size_t>(tr.path)].voxels.size();
+    return tr.first_visit + (tr.side == 0 ? k : K - 1 - k);
+  };
+  auto node_visit = [&](int node, const Index3& q) {
+    const double aq = frame[static_cast<std::size_t>(node)].angle(pos(q));
+    std::size_t best = tours.size();
+    double best_gap = 3 * two_pi;
+    for (std::size_t t = 0; t < tours.size(); ++t) {
+      if (tours[t].from_node != node) continue;
+      // The wedge of this visit: clockwise from the arriving path to the leaving one.
+      const double from = path_angle(tours[t].arrive, node);
+      const double gap = cw_gap(from, aq);
+      if (gap < best_gap) best_gap = gap, best = t;
+    }
+    return tours[best].first_visit;
+  };
+
+  std::unordered_set<std::uint64_t> kept;
+  kept.reserve(lat.springs.size() * 2);
+  for (const auto& s : lat.springs) kept.insert(pair_key(s[0], s[1]));
+  auto is_seam = [&](std::size_t s) { return node_of_surf[s] >= 0 || path_of_surf[s] >= 0; };
+  auto seam_visit = [&](std::size_t s, const Index3& q, bool spring_kept) {
+    if (node_of_surf[s] >= 0) return node_visit(node_of_surf[s], q);
+    const auto p = static_cast<std::size_t>(path_of_surf[s]);
+    return inner_visit(path_walk[p][spring_kept ? 0 : 1], static_cast<std::size_t>(pos_of_surf[s]));
+  };
+  std::vector<Edge> edges;
+  for (std::size_t p = 0; p < N; ++p) {
+    const Index3& vp = r.voxels[p];
+    const std::int32_t mp = mass_at(vp);
+    if (mp < 0) throw InputError("boundary uv", "a surface voxel has no lattice mass");
+    for (const auto& o : spring_offsets()) {
+      const Index3 vq{vp[0] + o[0], vp[1] + o[1], vp[2] + o[2]};
+      const std::int32_t q = surf_at(vq);
+      if (q < 0) continue;
+      const auto qs = static_cast<std::size_t>(q);
+      const bool k = kept.count(pair_key(mp, mass_at(vq))) > 0;
+      const bool sp = is_seam(p), sq = is_seam(qs);
+      if (sp && sq) continue;  // both fixed
+      if (!sp && !sq) {
+        if (k) edges.push_back({static_cast<std::int32_t>(p), q, 1.0});
+        continue;
+      }
+      if (sp)
+        edges.push_back({q, static_cast<std::int32_t>(N + seam_visit(p, vq, k)), 1.0});
+      else
+        edges.push_back({static_cast<std::int32_t>(p),
+                         static_cast<std::int32_t>(N + seam_visit(qs, vp, k)), 1.0});
+    }
+  }
+
+  // Seam voxels' own slots are fixed at their first visit (they have no edges); visits fixed.
+  std::vector<char> fixed(N + V, 0);
+  std::vector<double> xu(N + V, 0.5), xv(N + V, 0.5);
+  for (std::size_t i = V; i-- > 0;) {  // backwards: the first visit of a voxel wins
+    const auto s = static_cast<std::size_t>(visits[i].surf);
+    fixed[s] = fixed[N + i] = 1;
+    xu[s] = xu[N + i] = visits[i].uv[0];
+    xv[s] = xv[N + i] = visits[i].uv[1];
+  }
+  // Inner path voxels: their own value is the A visit (the lattice puts them on the positive side).
+  for (std::size_t s = 0; s < N; ++s)
+    if (path_of_surf[s] >= 0) {
+      const std::size_t i = inner_visit(path_walk[static_cast<std::size_t>(path_of_surf[s])][0],
+                                        static_cast<std::size_t>(pos_of_surf[s]));
+      xu[s] = visits[i].uv[0];
+      xv[s] = visits[i].uv[1];
+    }
+  const Solved su = solve_dirichlet(N + V, edges, fixed, xu);
+  const Solved sv = solve_dirichlet(N + V, edges, fixed, xv);
+  r.uv.resize(N);
+  for (std::size_t i = 0; i < N; ++i) r.uv[i] = {su.x[i], sv.x[i]};
+  r.seam_copy.clear();
+  r.relative_residual = std::max(su.residual, sv.residual);
+  r.islands = su.islands + sv.islands;
+
+  // Both sides of every path.  The walk's last voxel (the node it ends at) is the next walk's
+  // first visit.
+  r.seam_sides.resize(P);
+  for (std::size_t p = 0; p < P; ++p) {
+    const auto& vox = seam.paths[p].voxels;
+    const std::size_t K = vox.size();
+    SeamSideUv& out = r.seam_sides[p];
+    out.arc.assign(K, 0.0);
+    for (std::size_t k = 1; k < K; ++k) {
+      const Vec3 d = sub(pos(vox[k]), pos(vox[k - 1]));
+      out.arc[k] = out.arc[k - 1] + std::sqrt(dot(d, d));
+    }
+    for (auto& a : out.arc) a = out.arc.back() > 0 ? a / out.arc.back() : 0.0;
+    for (int side = 0; side < 2; ++side) {
+      const std::size_t t = path_walk[p][static_cast<std::size_t>(side)];
+      const std::size_t end = tours[(t + 1) % tours.size()].first_visit;
+      auto& uv = out.side[static_cast<std::size_t>(side)];
+      uv.resize(K);
+      for (std::size_t k = 0; k < K; ++k) {
+        const bool last = side == 0 ? k + 1 == K : k == 0;
+        uv[k] = visits[last ? end : inner_visit(t, k)].uv;
+      }
+    }
+  }
+  return r;
+}
+
+}  // namespace strata::uv_detail

@@ -264,6 +264,15 @@ void check_input(const SpringLattice& lattice, const std::vector<Vec3>& value,
     throw InputError("relax", "cubic_beta must be non-negative");
   if (opt.cubic_iterations < 0) throw InputError("relax", "cubic_iterations must be >= 0");
   if (opt.threads < 0) throw InputError("relax", "threads must be >= 0");
+  if (!opt.spring_weight.empty()) {
+    if (opt.spring_weight.size() != lattice.springs.size())
+      throw InputError("relax", "spring_weight has " + std::to_string(opt.spring_weight.size()) +
+                                    " entries, the lattice " +
+                                    std::to_string(lattice.springs.size()) + " springs");
+    for (double w : opt.spring_weight)
+      if (!(w > 0) || !std::isfinite(w))
+        throw InputError("relax", "spring weights must be positive and finite");
+  }
 }
 
 }  // namespace
@@ -326,9 +335,9 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
   if (progress) progress("relax", 0.0);
 
   // Hooke.
-  const std::vector<double> unit;
+  const std::vector<double>& stiffness = opt.spring_weight;  // empty: all 1
   for (std::size_t c = 0; c < 3; ++c) {
-    const System sys{adj, fx[c], unit};
+    const System sys{adj, fx[c], stiffness};
     const LinearStats st = solve(sys, x[c], opt, report);
     res.iterations += st.iterations;
     res.relative_residual = std::max(res.relative_residual, st.residual);
@@ -345,7 +354,8 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
     auto update_weights = [&] {
       for (std::size_t s = 0; s < weight.size(); ++s) {
         const double l = length(x, lattice.springs[s]);
-        weight[s] = l0 > 0 ? 1.0 + opt.cubic_beta * l * l / (l0 * l0) : 1.0;
+        weight[s] = (l0 > 0 ? 1.0 + opt.cubic_beta * l * l / (l0 * l0) : 1.0) *
+                    (stiffness.empty() ? 1.0 : stiffness[s]);
       }
     };
     auto nonlinear_residual = [&] {

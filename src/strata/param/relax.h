@@ -64,6 +64,9 @@ struct RelaxOptions {
   double cubic_beta = 1.0;     ///< weight of the cubic term of the mixed law (>= 0)
   int cubic_iterations = 10;   ///< IRLS outer steps at most
   int threads = 0;             ///< accepted, no effect: the solve is serial (see above)
+  /// Stiffness of each kept spring (lattice.springs order), all > 0; empty: all 1.  The cubic
+  /// law multiplies its IRLS weights by it.
+  std::vector<double> spring_weight;
 };
 
 struct RelaxResult {

@@ -11,6 +11,8 @@
 #include "strata/param/parametrize.h"
 #include "strata/skeleton/curve_skeleton.h"
 #include "strata/util/error.h"
+#include "strata/volume/classify.h"
+#include "strata/volume/phantom.h"
 #include "support/support.h"
 
 using namespace strata;
@@ -134,4 +136,124 @@ TEST(Parametrize, CylinderMatchesItsNaturalParametrization) {
   EXPECT_LT(best_p95, 0.15);
   std::printf("cylinder: u median %.4f p95 %.4f, v corr %.4f, flipped %.5f of %zu\n", best_median,
               best_p95, corr, p.quality.flipped_fraction, p.quality.jacobian_voxels);
+}
+
+// The onion with its middle shell and core as layers of interest: each layer's shell sits at its
+// w, w grows from the core out, and the <u, v> of the nested layers are synchronized: an inner
+// shell voxel has the uv of the outer-surface voxel on the same ray from the centre.
+TEST(Parametrize, OnionLayersSitAtTheirWAndAreSynchronized) {
+  nlohmann::json facts;
+  const Phantom ph = make_phantom(PhantomKind::onion, {.size = 48});
+  const Volume vol{ph.volume};
+  const Mask outer = classify(vol, parse_spec("iso:500"));
+  const SkeletonResult s = curve_skeleton(outer);
+  const Cut cut = volumetric_cut(outer, s.tree);
+  std::vector<LayerOfInterest> layers{{"iso:1500", classify(vol, parse_spec("iso:1500")), {}},
+                                      {"iso:2500", classify(vol, parse_spec("iso:2500")), 0.3}};
+  const ParamVolume p = parametrize(outer, s.tree, cut, layers);
+  ASSERT_EQ(p.layers.size(), 2u);
+  EXPECT_FALSE(p.layers[0].user_w);
+  EXPECT_TRUE(p.layers[1].user_w);
+  EXPECT_DOUBLE_EQ(p.layers[1].w, 0.3);
+  // d_f / d_o of concentric spheres around a point skeleton is the radius ratio 0.30 / 0.42.
+  EXPECT_NEAR(p.layers[0].w, 0.30 / 0.42, 0.05);
+  EXPECT_LT(p.quality.relative_residual, 1e-8);
+  EXPECT_LE(p.quality.flipped_fraction, 0.005);
+  const Geometry& g = p.geom;
+  const auto centre = ph.facts["layers"][0]["center"].get<std::vector<double>>();
+  // Outer-surface voxels by direction, to look up the ray's outer uv.
+  const Mask surf = outer_surface(outer);
+  std::vector<std::pair<Vec3, std::size_t>> dirs;
+  for (std::size_t n = 0; n < surf.data.size(); ++n)
+    if (surf.data[n]) {
+      const Index3 v = g.unlinear(n);
+      Vec3 d{static_cast<double>(v[0]) - centre[0], static_cast<double>(v[1]) - centre[1],
+             static_cast<double>(v[2]) - centre[2]};
+      const double l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      dirs.push_back({{d[0] / l, d[1] / l, d[2] / l}, n});
+    }
+  for (std::size_t li = 0; li < layers.size(); ++li) {
+    Mask region = layers[li].region;
+    std::vector<double> err;
+    for (std::int64_t k = 1; k + 1 < g.dims[2]; ++k)
+      for (std::int64_t j = 1; j + 1 < g.dims[1]; ++j)
+        for (std::int64_t i = 1; i + 1 < g.dims[0]; ++i) {
+          const std::size_t n = g.linear(i, j, k);
+          if (!region.data[n]) continue;
+          const bool shell =
+              !region.data[n - 1] || !region.data[n + 1] || !region.data[g.linear(i, j - 1, k)] ||
+              !region.data[g.linear(i, j + 1, k)] || !region.data[g.linear(i, j, k - 1)] ||
+              !region.data[g.linear(i, j, k + 1)];
+          if (!shell) continue;
+          EXPECT_FLOAT_EQ(p.w[n], static_cast<float>(p.layers[li].w));
+          Vec3 d{static_cast<double>(i) - centre[0], static_cast<double>(j) - centre[1],
+                 static_cast<double>(k) - centre[2]};
+          const double l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+          std::size_t best = 0;
+          double best_dot = -2;
+          for (const auto& [e, m] : dirs) {
+            const double c = (e[0] * d[0] + e[1] * d[1] + e[2] * d[2]) / l;
+            if (c > best_dot) best_dot = c, best = m;
+          }
+          // uv distance, with u periodic across the seam (single seam path: u = 0 and 1 meet).
+          const double du = circular(p.u[n] - p.u[best]), dv = std::abs(p.v[n] - p.v[best]);
+          err.push_back(std::hypot(du, dv));
+        }
+    ASSERT_GT(err.size(), 50u);
+    std::sort(err.begin(), err.end());
+    const double med = err[err.size() / 2], p90 = err[err.size() * 9 / 10];
+    std::printf(
+        "layer %s: w %.3f, uv vs outer on the same ray: median %.4f p90 %.4f, coverage %.2f\n",
+        layers[li].name.c_str(), p.layers[li].w, med, p90, p.layers[li].uv_coverage);
+    EXPECT_LT(med, 0.05);
+    EXPECT_LT(p90, 0.12);
+  }
+  // w grows outward: the core's shell below the middle shell below the surface.
+  EXPECT_LT(p.layers[1].w, p.layers[0].w);
+  EXPECT_GT(p.quality.w_monotone_fraction, 0.9);
+}
+
+// The bound on fold-overs: at most 0.5 % of the voxels (outside 2-voxel bands around the
+// skeleton and the cut) have a uvw Jacobian of the wrong sign.
+TEST(Parametrize, FlippedFractionOnThePhantoms) {
+  for (PhantomKind kind :
+       {PhantomKind::sphere, PhantomKind::cylinder, PhantomKind::hand, PhantomKind::tooth}) {
+    // The hand's fingers are ~6 voxels thick at 48^3: nearly every voxel is in a band there.
+    const Pipeline r = run(kind, kind == PhantomKind::hand ? 96 : 48);
+    const auto& q = r.param.quality;
+    std::printf("%s: flipped %.5f of %zu voxels, residual %.2e, w monotone %.3f, coverage %.2f\n",
+                std::string(to_string(kind)).c_str(), q.flipped_fraction, q.jacobian_voxels,
+                q.relative_residual, q.w_monotone_fraction, q.outer_uv_coverage);
+    EXPECT_GT(q.jacobian_voxels, 500u) << to_string(kind);
+    EXPECT_LE(q.flipped_fraction, 0.005) << to_string(kind);
+    EXPECT_LT(q.relative_residual, 1e-8) << to_string(kind);
+    EXPECT_EQ(q.islands, 0u) << to_string(kind);
+    for (std::size_t n = 0; n < r.param.valid.size(); ++n) {
+      ASSERT_EQ(r.param.valid[n], r.mask.data[n]);
+      if (!r.param.valid[n]) continue;
+      for (float x : {r.param.u[n], r.param.v[n], r.param.w[n]}) {
+        ASSERT_GE(x, 0.f);
+        ASSERT_LE(x, 1.f);
+      }
+    }
+  }
+}
+
+TEST(Parametrize, Deterministic) {
+  const Pipeline a = run(PhantomKind::hand, 40), b = run(PhantomKind::hand, 40);
+  EXPECT_EQ(a.param.u, b.param.u);
+  EXPECT_EQ(a.param.v, b.param.v);
+  EXPECT_EQ(a.param.w, b.param.w);
+}
+
+TEST(Parametrize, RejectsBadLayers) {
+  const Pipeline r = run(PhantomKind::sphere, 32);
+  Mask empty = r.mask;
+  std::fill(empty.data.begin(), empty.data.end(), 0);
+  EXPECT_THROW(parametrize(r.mask, r.skeleton.tree, r.cut, {{"empty", empty, {}}}), InputError);
+  EXPECT_THROW(parametrize(r.mask, r.skeleton.tree, r.cut, {{"w", r.mask, 1.5}}), InputError);
+  Mask other;
+  other.geom.dims = {8, 8, 8};
+  other.data.assign(512, 1);
+  EXPECT_THROW(parametrize(r.mask, r.skeleton.tree, r.cut, {{"grid", other, {}}}), InputError);
 }

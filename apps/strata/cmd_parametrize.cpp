@@ -1,0 +1,160 @@
+// strata parametrize FILE --outer SPEC [--layer SPEC[@W] ...] -o NAME.uvw.nrrd: steps 1-5 of the
+// paper, the <u, v, w> of every object voxel (NAME.uvw.nrrd) and the report (NAME.uvw.json).
+#include <cstdlib>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "outer.h"
+#include "strata/param/param_io.h"
+#include "strata/param/pipeline.h"
+#include "strata/skeleton/skeleton_tree.h"
+#include "strata/util/atomic_file.h"
+#include "strata/util/error.h"
+#include "strata/volume/io.h"
+
+namespace strata::cli {
+
+namespace {
+
+struct ParamArgs {
+  std::string file, output, keep_stages;
+  OuterArgs outer;
+  std::vector<std::string> layers;
+  PipelineOptions opt;
+  std::string springs = "hooke", solver = "pcg";
+  bool no_adapt = false, json = false;
+};
+
+/// "iso:1500@0.4" -> the layer of iso:1500 with w = 0.4; "iso:1500" -> w from d_f / d_o.
+LayerOfInterest make_layer(const Volume& v, const std::string& file, const std::string& text) {
+  std::string spec_text = text;
+  std::optional<double> w;
+  const auto at = text.rfind('@');
+  if (at != std::string::npos) {
+    const std::string tail = text.substr(at + 1);
+    char* end = nullptr;
+    const double x = std::strtod(tail.c_str(), &end);
+    if (tail.empty() || end != tail.c_str() + tail.size() || !(x > 0 && x < 1))
+      throw InputError(text, "the layer's w after '@' must be a number strictly between 0 and 1");
+    w = x;
+    spec_text = text.substr(0, at);
+  }
+  const OuterSpec spec = parse_spec(spec_text);
+  LayerOfInterest l;
+  l.name = spec_text;
+  l.w = w;
+  if (spec.kind == OuterSpec::Kind::mask) {
+    const Volume mv = read_volume(spec.file);
+    if (mv.geom().dims != v.geom().dims)
+      throw InputError(spec.file, "mask dims differ from those of " + file);
+    l.region = classify(mv, spec);
+    l.region.geom = v.geom();
+  } else {
+    l.region = classify(v, spec);
+  }
+  return l;
+}
+
+int run_parametrize(ParamArgs& a, const Globals& g) {
+  namespace fs = std::filesystem;
+  if (a.springs == "cubic") a.opt.param.relax.law = SpringLaw::cubic;
+  if (a.solver == "gauss-seidel") a.opt.param.relax.solver = RelaxSolver::gauss_seidel;
+  a.opt.param.adapt_w = !a.no_adapt;
+  std::error_code ec;
+  if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) && !fs::is_directory(a.keep_stages, ec))
+    throw InputError(a.keep_stages, "exists and is not a directory");
+  ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
+  const Volume v = read_volume(a.file);
+  const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
+  std::vector<LayerOfInterest> layers;
+  for (const auto& t : a.layers) layers.push_back(make_layer(v, a.file, t));
+  const PipelineResult r = parametrize_volume(om.mask, layers, a.opt, bar.callback());
+  bar.finish();
+  for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
+
+  write_param(a.output, r.param);
+  nlohmann::ordered_json j;
+  j["input"] = a.file;
+  j["output"] = fs::path(a.output).filename().string();
+  j["options"] = {{"outer", a.outer.spec},
+                  {"layers", a.layers},
+                  {"springs", a.springs},
+                  {"solver", a.solver},
+                  {"w_adaption", a.no_adapt ? "none" : "sqrt"},
+                  {"w_stiffness_exponent", a.opt.param.w_stiffness_exponent},
+                  {"order", a.opt.skeleton.order},
+                  {"divergence_percent", a.opt.skeleton.divergence_percent},
+                  {"skeleton_open", a.opt.skeleton.open_radius},
+                  {"skeleton_from_layer", a.opt.skeleton_from_layer},
+                  {"tolerance", a.opt.param.relax.tolerance}};
+  const nlohmann::ordered_json report = pipeline_report(r);
+  for (const auto& item : report.items()) j[item.key()] = item.value();
+  write_text_atomically(sidecar_path(a.output), j.dump(2) + "\n");
+  if (!a.keep_stages.empty()) {
+    fs::create_directories(a.keep_stages, ec);
+    if (ec) throw InputError(a.keep_stages, "cannot create the folder: " + ec.message());
+    const fs::path dir(a.keep_stages);
+    write_skeleton_vtp(dir / "skeleton_tree.vtp", r.skeleton.tree);
+    write_seam_vtp(dir / "seam_tree.vtp", r.cut.seam, om.mask.geom);
+    write_cut_ply(dir / "cut_geometry.ply", r.cut.geometry);
+    write_surface_uv_vtp(dir / "surface_uv.vtp", om.mask, r.param);
+  }
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  const auto& q = r.param.quality;
+  std::cout << a.output << ": " << r.cut.lattice.masses.size() << " voxels parametrized in "
+            << j["seconds"]["total"].get<double>() << " s\n";
+  for (const auto& l : j["layers"])
+    std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
+              << ", uv coverage " << l["uv_coverage"].get<double>() << "\n";
+  std::cout << "  quality: relative residual " << q.relative_residual << ", flipped fraction "
+            << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels), w monotone "
+            << q.w_monotone_fraction << "\n";
+  return 0;
+}
+
+}  // namespace
+
+Run add_parametrize(CLI::App& app, const Globals& g) {
+  auto a = std::make_shared<ParamArgs>();
+  auto* sub = app.add_subcommand(
+      "parametrize", "Steps 1-5: the <u,v,w> parametrization volume of the outer object");
+  sub->add_option("FILE", a->file, "Volume")->required();
+  sub->add_option("-o,--output", a->output, "NAME.uvw.nrrd (the report goes to NAME.uvw.json)")
+      ->required();
+  add_outer_options(sub, a->outer);
+  sub->add_option("--layer", a->layers,
+                  "Layer of interest: iso:V, range:A:B, label:N or mask:FILE, optionally @W to "
+                  "give its w (else d_f / d_o); repeatable");
+  sub->add_option("--keep-stages", a->keep_stages,
+                  "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
+  sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")
+      ->check(CLI::IsMember({"hooke", "cubic"}));
+  sub->add_option("--solver", a->solver, "pcg, or the plain gauss-seidel reference")
+      ->check(CLI::IsMember({"pcg", "gauss-seidel"}));
+  sub->add_option("--tolerance", a->opt.param.relax.tolerance, "Relative residual of the solves")
+      ->check(CLI::Range(1e-14, 1e-2));
+  sub->add_flag("--no-w-adaption", a->no_adapt, "Skip step 5 (w = sqrt(w))");
+  sub->add_option("--w-stiffness", a->opt.param.w_stiffness_exponent,
+                  "alpha: w springs of stiffness 1/d^alpha (d: skeleton distance); 0: uniform")
+      ->check(CLI::Range(0.0, 4.0));
+  sub->add_flag("--skeleton-from-layer", a->opt.skeleton_from_layer,
+                "Compute the skeleton from the innermost layer of interest (paper §5.1)");
+  sub->add_option("--order", a->opt.skeleton.order, "Potential field order m (1..10)")
+      ->check(CLI::Range(1, 10));
+  sub->add_option("--divergence", a->opt.skeleton.divergence_percent,
+                  "Percentage of low-divergence seeds for level 1")
+      ->check(CLI::Range(0.0, 100.0));
+  sub->add_option("--skeleton-open", a->opt.skeleton.open_radius,
+                  "Compute the skeleton of the outer mask opened by this radius (voxels)")
+      ->check(CLI::Range(0, 64));
+  sub->add_option("--threads", a->opt.skeleton.threads, "Threads (0: all cores); same output")
+      ->check(CLI::Range(0, 256));
+  sub->add_flag("--json", a->json, "Print the report as JSON");
+  return [a, &g] { return run_parametrize(*a, g); };
+}
+
+}  // namespace strata::cli

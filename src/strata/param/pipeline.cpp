@@ -1,0 +1,166 @@
+// Steps 1-5 in one call; see pipeline.h.
+#include "strata/param/pipeline.h"
+
+#include <chrono>
+#include <cstdio>
+
+#include "strata/cut/seam_tree.h"
+#include "strata/util/atomic_file.h"
+#include "strata/util/error.h"
+
+namespace strata {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::size_t count_inside(const Mask& region, const Mask& outer) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < region.data.size() && i < outer.data.size(); ++i)
+    n += region.data[i] && outer.data[i];
+  return n;
+}
+
+}  // namespace
+
+PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers,
+                                  const PipelineOptions& opt, const ProgressFn& progress) {
+  PipelineResult r;
+  // The innermost layer: fewest voxels inside the outer object.
+  const LayerOfInterest* inner = nullptr;
+  std::size_t inner_count = 0;
+  for (const auto& l : layers) {
+    if (!l.region.geom.same_grid(outer.geom) || l.region.data.size() != outer.data.size())
+      throw InputError(l.name, "the layer of interest is not on the outer volume's grid");
+    const std::size_t c = count_inside(l.region, outer);
+    if (!inner || c < inner_count) inner = &l, inner_count = c;
+  }
+  if (opt.skeleton_from_layer && !inner)
+    throw InputError("--skeleton-from-layer", "needs at least one layer of interest");
+
+  auto t0 = Clock::now();
+  if (opt.skeleton_from_layer) {
+    Mask m = inner->region;
+    for (std::size_t i = 0; i < m.data.size(); ++i) m.data[i] = m.data[i] && outer.data[i];
+    r.skeleton = curve_skeleton(m, opt.skeleton, progress);
+    r.skeleton_source = inner->name;
+  } else {
+    r.skeleton = curve_skeleton(outer, opt.skeleton, progress);
+  }
+  r.seconds_skeleton = since(t0);
+  if (inner) {
+    r.skeleton_outside_innermost = skeleton_outside_fraction(r.skeleton.tree, inner->region);
+    if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * r.skeleton_outside_innermost);
+      r.warnings.push_back("the skeleton tree leaves the innermost layer of interest (" +
+                           inner->name + ") at " + buf +
+                           " of its voxels; --skeleton-from-layer computes it from that layer");
+    }
+  }
+  t0 = Clock::now();
+  r.cut = volumetric_cut(outer, r.skeleton.tree, opt.cut, progress);
+  r.seconds_cut = since(t0);
+  t0 = Clock::now();
+  r.param = parametrize(outer, r.skeleton.tree, r.cut, layers, opt.param, progress);
+  r.seconds_param = since(t0);
+  return r;
+}
+
+nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
+  using json = nlohmann::ordered_json;
+  const ParamVolume& p = r.param;
+  const ParamQuality& q = p.quality;
+  json layers = json::array();
+  layers.push_back({{"name", "outer"}, {"w", 1.0}, {"d", p.d_o}, {"uv_coverage", q.outer_uv_coverage}});
+  for (const auto& l : p.layers)
+    layers.push_back({{"name", l.name},
+                      {"w", l.w},
+                      {"w_source", l.user_w ? "user" : "d_f/d_o"},
+                      {"d_f", l.d_f},
+                      {"shell_voxels", l.shell_voxels},
+                      {"uv_coverage", l.uv_coverage}});
+  json seam_nodes = json::array(), seam_paths = json::array();
+  for (const Index3& v : r.cut.seam.nodes) seam_nodes.push_back({v[0], v[1], v[2]});
+  for (const auto& path : r.cut.seam.paths)
+    seam_paths.push_back({{"a", path.a}, {"b", path.b}, {"voxels", path.voxels.size()}});
+  const SkeletonTree& t = r.skeleton.tree;
+  return json{
+      {"layers", layers},
+      {"skeleton",
+       {{"source", r.skeleton_source},
+        {"nodes", t.nodes.size()},
+        {"leaves", t.leaves()},
+        {"forks", t.forks()},
+        {"branches", t.branches.size()},
+        {"voxels_outside_innermost_layer", r.skeleton_outside_innermost}}},
+      {"seam_tree",
+       {{"nodes", seam_nodes},
+        {"paths", seam_paths},
+        {"length_voxels", r.cut.seam.length},
+        {"isomorphic", r.cut.isomorphic}}},
+      {"cut",
+       {{"triangles", r.cut.geometry.triangles.size()},
+        {"springs_total", r.cut.lattice.springs_total},
+        {"springs_cut", r.cut.lattice.springs_cut},
+        {"voxels_next_to_cut", p.cut_adjacent}}},
+      {"quality",
+       {{"relative_residual", q.relative_residual},
+        {"boundary_relative_residual", q.boundary_residual},
+        {"flipped_fraction", q.flipped_fraction},
+        {"jacobian_voxels", q.jacobian_voxels},
+        {"w_monotone_fraction", q.w_monotone_fraction},
+        {"islands", q.islands},
+        {"solver_iterations", q.iterations}}},
+      {"warnings", r.warnings},
+      {"seconds",
+       {{"skeleton", r.seconds_skeleton},
+        {"cut", r.seconds_cut},
+        {"boundary_uv", p.seconds_boundary_uv},
+        {"relax", p.seconds_relax},
+        {"w_adaption", p.seconds_adapt},
+        {"quality", p.seconds_quality},
+        {"total", r.seconds_skeleton + r.seconds_cut + r.seconds_param}}}};
+}
+
+void write_surface_uv_vtp(const std::filesystem::path& path, const Mask& outer,
+                          const ParamVolume& p) {
+  const Mask surf = outer_surface(outer);
+  std::string pts, us, vs, conn, off;
+  std::size_t n = 0;
+  char buf[128];
+  for (std::size_t i = 0; i < surf.data.size(); ++i) {
+    if (!surf.data[i]) continue;
+    const Index3 v = outer.geom.unlinear(i);
+    const Vec3 w = outer.geom.index_to_world(
+        {static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2])});
+    std::snprintf(buf, sizeof buf, "%.6g %.6g %.6g ", w[0], w[1], w[2]);
+    pts += buf;
+    std::snprintf(buf, sizeof buf, "%.7g ", static_cast<double>(p.u[i]));
+    us += buf;
+    std::snprintf(buf, sizeof buf, "%.7g ", static_cast<double>(p.v[i]));
+    vs += buf;
+    conn += std::to_string(n) + " ";
+    ++n;
+    off += std::to_string(n) + " ";
+  }
+  const std::string N = std::to_string(n);
+  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" "
+                  "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n";
+  s += "    <Piece NumberOfPoints=\"" + N + "\" NumberOfVerts=\"" + N +
+       "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  s += "      <PointData Scalars=\"u\">\n        <DataArray type=\"Float32\" Name=\"u\" "
+       "format=\"ascii\">" + us + "</DataArray>\n        <DataArray type=\"Float32\" Name=\"v\" "
+       "format=\"ascii\">" + vs + "</DataArray>\n      </PointData>\n";
+  s += "      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" "
+       "format=\"ascii\">" + pts + "</DataArray>\n      </Points>\n";
+  s += "      <Verts>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">" +
+       conn + "</DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">" +
+       off + "</DataArray>\n      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  write_text_atomically(path, s);
+}
+
+}  // namespace strata

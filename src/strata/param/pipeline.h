@@ -1,0 +1,52 @@
+#pragma once
+// The whole pipeline of §3 on one object mask: skeleton tree (step 1), volumetric cut (step 2),
+// and the parametrization (steps 3-5), with one progress callback, the seconds of each stage,
+// and the report that goes into NAME.uvw.json.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "strata/cut/volumetric_cut.h"
+#include "strata/param/parametrize.h"
+#include "strata/skeleton/curve_skeleton.h"
+
+namespace strata {
+
+struct PipelineOptions {
+  SkeletonOptions skeleton{};
+  CutOptions cut{};
+  ParamOptions param{};
+  /// §5.1: compute the skeleton from the innermost layer of interest (the one with the fewest
+  /// voxels inside the outer object) instead of from the outer object.
+  bool skeleton_from_layer = false;
+  /// A warning suggests skeleton_from_layer when more than this fraction of the skeleton's voxels
+  /// lies outside the innermost layer.
+  double outside_warning_fraction = 0.02;
+};
+
+struct PipelineResult {
+  SkeletonResult skeleton;
+  Cut cut;
+  ParamVolume param;
+  std::string skeleton_source = "outer";  ///< "outer" or the innermost layer's name
+  double skeleton_outside_innermost = 0;  ///< fraction of skeleton voxels outside it
+  std::vector<std::string> warnings;
+  double seconds_skeleton = 0, seconds_cut = 0, seconds_param = 0;
+};
+
+/// Steps 1-5.  Progress stages: the skeleton's, the cut's, then "boundary uv", "relax uv",
+/// "relax w", "quality".  Throws InputError as the stages do.
+PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers,
+                                  const PipelineOptions& opt = {},
+                                  const ProgressFn& progress = {});
+
+/// The report of NAME.uvw.json (everything but the caller's options): the layers' w, the seam
+/// tree, the skeleton, the quality report and the seconds of each stage.
+nlohmann::ordered_json pipeline_report(const PipelineResult& r);
+
+/// The outer surface's voxels with their u, v (point data) as VTK polydata, for ParaView.
+void write_surface_uv_vtp(const std::filesystem::path& path, const Mask& outer,
+                          const ParamVolume& p);
+
+}  // namespace strata

@@ -24,10 +24,14 @@ struct ParamArgs {
   PipelineOptions opt;
   std::string springs = "hooke", solver = "pcg";
   bool no_adapt = false, json = false;
+  int layer_close = 0;
 };
 
 /// "iso:1500@0.4" -> the layer of iso:1500 with w = 0.4; "iso:1500" -> w from d_f / d_o.
-LayerOfInterest make_layer(const Volume& v, const std::string& file, const std::string& text) {
+/// The region is cleaned as a nested genus-0 layer needs: closed by `close_radius` (bridges the
+/// narrow openings of canals and pores), cavities filled, the largest component kept.
+LayerOfInterest make_layer(const Volume& v, const std::string& file, const std::string& text,
+                           int close_radius) {
   std::string spec_text = text;
   std::optional<double> w;
   const auto at = text.rfind('@');
@@ -53,6 +57,8 @@ LayerOfInterest make_layer(const Volume& v, const std::string& file, const std::
   } else {
     l.region = classify(v, spec);
   }
+  l.region = clean_mask(std::move(l.region),
+                        {.largest = true, .fill_cavities = true, .close_radius = close_radius});
   return l;
 }
 
@@ -62,13 +68,14 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   if (a.solver == "gauss-seidel") a.opt.param.relax.solver = RelaxSolver::gauss_seidel;
   a.opt.param.adapt_w = !a.no_adapt;
   std::error_code ec;
-  if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) && !fs::is_directory(a.keep_stages, ec))
+  if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) &&
+      !fs::is_directory(a.keep_stages, ec))
     throw InputError(a.keep_stages, "exists and is not a directory");
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   const Volume v = read_volume(a.file);
   const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
   std::vector<LayerOfInterest> layers;
-  for (const auto& t : a.layers) layers.push_back(make_layer(v, a.file, t));
+  for (const auto& t : a.layers) layers.push_back(make_layer(v, a.file, t, a.layer_close));
   const PipelineResult r = parametrize_volume(om.mask, layers, a.opt, bar.callback());
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
@@ -129,6 +136,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_option("--layer", a->layers,
                   "Layer of interest: iso:V, range:A:B, label:N or mask:FILE, optionally @W to "
                   "give its w (else d_f / d_o); repeatable");
+  sub->add_option("--layer-close", a->layer_close,
+                  "Close the layers' regions by this radius (voxels) before filling their "
+                  "cavities: a layer of interest must be a closed genus-0 surface")
+      ->check(CLI::Range(0, 64));
   sub->add_option("--keep-stages", a->keep_stages,
                   "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
   sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")

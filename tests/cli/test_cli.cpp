@@ -22,13 +22,7 @@ void expect_one_line_error(const strata::test::CliResult& r, const std::string& 
   EXPECT_NE(r.err.find(needle), std::string::npos) << "expected \"" << needle << "\" in " << r.err;
 }
 
-/// Shell-quotes a path.  (Built with append: GCC 12 warns falsely (-Wrestrict) on "'" + s + "'".)
-std::string q(const std::filesystem::path& p) {
-  std::string s(1, '\'');
-  s.append(p.string());
-  s.push_back('\'');
-  return s;
-}
+std::string q(const std::filesystem::path& p) { return strata::test::quoted(p); }
 
 }  // namespace
 

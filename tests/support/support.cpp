@@ -35,6 +35,14 @@ ScratchDir::~ScratchDir() {
   std::filesystem::remove_all(path_, ec);
 }
 
+// Built with append: GCC 12 warns falsely (-Wrestrict) on "'" + s + "'".
+std::string quoted(const std::filesystem::path& p) {
+  std::string s(1, '\'');
+  s.append(p.string());
+  s.push_back('\'');
+  return s;
+}
+
 CliResult run_cli(const std::string& args) {
   ScratchDir tmp;
   const auto out = tmp / "stdout", err = tmp / "stderr";

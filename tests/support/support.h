@@ -44,6 +44,9 @@ struct CliResult {
   std::string err;  ///< stderr
 };
 
+/// Shell-quotes a path for run_cli.
+std::string quoted(const std::filesystem::path& p);
+
 /// Runs the strata command-line tool with `args` (a shell-quoted argument string).
 CliResult run_cli(const std::string& args);
 

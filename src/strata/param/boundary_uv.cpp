@@ -1,6 +1,7 @@
 // Step 3 (§3.3): <u, v> of the outer surface cut open along the seam tree; see boundary_uv.h.
 #include "strata/param/boundary_uv.h"
 
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
@@ -70,10 +71,26 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
   }
   Eigen::SparseMatrix<double> A(nf, nf);
   A.setFromTriplets(trip.begin(), trip.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
-  if (ldlt.info() != Eigen::Success)
-    throw InputError("boundary uv", "the Laplacian factorization failed");
-  const Eigen::VectorXd xf = ldlt.solve(b);
+  // Small systems: a sparse Cholesky factorization.  Large ones (the cranium's skin has ~300k
+  // surface voxels): CG with a diagonal preconditioner, which is several times faster there and
+  // needs no fill-in; its tolerance is far below the 1e-8 the callers ask for.
+  Eigen::VectorXd xf;
+  if (nf <= 20000) {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    if (ldlt.info() != Eigen::Success)
+      throw InputError("boundary uv", "the Laplacian factorization failed");
+    xf = ldlt.solve(b);
+  } else {
+    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(A);
+    cg.setTolerance(1e-11);
+    cg.setMaxIterations(100000);
+    Eigen::VectorXd guess(nf);
+    for (std::size_t i = 0; i < n; ++i)
+      if (free_index[i] >= 0) guess[free_index[i]] = x[i];
+    xf = cg.solveWithGuess(b, guess);
+    if (cg.info() != Eigen::Success)
+      throw InputError("boundary uv", "the surface Laplacian solve did not converge");
+  }
   const double bn = b.norm();
   out.residual = bn > 0 ? (b - A * xf).norm() / bn : (A * xf).norm();
   for (std::size_t i = 0; i < n; ++i)

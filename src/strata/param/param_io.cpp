@@ -81,8 +81,7 @@ void write_param(const std::filesystem::path& path, const ParamVolume& p) {
 
 ParamVolume read_param(const std::filesystem::path& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw InputError(path.string(), "no such file");
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path.string(), "no such file");
   std::unique_ptr<Nrrd, NrrdDeleter> nr(nrrdNew());
   if (nrrdLoad(nr.get(), path.c_str(), nullptr)) throw InputError(path.string(), teem_message());
   if (nr->dim != 4 || nr->axis[0].size != 4 || nr->type != nrrdTypeFloat)

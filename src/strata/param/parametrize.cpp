@@ -49,6 +49,15 @@ Mask shell_of(const Mask& region) {
   return s;
 }
 
+/// The layer's boundary: the shell of its region inside the outer object, cavities filled.  A
+/// layer of interest is a nested genus-0 surface (the onion model); a cavity inside the region
+/// (the tooth's pulp inside the dentin) is not a second boundary of the same layer.
+Mask layer_shell(const Mask& region, const Mask& outer) {
+  Mask r = region;
+  for (std::size_t n = 0; n < r.data.size(); ++n) r.data[n] = r.data[n] && outer.data[n];
+  return shell_of(fill_cavities(r));
+}
+
 /// uv of one seam side at chord position t (linear between path voxels).
 std::array<double, 2> side_uv_at(const SeamSideUv& s, int side, double t) {
   const auto& uv = s.side[static_cast<std::size_t>(side)];
@@ -185,11 +194,10 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
 
   // Layers of interest: w on the shell (squared when step 5 takes the square root).
   std::vector<double> layer_w(M, -1.0);  // the final w of a layer's shell voxel, or -1
+  std::vector<Mask> shells;
   for (const auto& l : layers) {
-    Mask region = l.region;
-    for (std::size_t n = 0; n < region.data.size(); ++n)
-      region.data[n] = region.data[n] && outer.data[n];
-    const Mask shell = shell_of(region);
+    shells.push_back(layer_shell(l.region, outer));
+    const Mask& shell = shells.back();
     LayerReport lr;
     lr.name = l.name;
     double dsum = 0;
@@ -272,9 +280,8 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
     fixed_uv[m][2] = true;
     value_uv[m][2] = 0;  // so that cubic springs measure lengths in <u, v> only
   }
-  const RelaxResult ruv = relax(lat, value_uv, fixed_uv, ro, [&](std::string_view, double f) {
-    report("relax uv", f);
-  });
+  const RelaxResult ruv = relax(lat, value_uv, fixed_uv, ro,
+                                [&](std::string_view, double f) { report("relax uv", f); });
   std::vector<std::array<bool, 3>> fixed_w = fixed;
   std::vector<Vec3> value_w = value;
   for (std::size_t m = 0; m < M; ++m) {
@@ -289,13 +296,13 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
     for (std::size_t s = 0; s < lat.springs.size(); ++s) {
       const Index3 &a = lat.masses[static_cast<std::size_t>(lat.springs[s][0])],
                    &b = lat.masses[static_cast<std::size_t>(lat.springs[s][1])];
-      const double d = 0.5 * (dist.data[g.linear(a[0], a[1], a[2])] + dist.data[g.linear(b[0], b[1], b[2])]);
+      const double d =
+          0.5 * (dist.data[g.linear(a[0], a[1], a[2])] + dist.data[g.linear(b[0], b[1], b[2])]);
       rw.spring_weight[s] = std::pow(std::max(1.0, d), -opt.w_stiffness_exponent);
     }
   }
-  const RelaxResult rr = relax(lat, value_w, fixed_w, rw, [&](std::string_view, double f) {
-    report("relax w", f);
-  });
+  const RelaxResult rr =
+      relax(lat, value_w, fixed_w, rw, [&](std::string_view, double f) { report("relax w", f); });
   pv.quality.relative_residual = std::max(ruv.relative_residual, rr.relative_residual);
   pv.quality.islands = std::max(ruv.islands, rr.islands);
   pv.quality.iterations = ruv.iterations + rr.iterations;
@@ -410,10 +417,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
       pairs ? static_cast<double>(monotone) / static_cast<double>(pairs) : 1.0;
   // Coverage per layer.
   for (std::size_t li = 0; li < layers.size(); ++li) {
-    Mask region = layers[li].region;
-    for (std::size_t n = 0; n < region.data.size(); ++n)
-      region.data[n] = region.data[n] && outer.data[n];
-    const Mask shell = shell_of(region);
+    const Mask& shell = shells[li];
     std::vector<std::array<double, 2>> uv;
     for (std::size_t n = 0; n < shell.data.size(); ++n)
       if (shell.data[n]) uv.push_back({pv.u[n], pv.v[n]});

@@ -11,10 +11,10 @@
 //       outer-surface voxels  u, v, w fixed (w = 1);
 //       voxels next to the cut u, v fixed (not the skeleton's voxels, where u is undefined);
 //       skeleton voxels        w = 0;
-//       layers of interest     w fixed on the layer's shell (its voxels with a 6-neighbour
-//                              outside the layer) at d_f / d_o: the mean distance to the
-//                              skeleton over the shell's voxels over that over the outer
-//                              surface's (voxel units), or the w the user gives.
+//       layers of interest     w fixed on the layer's shell (the voxels of its region, cavities
+//                              filled, with a 6-neighbour outside it) at d_f / d_o: the mean
+//                              distance to the skeleton over the shell's voxels over that over the
+//                              outer surface's (voxel units), or the w the user gives.
 //     The paper fixes u, v on a layer's boundary once known; here the whole volume is one
 //     joint relaxation, in which the layer's u, v are the equilibrium itself (fixing them at
 //     those values and relaxing again would change nothing).  Springs across a layer's shell are

@@ -75,7 +75,8 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
   const ParamVolume& p = r.param;
   const ParamQuality& q = p.quality;
   json layers = json::array();
-  layers.push_back({{"name", "outer"}, {"w", 1.0}, {"d", p.d_o}, {"uv_coverage", q.outer_uv_coverage}});
+  layers.push_back(
+      {{"name", "outer"}, {"w", 1.0}, {"d", p.d_o}, {"uv_coverage", q.outer_uv_coverage}});
   for (const auto& l : p.layers)
     layers.push_back({{"name", l.name},
                       {"w", l.w},
@@ -88,42 +89,41 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
   for (const auto& path : r.cut.seam.paths)
     seam_paths.push_back({{"a", path.a}, {"b", path.b}, {"voxels", path.voxels.size()}});
   const SkeletonTree& t = r.skeleton.tree;
-  return json{
-      {"layers", layers},
-      {"skeleton",
-       {{"source", r.skeleton_source},
-        {"nodes", t.nodes.size()},
-        {"leaves", t.leaves()},
-        {"forks", t.forks()},
-        {"branches", t.branches.size()},
-        {"voxels_outside_innermost_layer", r.skeleton_outside_innermost}}},
-      {"seam_tree",
-       {{"nodes", seam_nodes},
-        {"paths", seam_paths},
-        {"length_voxels", r.cut.seam.length},
-        {"isomorphic", r.cut.isomorphic}}},
-      {"cut",
-       {{"triangles", r.cut.geometry.triangles.size()},
-        {"springs_total", r.cut.lattice.springs_total},
-        {"springs_cut", r.cut.lattice.springs_cut},
-        {"voxels_next_to_cut", p.cut_adjacent}}},
-      {"quality",
-       {{"relative_residual", q.relative_residual},
-        {"boundary_relative_residual", q.boundary_residual},
-        {"flipped_fraction", q.flipped_fraction},
-        {"jacobian_voxels", q.jacobian_voxels},
-        {"w_monotone_fraction", q.w_monotone_fraction},
-        {"islands", q.islands},
-        {"solver_iterations", q.iterations}}},
-      {"warnings", r.warnings},
-      {"seconds",
-       {{"skeleton", r.seconds_skeleton},
-        {"cut", r.seconds_cut},
-        {"boundary_uv", p.seconds_boundary_uv},
-        {"relax", p.seconds_relax},
-        {"w_adaption", p.seconds_adapt},
-        {"quality", p.seconds_quality},
-        {"total", r.seconds_skeleton + r.seconds_cut + r.seconds_param}}}};
+  return json{{"layers", layers},
+              {"skeleton",
+               {{"source", r.skeleton_source},
+                {"nodes", t.nodes.size()},
+                {"leaves", t.leaves()},
+                {"forks", t.forks()},
+                {"branches", t.branches.size()},
+                {"voxels_outside_innermost_layer", r.skeleton_outside_innermost}}},
+              {"seam_tree",
+               {{"nodes", seam_nodes},
+                {"paths", seam_paths},
+                {"length_voxels", r.cut.seam.length},
+                {"isomorphic", r.cut.isomorphic}}},
+              {"cut",
+               {{"triangles", r.cut.geometry.triangles.size()},
+                {"springs_total", r.cut.lattice.springs_total},
+                {"springs_cut", r.cut.lattice.springs_cut},
+                {"voxels_next_to_cut", p.cut_adjacent}}},
+              {"quality",
+               {{"relative_residual", q.relative_residual},
+                {"boundary_relative_residual", q.boundary_residual},
+                {"flipped_fraction", q.flipped_fraction},
+                {"jacobian_voxels", q.jacobian_voxels},
+                {"w_monotone_fraction", q.w_monotone_fraction},
+                {"islands", q.islands},
+                {"solver_iterations", q.iterations}}},
+              {"warnings", r.warnings},
+              {"seconds",
+               {{"skeleton", r.seconds_skeleton},
+                {"cut", r.seconds_cut},
+                {"boundary_uv", p.seconds_boundary_uv},
+                {"relax", p.seconds_relax},
+                {"w_adaption", p.seconds_adapt},
+                {"quality", p.seconds_quality},
+                {"total", r.seconds_skeleton + r.seconds_cut + r.seconds_param}}}};
 }
 
 void write_surface_uv_vtp(const std::filesystem::path& path, const Mask& outer,
@@ -148,15 +148,20 @@ void write_surface_uv_vtp(const std::filesystem::path& path, const Mask& outer,
     off += std::to_string(n) + " ";
   }
   const std::string N = std::to_string(n);
-  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" "
-                  "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n";
+  std::string s =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" "
+      "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n";
   s += "    <Piece NumberOfPoints=\"" + N + "\" NumberOfVerts=\"" + N +
        "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
   s += "      <PointData Scalars=\"u\">\n        <DataArray type=\"Float32\" Name=\"u\" "
-       "format=\"ascii\">" + us + "</DataArray>\n        <DataArray type=\"Float32\" Name=\"v\" "
-       "format=\"ascii\">" + vs + "</DataArray>\n      </PointData>\n";
+       "format=\"ascii\">" +
+       us +
+       "</DataArray>\n        <DataArray type=\"Float32\" Name=\"v\" "
+       "format=\"ascii\">" +
+       vs + "</DataArray>\n      </PointData>\n";
   s += "      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" "
-       "format=\"ascii\">" + pts + "</DataArray>\n      </Points>\n";
+       "format=\"ascii\">" +
+       pts + "</DataArray>\n      </Points>\n";
   s += "      <Verts>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">" +
        conn + "</DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">" +
        off + "</DataArray>\n      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";

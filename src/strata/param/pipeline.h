@@ -38,8 +38,7 @@ struct PipelineResult {
 /// Steps 1-5.  Progress stages: the skeleton's, the cut's, then "boundary uv", "relax uv",
 /// "relax w", "quality".  Throws InputError as the stages do.
 PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers,
-                                  const PipelineOptions& opt = {},
-                                  const ProgressFn& progress = {});
+                                  const PipelineOptions& opt = {}, const ProgressFn& progress = {});
 
 /// The report of NAME.uvw.json (everything but the caller's options): the layers' w, the seam
 /// tree, the skeleton, the quality report and the seconds of each stage.

@@ -1,0 +1,107 @@
+// strata parametrize end to end: the files it writes (NAME.uvw.nrrd readable back, NAME.uvw.json
+// with the layers, the quality report and the seconds, --keep-stages), the same bytes whatever
+// the thread count, and bad input (one line naming the file or option, exit 2, no output).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "strata/param/param_io.h"
+#include "strata/volume/classify.h"
+#include "strata/volume/io.h"
+#include "support/support.h"
+
+using strata::test::read_file;
+using strata::test::run_cli;
+using strata::test::ScratchDir;
+
+namespace {
+
+std::string q(const std::filesystem::path& p) { return strata::test::quoted(p); }
+
+std::size_t lines(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+}  // namespace
+
+TEST(CliParametrize, OnionWritesVolumeReportAndStages) {
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom onion --size 40 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const auto r =
+      run_cli("parametrize " + q(dir / "onion.nrrd") +
+              " --outer iso:500 --layer iso:1500 --layer iso:2500@0.25 -o " +
+              q(dir / "onion.uvw.nrrd") + " --keep-stages " + q(dir / "stages") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j, nlohmann::json::parse(read_file(dir / "onion.uvw.json")));
+  ASSERT_EQ(j["layers"].size(), 3u);
+  EXPECT_EQ(j["layers"][0]["name"], "outer");
+  EXPECT_DOUBLE_EQ(j["layers"][2]["w"].get<double>(), 0.25);
+  EXPECT_EQ(j["layers"][2]["w_source"], "user");
+  const double w1 = j["layers"][1]["w"].get<double>();
+  EXPECT_GT(w1, 0.25);
+  EXPECT_LT(w1, 1.0);
+  EXPECT_LT(j["quality"]["relative_residual"].get<double>(), 1e-8);
+  EXPECT_LE(j["quality"]["flipped_fraction"].get<double>(), 0.005);
+  for (const char* k : {"skeleton", "cut", "boundary_uv", "relax", "total"})
+    EXPECT_GE(j["seconds"][k].get<double>(), 0.0) << k;
+  for (const char* f : {"skeleton_tree.vtp", "seam_tree.vtp", "cut_geometry.ply", "surface_uv.vtp"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "stages" / f)) << f;
+  // The volume reads back: valid exactly on the outer mask, uvw in [0, 1].
+  const strata::ParamVolume p = strata::read_param(dir / "onion.uvw.nrrd");
+  const strata::Mask outer =
+      strata::classify(strata::read_volume(dir / "onion.nrrd"), strata::parse_spec("iso:500"));
+  ASSERT_EQ(p.geom.dims, outer.geom.dims);
+  EXPECT_EQ(p.valid, outer.data);
+  for (std::size_t n = 0; n < p.valid.size(); ++n)
+    if (p.valid[n]) {
+      ASSERT_GE(p.w[n], 0.f);
+      ASSERT_LE(p.w[n], 1.f);
+    }
+}
+
+TEST(CliParametrize, SameBytesWithOneAndTwoThreads) {
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom hand --size 48 -o " + q(dir / "hand.nrrd")).exit_code, 0);
+  for (int t : {1, 2}) {
+    const auto r =
+        run_cli("parametrize " + q(dir / "hand.nrrd") + " --outer iso:500 --threads " +
+                std::to_string(t) + " -o " + q(dir / ("hand" + std::to_string(t) + ".uvw.nrrd")));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const std::string a = read_file(dir / "hand1.uvw.nrrd"), b = read_file(dir / "hand2.uvw.nrrd");
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_EQ(a, b);
+}
+
+TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom sphere --size 32 -o " + q(dir / "s.nrrd")).exit_code, 0);
+  ASSERT_EQ(run_cli("phantom torus --closure 1 --size 32 -o " + q(dir / "t.nrrd")).exit_code, 0);
+  const std::string out = " -o " + q(dir / "x.uvw.nrrd");
+  struct Case {
+    std::string args, names;
+  } cases[] = {
+      {"parametrize " + q(dir / "missing.nrrd") + " --outer iso:500" + out, "missing.nrrd"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:abc" + out, "iso:abc"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:700@1.5" + out,
+       "iso:700@1.5"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:99999" + out,
+       "iso:99999"},
+      {"parametrize " + q(dir / "t.nrrd") + " --outer iso:500" + out, "t.nrrd"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --skeleton-from-layer" + out,
+       "--skeleton-from-layer"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run_cli(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_EQ(lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd")) << c.args;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.json")) << c.args;
+  }
+}

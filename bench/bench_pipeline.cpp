@@ -1,0 +1,79 @@
+// Steps 1-5 end to end (strata::parametrize_volume) on the real scans with the layers of
+// interest: seconds per stage, the quality report, and the process's peak resident memory after
+// each row.  The cranium row is the goal (at most 20 s and 4 GB on 2 cores).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "strata/param/pipeline.h"
+#include "strata/volume/classify.h"
+#include "strata/volume/io.h"
+
+using namespace strata;
+
+namespace {
+
+long peak_rss_mib() {
+  std::ifstream in("/proc/self/status");
+  std::string key;
+  long kb = 0;
+  while (in >> key) {
+    if (key == "VmHWM:") {
+      in >> kb;
+      return kb / 1024;
+    }
+    in.ignore(256, '\n');
+  }
+  return -1;
+}
+
+struct Scan {
+  std::string name, file, outer, layer;
+  MaskOptions outer_clean;
+  int layer_close = 0;
+  int skeleton_open = 0;
+};
+
+void row(const std::filesystem::path& shared, const Scan& s) {
+  const auto path = shared / s.file;
+  if (!std::filesystem::exists(path)) return;
+  const Volume v = read_volume(path);
+  const Mask outer = clean_mask(classify(v, parse_spec(s.outer)), s.outer_clean);
+  LayerOfInterest layer{s.layer, clean_mask(classify(v, parse_spec(s.layer)),
+                                            {.largest = true,
+                                             .fill_cavities = true,
+                                             .close_radius = s.layer_close}),
+                        {}};
+  PipelineOptions opt;
+  opt.skeleton.open_radius = s.skeleton_open;
+  const PipelineResult r = parametrize_volume(outer, {layer}, opt);
+  const ParamVolume& p = r.param;
+  std::size_t voxels = 0;
+  for (auto x : outer.data) voxels += x;
+  std::printf(
+      "| %s | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %ld | %.3f | %.2e | %.4f | %.3f |\n",
+      s.name.c_str(), voxels, r.seconds_skeleton, r.seconds_cut, p.seconds_boundary_uv,
+      p.seconds_relax, p.seconds_adapt + p.seconds_quality,
+      r.seconds_skeleton + r.seconds_cut + r.seconds_param, peak_rss_mib(),
+      p.layers.empty() ? 0.0 : p.layers[0].w, p.quality.relative_residual,
+      p.quality.flipped_fraction, p.quality.w_monotone_fraction);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::filesystem::path shared = argc > 1 ? argv[1] : STRATA_SHARED_DATA;
+  std::printf(
+      "| scan (outer; layer) | voxels | skeleton s | cut s | boundary uv s | relax s | w + quality "
+      "s | total s | peak RSS MiB | layer w | residual | flipped | w monotone |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  row(shared, {"tooth CT (iso:500 --largest --fill-cavities; iso:750, layer close 3)",
+               "tooth-ct/tooth.nhdr", "iso:500", "iso:750", {.largest = true, .fill_cavities = true},
+               3, 0});
+  row(shared, {"cranium CT (skin iso:-142 --largest --fill-cavities --close 6, skeleton open 6; "
+               "bone iso:226, layer close 3)",
+               "cranium-ct/cranium.nhdr", "iso:-142", "iso:226",
+               {.largest = true, .fill_cavities = true, .close_radius = 6}, 3, 6});
+  return 0;
+}

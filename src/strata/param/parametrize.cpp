@@ -49,13 +49,8 @@ Mask shell_of(const Mask& region) {
   return s;
 }
 
-/// The layer's boundary: the shell of its region inside the outer object, cavities filled.  A
-/// layer of interest is a nested genus-0 surface (the onion model); a cavity inside the region
-/// (the tooth's pulp inside the dentin) is not a second boundary of the same layer.
 Mask layer_shell(const Mask& region, const Mask& outer) {
-  Mask r = region;
-  for (std::size_t n = 0; n < r.data.size(); ++n) r.data[n] = r.data[n] && outer.data[n];
-  return shell_of(fill_cavities(r));
+  return shell_of(solid_layer_region(region, outer));
 }
 
 /// uv of one seam side at chord position t (linear between path voxels).
@@ -126,6 +121,39 @@ CutSide cut_side(const Cut& cut, const std::vector<std::unordered_map<std::size_
 }
 
 }  // namespace
+
+Mask solid_layer_region(const Mask& region, const Mask& outer) {
+  const Geometry& g = outer.geom;
+  // Flood from the background voxels of the outer object through voxels not in the region; what
+  // the flood does not reach is inside the layer.
+  std::vector<std::uint8_t> reached(g.voxel_count(), 0);
+  std::vector<std::size_t> stack;
+  for (std::size_t n = 0; n < reached.size(); ++n)
+    if (!outer.data[n]) {
+      reached[n] = 1;
+      stack.push_back(n);
+    }
+  while (!stack.empty()) {
+    const std::size_t n = stack.back();
+    stack.pop_back();
+    const Index3 v = g.unlinear(n);
+    for (int a = 0; a < 3; ++a)
+      for (int s = -1; s <= 1; s += 2) {
+        Index3 w = v;
+        w[static_cast<std::size_t>(a)] += s;
+        if (!g.contains(w[0], w[1], w[2])) continue;
+        const std::size_t m = g.linear(w[0], w[1], w[2]);
+        if (reached[m] || region.data[m]) continue;
+        reached[m] = 1;
+        stack.push_back(m);
+      }
+  }
+  Mask r;
+  r.geom = g;
+  r.data.assign(g.voxel_count(), 0);
+  for (std::size_t n = 0; n < r.data.size(); ++n) r.data[n] = outer.data[n] && !reached[n];
+  return r;
+}
 
 double skeleton_outside_fraction(const SkeletonTree& skeleton, const Mask& region) {
   const auto vox = skeleton.all_voxels();

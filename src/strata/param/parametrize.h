@@ -11,10 +11,10 @@
 //       outer-surface voxels  u, v, w fixed (w = 1);
 //       voxels next to the cut u, v fixed (not the skeleton's voxels, where u is undefined);
 //       skeleton voxels        w = 0;
-//       layers of interest     w fixed on the layer's shell (the voxels of its region, cavities
-//                              filled, with a 6-neighbour outside it) at d_f / d_o: the mean
-//                              distance to the skeleton over the shell's voxels over that over the
-//                              outer surface's (voxel units), or the w the user gives.
+//       layers of interest     w fixed on the layer's shell (the voxels of its solid region,
+//                              solid_layer_region, with a 6-neighbour outside it) at d_f / d_o: the
+//                              mean distance to the skeleton over the shell's voxels over that over
+//                              the outer surface's (voxel units), or the w the user gives.
 //     The paper fixes u, v on a layer's boundary once known; here the whole volume is one
 //     joint relaxation, in which the layer's u, v are the equilibrium itself (fixing them at
 //     those values and relaxing again would change nothing).  Springs across a layer's shell are
@@ -103,6 +103,14 @@ struct ParamVolume {
 ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const Cut& cut,
                         const std::vector<LayerOfInterest>& layers, const ParamOptions& opt = {},
                         const ProgressFn& progress = {});
+
+/// The region a layer of interest encloses inside the outer object: the outer voxels that the
+/// outer object's background cannot reach without crossing `region` (6-connected).  Unlike
+/// fill_cavities, the grid's border is no background here: a scan that ends inside the head (the
+/// cranium CT's field of view cuts the skull at the bottom) still has the brain inside the skull
+/// where the skull meets the border.  A layer of interest is a nested genus-0 surface (the onion
+/// model), so its cavities (the tooth's pulp inside the dentin) are inside it too.
+Mask solid_layer_region(const Mask& region, const Mask& outer);
 
 /// Fraction of the skeleton tree's voxels outside `region` (0 when it lies inside).  Where the
 /// skeleton of the outer surface leaves the innermost layer, the paper (§5.1) computes the

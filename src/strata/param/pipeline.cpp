@@ -35,7 +35,7 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
   for (const auto& l : layers) {
     if (!l.region.geom.same_grid(outer.geom) || l.region.data.size() != outer.data.size())
       throw InputError(l.name, "the layer of interest is not on the outer volume's grid");
-    const std::size_t c = count_inside(l.region, outer);
+    const std::size_t c = count_inside(solid_layer_region(l.region, outer), outer);
     if (!inner || c < inner_count) inner = &l, inner_count = c;
   }
   if (opt.skeleton_from_layer && !inner)
@@ -43,16 +43,15 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
 
   auto t0 = Clock::now();
   if (opt.skeleton_from_layer) {
-    Mask m = inner->region;
-    for (std::size_t i = 0; i < m.data.size(); ++i) m.data[i] = m.data[i] && outer.data[i];
-    r.skeleton = curve_skeleton(m, opt.skeleton, progress);
+    r.skeleton = curve_skeleton(solid_layer_region(inner->region, outer), opt.skeleton, progress);
     r.skeleton_source = inner->name;
   } else {
     r.skeleton = curve_skeleton(outer, opt.skeleton, progress);
   }
   r.seconds_skeleton = since(t0);
   if (inner) {
-    r.skeleton_outside_innermost = skeleton_outside_fraction(r.skeleton.tree, inner->region);
+    r.skeleton_outside_innermost =
+        skeleton_outside_fraction(r.skeleton.tree, solid_layer_region(inner->region, outer));
     if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * r.skeleton_outside_innermost);

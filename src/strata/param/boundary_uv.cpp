@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <unordered_set>
 
 #include "strata/param/boundary_uv_detail.h"
 #include "strata/util/error.h"
@@ -82,7 +81,7 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
     xf = ldlt.solve(b);
   } else {
     Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(A);
-    cg.setTolerance(1e-11);
+    cg.setTolerance(1e-10);
     cg.setMaxIterations(100000);
     Eigen::VectorXd guess(nf);
     for (std::size_t i = 0; i < n; ++i)
@@ -99,10 +98,27 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
   return out;
 }
 
-std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
-         static_cast<std::uint32_t>(b);
+std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,
+                                        const std::vector<std::int32_t>& surf_of_voxel) {
+  const Geometry& g = lat.geom;
+  std::size_t n = 0;
+  for (auto s : surf_of_voxel) n += s >= 0;
+  std::vector<std::uint16_t> bits(n, 0);
+  const auto& offs = spring_offsets();
+  for (const auto& s : lat.springs) {
+    const Index3 &a = lat.masses[static_cast<std::size_t>(s[0])],
+                 &b = lat.masses[static_cast<std::size_t>(s[1])];
+    const std::int32_t sa = surf_of_voxel[g.linear(a[0], a[1], a[2])];
+    const std::int32_t sb = surf_of_voxel[g.linear(b[0], b[1], b[2])];
+    if (sa < 0 || sb < 0) continue;
+    const Index3 d{b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    for (std::size_t o = 0; o < offs.size(); ++o) {
+      if (offs[o] == d) bits[static_cast<std::size_t>(sa)] |= static_cast<std::uint16_t>(1u << o);
+      if (offs[o] == Index3{-d[0], -d[1], -d[2]})
+        bits[static_cast<std::size_t>(sb)] |= static_cast<std::uint16_t>(1u << o);
+    }
+  }
+  return bits;
 }
 
 }  // namespace strata::uv_detail
@@ -160,24 +176,22 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
 
   auto is_end = [&](std::int32_t s) { return s == seam_surf.front() || s == seam_surf.back(); };
   // Surface springs: kept ones, and removed ones touching a seam voxel.
-  std::unordered_set<std::uint64_t> kept;
-  kept.reserve(lat.springs.size() * 2);
-  for (const auto& s : lat.springs) kept.insert(pair_key(s[0], s[1]));
+  const std::vector<std::uint16_t> kept = kept_offsets(lat, surf_of_voxel);
   std::vector<Edge> edges_u, edges_v;  // u: cut open with B copies at N + k; v: merged copies
   for (std::size_t p = 0; p < N; ++p) {
     const Index3& vp = r.voxels[p];
     const std::int32_t mp = mass_at(vp);
     if (mp < 0) throw InputError("boundary uv", "a surface voxel has no lattice mass");
-    for (const auto& o : spring_offsets()) {
+    for (std::size_t oi = 0; oi < spring_offsets().size(); ++oi) {
+      const Index3& o = spring_offsets()[oi];
       const Index3 vq{vp[0] + o[0], vp[1] + o[1], vp[2] + o[2]};
       const std::int32_t q = surf_at(vq);
       if (q < 0) continue;
-      const std::int32_t mq = mass_at(vq);
       const auto pi = static_cast<std::int32_t>(p);
       // The end nodes map to whole edges of the square (v = 0, v = 1): their u is undefined, so
       // they are no u-neighbours (their neighbours' u is free there, as with a Neumann end).
       const bool end_node = is_end(pi) || is_end(q);
-      if (kept.count(pair_key(mp, mq))) {
+      if (kept[p] >> oi & 1u) {
         if (!end_node) edges_u.push_back({pi, q, 1.0});
         edges_v.push_back({pi, q, 1.0});
         continue;

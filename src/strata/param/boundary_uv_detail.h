@@ -25,8 +25,10 @@ struct Solved {
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
                        std::vector<double> x);
 
-/// Order-free key of an unordered pair of indices.
-std::uint64_t pair_key(std::int32_t a, std::int32_t b);
+/// Per surface voxel (surf_of_voxel's numbering), bit o set when its spring to the voxel at
+/// +spring_offsets()[o] is kept (both ends on the surface).
+std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,
+                                        const std::vector<std::int32_t>& surf_of_voxel);
 
 /// Step 3 for a seam tree with forks (two or more paths): see boundary_uv.h.
 BoundaryUv tree_uv(const Mask& outer, const Cut& cut);

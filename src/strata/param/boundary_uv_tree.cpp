@@ -5,7 +5,6 @@
 #include <cmath>
 #include <numbers>
 #include <string>
-#include <unordered_set>
 
 #include "strata/param/boundary_uv_detail.h"
 #include "strata/util/error.h"
@@ -242,9 +241,7 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut) {
     return tours[best].first_visit;
   };
 
-  std::unordered_set<std::uint64_t> kept;
-  kept.reserve(lat.springs.size() * 2);
-  for (const auto& s : lat.springs) kept.insert(pair_key(s[0], s[1]));
+  const std::vector<std::uint16_t> kept = kept_offsets(lat, surf_of_voxel);
   auto is_seam = [&](std::size_t s) { return node_of_surf[s] >= 0 || path_of_surf[s] >= 0; };
   auto seam_visit = [&](std::size_t s, const Index3& q, bool spring_kept) {
     if (node_of_surf[s] >= 0) return node_visit(node_of_surf[s], q);
@@ -256,12 +253,13 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut) {
     const Index3& vp = r.voxels[p];
     const std::int32_t mp = mass_at(vp);
     if (mp < 0) throw InputError("boundary uv", "a surface voxel has no lattice mass");
-    for (const auto& o : spring_offsets()) {
+    for (std::size_t oi = 0; oi < spring_offsets().size(); ++oi) {
+      const Index3& o = spring_offsets()[oi];
       const Index3 vq{vp[0] + o[0], vp[1] + o[1], vp[2] + o[2]};
       const std::int32_t q = surf_at(vq);
       if (q < 0) continue;
       const auto qs = static_cast<std::size_t>(q);
-      const bool k = kept.count(pair_key(mp, mass_at(vq))) > 0;
+      const bool k = (kept[p] >> oi & 1u) != 0;
       const bool sp = is_seam(p), sq = is_seam(qs);
       if (sp && sq) continue;  // both fixed
       if (!sp && !sq) {

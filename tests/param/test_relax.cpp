@@ -1,8 +1,11 @@
-// The relaxation of step 4 (§3.3) on masks made directly (boxes, spheres) and their uncut
-// 18-neighbourhood lattices: exact reproduction of the functions the stencil is exact for, PCG
-// against the Gauss-Seidel reference, the maximum principle, islands, the mixed cubic law.
+// The relaxation of step 4 (§3.3) on masks made directly (boxes, spheres) and their
+// 18-neighbourhood lattices, uncut or cut by planar sheets: exact reproduction of the functions the
+// stencil is exact for, multigrid and PCG against the Gauss-Seidel reference and a sparse direct
+// solve, the maximum principle, islands, the mixed cubic law, multigrid's grid-independent
+// iteration count.
 #include <gtest/gtest.h>
 
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -34,6 +37,29 @@ Mask box(std::int64_t nx, std::int64_t ny, std::int64_t nz) {
 }
 
 Mask sphere(int r) { return centred_ball(r); }
+
+/// A rectangle in the plane x = x0 (between voxel centres), over y in [y0, y1], z in [z0, z1].
+void add_sheet(CutGeometry& cut, double x0, double y0, double y1, double z0, double z1) {
+  const int b = static_cast<int>(cut.vertices.size());
+  cut.vertices.insert(cut.vertices.end(), {{x0, y0, z0}, {x0, y1, z0}, {x0, y1, z1}, {x0, y0, z1}});
+  cut.triangles.push_back({b, b + 1, b + 2});
+  cut.triangles.push_back({b, b + 2, b + 3});
+}
+
+/// The lattice of centred_ball(r) cut by a half sheet through its centre: the plane just past
+/// the centre in x, above the centre in z (so the upper half is split in two, the lower is not).
+SpringLattice half_cut(const Mask& ball) {
+  CutGeometry cut;
+  cut.geom = ball.geom;
+  const double c = static_cast<double>(ball.geom.dims[0] - 1) / 2.0;
+  const double far = static_cast<double>(ball.geom.dims[0]) + 1.0;
+  add_sheet(cut, c + 0.5, -1.0, far, c + 0.5, far);
+  return cut_lattice(ball, cut);
+}
+
+const char* solver_name(RelaxSolver s) {
+  return s == RelaxSolver::multigrid ? "multigrid" : s == RelaxSolver::pcg ? "pcg" : "gauss-seidel";
+}
 
 /// Position of mass m relative to the centre of the grid.
 Vec3 centred(const SpringLattice& L, std::size_t m) {
@@ -126,8 +152,8 @@ TEST(Relax, BoxReproducesLinearFunctionWithBothSolvers) {
                 -1.0 / 3.0 * static_cast<double>(v[2])};
     fixed[m] = {end, true, true};
   }
-  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
-    SCOPED_TRACE(solver == RelaxSolver::pcg ? "pcg" : "gauss-seidel");
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
     RelaxOptions opt;
     opt.solver = solver;
     opt.tolerance = 1e-10;
@@ -158,7 +184,8 @@ TEST(Relax, BoxDefaultToleranceIsMetByBothSolvers) {
       value[m][0] = static_cast<double>(L.masses[m][0]) / 23.0;
       fixed[m][0] = true;
     }
-  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
     RelaxOptions opt;
     opt.solver = solver;
     const RelaxResult r = relax(L, value, fixed, opt);
@@ -221,6 +248,7 @@ TEST(Relax, PcgAgreesWithGaussSeidelAndMaximumPrincipleHolds) {
     }
   RelaxOptions opt;
   opt.tolerance = 1e-10;
+  opt.solver = RelaxSolver::pcg;
   opt.preconditioner = RelaxPreconditioner::incomplete_cholesky;
   const RelaxResult pcg = relax(L, value, fixed, opt);
   opt.preconditioner = RelaxPreconditioner::jacobi;
@@ -284,7 +312,8 @@ TEST(Relax, IslandWithoutFixedMassIsPinnedAtItsMean) {
   }
   ASSERT_GE(pinned2, 0);
   for (std::size_t c = 0; c < 2; ++c) mean[c] /= static_cast<double>(second.size());
-  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
     RelaxOptions opt;
     opt.solver = solver;
     const RelaxResult r = relax(L, value, fixed, opt);
@@ -455,4 +484,199 @@ TEST(Relax, BadInputIsAnInputError) {
   SpringLattice broken = L;
   broken.springs.push_back({0, static_cast<std::int32_t>(n)});
   EXPECT_THROW(relax(broken, value, fixed), InputError);
+}
+
+namespace {
+
+/// Random values in [0, 1) on the surface of `mask` in all three coordinates (fixed there), the
+/// interior guessed at 0.
+void random_surface(const Mask& mask, const SpringLattice& L, unsigned seed,
+                    std::vector<Vec3>& value, Fixed& fixed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  value.assign(L.masses.size(), {0, 0, 0});
+  fixed.assign(L.masses.size(), {false, false, false});
+  for (std::size_t m = 0; m < L.masses.size(); ++m)
+    if (on_surface(mask, L.masses[m])) {
+      value[m] = {uni(rng), uni(rng), uni(rng)};
+      fixed[m] = {true, true, true};
+    }
+}
+
+/// L_ff x_f = -L_fb x_b of coordinate c, solved by sparse Cholesky (the reference).
+std::vector<double> direct_solve(const SpringLattice& L, const std::vector<Vec3>& value,
+                                 const Fixed& fixed, std::size_t c) {
+  const std::size_t n = L.masses.size();
+  std::vector<int> free_of(n, -1);
+  int nf = 0;
+  for (std::size_t m = 0; m < n; ++m)
+    if (!fixed[m][c]) free_of[m] = nf++;
+  std::vector<Eigen::Triplet<double>> t;
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(nf);
+  auto half = [&](std::size_t a, std::size_t o) {  // the spring's terms in row a
+    if (free_of[a] < 0) return;
+    t.emplace_back(free_of[a], free_of[a], 1.0);
+    if (free_of[o] >= 0)
+      t.emplace_back(free_of[a], free_of[o], -1.0);
+    else
+      b[free_of[a]] += value[o][c];
+  };
+  for (const auto& s : L.springs) {
+    half(static_cast<std::size_t>(s[0]), static_cast<std::size_t>(s[1]));
+    half(static_cast<std::size_t>(s[1]), static_cast<std::size_t>(s[0]));
+  }
+  Eigen::SparseMatrix<double> A(nf, nf);
+  A.setFromTriplets(t.begin(), t.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+  EXPECT_EQ(ldlt.info(), Eigen::Success);
+  const Eigen::VectorXd xf = ldlt.solve(b);
+  std::vector<double> x(n);
+  for (std::size_t m = 0; m < n; ++m) x[m] = free_of[m] >= 0 ? xf[free_of[m]] : value[m][c];
+  return x;
+}
+
+double max_abs_diff(const std::vector<Vec3>& a, const std::vector<double>& b, std::size_t c) {
+  double d = 0;
+  for (std::size_t m = 0; m < a.size(); ++m) d = std::max(d, std::abs(a[m][c] - b[m]));
+  return d;
+}
+
+}  // namespace
+
+TEST(Relax, MultigridMatchesSparseDirectAndGaussSeidelOnCutBall) {
+  const Mask mask = sphere(9);
+  const SpringLattice L = half_cut(mask);
+  ASSERT_GT(L.springs_cut, 100u);
+  int ncomp = 0;
+  lattice_components(L, &ncomp);
+  ASSERT_EQ(ncomp, 1);  // a half sheet opens the ball without splitting it
+  std::vector<Vec3> value;
+  Fixed fixed;
+  random_surface(mask, L, 99, value, fixed);
+  RelaxOptions opt;
+  opt.tolerance = 1e-11;
+  const RelaxResult mg = relax(L, value, fixed, opt);
+  EXPECT_LE(mg.relative_residual, opt.tolerance);
+  for (std::size_t c = 0; c < 3; ++c)
+    EXPECT_LT(max_abs_diff(mg.x, direct_solve(L, value, fixed, c), c), 1e-9) << "coordinate " << c;
+  opt.solver = RelaxSolver::gauss_seidel;
+  const RelaxResult gs = relax(L, value, fixed, opt);
+  EXPECT_LT(max_abs_diff(mg.x, gs.x), 1e-8);
+  // The cut matters: the uncut lattice's solution is elsewhere.
+  const RelaxResult whole = relax(uncut(mask), value, fixed);
+  EXPECT_GT(max_abs_diff(mg.x, whole.x), 1e-2);
+}
+
+TEST(Relax, MultigridReachesToleranceOnCutBallInFewIterations) {
+  const Mask mask = sphere(20);
+  const SpringLattice L = half_cut(mask);
+  std::vector<Vec3> value;
+  Fixed fixed;
+  random_surface(mask, L, 5, value, fixed);
+  const RelaxResult mg = relax(L, value, fixed);  // the default solver and tolerance
+  EXPECT_LE(mg.relative_residual, 1e-8);
+  RelaxOptions opt;
+  opt.solver = RelaxSolver::pcg;
+  opt.preconditioner = RelaxPreconditioner::jacobi;
+  const RelaxResult cg = relax(L, value, fixed, opt);
+  EXPECT_LE(cg.relative_residual, 1e-8);
+  EXPECT_LT(max_abs_diff(mg.x, cg.x), 1e-6);
+  EXPECT_LT(mg.iterations * 4, cg.iterations);  // 3 coordinates each
+}
+
+TEST(Relax, MultigridIterationsStayFlatAsTheLatticeGrows) {
+  // Balls in grids of 33^3, 65^3 and 97^3, cut by a half sheet, one coordinate free.  CG with a
+  // diagonal preconditioner needs about 3x the iterations from the first to the last; multigrid
+  // about the same number.
+  std::vector<int> iterations;
+  for (int r : {15, 31, 47}) {
+    const Mask mask = sphere(r);
+    const SpringLattice L = half_cut(mask);
+    std::vector<Vec3> value;
+    Fixed fixed;
+    random_surface(mask, L, 17, value, fixed);
+    for (auto& f : fixed) f[1] = f[2] = true;
+    const RelaxResult mg = relax(L, value, fixed);
+    EXPECT_LE(mg.relative_residual, 1e-8) << "r = " << r;
+    iterations.push_back(mg.iterations);
+  }
+  EXPECT_LE(iterations[2], iterations[0] + 3)
+      << iterations[0] << " " << iterations[1] << " " << iterations[2];
+  EXPECT_LE(iterations[1], iterations[0] + 2);
+}
+
+TEST(Relax, MultigridIsDeterministicAlsoForCubicSprings) {
+  const Mask mask = sphere(10);
+  const SpringLattice L = half_cut(mask);
+  std::vector<Vec3> value;
+  Fixed fixed;
+  random_surface(mask, L, 3, value, fixed);
+  RelaxOptions opt;
+  opt.law = SpringLaw::cubic;
+  const RelaxResult a = relax(L, value, fixed, opt);
+  const RelaxResult b = relax(L, value, fixed, opt);
+  opt.threads = 2;
+  const RelaxResult c = relax(L, value, fixed, opt);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.x, c.x);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.relative_residual, c.relative_residual);
+  opt.solver = RelaxSolver::pcg;
+  const RelaxResult cg = relax(L, value, fixed, opt);
+  EXPECT_LT(max_abs_diff(a.x, cg.x), 1e-6);  // the same equilibrium
+}
+
+TEST(Relax, MultigridSolvesCoordinatesWithDifferentFixedSets) {
+  // Coordinate 0: the surface fixed; 1: also the plane z = centre; 2: only the bottom cap.  Each
+  // needs its own hierarchy (the first is reused by nothing, so a stale one would show).
+  const Mask mask = sphere(8);
+  const SpringLattice L = half_cut(mask);
+  std::vector<Vec3> value;
+  Fixed fixed;
+  random_surface(mask, L, 11, value, fixed);
+  const auto centre = static_cast<std::int64_t>(mask.geom.dims[2] / 2);
+  for (std::size_t m = 0; m < L.masses.size(); ++m) {
+    const std::int64_t z = L.masses[m][2];
+    if (z == centre) {
+      fixed[m][1] = true;
+      value[m][1] = 2.0;
+    }
+    fixed[m][2] = fixed[m][2] && z < centre - 4;
+  }
+  RelaxOptions opt;
+  opt.tolerance = 1e-11;
+  const RelaxResult mg = relax(L, value, fixed, opt);
+  EXPECT_EQ(mg.islands, 0u);
+  EXPECT_LE(mg.relative_residual, opt.tolerance);
+  for (std::size_t c = 0; c < 3; ++c)
+    EXPECT_LT(max_abs_diff(mg.x, direct_solve(L, value, fixed, c), c), 1e-8) << "coordinate " << c;
+}
+
+TEST(Relax, MultigridPinsAnIslandCutOffBySheets) {
+  // A full sheet cuts the ball in two; only the half below x = centre has fixed masses.
+  const Mask mask = sphere(9);
+  CutGeometry cut;
+  cut.geom = mask.geom;
+  const double c = static_cast<double>(mask.geom.dims[0] - 1) / 2.0, far = 30;
+  add_sheet(cut, c + 0.5, -1.0, far, -1.0, far);
+  const SpringLattice L = cut_lattice(mask, cut);
+  std::vector<Vec3> value;
+  Fixed fixed;
+  random_surface(mask, L, 23, value, fixed);
+  std::vector<std::int32_t> upper;
+  for (std::size_t m = 0; m < L.masses.size(); ++m)
+    if (static_cast<double>(L.masses[m][0]) > c) {
+      fixed[m] = {false, false, false};
+      upper.push_back(static_cast<std::int32_t>(m));
+    }
+  const RelaxResult r = relax(L, value, fixed);
+  EXPECT_EQ(r.islands, 1u);
+  EXPECT_EQ(r.island_masses, upper);
+  EXPECT_TRUE(all_finite(r.x));
+  EXPECT_LE(r.relative_residual, 1e-8);
+  // The rest solves as if the island were fixed at its pinned values.
+  Fixed pinned = fixed;
+  for (std::int32_t m : upper) pinned[static_cast<std::size_t>(m)] = {true, true, true};
+  for (std::size_t k = 0; k < 3; ++k)
+    EXPECT_LT(max_abs_diff(r.x, direct_solve(L, r.x, pinned, k), k), 1e-7);
 }

@@ -14,9 +14,11 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 
+#include "strata/param/multigrid.h"
 #include "strata/util/error.h"
 
 namespace strata {
@@ -69,6 +71,9 @@ struct System {
   const Adjacency& adj;
   const std::vector<std::uint8_t>& fixed;
   const std::vector<double>& weight;
+  /// Identifies the values of `weight`, so a multigrid hierarchy can be reused (0: all 1).
+  std::uint64_t weight_version = 0;
+  const std::vector<Index3>* masses = nullptr;  ///< lattice points, for multigrid's aggregates
   double w(std::size_t e) const {
     return weight.empty() ? 1.0 : weight[static_cast<std::size_t>(adj.spring[e])];
   }
@@ -133,64 +138,141 @@ int run_cg(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b, Eigen
   return static_cast<int>(cg.iterations());
 }
 
-LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOptions& opt) {
-  const std::size_t n = sys.fixed.size();
-  std::vector<std::int32_t> free_of(n, -1);
-  std::int32_t nf = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (!sys.fixed[i]) free_of[i] = nf++;
-  if (nf == 0) return {};
-  if (solve_trivial(sys, x)) return {};
+/// The free unknowns of a system: their numbering, and for each free mass its index (or -1).
+struct FreeSet {
+  std::vector<std::int32_t> free_of;
+  std::int32_t count = 0;
+};
 
-  // Column i of L_ff: the free neighbours (in increasing order, so increasing free index) with
-  // the diagonal inserted in its place.
+FreeSet free_set(const System& sys) {
+  FreeSet fs;
+  fs.free_of.assign(sys.fixed.size(), -1);
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i)
+    if (!sys.fixed[i]) fs.free_of[i] = fs.count++;
+  return fs;
+}
+
+/// Number of stored entries of L_ff (the diagonal and the free-free springs).
+std::size_t count_entries(const System& sys) {
   std::size_t nnz = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
     if (sys.fixed[i]) continue;
     ++nnz;
     for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e)
       nnz += sys.fixed[static_cast<std::size_t>(sys.adj.nbr[e])] ? 0 : 1;
   }
-  Eigen::SparseMatrix<double> A(nf, nf);
-  A.resizeNonZeros(static_cast<Eigen::Index>(nnz));
-  int* outer = A.outerIndexPtr();
-  int* inner = A.innerIndexPtr();
-  double* val = A.valuePtr();
-  Eigen::VectorXd b(nf), xf(nf);
-  int k = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  return nnz;
+}
+
+/// b = -L_fb x_b and the guess x_f, over the free masses.
+void right_hand_side(const System& sys, const FreeSet& fs, const std::vector<double>& x, double* b,
+                     double* xf) {
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
     if (sys.fixed[i]) continue;
-    const std::int32_t fi = free_of[i];
+    double bi = 0;
+    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
+      if (sys.fixed[j]) bi += sys.w(e) * x[j];
+    }
+    b[fs.free_of[i]] = bi;
+    xf[fs.free_of[i]] = x[i];
+  }
+}
+
+/// Writes L_ff in compressed rows (= compressed columns: it is symmetric) into outer/inner/val,
+/// sized by count_entries.  Row i holds the free neighbours in increasing order (so increasing
+/// free index) with the diagonal inserted in its place.
+template <class Outer>
+void assemble(const System& sys, const FreeSet& fs, Outer* outer, std::int32_t* inner,
+              double* val) {
+  Outer k = 0;
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
+    if (sys.fixed[i]) continue;
+    const auto fi = static_cast<std::size_t>(fs.free_of[i]);
     outer[fi] = k;
-    double diag = 0, bi = 0;
-    int diag_at = -1;
+    double diag = 0;
+    bool placed = false;
+    Outer diag_at = 0;
     for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
       const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
       const double wj = sys.w(e);
       diag += wj;
-      if (sys.fixed[j]) {
-        bi += wj * x[j];
-        continue;
+      if (sys.fixed[j]) continue;
+      if (!placed && static_cast<std::size_t>(fs.free_of[j]) > fi) {
+        diag_at = k++;
+        placed = true;
       }
-      if (diag_at < 0 && free_of[j] > fi) diag_at = k++;
-      inner[k] = free_of[j];
+      inner[k] = fs.free_of[j];
       val[k++] = -wj;
     }
-    if (diag_at < 0) diag_at = k++;
-    inner[diag_at] = fi;
+    if (!placed) diag_at = k++;
+    inner[diag_at] = static_cast<std::int32_t>(fi);
     val[diag_at] = diag;
-    b[fi] = bi;
-    xf[fi] = x[i];
   }
-  outer[nf] = k;
+  outer[fs.count] = k;
+}
+
+void scatter_free(const System& sys, const FreeSet& fs, const double* xf, std::vector<double>& x) {
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i)
+    if (!sys.fixed[i]) x[i] = xf[fs.free_of[i]];
+}
+
+LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOptions& opt) {
+  const FreeSet fs = free_set(sys);
+  if (fs.count == 0 || solve_trivial(sys, x)) return {};
+  Eigen::SparseMatrix<double> A(fs.count, fs.count);
+  A.resizeNonZeros(static_cast<Eigen::Index>(count_entries(sys)));
+  Eigen::VectorXd b(fs.count), xf(fs.count);
+  assemble(sys, fs, A.outerIndexPtr(), A.innerIndexPtr(), A.valuePtr());
+  right_hand_side(sys, fs, x, b.data(), xf.data());
 
   LinearStats st;
   bool ic_ok = false;
   if (opt.preconditioner == RelaxPreconditioner::incomplete_cholesky)
     st.iterations = run_cg<Eigen::IncompleteCholesky<double>>(A, b, xf, opt, &ic_ok);
   if (!ic_ok) st.iterations = run_cg<Eigen::DiagonalPreconditioner<double>>(A, b, xf, opt, nullptr);
-  for (std::size_t i = 0; i < n; ++i)
-    if (!sys.fixed[i]) x[i] = xf[free_of[i]];
+  scatter_free(sys, fs, xf.data(), x);
+  st.residual = relative_residual(sys, x);
+  return st;
+}
+
+/// The multigrid hierarchy of the last system solved, reused while the next system has the same
+/// fixed set and weights (the coordinates of one step usually share both).
+struct MultigridCache {
+  std::vector<std::uint8_t> fixed;
+  std::uint64_t weight_version = 0;
+  std::optional<AggregationMultigrid> mg;
+};
+
+LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
+                            MultigridCache& cache) {
+  const FreeSet fs = free_set(sys);
+  if (fs.count == 0 || solve_trivial(sys, x)) return {};
+  const auto nf = static_cast<std::size_t>(fs.count);
+  std::vector<double> b(nf), xf(nf);
+  right_hand_side(sys, fs, x, b.data(), xf.data());
+  if (!cache.mg || cache.weight_version != sys.weight_version || cache.fixed != sys.fixed) {
+    CsrMatrix A;
+    A.start.resize(nf + 1);
+    A.col.resize(count_entries(sys));
+    A.val.resize(A.col.size());
+    assemble(sys, fs, A.start.data(), A.col.data(), A.val.data());
+    std::vector<LatticePoint> point(nf);
+    for (std::size_t i = 0; i < sys.fixed.size(); ++i)
+      if (!sys.fixed[i]) {
+        const Index3& v = (*sys.masses)[i];
+        point[static_cast<std::size_t>(fs.free_of[i])] = {static_cast<std::int32_t>(v[0]),
+                                                          static_cast<std::int32_t>(v[1]),
+                                                          static_cast<std::int32_t>(v[2])};
+      }
+    cache.mg.reset();  // free the old hierarchy before building the new one
+    cache.mg.emplace(std::move(A), std::move(point));
+    cache.fixed = sys.fixed;
+    cache.weight_version = sys.weight_version;
+  }
+  LinearStats st;
+  st.iterations = cache.mg->solve(b, xf, opt.tolerance, opt.max_iterations).iterations;
+  scatter_free(sys, fs, xf.data(), x);
   st.residual = relative_residual(sys, x);
   return st;
 }
@@ -226,9 +308,16 @@ LinearStats solve_gauss_seidel(const System& sys, std::vector<double>& x, const 
 }
 
 LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
-                  const std::function<void(double)>& report) {
-  return opt.solver == RelaxSolver::pcg ? solve_pcg(sys, x, opt)
-                                        : solve_gauss_seidel(sys, x, opt, report);
+                  MultigridCache& cache, const std::function<void(double)>& report) {
+  switch (opt.solver) {
+    case RelaxSolver::multigrid:
+      return solve_multigrid(sys, x, opt, cache);
+    case RelaxSolver::pcg:
+      return solve_pcg(sys, x, opt);
+    case RelaxSolver::gauss_seidel:
+      break;
+  }
+  return solve_gauss_seidel(sys, x, opt, report);
 }
 
 double length(const std::array<std::vector<double>, 3>& x, const std::array<std::int32_t, 2>& s) {
@@ -327,9 +416,10 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
 
   // Hooke.
   const std::vector<double> unit;
+  MultigridCache cache;
   for (std::size_t c = 0; c < 3; ++c) {
-    const System sys{adj, fx[c], unit};
-    const LinearStats st = solve(sys, x[c], opt, report);
+    const System sys{adj, fx[c], unit, 0, &lattice.masses};
+    const LinearStats st = solve(sys, x[c], opt, cache, report);
     res.iterations += st.iterations;
     res.relative_residual = std::max(res.relative_residual, st.residual);
     ++stage;
@@ -342,7 +432,9 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
     for (const auto& s : lattice.springs) l0 += length(x, s);
     l0 /= static_cast<double>(lattice.springs.size());
     std::vector<double> weight(lattice.springs.size(), 1.0);
+    std::uint64_t weight_version = 0;
     auto update_weights = [&] {
+      ++weight_version;
       for (std::size_t s = 0; s < weight.size(); ++s) {
         const double l = length(x, lattice.springs[s]);
         weight[s] = l0 > 0 ? 1.0 + opt.cubic_beta * l * l / (l0 * l0) : 1.0;
@@ -352,7 +444,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
       update_weights();
       double r = 0;
       for (std::size_t c = 0; c < 3; ++c)
-        r = std::max(r, relative_residual(System{adj, fx[c], weight}, x[c]));
+        r = std::max(r, relative_residual(System{adj, fx[c], weight, weight_version}, x[c]));
       return r;
     };
     res.relative_residual = nonlinear_residual();
@@ -360,7 +452,8 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
       // `weight` holds the weights of the current positions (set by nonlinear_residual).
       for (std::size_t c = 0; c < 3; ++c) {
         std::vector<double> xn = x[c];
-        const LinearStats st = solve(System{adj, fx[c], weight}, xn, opt, report);
+        const System sys{adj, fx[c], weight, weight_version, &lattice.masses};
+        const LinearStats st = solve(sys, xn, opt, cache, report);
         res.iterations += st.iterations;
         for (std::size_t m = 0; m < n; ++m)  // fixed values stay bit-exact
           if (!fx[c][m]) x[c][m] = (1.0 - kEta) * x[c][m] + kEta * xn[m];

@@ -28,16 +28,21 @@
 // component's initial values of c, and is treated as fixed in c from then on (also in the IRLS
 // steps).  A free mass without any kept spring is an island of its own.
 //
-// Solvers: PCG is Eigen's ConjugateGradient (Lower|Upper) with an IncompleteCholesky
+// Solvers: the default is flexible CG preconditioned by aggregation multigrid (multigrid.h:
+// 2x2x2 block aggregates split where the cut or the fixed masses disconnect them, Galerkin
+// coarse levels, symmetric Gauss-Seidel cycle with a K-cycle coarse correction): its iteration
+// count hardly grows with the lattice, and at 128^3 it is many times faster than Eigen's CG
+// (docs/benchmarks.md).  Its hierarchy is built once per system and reused by the next
+// coordinate when that has the same fixed set and weights (the IRLS steps rebuild it, as their
+// weights change).  PCG is Eigen's ConjugateGradient (Lower|Upper) with an IncompleteCholesky
 // preconditioner (AMD ordering), falling back to a Jacobi (diagonal) preconditioner if the
-// incomplete factorization fails, or with the Jacobi preconditioner by choice: on these lattices
-// Jacobi takes about twice the iterations but skips Eigen's costly factorization, and is several
-// times faster overall (bench/bench_relax.cpp); Gauss-Seidel is plain sweeps in mass order, the
-// reference.  Both stop at the same relative residual |b - A x| / |b| of each coordinate (b = -L_fb
-// x_b; where b = 0 the solution is x_f = 0 exactly).  Everything is double precision and serial:
-// the library is not built with OpenMP, so Eigen's CG runs on one thread, and the result is
-// deterministic whatever the thread count (`threads` is accepted for interface stability and does
-// not change anything).
+// incomplete factorization fails, or with the Jacobi preconditioner by choice.  Gauss-Seidel is
+// plain sweeps in mass order, the reference.  All stop at the same relative residual
+// |b - A x| / |b| of each coordinate (b = -L_fb x_b; where b = 0 the solution is x_f = 0
+// exactly), and each solve starts from the current values (a warm start in the IRLS steps).
+// Everything is double precision and serial: the library is not built with OpenMP, so Eigen's
+// CG runs on one thread, and the result is deterministic whatever the thread count (`threads` is
+// accepted for interface stability and does not change anything).
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -50,14 +55,16 @@
 namespace strata {
 
 enum class SpringLaw { hooke, cubic };
-enum class RelaxSolver { pcg, gauss_seidel };  ///< gauss_seidel: the plain reference only
+/// multigrid: flexible CG preconditioned by aggregation multigrid (multigrid.h), the default;
+/// pcg: Eigen's CG with `preconditioner`; gauss_seidel: the plain reference only.
+enum class RelaxSolver { multigrid, pcg, gauss_seidel };
 enum class RelaxPreconditioner { incomplete_cholesky, jacobi };  ///< for pcg
 
 struct RelaxOptions {
   SpringLaw law = SpringLaw::hooke;
-  RelaxSolver solver = RelaxSolver::pcg;
-  /// Jacobi by default: measured 3-7x faster than incomplete Cholesky on these lattices (about
-  /// twice the iterations, but IC's factorization with AMD ordering dominates; bench_relax).
+  RelaxSolver solver = RelaxSolver::multigrid;
+  /// For `pcg` only.  Jacobi by default: measured 3-7x faster than incomplete Cholesky on these
+  /// lattices (about twice the iterations, but IC's factorization with AMD ordering dominates).
   RelaxPreconditioner preconditioner = RelaxPreconditioner::jacobi;
   double tolerance = 1e-8;     ///< relative residual |b - A x| / |b| (per coordinate)
   int max_iterations = 20000;  ///< per linear solve (CG iterations or Gauss-Seidel sweeps)
@@ -68,7 +75,8 @@ struct RelaxOptions {
 
 struct RelaxResult {
   std::vector<Vec3> x;  ///< per mass
-  /// CG iterations (or Gauss-Seidel sweeps), summed over coordinates and IRLS steps.
+  /// CG iterations (multigrid: outer flexible-CG iterations, one cycle each; or Gauss-Seidel
+  /// sweeps), summed over coordinates and IRLS steps.
   int iterations = 0;
   /// Worst over coordinates of |b - A x| / |b|; for cubic springs that of the nonlinear
   /// equilibrium at the final positions (weights from the final spring lengths).

@@ -115,7 +115,8 @@ void headline() {
       "Ball of radius %d in a %d^3 grid, %zu masses, %zu springs kept, %zu cut by a planar half "
       "sheet;\nrandom surface values in one coordinate, interior guess 0, tolerance 1e-8 "
       "(relative residual).\nMultigrid best of 3, Eigen CG one run; Gauss-Seidel: %d sweeps "
-      "measured, the rest extrapolated.\n\n",
+      "measured, the rest extrapolated.\nrelax() s is the whole call; solve s leaves out what "
+      "all solvers share (checks, islands, adjacency).\n\n",
       kR, kN, p.lattice.masses.size(), kept, cut, kSweeps);
   RelaxOptions opt;
   const RelaxResult mg = timed(p, opt, 3);
@@ -129,17 +130,22 @@ void headline() {
   const RelaxResult gs = relax(p.lattice, p.value, p.fixed, opt);
   const double rate = std::pow(gs.relative_residual / gs_half.relative_residual, 2.0 / kSweeps);
   const double sweeps = kSweeps + std::log(1e-8 / gs.relative_residual) / std::log(rate);
-  const double gs_seconds = gs.seconds / kSweeps * sweeps;
-  std::printf("| solver | seconds | iterations | relative residual | time / multigrid |\n");
-  std::printf("|---|---|---|---|---|\n");
-  std::printf("| multigrid-PCG (aggregation, K-cycle) | %.3f | %d | %.1e | 1.0 |\n", mg.seconds,
-              mg.iterations, mg.relative_residual);
-  std::printf("| Eigen CG, diagonal preconditioner | %.3f | %d | %.1e | %.1f |\n", cg.seconds,
-              cg.iterations, cg.relative_residual, cg.seconds / mg.seconds);
+  const double gs_solve = gs.solve_seconds / kSweeps * sweeps;
+  std::printf(
+      "| solver | relax() s | of which solve s | iterations | relative residual | relax() time / "
+      "multigrid | solve time / multigrid |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| multigrid-PCG (aggregation, K-cycle) | %.3f | %.3f | %d | %.1e | 1.0 | 1.0 |\n",
+              mg.seconds, mg.solve_seconds, mg.iterations, mg.relative_residual);
+  std::printf("| Eigen CG, diagonal preconditioner | %.3f | %.3f | %d | %.1e | %.1f | %.1f |\n",
+              cg.seconds, cg.solve_seconds, cg.iterations, cg.relative_residual,
+              cg.seconds / mg.seconds, cg.solve_seconds / mg.solve_seconds);
+  const double common = gs.seconds - gs.solve_seconds;
   std::printf(
       "| Gauss-Seidel, estimated (%d sweeps in %.2f s reach %.1e; rate %.5f per sweep) | %.0f "
-      "| %.0f | 1e-8 (est.) | %.0f |\n\n",
-      kSweeps, gs.seconds, gs.relative_residual, rate, gs_seconds, sweeps, gs_seconds / mg.seconds);
+      "| %.0f | %.0f | 1e-8 (est.) | %.0f | %.0f |\n\n",
+      kSweeps, gs.solve_seconds, gs.relative_residual, rate, gs_solve + common, gs_solve, sweeps,
+      (gs_solve + common) / mg.seconds, gs_solve / mg.solve_seconds);
   std::printf("max abs(x_multigrid - x_cg) = %.1e\n\n", max_diff0(mg, cg));
   std::fflush(stdout);
 }

@@ -6,6 +6,7 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -20,38 +21,187 @@ constexpr std::size_t kCoarsest = 800;  ///< solve directly at or below this man
 constexpr double kMaxCoarseRatio = 0.6;
 constexpr std::size_t kMaxLevels = 24;
 
+using Point = std::array<std::int32_t, 3>;
+
 double dot(const std::vector<double>& a, const std::vector<double>& b) {
   double s = 0;
   for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
   return s;
 }
 
-/// y = A x.
-void multiply(const CsrMatrix& A, const double* x, double* y) {
-  const std::size_t n = A.rows();
-  for (std::size_t i = 0; i < n; ++i) {
-    double s = 0;
-    for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e)
-      s += A.val[e] * x[static_cast<std::size_t>(A.col[e])];
-    y[i] = s;
-  }
+/// Where a level's off-diagonal values come from: all -1 (the finest level of a Hooke lattice),
+/// stored per entry (coarse levels), or -weight[spring[e]] (the finest level of a weighted one).
+enum class Values { unit, entry, spring };
+
+/// A level's matrix as the solver reads it: the diagonal apart, the off-diagonal entries in
+/// compressed rows (columns increasing).  The finest level points into the lattice's adjacency
+/// and has rows of fixed masses (zero diagonal and inverse diagonal: never changed) and entries
+/// to them (their values multiply zeros in every correction); coarse levels own their storage.
+struct Operator {
+  const std::size_t* start = nullptr;
+  const std::int32_t* col = nullptr;
+  const double* val = nullptr;
+  const std::int32_t* spring = nullptr;
+  const double* weight = nullptr;
+  Values values = Values::entry;
+  std::vector<double> diag, inv_diag;
+  std::vector<std::size_t> own_start;
+  std::vector<std::int32_t> own_col;
+  std::vector<double> own_val;
+  std::size_t rows() const { return diag.size(); }
+};
+
+template <Values V>
+double offdiag(const Operator& A, std::size_t e) {
+  if constexpr (V == Values::unit)
+    return -1.0;
+  else if constexpr (V == Values::entry)
+    return A.val[e];
+  else
+    return -A.weight[A.spring[e]];
 }
 
-/// The aggregate of each unknown, and the lattice point of each aggregate (its block).
-/// Aggregates are numbered block by block in scan order of the blocks, so the coarse unknowns keep
-/// the locality of the fine ones.
-std::vector<std::int32_t> aggregate(const CsrMatrix& A, const std::vector<LatticePoint>& point,
-                                    std::vector<LatticePoint>& coarse_point) {
-  const std::size_t n = A.rows();
-  LatticePoint lo{std::numeric_limits<std::int32_t>::max(),
-                  std::numeric_limits<std::int32_t>::max(),
-                  std::numeric_limits<std::int32_t>::max()};
-  LatticePoint hi{0, 0, 0};
-  for (const LatticePoint& p : point)
-    for (std::size_t a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], p[a] / 2);
-      hi[a] = std::max(hi[a], p[a] / 2);
+/// Calls f.template operator()<V>() for the operator's kind of values (kernels are instantiated
+/// for each, so the inner loops have no branch on it).
+template <class F>
+decltype(auto) dispatch(const Operator& A, F&& f) {
+  switch (A.values) {
+    case Values::unit:
+      return f.template operator()<Values::unit>();
+    case Values::spring:
+      return f.template operator()<Values::spring>();
+    case Values::entry:
+      break;
+  }
+  return f.template operator()<Values::entry>();
+}
+
+/// The finest level, on the lattice's arrays.
+Operator lattice_operator(const LatticeLaplacian& lat) {
+  Operator A;
+  A.start = lat.start->data();
+  A.col = lat.nbr->data();
+  A.spring = lat.spring->data();
+  A.values = lat.weight->empty() ? Values::unit : Values::spring;
+  A.weight = lat.weight->data();
+  const std::size_t n = lat.fixed->size();
+  A.diag.assign(n, 0.0);
+  A.inv_diag.assign(n, 0.0);
+  dispatch(A, [&]<Values V>() {
+    for (std::size_t i = 0; i < n; ++i) {
+      if ((*lat.fixed)[i]) continue;
+      double d = 0;
+      for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) d -= offdiag<V>(A, e);
+      A.diag[i] = d;
+      A.inv_diag[i] = 1.0 / d;
     }
+  });
+  return A;
+}
+
+/// A coarse level from compressed rows with the diagonal among the entries (columns increasing).
+Operator owned_operator(std::vector<std::size_t> start, std::vector<std::int32_t> col,
+                        std::vector<double> val) {
+  Operator A;
+  const std::size_t n = start.size() - 1;
+  A.diag.resize(n);
+  A.inv_diag.resize(n);
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t e0 = start[i], e1 = start[i + 1];
+    start[i] = k;
+    for (std::size_t e = e0; e < e1; ++e) {
+      if (static_cast<std::size_t>(col[e]) == i) {
+        A.diag[i] = val[e];
+        continue;
+      }
+      col[k] = col[e];
+      val[k++] = val[e];
+    }
+    A.inv_diag[i] = 1.0 / A.diag[i];
+  }
+  start[n] = k;
+  col.resize(k);
+  val.resize(k);
+  A.own_start = std::move(start);
+  A.own_col = std::move(col);
+  A.own_val = std::move(val);
+  A.start = A.own_start.data();
+  A.col = A.own_col.data();
+  A.val = A.own_val.data();
+  A.values = Values::entry;
+  return A;
+}
+
+/// y = A x on the rows that are not fixed; 0 on the fixed ones.
+void multiply(const Operator& A, const double* x, double* y) {
+  dispatch(A, [&]<Values V>() {
+    const std::size_t n = A.rows();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (A.inv_diag[i] == 0) {
+        y[i] = 0;
+        continue;
+      }
+      double s = A.diag[i] * x[i];
+      for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) s += offdiag<V>(A, e) * x[A.col[e]];
+      y[i] = s;
+    }
+  });
+}
+
+/// One forward Gauss-Seidel sweep on A x = r from x = 0, and the restriction of its residual
+/// into rc (rc[agg] of a fixed mass is a discarded slot).  After the sweep, row j's residual is
+/// -sum over k > j of a_jk x_k, so it is scattered from the lower triangle of the later rows as
+/// they are swept: the upper triangle is never read.
+void presmooth(const Operator& A, const std::int32_t* agg, const double* r, double* x, double* rc) {
+  dispatch(A, [&]<Values V>() {
+    const std::size_t n = A.rows();
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto row = static_cast<std::int32_t>(i);
+      std::size_t e1 = A.start[i];
+      double s = r[i];
+      for (; e1 < A.start[i + 1] && A.col[e1] < row; ++e1) s -= offdiag<V>(A, e1) * x[A.col[e1]];
+      const double xi = s * A.inv_diag[i];
+      x[i] = xi;
+      for (std::size_t e = A.start[i]; e < e1; ++e) rc[agg[A.col[e]]] -= offdiag<V>(A, e) * xi;
+    }
+  });
+}
+
+/// x += P ec, then one backward Gauss-Seidel sweep (the transpose of the pre-smoother, so the
+/// cycle is symmetric).
+void postsmooth(const Operator& A, const std::int32_t* agg, const double* ec, const double* r,
+                double* x) {
+  dispatch(A, [&]<Values V>() {
+    const std::size_t n = A.rows();
+    for (std::size_t i = 0; i < n; ++i) x[i] += ec[agg[i]];
+    for (std::size_t i = n; i-- > 0;) {
+      double s = r[i];
+      for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) s -= offdiag<V>(A, e) * x[A.col[e]];
+      x[i] = s * A.inv_diag[i];
+    }
+  });
+}
+
+/// The aggregate of each unknown (fixed ones: the discarded slot, numbered after the last
+/// aggregate), and the lattice point of each aggregate (its block).  Aggregates are numbered block
+/// by block in scan order of the blocks, so the coarse unknowns keep the locality of the fine
+/// ones.
+std::vector<std::int32_t> aggregate(const Operator& A, const std::vector<Point>& point,
+                                    std::vector<Point>& coarse_point) {
+  const std::size_t n = A.rows();
+  constexpr std::int32_t kFree = -1, kFixed = -2;
+  std::vector<std::int32_t> agg(n, kFree);
+  Point lo{std::numeric_limits<std::int32_t>::max(), std::numeric_limits<std::int32_t>::max(),
+           std::numeric_limits<std::int32_t>::max()};
+  Point hi{0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i) {
+    if (A.inv_diag[i] == 0) agg[i] = kFixed;
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], point[i][a] / 2);
+      hi[a] = std::max(hi[a], point[i][a] / 2);
+    }
+  }
   const auto ext = [&](std::size_t a) { return static_cast<std::size_t>(hi[a] - lo[a]) + 1; };
   std::vector<std::size_t> key(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -63,16 +213,12 @@ std::vector<std::int32_t> aggregate(const CsrMatrix& A, const std::vector<Lattic
   for (std::size_t k : key) ++bstart[k + 1];
   for (std::size_t k = 1; k < bstart.size(); ++k) bstart[k] += bstart[k - 1];
   std::vector<std::int32_t> order(n);
-  {
-    std::vector<std::uint32_t> fill(bstart.begin(), bstart.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) order[fill[key[i]]++] = static_cast<std::int32_t>(i);
-  }
-  std::vector<std::int32_t> agg(n, -1);
+  for (std::size_t i = 0; i < n; ++i) order[bstart[key[i]]++] = static_cast<std::int32_t>(i);
   std::vector<std::int32_t> stack;
   std::int32_t nc = 0;
   for (const std::int32_t u : order) {
     const auto su = static_cast<std::size_t>(u);
-    if (agg[su] >= 0) continue;
+    if (agg[su] != kFree) continue;
     // A new aggregate: the component of u in the graph restricted to u's block.
     agg[su] = nc;
     coarse_point.push_back({point[su][0] / 2, point[su][1] / 2, point[su][2] / 2});
@@ -82,71 +228,80 @@ std::vector<std::int32_t> aggregate(const CsrMatrix& A, const std::vector<Lattic
       stack.pop_back();
       for (std::size_t e = A.start[v]; e < A.start[v + 1]; ++e) {
         const auto j = static_cast<std::size_t>(A.col[e]);
-        if (agg[j] >= 0 || key[j] != key[v]) continue;
+        if (agg[j] != kFree || key[j] != key[v]) continue;
         agg[j] = nc;
         stack.push_back(A.col[e]);
       }
     }
     ++nc;
   }
+  for (std::int32_t& a : agg)
+    if (a == kFixed) a = nc;
   return agg;
 }
 
 /// P^T A P for the piecewise-constant prolongation of `agg`: entry (I, J) sums a_ij over i in I,
-/// j in J (so the diagonal sums the aggregate's diagonal and internal couplings).  Summed in a
-/// fixed order: members of I increasing, their row entries in column order.
-CsrMatrix galerkin(const CsrMatrix& A, const std::vector<std::int32_t>& agg, std::size_t nc) {
+/// j in J (so the diagonal sums the aggregate's diagonal and internal couplings); entries to
+/// fixed masses (J = nc) are left out.  Summed in a fixed order: members of I increasing, each
+/// one's diagonal, then its row in column order.
+Operator galerkin(const Operator& A, const std::vector<std::int32_t>& agg, std::size_t nc) {
   const std::size_t n = A.rows();
-  std::vector<std::size_t> mstart(nc + 1, 0);
+  std::vector<std::size_t> mstart(nc + 2, 0);
   for (std::int32_t a : agg) ++mstart[static_cast<std::size_t>(a) + 1];
-  for (std::size_t k = 1; k <= nc; ++k) mstart[k] += mstart[k - 1];
+  for (std::size_t k = 1; k < mstart.size(); ++k) mstart[k] += mstart[k - 1];
   std::vector<std::int32_t> member(n);
   {
     std::vector<std::size_t> fill(mstart.begin(), mstart.end() - 1);
     for (std::size_t i = 0; i < n; ++i)
       member[fill[static_cast<std::size_t>(agg[i])]++] = static_cast<std::int32_t>(i);
   }
-  CsrMatrix C;
-  C.start.reserve(nc + 1);
-  C.col.reserve(A.col.size() / 4);
-  C.val.reserve(A.col.size() / 4);
+  std::vector<std::size_t> start{0};
+  std::vector<std::int32_t> col;
+  std::vector<double> val;
+  start.reserve(nc + 1);
+  col.reserve(nc * 19);
+  val.reserve(nc * 19);
   constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
-  std::vector<std::size_t> where(nc, kNone);
-  for (std::size_t I = 0; I < nc; ++I) {
-    const std::size_t row = C.col.size();
-    for (std::size_t m = mstart[I]; m < mstart[I + 1]; ++m) {
-      const auto i = static_cast<std::size_t>(member[m]);
-      for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) {
-        const auto J = static_cast<std::size_t>(agg[static_cast<std::size_t>(A.col[e])]);
-        if (where[J] == kNone) {
-          where[J] = C.col.size();
-          C.col.push_back(static_cast<std::int32_t>(J));
-          C.val.push_back(A.val[e]);
-        } else {
-          C.val[where[J]] += A.val[e];
+  std::vector<std::size_t> where(nc + 1, kNone);
+  auto add = [&](std::size_t J, double a) {
+    if (where[J] == kNone) {
+      where[J] = col.size();
+      col.push_back(static_cast<std::int32_t>(J));
+      val.push_back(a);
+    } else {
+      val[where[J]] += a;
+    }
+  };
+  dispatch(A, [&]<Values V>() {
+    for (std::size_t I = 0; I < nc; ++I) {
+      const std::size_t row = col.size();
+      for (std::size_t m = mstart[I]; m < mstart[I + 1]; ++m) {
+        const auto i = static_cast<std::size_t>(member[m]);
+        add(I, A.diag[i]);
+        for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) {
+          const auto J = static_cast<std::size_t>(agg[static_cast<std::size_t>(A.col[e])]);
+          if (J != nc) add(J, offdiag<V>(A, e));
         }
       }
+      // Columns in increasing order (insertion sort: a row has about 19 entries).
+      for (std::size_t e = row + 1; e < col.size(); ++e)
+        for (std::size_t f = e; f > row && col[f - 1] > col[f]; --f) {
+          std::swap(col[f - 1], col[f]);
+          std::swap(val[f - 1], val[f]);
+        }
+      for (std::size_t e = row; e < col.size(); ++e)
+        where[static_cast<std::size_t>(col[e])] = kNone;
+      start.push_back(col.size());
     }
-    // Columns in increasing order (insertion sort: a row has at most 19 entries).
-    for (std::size_t e = row + 1; e < C.col.size(); ++e)
-      for (std::size_t f = e; f > row && C.col[f - 1] > C.col[f]; --f) {
-        std::swap(C.col[f - 1], C.col[f]);
-        std::swap(C.val[f - 1], C.val[f]);
-      }
-    for (std::size_t e = row; e < C.col.size(); ++e)
-      where[static_cast<std::size_t>(C.col[e])] = kNone;
-    C.start.push_back(C.col.size());
-  }
-  return C;
+  });
+  return owned_operator(std::move(start), std::move(col), std::move(val));
 }
 
 }  // namespace
 
 struct AggregationMultigrid::Impl {
   struct Level {
-    CsrMatrix A;
-    std::vector<std::size_t> diag;  ///< index of each row's diagonal entry
-    std::vector<double> inv_diag;
+    Operator A;
     std::vector<std::int32_t> agg;       ///< unknown -> next level's unknown (not on the coarsest)
     std::vector<double> rc, ec;          ///< the next level's right-hand side and correction
     std::vector<double> c, v, r2, d, w;  ///< K-cycle work on this level
@@ -156,33 +311,26 @@ struct AggregationMultigrid::Impl {
   Eigen::VectorXd direct_b, direct_x;
   std::vector<double> res, z, p, q;  ///< outer flexible CG
 
-  void add_level(CsrMatrix A) {
-    Level L;
-    L.A = std::move(A);
-    const std::size_t n = L.A.rows();
-    L.diag.resize(n);
-    L.inv_diag.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      std::size_t e = L.A.start[i];
-      while (static_cast<std::size_t>(L.A.col[e]) != i) ++e;
-      L.diag[i] = e;
-      L.inv_diag[i] = 1.0 / L.A.val[e];
-    }
-    level.push_back(std::move(L));
-  }
-
   void factor_coarsest() {
-    const CsrMatrix& A = level.back().A;
-    const auto n = static_cast<Eigen::Index>(A.rows());
-    // Symmetric, so the compressed rows are also the compressed columns.
-    Eigen::SparseMatrix<double> M(n, n);
-    M.resizeNonZeros(static_cast<Eigen::Index>(A.col.size()));
-    for (std::size_t i = 0; i <= A.rows(); ++i) M.outerIndexPtr()[i] = static_cast<int>(A.start[i]);
-    std::copy(A.col.begin(), A.col.end(), M.innerIndexPtr());
-    std::copy(A.val.begin(), A.val.end(), M.valuePtr());
+    const Operator& A = level.back().A;
+    const std::size_t n = A.rows();
+    std::vector<Eigen::Triplet<double>> t;
+    dispatch(A, [&]<Values V>() {
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto ii = static_cast<int>(i);
+        // A fixed mass (only where the finest level is the coarsest): the identity row.
+        t.emplace_back(ii, ii, A.inv_diag[i] == 0 ? 1.0 : A.diag[i]);
+        if (A.inv_diag[i] == 0) continue;
+        for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e)
+          if (A.inv_diag[static_cast<std::size_t>(A.col[e])] != 0)
+            t.emplace_back(ii, A.col[e], offdiag<V>(A, e));
+      }
+    });
+    Eigen::SparseMatrix<double> M(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+    M.setFromTriplets(t.begin(), t.end());
     direct.compute(M);
-    direct_b.resize(n);
-    direct_x.resize(n);
+    direct_b.resize(static_cast<Eigen::Index>(n));
+    direct_x.resize(static_cast<Eigen::Index>(n));
   }
 
   void solve_coarsest(const double* b, double* x) {
@@ -192,39 +340,6 @@ struct AggregationMultigrid::Impl {
     std::copy(direct_x.data(), direct_x.data() + n, x);
   }
 
-  /// One forward Gauss-Seidel sweep on A x = r from x = 0, and the restriction of its residual
-  /// into L.rc.  After the sweep, row j's residual is -sum over k > j of a_jk x_k, so it is
-  /// scattered from the lower triangle of the later rows as they are swept: the upper triangle is
-  /// never read.
-  static void presmooth(Level& L, const double* r, double* x) {
-    const CsrMatrix& A = L.A;
-    std::fill(L.rc.begin(), L.rc.end(), 0.0);
-    const std::size_t n = A.rows();
-    for (std::size_t i = 0; i < n; ++i) {
-      double s = r[i];
-      for (std::size_t e = A.start[i]; e < L.diag[i]; ++e)
-        s -= A.val[e] * x[static_cast<std::size_t>(A.col[e])];
-      const double xi = s * L.inv_diag[i];
-      x[i] = xi;
-      for (std::size_t e = A.start[i]; e < L.diag[i]; ++e)
-        L.rc[static_cast<std::size_t>(L.agg[static_cast<std::size_t>(A.col[e])])] -= A.val[e] * xi;
-    }
-  }
-
-  /// x += P ec, then one backward Gauss-Seidel sweep (the transpose of the pre-smoother, so the
-  /// cycle is symmetric).
-  static void postsmooth(const Level& L, const double* r, double* x) {
-    const CsrMatrix& A = L.A;
-    const std::size_t n = A.rows();
-    for (std::size_t i = 0; i < n; ++i) x[i] += L.ec[static_cast<std::size_t>(L.agg[i])];
-    for (std::size_t i = n; i-- > 0;) {
-      double s = r[i];
-      for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e)
-        if (e != L.diag[i]) s -= A.val[e] * x[static_cast<std::size_t>(A.col[e])];
-      x[i] = s * L.inv_diag[i];
-    }
-  }
-
   /// x = B_l r: the cycle of level l.
   void cycle(std::size_t l, const double* r, double* x) {
     if (l + 1 == level.size()) {
@@ -232,12 +347,13 @@ struct AggregationMultigrid::Impl {
       return;
     }
     Level& L = level[l];
-    presmooth(L, r, x);
+    std::fill(L.rc.begin(), L.rc.end(), 0.0);
+    presmooth(L.A, L.agg.data(), r, x, L.rc.data());
     if (l + 2 == level.size())
       solve_coarsest(L.rc.data(), L.ec.data());
     else
       kcycle(l + 1, L.rc.data(), L.ec.data());
-    postsmooth(L, r, x);
+    postsmooth(L.A, L.agg.data(), L.ec.data(), r, x);
   }
 
   /// x ~ A_l^{-1} r by two steps of flexible CG preconditioned by B_l, from x = 0.
@@ -275,37 +391,43 @@ struct AggregationMultigrid::Impl {
     for (std::size_t i = 0; i < n; ++i) x[i] = ac * L.c[i] + a2 * L.d[i];
   }
 
-  void residual(const std::vector<double>& b, const std::vector<double>& x) {
+  /// res = -A x on the free masses (the force on each; the fixed values of x enter here).
+  void residual(const std::vector<double>& x) {
     multiply(level[0].A, x.data(), res.data());
-    for (std::size_t i = 0; i < res.size(); ++i) res[i] = b[i] - res[i];
+    for (double& v : res) v = -v;
   }
 };
 
-AggregationMultigrid::AggregationMultigrid(CsrMatrix A, std::vector<LatticePoint> point)
+AggregationMultigrid::AggregationMultigrid(const LatticeLaplacian& lattice)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
-  m.add_level(std::move(A));
-  while (m.level.size() < kMaxLevels && m.level.back().A.rows() > kCoarsest) {
+  std::vector<Point> point(lattice.point->size());
+  for (std::size_t i = 0; i < point.size(); ++i)
+    for (std::size_t a = 0; a < 3; ++a)
+      point[i][a] = static_cast<std::int32_t>((*lattice.point)[i][a]);
+  m.level.push_back({lattice_operator(lattice), {}, {}, {}, {}, {}, {}, {}, {}});
+  std::size_t free = 0;
+  for (double d : m.level[0].A.inv_diag) free += d != 0;
+  while (m.level.size() < kMaxLevels && free > kCoarsest) {
     Impl::Level& L = m.level.back();
-    std::vector<LatticePoint> coarse_point;
+    std::vector<Point> coarse_point;
     std::vector<std::int32_t> agg = aggregate(L.A, point, coarse_point);
     const std::size_t nc = coarse_point.size();
-    if (static_cast<double>(nc) > kMaxCoarseRatio * static_cast<double>(L.A.rows())) break;
-    CsrMatrix C = galerkin(L.A, agg, nc);
+    if (static_cast<double>(nc) > kMaxCoarseRatio * static_cast<double>(free)) break;
+    Operator C = galerkin(L.A, agg, nc);
     L.agg = std::move(agg);
-    L.rc.resize(nc);
-    L.ec.resize(nc);
+    L.rc.resize(nc + 1);  // + the discarded slot of the fixed masses
+    L.ec.assign(nc + 1, 0.0);
     point = std::move(coarse_point);
-    m.add_level(std::move(C));
+    free = nc;
+    m.level.push_back({std::move(C), {}, {}, {}, {}, {}, {}, {}, {}});
   }
   for (std::size_t l = 1; l + 1 < m.level.size(); ++l) {
     Impl::Level& L = m.level[l];
-    const std::size_t n = L.A.rows();
-    for (auto* v : {&L.c, &L.v, &L.r2, &L.d, &L.w}) v->resize(n);
+    for (auto* v : {&L.c, &L.v, &L.r2, &L.d, &L.w}) v->resize(L.A.rows());
   }
   m.factor_coarsest();
-  const std::size_t n = m.level[0].A.rows();
-  for (auto* v : {&m.res, &m.z, &m.p, &m.q}) v->resize(n);
+  for (auto* v : {&m.res, &m.z, &m.p, &m.q}) v->resize(m.level[0].A.rows());
 }
 
 AggregationMultigrid::~AggregationMultigrid() = default;
@@ -318,42 +440,41 @@ std::size_t AggregationMultigrid::unknowns(std::size_t level) const {
   return impl_->level.at(level).A.rows();
 }
 
-double AggregationMultigrid::operator_complexity() const {
-  double total = 0;
-  for (const auto& L : impl_->level) total += static_cast<double>(L.A.col.size());
-  return total / static_cast<double>(std::max<std::size_t>(1, impl_->level[0].A.col.size()));
-}
-
-MultigridStats AggregationMultigrid::solve(const std::vector<double>& b, std::vector<double>& x,
-                                           double tolerance, int max_iterations) {
+MultigridStats AggregationMultigrid::solve(std::vector<double>& x, double tolerance, double scale,
+                                           int max_iterations) {
   Impl& m = *impl_;
-  const CsrMatrix& A = m.level[0].A;
+  const Operator& A = m.level[0].A;
   const std::size_t n = A.rows();
   std::vector<double>&r = m.res, &z = m.z, &p = m.p, &q = m.q;
-  const double nb = std::sqrt(dot(b, b));
-  const double scale = nb > 0 ? nb : 1.0;
+  if (!(scale > 0)) scale = 1.0;
   const double target = tolerance * scale;
   MultigridStats st;
-  m.residual(b, x);
+  m.residual(x);
   double rn = std::sqrt(dot(r, r));
   bool restart = true;
+  double pq = 0;
   while (rn > target && st.iterations < max_iterations) {
     m.cycle(0, r.data(), z.data());
     if (restart) {
       p = z;
     } else {
-      // Flexible CG: make the new direction A-orthogonal to the last one (q = A p).
-      const double beta = -dot(z, q) / dot(p, q);
+      // Flexible CG: make the new direction A-orthogonal to the last one (q = A p, pq = p.q).
+      const double beta = -dot(z, q) / pq;
       for (std::size_t i = 0; i < n; ++i) p[i] = z[i] + beta * p[i];
     }
     restart = false;
     multiply(A, p.data(), q.data());
-    const double pq = dot(p, q);
+    double pr = 0;
+    pq = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      pq += p[i] * q[i];
+      pr += p[i] * r[i];
+    }
     if (!(pq > 0)) break;
-    const double alpha = dot(p, r) / pq;
+    const double alpha = pr / pq;
     double rr = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      x[i] += alpha * p[i];
+      if (A.inv_diag[i] != 0) x[i] += alpha * p[i];  // the fixed values stay bit-exact
       r[i] -= alpha * q[i];
       rr += r[i] * r[i];
     }
@@ -362,7 +483,7 @@ MultigridStats AggregationMultigrid::solve(const std::vector<double>& b, std::ve
     if (rn <= target) {
       // The recursive residual drifts from the true one: confirm, and go on from the true one
       // (restarting the directions) if it is not yet met.
-      m.residual(b, x);
+      m.residual(x);
       rn = std::sqrt(dot(r, r));
       restart = true;
     }

@@ -1,15 +1,18 @@
 #pragma once
 // Aggregation algebraic multigrid for the graph-Laplacian systems of step 4 (relax.h):
-// symmetric M-matrices L_ff (weighted Laplacian of the kept springs plus the non-negative
-// diagonal of the springs to fixed masses) whose unknowns sit on lattice points.
+// L_ff x_f = -L_fb x_b on a spring lattice, the springs weighted (IRLS) or not (Hooke).
 //
-// Coarsening: the unknowns of one 2x2x2 block of lattice points are split into the connected
-// components of the matrix graph inside the block, and each component is one aggregate (one
-// coarse unknown at the block's point, so the next level aggregates 2x2x2 blocks of blocks).
-// An aggregate never straddles a cut: unknowns on the two sides of a cut sheet are connected
-// inside a block only where the sheet ends there, as they are on the fine lattice.  The
+// Finest level: the lattice itself, read in place from its adjacency (no copy of the largest
+// matrix is assembled).  Vectors live on all masses; the fixed ones are rows with a zero inverse
+// diagonal, so every correction is zero there and the fixed values only enter the residual.
+//
+// Coarsening: the free unknowns of one 2x2x2 block of lattice points are split into the
+// connected components of the matrix graph inside the block, and each component is one
+// aggregate (one coarse unknown at the block's point, so the next level aggregates 2x2x2 blocks
+// of blocks).  An aggregate never straddles a cut: unknowns on the two sides of a cut sheet are
+// connected inside a block only where the sheet ends there, as they are on the fine lattice.  The
 // prolongation is piecewise constant (plain aggregation), the coarse matrix its Galerkin product
-// P^T A P, which is again a Laplacian plus a non-negative diagonal, and of 18-point stencil.
+// P^T A P, which is again a Laplacian plus a non-negative diagonal, of 18-point stencil.
 //
 // Cycle: one forward Gauss-Seidel sweep from zero (fused with the restriction of its residual,
 // reading only the lower triangle), the coarse correction, one backward Gauss-Seidel sweep: a
@@ -20,46 +23,47 @@
 // |b - A x| <= tolerance |b|, checked on the true residual.
 //
 // Serial and in fixed order throughout: the result is the same bit for bit on every run.
-#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>
 
+#include "strata/volume/grid.h"
+
 namespace strata {
 
-/// A symmetric sparse matrix in compressed rows, columns increasing in each row, diagonal stored.
-struct CsrMatrix {
-  std::vector<std::size_t> start{0};  ///< per row, into col/val; rows + 1 entries
-  std::vector<std::int32_t> col;
-  std::vector<double> val;
-  std::size_t rows() const { return start.size() - 1; }
+/// The finest level: the kept springs of a lattice as adjacency lists.  The multigrid keeps
+/// pointers to these arrays, so they must outlive it and keep their values while it is used.
+struct LatticeLaplacian {
+  const std::vector<std::size_t>* start = nullptr;    ///< per mass, into nbr; masses + 1
+  const std::vector<std::int32_t>* nbr = nullptr;     ///< neighbour masses, increasing per mass
+  const std::vector<std::int32_t>* spring = nullptr;  ///< the spring of each neighbour entry
+  const std::vector<double>* weight = nullptr;        ///< per spring; empty: every weight is 1
+  const std::vector<std::uint8_t>* fixed = nullptr;   ///< per mass: 1 where its value is held
+  const std::vector<Index3>* point = nullptr;         ///< per mass: its voxel (non-negative)
 };
 
-using LatticePoint = std::array<std::int32_t, 3>;
-
 struct MultigridStats {
-  int iterations = 0;   ///< outer flexible-CG iterations
-  double residual = 0;  ///< |b - A x| / |b| at the end (|b - A x| where b = 0)
+  int iterations = 0;   ///< outer flexible-CG iterations, one cycle each
+  double residual = 0;  ///< |b - A x| / scale at the end
 };
 
 class AggregationMultigrid {
  public:
-  /// `point[i]`: the (non-negative) lattice point of unknown i.  A must be an M-matrix that is
-  /// positive definite (every component of its graph has a positive row-sum excess).
-  AggregationMultigrid(CsrMatrix A, std::vector<LatticePoint> point);
+  /// Every component of free masses must reach a fixed mass (L_ff positive definite).
+  explicit AggregationMultigrid(const LatticeLaplacian& lattice);
   ~AggregationMultigrid();
   AggregationMultigrid(AggregationMultigrid&&) noexcept;
   AggregationMultigrid& operator=(AggregationMultigrid&&) noexcept;
 
-  /// Solves A x = b from the guess in x.  Stops at the tolerance or after max_iterations.
-  MultigridStats solve(const std::vector<double>& b, std::vector<double>& x, double tolerance,
-                       int max_iterations);
+  /// x: per mass, the fixed values and the guess of the free ones.  Makes every free mass the
+  /// weighted mean of its neighbours (L_ff x_f = -L_fb x_b), changing only the free values, and
+  /// stops once the force |L_ff x_f + L_fb x_b| is at most tolerance * scale (scale: |L_fb x_b|)
+  /// or after max_iterations.
+  MultigridStats solve(std::vector<double>& x, double tolerance, double scale, int max_iterations);
 
   std::size_t levels() const;  ///< including the coarsest (direct) level
   std::size_t unknowns(std::size_t level) const;
-  /// Sum over the levels of the stored entries, relative to the finest level's.
-  double operator_complexity() const;
 
  private:
   struct Impl;

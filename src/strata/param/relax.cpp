@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <string>
@@ -34,6 +35,10 @@ struct Adjacency {
   std::vector<std::int32_t> spring;  ///< the spring to each neighbour
 };
 
+/// Filled in spring order, then each row put in neighbour order by insertion sort: the springs
+/// come in scan order of their first mass, so a row is already nearly sorted (only the upper
+/// neighbours, in offset order, move), which is far cheaper than sorting (neighbour, spring)
+/// pairs.
 Adjacency build_adjacency(const SpringLattice& lattice) {
   const std::size_t n = lattice.masses.size();
   Adjacency adj;
@@ -44,25 +49,23 @@ Adjacency build_adjacency(const SpringLattice& lattice) {
   }
   for (std::size_t m = 0; m < n; ++m) adj.start[m + 1] += adj.start[m];
   std::vector<std::size_t> fill(adj.start.begin(), adj.start.end() - 1);
-  std::vector<std::pair<std::int32_t, std::int32_t>> entry(adj.start[n]);
+  adj.nbr.resize(adj.start[n]);
+  adj.spring.resize(adj.start[n]);
   for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
     const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
     const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
     const auto si = static_cast<std::int32_t>(s);
-    entry[fill[a]++] = {static_cast<std::int32_t>(b), si};
-    entry[fill[b]++] = {static_cast<std::int32_t>(a), si};
+    adj.nbr[fill[a]] = lattice.springs[s][1];
+    adj.spring[fill[a]++] = si;
+    adj.nbr[fill[b]] = lattice.springs[s][0];
+    adj.spring[fill[b]++] = si;
   }
-  adj.nbr.resize(entry.size());
-  adj.spring.resize(entry.size());
-  for (std::size_t m = 0; m < n; ++m) {
-    const auto first = entry.begin() + static_cast<std::ptrdiff_t>(adj.start[m]);
-    const auto last = entry.begin() + static_cast<std::ptrdiff_t>(adj.start[m + 1]);
-    std::sort(first, last);
-    for (std::size_t e = adj.start[m]; e < adj.start[m + 1]; ++e) {
-      adj.nbr[e] = entry[e].first;
-      adj.spring[e] = entry[e].second;
-    }
-  }
+  for (std::size_t m = 0; m < n; ++m)
+    for (std::size_t e = adj.start[m] + 1; e < adj.start[m + 1]; ++e)
+      for (std::size_t f = e; f > adj.start[m] && adj.nbr[f - 1] > adj.nbr[f]; --f) {
+        std::swap(adj.nbr[f - 1], adj.nbr[f]);
+        std::swap(adj.spring[f - 1], adj.spring[f]);
+      }
   return adj;
 }
 
@@ -100,18 +103,32 @@ double relative_residual(const System& sys, const std::vector<double>& x) {
   return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
 }
 
-/// |b| == 0: the solution is x_f = 0 (L_ff is SPD).  Returns true when it applied.
-bool solve_trivial(const System& sys, std::vector<double>& x) {
-  const std::size_t n = sys.fixed.size();
-  for (std::size_t i = 0; i < n; ++i) {
+/// Calls f(i, b_i) for every free mass i, b_i = sum over its fixed neighbours of w x_j.
+template <class F>
+void for_each_rhs(const System& sys, const std::vector<double>& x, F&& f) {
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
     if (sys.fixed[i]) continue;
     double b = 0;
-    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e)
-      if (sys.fixed[static_cast<std::size_t>(sys.adj.nbr[e])])
-        b += sys.w(e) * x[static_cast<std::size_t>(sys.adj.nbr[e])];
-    if (b != 0) return false;
+    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
+      if (sys.fixed[j]) b += sys.w(e) * x[j];
+    }
+    f(i, b);
   }
-  for (std::size_t i = 0; i < n; ++i)
+}
+
+/// |b| == 0: the solution is x_f = 0 (L_ff is SPD).  Returns true when it applied; sets *norm to
+/// |b| where given.
+bool solve_trivial(const System& sys, std::vector<double>& x, double* norm = nullptr) {
+  bool zero = true;
+  double bb = 0;
+  for_each_rhs(sys, x, [&](std::size_t, double b) {
+    zero = zero && b == 0;
+    bb += b * b;
+  });
+  if (norm) *norm = std::sqrt(bb);
+  if (!zero) return false;
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i)
     if (!sys.fixed[i]) x[i] = 0;
   return true;
 }
@@ -167,16 +184,10 @@ std::size_t count_entries(const System& sys) {
 /// b = -L_fb x_b and the guess x_f, over the free masses.
 void right_hand_side(const System& sys, const FreeSet& fs, const std::vector<double>& x, double* b,
                      double* xf) {
-  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
-    if (sys.fixed[i]) continue;
-    double bi = 0;
-    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
-      const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
-      if (sys.fixed[j]) bi += sys.w(e) * x[j];
-    }
+  for_each_rhs(sys, x, [&](std::size_t i, double bi) {
     b[fs.free_of[i]] = bi;
     xf[fs.free_of[i]] = x[i];
-  }
+  });
 }
 
 /// Writes L_ff in compressed rows (= compressed columns: it is symmetric) into outer/inner/val,
@@ -246,33 +257,18 @@ struct MultigridCache {
 
 LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
                             MultigridCache& cache) {
-  const FreeSet fs = free_set(sys);
-  if (fs.count == 0 || solve_trivial(sys, x)) return {};
-  const auto nf = static_cast<std::size_t>(fs.count);
-  std::vector<double> b(nf), xf(nf);
-  right_hand_side(sys, fs, x, b.data(), xf.data());
+  double norm = 0;
+  if (solve_trivial(sys, x, &norm)) return {};
   if (!cache.mg || cache.weight_version != sys.weight_version || cache.fixed != sys.fixed) {
-    CsrMatrix A;
-    A.start.resize(nf + 1);
-    A.col.resize(count_entries(sys));
-    A.val.resize(A.col.size());
-    assemble(sys, fs, A.start.data(), A.col.data(), A.val.data());
-    std::vector<LatticePoint> point(nf);
-    for (std::size_t i = 0; i < sys.fixed.size(); ++i)
-      if (!sys.fixed[i]) {
-        const Index3& v = (*sys.masses)[i];
-        point[static_cast<std::size_t>(fs.free_of[i])] = {static_cast<std::int32_t>(v[0]),
-                                                          static_cast<std::int32_t>(v[1]),
-                                                          static_cast<std::int32_t>(v[2])};
-      }
     cache.mg.reset();  // free the old hierarchy before building the new one
-    cache.mg.emplace(std::move(A), std::move(point));
     cache.fixed = sys.fixed;
     cache.weight_version = sys.weight_version;
+    // The multigrid reads the adjacency, the weights and cache.fixed in place.
+    cache.mg.emplace(LatticeLaplacian{&sys.adj.start, &sys.adj.nbr, &sys.adj.spring, &sys.weight,
+                                      &cache.fixed, sys.masses});
   }
   LinearStats st;
-  st.iterations = cache.mg->solve(b, xf, opt.tolerance, opt.max_iterations).iterations;
-  scatter_free(sys, fs, xf.data(), x);
+  st.iterations = cache.mg->solve(x, opt.tolerance, norm, opt.max_iterations).iterations;
   st.residual = relative_residual(sys, x);
   return st;
 }
@@ -307,8 +303,8 @@ LinearStats solve_gauss_seidel(const System& sys, std::vector<double>& x, const 
   return st;
 }
 
-LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
-                  MultigridCache& cache, const std::function<void(double)>& report) {
+LinearStats solve_with(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
+                       MultigridCache& cache, const std::function<void(double)>& report) {
   switch (opt.solver) {
     case RelaxSolver::multigrid:
       return solve_multigrid(sys, x, opt, cache);
@@ -318,6 +314,16 @@ LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions&
       break;
   }
   return solve_gauss_seidel(sys, x, opt, report);
+}
+
+/// The chosen solver, its time added to *seconds.
+LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
+                  MultigridCache& cache, const std::function<void(double)>& report,
+                  double* seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const LinearStats st = solve_with(sys, x, opt, cache, report);
+  *seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return st;
 }
 
 double length(const std::array<std::vector<double>, 3>& x, const std::array<std::int32_t, 2>& s) {
@@ -419,7 +425,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
   MultigridCache cache;
   for (std::size_t c = 0; c < 3; ++c) {
     const System sys{adj, fx[c], unit, 0, &lattice.masses};
-    const LinearStats st = solve(sys, x[c], opt, cache, report);
+    const LinearStats st = solve(sys, x[c], opt, cache, report, &res.solve_seconds);
     res.iterations += st.iterations;
     res.relative_residual = std::max(res.relative_residual, st.residual);
     ++stage;
@@ -453,7 +459,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
       for (std::size_t c = 0; c < 3; ++c) {
         std::vector<double> xn = x[c];
         const System sys{adj, fx[c], weight, weight_version, &lattice.masses};
-        const LinearStats st = solve(sys, xn, opt, cache, report);
+        const LinearStats st = solve(sys, xn, opt, cache, report, &res.solve_seconds);
         res.iterations += st.iterations;
         for (std::size_t m = 0; m < n; ++m)  // fixed values stay bit-exact
           if (!fx[c][m]) x[c][m] = (1.0 - kEta) * x[c][m] + kEta * xn[m];

@@ -86,6 +86,9 @@ struct RelaxResult {
   /// Number of such components (a component counts once however many coordinates it misses).
   std::size_t islands = 0;
   double seconds = 0;
+  /// The part of `seconds` spent in the linear solves (assembly, preconditioner or hierarchy
+  /// set-up, iterations); the rest is common to all solvers (checks, islands, adjacency).
+  double solve_seconds = 0;
 };
 
 /// value[m][c] is the fixed value of coordinate c of mass m where fixed[m][c]; elsewhere it is the

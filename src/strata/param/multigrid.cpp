@@ -40,14 +40,14 @@ enum class Values { unit, entry, spring };
 struct Operator {
   const std::size_t* start = nullptr;
   const std::int32_t* col = nullptr;
-  const double* val = nullptr;
+  const float* val = nullptr;
   const std::int32_t* spring = nullptr;
   const double* weight = nullptr;
   Values values = Values::entry;
   std::vector<double> diag, inv_diag;
   std::vector<std::size_t> own_start;
   std::vector<std::int32_t> own_col;
-  std::vector<double> own_val;
+  std::vector<float> own_val;
   std::size_t rows() const { return diag.size(); }
 };
 
@@ -56,7 +56,7 @@ double offdiag(const Operator& A, std::size_t e) {
   if constexpr (V == Values::unit)
     return -1.0;
   else if constexpr (V == Values::entry)
-    return A.val[e];
+    return static_cast<double>(A.val[e]);
   else
     return -A.weight[A.spring[e]];
 }
@@ -100,12 +100,16 @@ Operator lattice_operator(const LatticeLaplacian& lat) {
 }
 
 /// A coarse level from compressed rows with the diagonal among the entries (columns increasing).
+/// The off-diagonal values are kept in single precision: coarse levels only precondition, their
+/// reads are most of a cycle's memory traffic after the finest level's, and Hooke lattices' coarse
+/// values are integers, exact in a float.  The diagonal stays double.
 Operator owned_operator(std::vector<std::size_t> start, std::vector<std::int32_t> col,
-                        std::vector<double> val) {
+                        const std::vector<double>& val) {
   Operator A;
   const std::size_t n = start.size() - 1;
   A.diag.resize(n);
   A.inv_diag.resize(n);
+  A.own_val.resize(col.size() - n);
   std::size_t k = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t e0 = start[i], e1 = start[i + 1];
@@ -116,16 +120,14 @@ Operator owned_operator(std::vector<std::size_t> start, std::vector<std::int32_t
         continue;
       }
       col[k] = col[e];
-      val[k++] = val[e];
+      A.own_val[k++] = static_cast<float>(val[e]);
     }
     A.inv_diag[i] = 1.0 / A.diag[i];
   }
   start[n] = k;
   col.resize(k);
-  val.resize(k);
   A.own_start = std::move(start);
   A.own_col = std::move(col);
-  A.own_val = std::move(val);
   A.start = A.own_start.data();
   A.col = A.own_col.data();
   A.val = A.own_val.data();
@@ -294,7 +296,7 @@ Operator galerkin(const Operator& A, const std::vector<std::int32_t>& agg, std::
       start.push_back(col.size());
     }
   });
-  return owned_operator(std::move(start), std::move(col), std::move(val));
+  return owned_operator(std::move(start), std::move(col), val);
 }
 
 }  // namespace

@@ -11,9 +11,9 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <optional>
 #include <string>
@@ -32,14 +32,89 @@ constexpr int kGaussSeidelCheck = 8;  ///< Gauss-Seidel: sweeps between residual
 struct Adjacency {
   std::vector<std::size_t> start;    ///< per mass, into nbr/spring; size masses + 1
   std::vector<std::int32_t> nbr;     ///< neighbour masses, increasing per mass
-  std::vector<std::int32_t> spring;  ///< the spring to each neighbour
+  std::vector<std::int32_t> spring;  ///< the spring to each neighbour (empty for unit weights)
 };
 
-/// Filled in spring order, then each row put in neighbour order by insertion sort: the springs
-/// come in scan order of their first mass, so a row is already nearly sorted (only the upper
-/// neighbours, in offset order, move), which is far cheaper than sorting (neighbour, spring)
-/// pairs.
-Adjacency build_adjacency(const SpringLattice& lattice) {
+/// The rank of offset d (components in -1..1, coded (d0+1) + 3 (d1+1) + 9 (d2+1)) among the 18
+/// neighbour offsets in scan order (z, then y, then x): masses are in scan order of their voxels,
+/// so a mass's neighbours in increasing mass order are its neighbours in this order of offsets.
+/// -1 for the centre and the 8 corners (no spring).
+const std::array<int, 27>& neighbour_rank() {
+  static const std::array<int, 27> rank = [] {
+    std::array<int, 27> r{};
+    int next = 0;
+    for (int code = 0; code < 27; ++code) {
+      const int nonzero = (code % 3 != 1) + (code / 3 % 3 != 1) + (code / 9 != 1);
+      r[static_cast<std::size_t>(code)] = nonzero == 1 || nonzero == 2 ? next++ : -1;
+    }
+    return r;
+  }();
+  return rank;
+}
+
+/// Each spring's slot in both its masses' rows, from the voxel offset: the rows come out sorted
+/// without sorting.  False (and nothing written) when some spring is not between 18-neighbours
+/// or is there twice, which a lattice from cut_lattice never has.
+bool place_by_offset(const SpringLattice& lattice, Adjacency& adj, bool with_springs) {
+  const std::size_t n = lattice.masses.size();
+  std::vector<std::uint32_t> mask(n, 0);
+  std::vector<std::uint8_t> slot(2 * lattice.springs.size());
+  const std::array<int, 27>& rank = neighbour_rank();
+  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
+    const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
+    const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
+    std::int64_t code = 13;  // the centre
+    std::int64_t scale = 1;
+    for (std::size_t k = 0; k < 3; ++k, scale *= 3) {
+      const std::int64_t d = lattice.masses[b][k] - lattice.masses[a][k];
+      if (d < -1 || d > 1) return false;
+      code += d * scale;
+    }
+    const int ra = rank[static_cast<std::size_t>(code)],
+              rb = rank[static_cast<std::size_t>(26 - code)];
+    if (ra < 0 || (mask[a] >> ra & 1u) || (mask[b] >> rb & 1u)) return false;
+    mask[a] |= 1u << ra;
+    mask[b] |= 1u << rb;
+    slot[2 * s] = static_cast<std::uint8_t>(ra);
+    slot[2 * s + 1] = static_cast<std::uint8_t>(rb);
+  }
+  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
+    for (std::size_t end = 0; end < 2; ++end) {
+      const auto m = static_cast<std::size_t>(lattice.springs[s][end]);
+      const std::uint32_t below = mask[m] & ((1u << slot[2 * s + end]) - 1u);
+      const std::size_t e = adj.start[m] + static_cast<std::size_t>(std::popcount(below));
+      adj.nbr[e] = lattice.springs[s][1 - end];
+      if (with_springs) adj.spring[e] = static_cast<std::int32_t>(s);
+    }
+  }
+  return true;
+}
+
+/// Any springs: filled in spring order, then each row put in neighbour order by a stable
+/// insertion sort.
+void place_and_sort(const SpringLattice& lattice, Adjacency& adj, bool with_springs) {
+  const std::size_t n = lattice.masses.size();
+  std::vector<std::size_t> fill(adj.start.begin(), adj.start.end() - 1);
+  std::vector<std::int32_t> spring(adj.nbr.size());
+  for (std::size_t s = 0; s < lattice.springs.size(); ++s)
+    for (std::size_t end = 0; end < 2; ++end) {
+      const std::size_t e = fill[static_cast<std::size_t>(lattice.springs[s][end])]++;
+      adj.nbr[e] = lattice.springs[s][1 - end];
+      spring[e] = static_cast<std::int32_t>(s);
+    }
+  for (std::size_t m = 0; m < n; ++m)
+    for (std::size_t e = adj.start[m] + 1; e < adj.start[m + 1]; ++e)
+      for (std::size_t f = e; f > adj.start[m] && adj.nbr[f - 1] > adj.nbr[f]; --f) {
+        std::swap(adj.nbr[f - 1], adj.nbr[f]);
+        std::swap(spring[f - 1], spring[f]);
+      }
+  if (with_springs) adj.spring = std::move(spring);
+}
+
+/// The spring indices are only kept `with_springs` (for weighted springs): the adjacency is the
+/// largest array of the relaxation after the lattice, and memory that is new to the process is
+/// slow to touch.
+Adjacency build_adjacency(const SpringLattice& lattice, bool with_springs) {
   const std::size_t n = lattice.masses.size();
   Adjacency adj;
   adj.start.assign(n + 1, 0);
@@ -48,24 +123,14 @@ Adjacency build_adjacency(const SpringLattice& lattice) {
     ++adj.start[static_cast<std::size_t>(s[1]) + 1];
   }
   for (std::size_t m = 0; m < n; ++m) adj.start[m + 1] += adj.start[m];
-  std::vector<std::size_t> fill(adj.start.begin(), adj.start.end() - 1);
   adj.nbr.resize(adj.start[n]);
-  adj.spring.resize(adj.start[n]);
-  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
-    const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
-    const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
-    const auto si = static_cast<std::int32_t>(s);
-    adj.nbr[fill[a]] = lattice.springs[s][1];
-    adj.spring[fill[a]++] = si;
-    adj.nbr[fill[b]] = lattice.springs[s][0];
-    adj.spring[fill[b]++] = si;
-  }
-  for (std::size_t m = 0; m < n; ++m)
+  if (with_springs) adj.spring.resize(adj.start[n]);
+  bool sorted = place_by_offset(lattice, adj, with_springs);
+  // Masses not in scan order (never from cut_lattice) would leave rows unsorted: check.
+  for (std::size_t m = 0; sorted && m < n; ++m)
     for (std::size_t e = adj.start[m] + 1; e < adj.start[m + 1]; ++e)
-      for (std::size_t f = e; f > adj.start[m] && adj.nbr[f - 1] > adj.nbr[f]; --f) {
-        std::swap(adj.nbr[f - 1], adj.nbr[f]);
-        std::swap(adj.spring[f - 1], adj.spring[f]);
-      }
+      sorted = sorted && adj.nbr[e - 1] < adj.nbr[e];
+  if (!sorted) place_and_sort(lattice, adj, with_springs);
   return adj;
 }
 
@@ -411,8 +476,8 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
     if (island[static_cast<std::size_t>(comp[m])])
       res.island_masses.push_back(static_cast<std::int32_t>(m));
 
-  const Adjacency adj = build_adjacency(lattice);
   const bool cubic = opt.law == SpringLaw::cubic;
+  const Adjacency adj = build_adjacency(lattice, cubic);
   const double stages = 3.0 * (1.0 + (cubic ? opt.cubic_iterations : 0));
   double stage = 0;
   auto report = [&](double within) {

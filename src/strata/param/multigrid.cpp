@@ -189,7 +189,9 @@ void postsmooth(const Operator& A, const std::int32_t* agg, const double* ec, co
 /// aggregate), and the lattice point of each aggregate (its block).  Aggregates are numbered block
 /// by block in scan order of the blocks, so the coarse unknowns keep the locality of the fine
 /// ones.
-std::vector<std::int32_t> aggregate(const Operator& A, const std::vector<Point>& point,
+/// point(i): the lattice point of unknown i.
+template <class PointOf>
+std::vector<std::int32_t> aggregate(const Operator& A, const PointOf& point,
                                     std::vector<Point>& coarse_point) {
   const std::size_t n = A.rows();
   constexpr std::int32_t kFree = -1, kFixed = -2;
@@ -199,16 +201,19 @@ std::vector<std::int32_t> aggregate(const Operator& A, const std::vector<Point>&
   Point hi{0, 0, 0};
   for (std::size_t i = 0; i < n; ++i) {
     if (A.inv_diag[i] == 0) agg[i] = kFixed;
+    const Point p = point(i);
     for (std::size_t a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], point[i][a] / 2);
-      hi[a] = std::max(hi[a], point[i][a] / 2);
+      lo[a] = std::min(lo[a], p[a] / 2);
+      hi[a] = std::max(hi[a], p[a] / 2);
     }
   }
   const auto ext = [&](std::size_t a) { return static_cast<std::size_t>(hi[a] - lo[a]) + 1; };
-  std::vector<std::size_t> key(n);
+  // Block keys in 32 bits: blocks of at most 2^32 (grids up to 3200^3).
+  std::vector<std::uint32_t> key(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto b = [&](std::size_t a) { return static_cast<std::size_t>(point[i][a] / 2 - lo[a]); };
-    key[i] = b(0) + ext(0) * (b(1) + ext(1) * b(2));
+    const Point p = point(i);
+    const auto b = [&](std::size_t a) { return static_cast<std::size_t>(p[a] / 2 - lo[a]); };
+    key[i] = static_cast<std::uint32_t>(b(0) + ext(0) * (b(1) + ext(1) * b(2)));
   }
   // Counting sort by block (stable: increasing unknown within a block).
   std::vector<std::uint32_t> bstart(ext(0) * ext(1) * ext(2) + 1, 0);
@@ -223,7 +228,8 @@ std::vector<std::int32_t> aggregate(const Operator& A, const std::vector<Point>&
     if (agg[su] != kFree) continue;
     // A new aggregate: the component of u in the graph restricted to u's block.
     agg[su] = nc;
-    coarse_point.push_back({point[su][0] / 2, point[su][1] / 2, point[su][2] / 2});
+    const Point p = point(su);
+    coarse_point.push_back({p[0] / 2, p[1] / 2, p[2] / 2});
     stack.assign(1, u);
     while (!stack.empty()) {
       const auto v = static_cast<std::size_t>(stack.back());
@@ -403,17 +409,22 @@ struct AggregationMultigrid::Impl {
 AggregationMultigrid::AggregationMultigrid(const LatticeLaplacian& lattice)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
-  std::vector<Point> point(lattice.point->size());
-  for (std::size_t i = 0; i < point.size(); ++i)
-    for (std::size_t a = 0; a < 3; ++a)
-      point[i][a] = static_cast<std::int32_t>((*lattice.point)[i][a]);
+  std::vector<Point> point;  // of the coarse unknowns of the last level
+  const auto fine_point = [&](std::size_t i) {
+    const Index3& v = (*lattice.point)[i];
+    return Point{static_cast<std::int32_t>(v[0]), static_cast<std::int32_t>(v[1]),
+                 static_cast<std::int32_t>(v[2])};
+  };
+  const auto coarse_point_of = [&](std::size_t i) { return point[i]; };
   m.level.push_back({lattice_operator(lattice), {}, {}, {}, {}, {}, {}, {}, {}});
   std::size_t free = 0;
   for (double d : m.level[0].A.inv_diag) free += d != 0;
   while (m.level.size() < kMaxLevels && free > kCoarsest) {
     Impl::Level& L = m.level.back();
     std::vector<Point> coarse_point;
-    std::vector<std::int32_t> agg = aggregate(L.A, point, coarse_point);
+    std::vector<std::int32_t> agg = m.level.size() == 1
+                                        ? aggregate(L.A, fine_point, coarse_point)
+                                        : aggregate(L.A, coarse_point_of, coarse_point);
     const std::size_t nc = coarse_point.size();
     if (static_cast<double>(nc) > kMaxCoarseRatio * static_cast<double>(free)) break;
     Operator C = galerkin(L.A, agg, nc);

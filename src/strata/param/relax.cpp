@@ -52,36 +52,43 @@ const std::array<int, 27>& neighbour_rank() {
   return rank;
 }
 
+/// The ranks of spring s's offset in its two masses' rows (from a to b, and back), or false when
+/// the masses are not 18-neighbours.
+bool spring_ranks(const SpringLattice& lattice, std::size_t s, int& ra, int& rb) {
+  const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
+  const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
+  std::int64_t code = 13;  // the centre
+  std::int64_t scale = 1;
+  for (std::size_t k = 0; k < 3; ++k, scale *= 3) {
+    const std::int64_t d = lattice.masses[b][k] - lattice.masses[a][k];
+    if (d < -1 || d > 1) return false;
+    code += d * scale;
+  }
+  ra = neighbour_rank()[static_cast<std::size_t>(code)];
+  rb = neighbour_rank()[static_cast<std::size_t>(26 - code)];
+  return ra >= 0;
+}
+
 /// Each spring's slot in both its masses' rows, from the voxel offset: the rows come out sorted
 /// without sorting.  False (and nothing written) when some spring is not between 18-neighbours
 /// or is there twice, which a lattice from cut_lattice never has.
 bool place_by_offset(const SpringLattice& lattice, Adjacency& adj, bool with_springs) {
-  const std::size_t n = lattice.masses.size();
-  std::vector<std::uint32_t> mask(n, 0);
-  std::vector<std::uint8_t> slot(2 * lattice.springs.size());
-  const std::array<int, 27>& rank = neighbour_rank();
+  std::vector<std::uint32_t> mask(lattice.masses.size(), 0);
   for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
     const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
     const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
-    std::int64_t code = 13;  // the centre
-    std::int64_t scale = 1;
-    for (std::size_t k = 0; k < 3; ++k, scale *= 3) {
-      const std::int64_t d = lattice.masses[b][k] - lattice.masses[a][k];
-      if (d < -1 || d > 1) return false;
-      code += d * scale;
-    }
-    const int ra = rank[static_cast<std::size_t>(code)],
-              rb = rank[static_cast<std::size_t>(26 - code)];
-    if (ra < 0 || (mask[a] >> ra & 1u) || (mask[b] >> rb & 1u)) return false;
+    int ra = 0, rb = 0;
+    if (!spring_ranks(lattice, s, ra, rb) || (mask[a] >> ra & 1u) || (mask[b] >> rb & 1u))
+      return false;
     mask[a] |= 1u << ra;
     mask[b] |= 1u << rb;
-    slot[2 * s] = static_cast<std::uint8_t>(ra);
-    slot[2 * s + 1] = static_cast<std::uint8_t>(rb);
   }
   for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
+    std::array<int, 2> rank{};
+    spring_ranks(lattice, s, rank[0], rank[1]);
     for (std::size_t end = 0; end < 2; ++end) {
       const auto m = static_cast<std::size_t>(lattice.springs[s][end]);
-      const std::uint32_t below = mask[m] & ((1u << slot[2 * s + end]) - 1u);
+      const std::uint32_t below = mask[m] & ((1u << rank[end]) - 1u);
       const std::size_t e = adj.start[m] + static_cast<std::size_t>(std::popcount(below));
       adj.nbr[e] = lattice.springs[s][1 - end];
       if (with_springs) adj.spring[e] = static_cast<std::int32_t>(s);

@@ -94,6 +94,13 @@ RelaxResult timed(const Problem& p, const RelaxOptions& opt, int reps) {
   return best;
 }
 
+RelaxOptions with(RelaxSolver solver, RelaxPreconditioner preconditioner) {
+  RelaxOptions opt;
+  opt.solver = solver;
+  opt.preconditioner = preconditioner;
+  return opt;
+}
+
 double max_diff0(const RelaxResult& a, const RelaxResult& b) {
   double d = 0;
   for (std::size_t m = 0; m < a.x.size(); ++m) d = std::max(d, std::abs(a.x[m][0] - b.x[m][0]));
@@ -118,12 +125,9 @@ void headline() {
       "measured, the rest extrapolated.\nrelax() s is the whole call; solve s leaves out what "
       "all solvers share (checks, islands, adjacency).\n\n",
       kR, kN, p.lattice.masses.size(), kept, cut, kSweeps);
-  RelaxOptions opt;
-  const RelaxResult mg = timed(p, opt, 3);
-  opt.solver = RelaxSolver::pcg;
-  opt.preconditioner = RelaxPreconditioner::jacobi;
-  const RelaxResult cg = timed(p, opt, 1);
-  opt.solver = RelaxSolver::gauss_seidel;
+  const RelaxResult mg = timed(p, {}, 3);
+  const RelaxResult cg = timed(p, with(RelaxSolver::pcg, RelaxPreconditioner::jacobi), 1);
+  RelaxOptions opt = with(RelaxSolver::gauss_seidel, RelaxPreconditioner::jacobi);
   opt.max_iterations = kSweeps / 2;
   const RelaxResult gs_half = relax(p.lattice, p.value, p.fixed, opt);
   opt.max_iterations = kSweeps;
@@ -164,15 +168,12 @@ void small_balls() {
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int r : {12, 20, 32}) {
     const Problem p = ball(r, false);
-    RelaxOptions opt;
-    const RelaxResult mg = timed(p, opt, 3);
-    opt.solver = RelaxSolver::pcg;
-    opt.preconditioner = RelaxPreconditioner::incomplete_cholesky;
-    const RelaxResult ic = timed(p, opt, 3);
-    opt.preconditioner = RelaxPreconditioner::jacobi;
-    const RelaxResult jac = timed(p, opt, 3);
-    opt.solver = RelaxSolver::gauss_seidel;
-    const RelaxResult gs = timed(p, opt, 1);
+    const RelaxResult mg = timed(p, {}, 3);
+    const RelaxResult ic =
+        timed(p, with(RelaxSolver::pcg, RelaxPreconditioner::incomplete_cholesky), 3);
+    const RelaxResult jac = timed(p, with(RelaxSolver::pcg, RelaxPreconditioner::jacobi), 3);
+    const RelaxResult gs =
+        timed(p, with(RelaxSolver::gauss_seidel, RelaxPreconditioner::jacobi), 1);
     std::printf(
         "| %d | %zu | %.3f | %d | %.3f | %d | %.3f | %d | %.3f | %d | %.1f | %.1f | %.1e |\n", r,
         p.lattice.masses.size(), mg.seconds, mg.iterations, ic.seconds, ic.iterations, jac.seconds,
@@ -201,9 +202,7 @@ void cubic() {
        {Choice{"multigrid", RelaxSolver::multigrid, RelaxPreconditioner::jacobi},
         Choice{"PCG-IC", RelaxSolver::pcg, RelaxPreconditioner::incomplete_cholesky},
         Choice{"PCG-Jacobi", RelaxSolver::pcg, RelaxPreconditioner::jacobi}}) {
-    RelaxOptions opt;
-    opt.solver = ch.solver;
-    opt.preconditioner = ch.preconditioner;
+    RelaxOptions opt = with(ch.solver, ch.preconditioner);
     const RelaxResult hooke = timed(p, opt, 3);
     opt.law = SpringLaw::cubic;
     const RelaxResult cub = timed(p, opt, 3);

@@ -418,20 +418,6 @@ TEST(Relax, CubicKeepsLinearSolutionsAndBetaZeroIsHooke) {
   EXPECT_LE(z.relative_residual, 1e-8);
 }
 
-TEST(Relax, DeterministicWhateverTheThreadCount) {
-  const Stretched s = stretched(7);
-  RelaxOptions opt;
-  opt.law = SpringLaw::cubic;
-  const RelaxResult a = relax(s.lattice, s.value, s.fixed, opt);
-  const RelaxResult b = relax(s.lattice, s.value, s.fixed, opt);
-  opt.threads = 1;
-  const RelaxResult c = relax(s.lattice, s.value, s.fixed, opt);
-  EXPECT_EQ(a.x, b.x);
-  EXPECT_EQ(a.x, c.x);
-  EXPECT_EQ(a.iterations, c.iterations);
-  EXPECT_EQ(a.relative_residual, c.relative_residual);
-}
-
 TEST(Relax, ReportsProgress) {
   const Stretched s = stretched(5);
   RelaxOptions opt;
@@ -503,6 +489,21 @@ void random_surface(const Mask& mask, const SpringLattice& L, unsigned seed,
     }
 }
 
+/// centred_ball(r) cut by half_cut, with random_surface values.
+struct CutBall {
+  Mask mask;
+  SpringLattice lattice;
+  std::vector<Vec3> value;
+  Fixed fixed;
+};
+
+CutBall cut_ball(int r, unsigned seed) {
+  CutBall b{sphere(r), {}, {}, {}};
+  b.lattice = half_cut(b.mask);
+  random_surface(b.mask, b.lattice, seed, b.value, b.fixed);
+  return b;
+}
+
 /// L_ff x_f = -L_fb x_b of coordinate c, solved by sparse Cholesky (the reference).
 std::vector<double> direct_solve(const SpringLattice& L, const std::vector<Vec3>& value,
                                  const Fixed& fixed, std::size_t c) {
@@ -544,41 +545,34 @@ double max_abs_diff(const std::vector<Vec3>& a, const std::vector<double>& b, st
 }  // namespace
 
 TEST(Relax, MultigridMatchesSparseDirectAndGaussSeidelOnCutBall) {
-  const Mask mask = sphere(9);
-  const SpringLattice L = half_cut(mask);
-  ASSERT_GT(L.springs_cut, 100u);
+  const CutBall b = cut_ball(9, 99);
+  ASSERT_GT(b.lattice.springs_cut, 100u);
   int ncomp = 0;
-  lattice_components(L, &ncomp);
+  lattice_components(b.lattice, &ncomp);
   ASSERT_EQ(ncomp, 1);  // a half sheet opens the ball without splitting it
-  std::vector<Vec3> value;
-  Fixed fixed;
-  random_surface(mask, L, 99, value, fixed);
   RelaxOptions opt;
   opt.tolerance = 1e-11;
-  const RelaxResult mg = relax(L, value, fixed, opt);
+  const RelaxResult mg = relax(b.lattice, b.value, b.fixed, opt);
   EXPECT_LE(mg.relative_residual, opt.tolerance);
   for (std::size_t c = 0; c < 3; ++c)
-    EXPECT_LT(max_abs_diff(mg.x, direct_solve(L, value, fixed, c), c), 1e-9) << "coordinate " << c;
+    EXPECT_LT(max_abs_diff(mg.x, direct_solve(b.lattice, b.value, b.fixed, c), c), 1e-9)
+        << "coordinate " << c;
   opt.solver = RelaxSolver::gauss_seidel;
-  const RelaxResult gs = relax(L, value, fixed, opt);
+  const RelaxResult gs = relax(b.lattice, b.value, b.fixed, opt);
   EXPECT_LT(max_abs_diff(mg.x, gs.x), 1e-8);
   // The cut matters: the uncut lattice's solution is elsewhere.
-  const RelaxResult whole = relax(uncut(mask), value, fixed);
+  const RelaxResult whole = relax(uncut(b.mask), b.value, b.fixed);
   EXPECT_GT(max_abs_diff(mg.x, whole.x), 1e-2);
 }
 
 TEST(Relax, MultigridReachesToleranceOnCutBallInFewIterations) {
-  const Mask mask = sphere(20);
-  const SpringLattice L = half_cut(mask);
-  std::vector<Vec3> value;
-  Fixed fixed;
-  random_surface(mask, L, 5, value, fixed);
-  const RelaxResult mg = relax(L, value, fixed);  // the default solver and tolerance
+  const CutBall b = cut_ball(20, 5);
+  const RelaxResult mg = relax(b.lattice, b.value, b.fixed);  // the defaults
   EXPECT_LE(mg.relative_residual, 1e-8);
   RelaxOptions opt;
   opt.solver = RelaxSolver::pcg;
   opt.preconditioner = RelaxPreconditioner::jacobi;
-  const RelaxResult cg = relax(L, value, fixed, opt);
+  const RelaxResult cg = relax(b.lattice, b.value, b.fixed, opt);
   EXPECT_LE(cg.relative_residual, 1e-8);
   EXPECT_LT(max_abs_diff(mg.x, cg.x), 1e-6);
   EXPECT_LT(mg.iterations * 4, cg.iterations);  // 3 coordinates each
@@ -590,13 +584,9 @@ TEST(Relax, MultigridIterationsStayFlatAsTheLatticeGrows) {
   // about the same number.
   std::vector<int> iterations;
   for (int r : {15, 31, 47}) {
-    const Mask mask = sphere(r);
-    const SpringLattice L = half_cut(mask);
-    std::vector<Vec3> value;
-    Fixed fixed;
-    random_surface(mask, L, 17, value, fixed);
-    for (auto& f : fixed) f[1] = f[2] = true;
-    const RelaxResult mg = relax(L, value, fixed);
+    CutBall b = cut_ball(r, 17);
+    for (auto& f : b.fixed) f[1] = f[2] = true;
+    const RelaxResult mg = relax(b.lattice, b.value, b.fixed);
     EXPECT_LE(mg.relative_residual, 1e-8) << "r = " << r;
     iterations.push_back(mg.iterations);
   }
@@ -605,51 +595,51 @@ TEST(Relax, MultigridIterationsStayFlatAsTheLatticeGrows) {
   EXPECT_LE(iterations[1], iterations[0] + 2);
 }
 
-TEST(Relax, MultigridIsDeterministicAlsoForCubicSprings) {
-  const Mask mask = sphere(10);
-  const SpringLattice L = half_cut(mask);
-  std::vector<Vec3> value;
-  Fixed fixed;
-  random_surface(mask, L, 3, value, fixed);
-  RelaxOptions opt;
-  opt.law = SpringLaw::cubic;
-  const RelaxResult a = relax(L, value, fixed, opt);
-  const RelaxResult b = relax(L, value, fixed, opt);
-  opt.threads = 2;
-  const RelaxResult c = relax(L, value, fixed, opt);
-  EXPECT_EQ(a.x, b.x);
-  EXPECT_EQ(a.x, c.x);
-  EXPECT_EQ(a.iterations, b.iterations);
-  EXPECT_EQ(a.relative_residual, c.relative_residual);
-  opt.solver = RelaxSolver::pcg;
-  const RelaxResult cg = relax(L, value, fixed, opt);
-  EXPECT_LT(max_abs_diff(a.x, cg.x), 1e-6);  // the same equilibrium
+TEST(Relax, DeterministicWhateverTheThreadCount) {
+  // Cubic springs (so IRLS rebuilds the multigrid hierarchy with new weights), on the stretched
+  // uncut ball and on a cut one.
+  auto check = [](const SpringLattice& L, const std::vector<Vec3>& value, const Fixed& fixed) {
+    RelaxOptions opt;
+    opt.law = SpringLaw::cubic;
+    const RelaxResult a = relax(L, value, fixed, opt);
+    const RelaxResult b = relax(L, value, fixed, opt);
+    opt.threads = 2;
+    const RelaxResult c = relax(L, value, fixed, opt);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.x, c.x);
+    EXPECT_EQ(a.iterations, c.iterations);
+    EXPECT_EQ(a.relative_residual, c.relative_residual);
+    opt.solver = RelaxSolver::pcg;
+    const RelaxResult cg = relax(L, value, fixed, opt);
+    EXPECT_LT(max_abs_diff(a.x, cg.x), 1e-6);  // the same equilibrium
+  };
+  const Stretched s = stretched(7);
+  check(s.lattice, s.value, s.fixed);
+  const CutBall ball = cut_ball(10, 3);
+  check(ball.lattice, ball.value, ball.fixed);
 }
 
 TEST(Relax, MultigridSolvesCoordinatesWithDifferentFixedSets) {
   // Coordinate 0: the surface fixed; 1: also the plane z = centre; 2: only the bottom cap.  Each
-  // needs its own hierarchy (the first is reused by nothing, so a stale one would show).
-  const Mask mask = sphere(8);
-  const SpringLattice L = half_cut(mask);
-  std::vector<Vec3> value;
-  Fixed fixed;
-  random_surface(mask, L, 11, value, fixed);
-  const auto centre = static_cast<std::int64_t>(mask.geom.dims[2] / 2);
-  for (std::size_t m = 0; m < L.masses.size(); ++m) {
-    const std::int64_t z = L.masses[m][2];
+  // needs its own hierarchy, so one kept from the coordinate before would show.
+  CutBall b = cut_ball(8, 11);
+  const auto centre = static_cast<std::int64_t>(b.mask.geom.dims[2] / 2);
+  for (std::size_t m = 0; m < b.lattice.masses.size(); ++m) {
+    const std::int64_t z = b.lattice.masses[m][2];
     if (z == centre) {
-      fixed[m][1] = true;
-      value[m][1] = 2.0;
+      b.fixed[m][1] = true;
+      b.value[m][1] = 2.0;
     }
-    fixed[m][2] = fixed[m][2] && z < centre - 4;
+    b.fixed[m][2] = b.fixed[m][2] && z < centre - 4;
   }
   RelaxOptions opt;
   opt.tolerance = 1e-11;
-  const RelaxResult mg = relax(L, value, fixed, opt);
+  const RelaxResult mg = relax(b.lattice, b.value, b.fixed, opt);
   EXPECT_EQ(mg.islands, 0u);
   EXPECT_LE(mg.relative_residual, opt.tolerance);
   for (std::size_t c = 0; c < 3; ++c)
-    EXPECT_LT(max_abs_diff(mg.x, direct_solve(L, value, fixed, c), c), 1e-8) << "coordinate " << c;
+    EXPECT_LT(max_abs_diff(mg.x, direct_solve(b.lattice, b.value, b.fixed, c), c), 1e-8)
+        << "coordinate " << c;
 }
 
 TEST(Relax, MultigridPinsAnIslandCutOffBySheets) {
@@ -679,4 +669,45 @@ TEST(Relax, MultigridPinsAnIslandCutOffBySheets) {
   for (std::int32_t m : upper) pinned[static_cast<std::size_t>(m)] = {true, true, true};
   for (std::size_t k = 0; k < 3; ++k)
     EXPECT_LT(max_abs_diff(r.x, direct_solve(L, r.x, pinned, k), k), 1e-7);
+}
+
+TEST(Relax, MassesOutOfScanOrderAndLongSpringsSolveTheSame) {
+  // The adjacency places springs by their voxel offset where the lattice is a cut_lattice one;
+  // masses in another order, or a spring between voxels that are not 18-neighbours, take the
+  // general path.  Both must give the same equilibrium.
+  const CutBall b = cut_ball(9, 31);
+  const std::size_t n = b.lattice.masses.size();
+  SpringLattice reversed = b.lattice;
+  std::vector<Vec3> value(n);
+  Fixed fixed(n);
+  auto rev = [&](std::int32_t m) { return static_cast<std::int32_t>(n) - 1 - m; };
+  for (std::size_t m = 0; m < n; ++m) {
+    const auto r = static_cast<std::size_t>(rev(static_cast<std::int32_t>(m)));
+    reversed.masses[r] = b.lattice.masses[m];
+    value[r] = b.value[m];
+    fixed[r] = b.fixed[m];
+  }
+  for (auto& s : reversed.springs) s = {rev(s[1]), rev(s[0])};
+  SpringLattice longer = b.lattice;
+  longer.springs.push_back({0, static_cast<std::int32_t>(n) - 1});
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
+    RelaxOptions opt;
+    opt.solver = solver;
+    opt.tolerance = 1e-11;
+    const RelaxResult a = relax(b.lattice, b.value, b.fixed, opt);
+    const RelaxResult r = relax(reversed, value, fixed, opt);
+    EXPECT_LE(r.relative_residual, opt.tolerance);
+    double d = 0;
+    for (std::size_t m = 0; m < n; ++m)
+      for (std::size_t c = 0; c < 3; ++c)
+        d = std::max(d,
+                     std::abs(a.x[m][c] -
+                              r.x[static_cast<std::size_t>(rev(static_cast<std::int32_t>(m)))][c]));
+    EXPECT_LT(d, 1e-8);
+    // Masses 0 and n - 1 are fixed surface masses: the extra spring changes nothing free.
+    ASSERT_TRUE(b.fixed[0][0] && b.fixed[n - 1][0]);
+    const RelaxResult l = relax(longer, b.value, b.fixed, opt);
+    EXPECT_LT(max_abs_diff(a.x, l.x), 1e-8);
+  }
 }

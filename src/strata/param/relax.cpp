@@ -1,8 +1,10 @@
 // The relaxation of step 4 (§3.3): per-coordinate Laplacian solves on the cut lattice, Hooke or
-// mixed cubic springs (IRLS), PCG or the plain Gauss-Seidel reference.
+// mixed cubic springs (IRLS), multigrid-preconditioned CG (the default), Eigen's PCG or the plain
+// Gauss-Seidel reference.
 //
 // The lattice is turned into an adjacency list (per mass: neighbours in increasing mass order,
-// with the index of the spring), which serves all the pieces: the assembly of L_ff (whose columns
+// with the index of the spring where the springs are weighted), which serves all the pieces: the
+// finest level of the multigrid (read in place), the assembly of L_ff for Eigen (whose columns
 // come out sorted, so it is written straight into Eigen's compressed storage), the Gauss-Seidel
 // sweeps, and the residuals, which are always recomputed from the springs rather than taken from
 // the solver's recursive estimate.

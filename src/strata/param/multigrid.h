@@ -12,7 +12,9 @@
 // of blocks).  An aggregate never straddles a cut: unknowns on the two sides of a cut sheet are
 // connected inside a block only where the sheet ends there, as they are on the fine lattice.  The
 // prolongation is piecewise constant (plain aggregation), the coarse matrix its Galerkin product
-// P^T A P, which is again a Laplacian plus a non-negative diagonal, of 18-point stencil.
+// P^T A P, which is again a Laplacian plus a non-negative diagonal, of 18-point stencil (its
+// off-diagonal values stored in single precision: integers for Hooke springs, and only a
+// preconditioner in any case).
 //
 // Cycle: one forward Gauss-Seidel sweep from zero (fused with the restriction of its residual,
 // reading only the lower triangle), the coarse correction, one backward Gauss-Seidel sweep: a

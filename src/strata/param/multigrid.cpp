@@ -44,11 +44,12 @@ struct Operator {
   const std::int32_t* spring = nullptr;
   const double* weight = nullptr;
   Values values = Values::entry;
-  std::vector<double> diag, inv_diag;
+  std::vector<double> diag;  ///< empty for unit values: the diagonal is the row's length
+  std::vector<double> inv_diag;
   std::vector<std::size_t> own_start;
   std::vector<std::int32_t> own_col;
   std::vector<float> own_val;
-  std::size_t rows() const { return diag.size(); }
+  std::size_t rows() const { return inv_diag.size(); }
 };
 
 template <Values V>
@@ -59,6 +60,14 @@ double offdiag(const Operator& A, std::size_t e) {
     return static_cast<double>(A.val[e]);
   else
     return -A.weight[A.spring[e]];
+}
+
+template <Values V>
+double diagonal(const Operator& A, std::size_t i) {
+  if constexpr (V == Values::unit)
+    return A.inv_diag[i] == 0 ? 0.0 : static_cast<double>(A.start[i + 1] - A.start[i]);
+  else
+    return A.diag[i];
 }
 
 /// Calls f.template operator()<V>() for the operator's kind of values (kernels are instantiated
@@ -85,53 +94,20 @@ Operator lattice_operator(const LatticeLaplacian& lat) {
   A.values = lat.weight->empty() ? Values::unit : Values::spring;
   A.weight = lat.weight->data();
   const std::size_t n = lat.fixed->size();
-  A.diag.assign(n, 0.0);
   A.inv_diag.assign(n, 0.0);
-  dispatch(A, [&]<Values V>() {
-    for (std::size_t i = 0; i < n; ++i) {
-      if ((*lat.fixed)[i]) continue;
-      double d = 0;
-      for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) d -= offdiag<V>(A, e);
-      A.diag[i] = d;
-      A.inv_diag[i] = 1.0 / d;
-    }
-  });
-  return A;
-}
-
-/// A coarse level from compressed rows with the diagonal among the entries (columns increasing).
-/// The off-diagonal values are kept in single precision: coarse levels only precondition, their
-/// reads are most of a cycle's memory traffic after the finest level's, and Hooke lattices' coarse
-/// values are integers, exact in a float.  The diagonal stays double.
-Operator owned_operator(std::vector<std::size_t> start, std::vector<std::int32_t> col,
-                        const std::vector<double>& val) {
-  Operator A;
-  const std::size_t n = start.size() - 1;
-  A.diag.resize(n);
-  A.inv_diag.resize(n);
-  A.own_val.resize(col.size() - n);
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t e0 = start[i], e1 = start[i + 1];
-    start[i] = k;
-    for (std::size_t e = e0; e < e1; ++e) {
-      if (static_cast<std::size_t>(col[e]) == i) {
-        A.diag[i] = val[e];
-        continue;
-      }
-      col[k] = col[e];
-      A.own_val[k++] = static_cast<float>(val[e]);
-    }
-    A.inv_diag[i] = 1.0 / A.diag[i];
+  if (A.values == Values::unit) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (!(*lat.fixed)[i]) A.inv_diag[i] = 1.0 / static_cast<double>(A.start[i + 1] - A.start[i]);
+    return A;
   }
-  start[n] = k;
-  col.resize(k);
-  A.own_start = std::move(start);
-  A.own_col = std::move(col);
-  A.start = A.own_start.data();
-  A.col = A.own_col.data();
-  A.val = A.own_val.data();
-  A.values = Values::entry;
+  A.diag.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if ((*lat.fixed)[i]) continue;
+    double d = 0;
+    for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) d -= offdiag<Values::spring>(A, e);
+    A.diag[i] = d;
+    A.inv_diag[i] = 1.0 / d;
+  }
   return A;
 }
 
@@ -144,7 +120,7 @@ void multiply(const Operator& A, const double* x, double* y) {
         y[i] = 0;
         continue;
       }
-      double s = A.diag[i] * x[i];
+      double s = diagonal<V>(A, i) * x[i];
       for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) s += offdiag<V>(A, e) * x[A.col[e]];
       y[i] = s;
     }
@@ -250,8 +226,11 @@ std::vector<std::int32_t> aggregate(const Operator& A, const PointOf& point,
 
 /// P^T A P for the piecewise-constant prolongation of `agg`: entry (I, J) sums a_ij over i in I,
 /// j in J (so the diagonal sums the aggregate's diagonal and internal couplings); entries to
-/// fixed masses (J = nc) are left out.  Summed in a fixed order: members of I increasing, each
-/// one's diagonal, then its row in column order.
+/// fixed masses (J = nc) are left out.  Summed in double, in a fixed order (members of I
+/// increasing, each one's diagonal, then its row in column order); the off-diagonal values are
+/// then kept in single precision: coarse levels only precondition, their reads are most of a
+/// cycle's memory traffic after the finest level's, and Hooke lattices' coarse values are
+/// integers, exact in a float.
 Operator galerkin(const Operator& A, const std::vector<std::int32_t>& agg, std::size_t nc) {
   const std::size_t n = A.rows();
   std::vector<std::size_t> mstart(nc + 2, 0);
@@ -263,46 +242,55 @@ Operator galerkin(const Operator& A, const std::vector<std::int32_t>& agg, std::
     for (std::size_t i = 0; i < n; ++i)
       member[fill[static_cast<std::size_t>(agg[i])]++] = static_cast<std::int32_t>(i);
   }
-  std::vector<std::size_t> start{0};
-  std::vector<std::int32_t> col;
-  std::vector<double> val;
-  start.reserve(nc + 1);
-  col.reserve(nc * 19);
-  val.reserve(nc * 19);
+  Operator C;
+  C.diag.assign(nc, 0.0);
+  C.inv_diag.resize(nc);
+  C.own_start.reserve(nc + 1);
+  C.own_start.push_back(0);
+  C.own_col.reserve(nc * 18);
+  C.own_val.reserve(nc * 18);
   constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
   std::vector<std::size_t> where(nc + 1, kNone);
-  auto add = [&](std::size_t J, double a) {
-    if (where[J] == kNone) {
-      where[J] = col.size();
-      col.push_back(static_cast<std::int32_t>(J));
-      val.push_back(a);
-    } else {
-      val[where[J]] += a;
-    }
-  };
+  std::vector<std::pair<std::int32_t, double>> row;  // one coarse row's off-diagonal entries
   dispatch(A, [&]<Values V>() {
     for (std::size_t I = 0; I < nc; ++I) {
-      const std::size_t row = col.size();
+      row.clear();
+      double d = 0;
       for (std::size_t m = mstart[I]; m < mstart[I + 1]; ++m) {
         const auto i = static_cast<std::size_t>(member[m]);
-        add(I, A.diag[i]);
+        d += diagonal<V>(A, i);
         for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) {
           const auto J = static_cast<std::size_t>(agg[static_cast<std::size_t>(A.col[e])]);
-          if (J != nc) add(J, offdiag<V>(A, e));
+          if (J == I) {
+            d += offdiag<V>(A, e);
+          } else if (J != nc) {
+            if (where[J] == kNone) {
+              where[J] = row.size();
+              row.emplace_back(static_cast<std::int32_t>(J), 0.0);
+            }
+            row[where[J]].second += offdiag<V>(A, e);
+          }
         }
       }
-      // Columns in increasing order (insertion sort: a row has about 19 entries).
-      for (std::size_t e = row + 1; e < col.size(); ++e)
-        for (std::size_t f = e; f > row && col[f - 1] > col[f]; --f) {
-          std::swap(col[f - 1], col[f]);
-          std::swap(val[f - 1], val[f]);
-        }
-      for (std::size_t e = row; e < col.size(); ++e)
-        where[static_cast<std::size_t>(col[e])] = kNone;
-      start.push_back(col.size());
+      // Columns in increasing order (insertion sort: a row has about 18 entries).
+      for (std::size_t e = 1; e < row.size(); ++e)
+        for (std::size_t f = e; f > 0 && row[f - 1].first > row[f].first; --f)
+          std::swap(row[f - 1], row[f]);
+      for (const auto& [J, v] : row) {
+        where[static_cast<std::size_t>(J)] = kNone;
+        C.own_col.push_back(J);
+        C.own_val.push_back(static_cast<float>(v));
+      }
+      C.own_start.push_back(C.own_col.size());
+      C.diag[I] = d;
+      C.inv_diag[I] = 1.0 / d;
     }
   });
-  return owned_operator(std::move(start), std::move(col), val);
+  C.start = C.own_start.data();
+  C.col = C.own_col.data();
+  C.val = C.own_val.data();
+  C.values = Values::entry;
+  return C;
 }
 
 }  // namespace
@@ -327,7 +315,7 @@ struct AggregationMultigrid::Impl {
       for (std::size_t i = 0; i < n; ++i) {
         const auto ii = static_cast<int>(i);
         // A fixed mass (only where the finest level is the coarsest): the identity row.
-        t.emplace_back(ii, ii, A.inv_diag[i] == 0 ? 1.0 : A.diag[i]);
+        t.emplace_back(ii, ii, A.inv_diag[i] == 0 ? 1.0 : diagonal<V>(A, i));
         if (A.inv_diag[i] == 0) continue;
         for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e)
           if (A.inv_diag[static_cast<std::size_t>(A.col[e])] != 0)

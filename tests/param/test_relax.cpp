@@ -711,3 +711,27 @@ TEST(Relax, MassesOutOfScanOrderAndLongSpringsSolveTheSame) {
     EXPECT_LT(max_abs_diff(a.x, l.x), 1e-8);
   }
 }
+
+TEST(Relax, MultigridSolvesIsolatedFreeMasses) {
+  // Free masses only at even coordinates: no spring joins two of them, so no block holds an
+  // aggregate of two and the multigrid leaves the whole (diagonal) system to its direct solve.
+  const SpringLattice L = uncut(box(30, 30, 12));
+  const std::size_t n = L.masses.size();
+  std::vector<Vec3> value(n);
+  Fixed fixed(n);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::size_t free = 0;
+  for (std::size_t m = 0; m < n; ++m) {
+    const Index3& v = L.masses[m];
+    const bool inner = v[0] > 0 && v[1] > 0 && v[2] > 0 && v[0] < 29 && v[1] < 29 && v[2] < 11;
+    const bool even = v[0] % 2 == 0 && v[1] % 2 == 0 && v[2] % 2 == 0;
+    fixed[m] = {!(inner && even), true, true};
+    value[m] = {fixed[m][0] ? uni(rng) : 0.0, 0.0, 0.0};
+    free += fixed[m][0] ? 0 : 1;
+  }
+  ASSERT_GT(free, 800u);  // more than the multigrid's direct limit of a first level
+  const RelaxResult mg = relax(L, value, fixed);
+  EXPECT_LE(mg.relative_residual, 1e-8);
+  EXPECT_LT(max_abs_diff(mg.x, direct_solve(L, value, fixed, 0), 0), 1e-12);
+}

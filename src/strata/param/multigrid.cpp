@@ -18,7 +18,10 @@ namespace {
 constexpr std::size_t kCoarsest = 800;  ///< solve directly at or below this many unknowns
 /// Stop coarsening when a level keeps more than this fraction of its unknowns (a lattice cut
 /// into pieces smaller than a block): the next level would cost nearly as much and help little.
+/// Only while the direct solve is affordable, though: a larger level coarsens on regardless
+/// (the blocks double in size with every level, so the pieces merge eventually).
 constexpr double kMaxCoarseRatio = 0.6;
+constexpr std::size_t kMaxDirect = 20000;
 constexpr std::size_t kMaxLevels = 24;
 
 using Point = std::array<std::int32_t, 3>;
@@ -414,7 +417,10 @@ AggregationMultigrid::AggregationMultigrid(const LatticeLaplacian& lattice)
                                         ? aggregate(L.A, fine_point, coarse_point)
                                         : aggregate(L.A, coarse_point_of, coarse_point);
     const std::size_t nc = coarse_point.size();
-    if (static_cast<double>(nc) > kMaxCoarseRatio * static_cast<double>(free)) break;
+    const bool poor = static_cast<double>(nc) > kMaxCoarseRatio * static_cast<double>(free);
+    // No aggregate of two at all: no spring inside any block (isolated free masses), left to
+    // the direct solve, which such a matrix costs little.
+    if (nc == free || (poor && free <= kMaxDirect)) break;
     Operator C = galerkin(L.A, agg, nc);
     L.agg = std::move(agg);
     L.rc.resize(nc + 1);  // + the discarded slot of the fixed masses

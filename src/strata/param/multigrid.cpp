@@ -88,6 +88,17 @@ decltype(auto) dispatch(const Operator& A, F&& f) {
   return f.template operator()<Values::entry>();
 }
 
+/// The diagonal of a weighted finest level, from the current weights.
+void weigh_diagonal(Operator& A, const std::vector<std::uint8_t>& fixed) {
+  for (std::size_t i = 0; i < A.rows(); ++i) {
+    if (fixed[i]) continue;
+    double d = 0;
+    for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) d -= offdiag<Values::spring>(A, e);
+    A.diag[i] = d;
+    A.inv_diag[i] = 1.0 / d;
+  }
+}
+
 /// The finest level, on the lattice's arrays.
 Operator lattice_operator(const LatticeLaplacian& lat) {
   Operator A;
@@ -104,13 +115,7 @@ Operator lattice_operator(const LatticeLaplacian& lat) {
     return A;
   }
   A.diag.assign(n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if ((*lat.fixed)[i]) continue;
-    double d = 0;
-    for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) d -= offdiag<Values::spring>(A, e);
-    A.diag[i] = d;
-    A.inv_diag[i] = 1.0 / d;
-  }
+  weigh_diagonal(A, *lat.fixed);
   return A;
 }
 
@@ -305,6 +310,7 @@ struct AggregationMultigrid::Impl {
     std::vector<double> rc, ec;          ///< the next level's right-hand side and correction
     std::vector<double> c, v, r2, d, w;  ///< K-cycle work on this level
   };
+  LatticeLaplacian lattice;
   std::vector<Level> level;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> direct;
   Eigen::VectorXd direct_b, direct_x;
@@ -400,6 +406,7 @@ struct AggregationMultigrid::Impl {
 AggregationMultigrid::AggregationMultigrid(const LatticeLaplacian& lattice)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  m.lattice = lattice;
   std::vector<Point> point;  // of the coarse unknowns of the last level
   const auto fine_point = [&](std::size_t i) {
     const Index3& v = (*lattice.point)[i];
@@ -440,6 +447,14 @@ AggregationMultigrid::AggregationMultigrid(const LatticeLaplacian& lattice)
 AggregationMultigrid::~AggregationMultigrid() = default;
 AggregationMultigrid::AggregationMultigrid(AggregationMultigrid&&) noexcept = default;
 AggregationMultigrid& AggregationMultigrid::operator=(AggregationMultigrid&&) noexcept = default;
+
+void AggregationMultigrid::reweigh() {
+  Operator& A = impl_->level[0].A;
+  if (A.values == Values::spring && impl_->level.size() > 1)
+    weigh_diagonal(A, *impl_->lattice.fixed);
+  else
+    *this = AggregationMultigrid(impl_->lattice);
+}
 
 std::size_t AggregationMultigrid::levels() const { return impl_->level.size(); }
 

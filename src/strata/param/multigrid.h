@@ -64,6 +64,12 @@ class AggregationMultigrid {
   /// or after max_iterations.
   MultigridStats solve(std::vector<double>& x, double tolerance, double scale, int max_iterations);
 
+  /// The weights changed (in place) by a moderate factor: the finest level takes them up, the
+  /// coarse levels stay those of the old weights.  A worse preconditioner, but a valid one (the
+  /// solve converges to the new system), for much less than a new hierarchy.  A hierarchy of
+  /// unit weights, or one that is only a direct solve, is rebuilt instead.
+  void reweigh();
+
   std::size_t levels() const;  ///< including the coarsest (direct) level
   std::size_t unknowns(std::size_t level) const;
 

@@ -16,6 +16,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <optional>
 #include <string>
@@ -325,6 +326,7 @@ LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOpti
 /// fixed set and weights (the coordinates of one step usually share both).
 struct MultigridCache {
   std::vector<std::uint8_t> fixed;
+  const std::vector<double>* weight = nullptr;
   std::uint64_t weight_version = 0;
   std::optional<AggregationMultigrid> mg;
 };
@@ -333,9 +335,17 @@ LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const Rel
                             MultigridCache& cache) {
   double norm = 0;
   if (solve_trivial(sys, x, &norm)) return {};
+  // New IRLS weights: the finest level takes them up, the coarse levels stay (the weights change
+  // little from step to step, and the iteration counts measured the same as with new levels).
+  if (cache.mg && cache.weight == &sys.weight && cache.weight_version != sys.weight_version &&
+      cache.fixed == sys.fixed) {
+    cache.weight_version = sys.weight_version;
+    cache.mg->reweigh();
+  }
   if (!cache.mg || cache.weight_version != sys.weight_version || cache.fixed != sys.fixed) {
     cache.mg.reset();  // free the old hierarchy before building the new one
     cache.fixed = sys.fixed;
+    cache.weight = &sys.weight;
     cache.weight_version = sys.weight_version;
     // The multigrid reads the adjacency, the weights and cache.fixed in place.
     cache.mg.emplace(LatticeLaplacian{&sys.adj.start, &sys.adj.nbr, &sys.adj.spring, &sys.weight,

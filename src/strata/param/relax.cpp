@@ -323,7 +323,8 @@ LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOpti
 }
 
 /// The multigrid hierarchy of the last system solved, reused while the next system has the same
-/// fixed set and weights (the coordinates of one step usually share both).
+/// fixed set (the coordinates of one step often share it); only one is kept, as a hierarchy with
+/// its work vectors is about as large as the lattice's adjacency.
 struct MultigridCache {
   std::vector<std::uint8_t> fixed;
   const std::vector<double>* weight = nullptr;

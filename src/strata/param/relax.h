@@ -32,9 +32,10 @@
 // 2x2x2 block aggregates split where the cut or the fixed masses disconnect them, Galerkin
 // coarse levels, symmetric Gauss-Seidel cycle with a K-cycle coarse correction): its iteration
 // count hardly grows with the lattice, and at 128^3 it is many times faster than Eigen's CG
-// (docs/benchmarks.md).  Its hierarchy is built once per system and reused by the next
-// coordinate when that has the same fixed set and weights (the IRLS steps rebuild it, as their
-// weights change).  PCG is Eigen's ConjugateGradient (Lower|Upper) with an IncompleteCholesky
+// (docs/benchmarks.md).  Its hierarchy is built once and reused by the next coordinate when
+// that has the same fixed set (only the last one is kept, so coordinates with different fixed
+// sets each build their own); an IRLS step with new weights updates its finest level and keeps
+// its coarse levels.  PCG is Eigen's ConjugateGradient (Lower|Upper) with an IncompleteCholesky
 // preconditioner (AMD ordering), falling back to a Jacobi (diagonal) preconditioner if the
 // incomplete factorization fails, or with the Jacobi preconditioner by choice.  Gauss-Seidel is
 // plain sweeps in mass order, the reference.  All stop at the same relative residual

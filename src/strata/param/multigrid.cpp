@@ -119,18 +119,27 @@ Operator lattice_operator(const LatticeLaplacian& lat) {
   return A;
 }
 
-/// y = A x on the rows that are not fixed; 0 on the fixed ones.
-void multiply(const Operator& A, const double* x, double* y) {
+/// Does nothing with a row's result (the kernels below take a callback per row, so that dot
+/// products of the result ride on the kernel's pass instead of passes of their own).
+struct NoRow {
+  void operator()(std::size_t, double) const {}
+};
+
+/// y = A x on the rows that are not fixed; 0 on the fixed ones.  Calls row(i, y_i) for each row
+/// in increasing order.
+template <class Row = NoRow>
+void multiply(const Operator& A, const double* x, double* y, Row&& row = {}) {
   dispatch(A, [&]<Values V>() {
     const std::size_t n = A.rows();
     for (std::size_t i = 0; i < n; ++i) {
-      if (A.inv_diag[i] == 0) {
-        y[i] = 0;
-        continue;
+      double s = 0;
+      if (A.inv_diag[i] != 0) {
+        s = diagonal<V>(A, i) * x[i];
+        for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e)
+          s += offdiag<V>(A, e) * x[A.col[e]];
       }
-      double s = diagonal<V>(A, i) * x[i];
-      for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) s += offdiag<V>(A, e) * x[A.col[e]];
       y[i] = s;
+      row(i, s);
     }
   });
 }
@@ -155,9 +164,10 @@ void presmooth(const Operator& A, const std::int32_t* agg, const double* r, doub
 }
 
 /// x += P ec, then one backward Gauss-Seidel sweep (the transpose of the pre-smoother, so the
-/// cycle is symmetric).
+/// cycle is symmetric).  Calls row(i, x_i) for each row as it is swept (decreasing order).
+template <class Row = NoRow>
 void postsmooth(const Operator& A, const std::int32_t* agg, const double* ec, const double* r,
-                double* x) {
+                double* x, Row&& row = {}) {
   dispatch(A, [&]<Values V>() {
     const std::size_t n = A.rows();
     for (std::size_t i = 0; i < n; ++i) x[i] += ec[agg[i]];
@@ -165,6 +175,7 @@ void postsmooth(const Operator& A, const std::int32_t* agg, const double* ec, co
       double s = r[i];
       for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e) s -= offdiag<V>(A, e) * x[A.col[e]];
       x[i] = s * A.inv_diag[i];
+      row(i, x[i]);
     }
   });
 }
@@ -345,10 +356,12 @@ struct AggregationMultigrid::Impl {
     std::copy(direct_x.data(), direct_x.data() + n, x);
   }
 
-  /// x = B_l r: the cycle of level l.
-  void cycle(std::size_t l, const double* r, double* x) {
+  /// x = B_l r: the cycle of level l; row(i, x_i) as each entry of x is final.
+  template <class Row = NoRow>
+  void cycle(std::size_t l, const double* r, double* x, Row&& row = {}) {
     if (l + 1 == level.size()) {
       solve_coarsest(r, x);
+      for (std::size_t i = 0; i < level[l].A.rows(); ++i) row(i, x[i]);
       return;
     }
     Level& L = level[l];
@@ -358,34 +371,28 @@ struct AggregationMultigrid::Impl {
       solve_coarsest(L.rc.data(), L.ec.data());
     else
       kcycle(l + 1, L.rc.data(), L.ec.data());
-    postsmooth(L.A, L.agg.data(), L.ec.data(), r, x);
+    postsmooth(L.A, L.agg.data(), L.ec.data(), r, x, row);
   }
 
   /// x ~ A_l^{-1} r by two steps of flexible CG preconditioned by B_l, from x = 0.
   void kcycle(std::size_t l, const double* r, double* x) {
     Level& L = level[l];
     const std::size_t n = L.A.rows();
-    cycle(l, r, L.c.data());
-    multiply(L.A, L.c.data(), L.v.data());
     double rho1 = 0, alpha1 = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      rho1 += L.c[i] * L.v[i];
-      alpha1 += L.c[i] * r[i];
-    }
+    cycle(l, r, L.c.data(), [&](std::size_t i, double c) { alpha1 += c * r[i]; });
+    multiply(L.A, L.c.data(), L.v.data(), [&](std::size_t i, double v) { rho1 += L.c[i] * v; });
     if (!(rho1 > 0)) {
       std::fill(x, x + n, 0.0);
       return;
     }
     const double a1 = alpha1 / rho1;
     for (std::size_t i = 0; i < n; ++i) L.r2[i] = r[i] - a1 * L.v[i];
-    cycle(l, L.r2.data(), L.d.data());
-    multiply(L.A, L.d.data(), L.w.data());
     double gamma = 0, beta = 0, alpha2 = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      gamma += L.d[i] * L.v[i];
-      beta += L.d[i] * L.w[i];
-      alpha2 += L.d[i] * L.r2[i];
-    }
+    cycle(l, L.r2.data(), L.d.data(), [&](std::size_t i, double d) {
+      gamma += d * L.v[i];
+      alpha2 += d * L.r2[i];
+    });
+    multiply(L.A, L.d.data(), L.w.data(), [&](std::size_t i, double w) { beta += L.d[i] * w; });
     const double rho2 = beta - gamma * gamma / rho1;
     if (!(rho2 > 0)) {
       for (std::size_t i = 0; i < n; ++i) x[i] = a1 * L.c[i];
@@ -476,22 +483,22 @@ MultigridStats AggregationMultigrid::solve(std::vector<double>& x, double tolera
   bool restart = true;
   double pq = 0;
   while (rn > target && st.iterations < max_iterations) {
-    m.cycle(0, r.data(), z.data());
+    double zq = 0;
+    m.cycle(0, r.data(), z.data(), [&](std::size_t i, double zi) { zq += zi * q[i]; });
     if (restart) {
       p = z;
     } else {
       // Flexible CG: make the new direction A-orthogonal to the last one (q = A p, pq = p.q).
-      const double beta = -dot(z, q) / pq;
+      const double beta = -zq / pq;
       for (std::size_t i = 0; i < n; ++i) p[i] = z[i] + beta * p[i];
     }
     restart = false;
-    multiply(A, p.data(), q.data());
     double pr = 0;
     pq = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      pq += p[i] * q[i];
+    multiply(A, p.data(), q.data(), [&](std::size_t i, double qi) {
+      pq += p[i] * qi;
       pr += p[i] * r[i];
-    }
+    });
     if (!(pq > 0)) break;
     const double alpha = pr / pq;
     double rr = 0;

@@ -26,12 +26,6 @@ constexpr std::size_t kMaxLevels = 24;
 
 using Point = std::array<std::int32_t, 3>;
 
-double dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
-
 /// Where a level's off-diagonal values come from: all -1 (the finest level of a Hooke lattice),
 /// stored per entry (coarse levels), or -weight[spring[e]] (the finest level of a weighted one).
 enum class Values { unit, entry, spring };
@@ -404,9 +398,31 @@ struct AggregationMultigrid::Impl {
   }
 
   /// res = -A x on the free masses (the force on each; the fixed values of x enter here).
-  void residual(const std::vector<double>& x) {
-    multiply(level[0].A, x.data(), res.data());
-    for (double& v : res) v = -v;
+  /// Returns |res|.
+  double residual(const std::vector<double>& x) {
+    double rr = 0;
+    multiply(level[0].A, x.data(), res.data(), [&](std::size_t i, double v) {
+      res[i] = -v;
+      rr += v * v;
+    });
+    return std::sqrt(rr);
+  }
+
+  /// |b| = |L_fb x_b|: the pull of the fixed values on the free masses.
+  double load(const std::vector<double>& x) const {
+    const Operator& A = level[0].A;
+    double bb = 0;
+    dispatch(A, [&]<Values V>() {
+      for (std::size_t i = 0; i < A.rows(); ++i) {
+        if (A.inv_diag[i] == 0) continue;
+        double b = 0;
+        for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e)
+          if (A.inv_diag[static_cast<std::size_t>(A.col[e])] == 0)
+            b -= offdiag<V>(A, e) * x[A.col[e]];
+        bb += b * b;
+      }
+    });
+    return std::sqrt(bb);
   }
 };
 
@@ -469,17 +485,22 @@ std::size_t AggregationMultigrid::unknowns(std::size_t level) const {
   return impl_->level.at(level).A.rows();
 }
 
-MultigridStats AggregationMultigrid::solve(std::vector<double>& x, double tolerance, double scale,
+MultigridStats AggregationMultigrid::solve(std::vector<double>& x, double tolerance,
                                            int max_iterations) {
   Impl& m = *impl_;
   const Operator& A = m.level[0].A;
   const std::size_t n = A.rows();
   std::vector<double>&r = m.res, &z = m.z, &p = m.p, &q = m.q;
-  if (!(scale > 0)) scale = 1.0;
-  const double target = tolerance * scale;
   MultigridStats st;
-  m.residual(x);
-  double rn = std::sqrt(dot(r, r));
+  const double scale = m.load(x);
+  if (scale == 0) {  // b = 0: the solution is x_f = 0 exactly
+    for (std::size_t i = 0; i < n; ++i)
+      if (A.inv_diag[i] != 0) x[i] = 0;
+    return st;
+  }
+  const double target = tolerance * scale;
+  double rn = m.residual(x);
+  bool exact = true;  // rn is the true residual, not the recursive one
   bool restart = true;
   double pq = 0;
   while (rn > target && st.iterations < max_iterations) {
@@ -509,15 +530,16 @@ MultigridStats AggregationMultigrid::solve(std::vector<double>& x, double tolera
     }
     ++st.iterations;
     rn = std::sqrt(rr);
+    exact = false;
     if (rn <= target) {
       // The recursive residual drifts from the true one: confirm, and go on from the true one
       // (restarting the directions) if it is not yet met.
-      m.residual(x);
-      rn = std::sqrt(dot(r, r));
+      rn = m.residual(x);
+      exact = true;
       restart = true;
     }
   }
-  st.residual = rn / scale;
+  st.residual = (exact ? rn : m.residual(x)) / scale;
   return st;
 }
 

@@ -47,7 +47,7 @@ struct LatticeLaplacian {
 
 struct MultigridStats {
   int iterations = 0;   ///< outer flexible-CG iterations, one cycle each
-  double residual = 0;  ///< |b - A x| / scale at the end
+  double residual = 0;  ///< the true |b - A x| / |b| at the end (0 where b = 0)
 };
 
 class AggregationMultigrid {
@@ -60,9 +60,9 @@ class AggregationMultigrid {
 
   /// x: per mass, the fixed values and the guess of the free ones.  Makes every free mass the
   /// weighted mean of its neighbours (L_ff x_f = -L_fb x_b), changing only the free values, and
-  /// stops once the force |L_ff x_f + L_fb x_b| is at most tolerance * scale (scale: |L_fb x_b|)
-  /// or after max_iterations.
-  MultigridStats solve(std::vector<double>& x, double tolerance, double scale, int max_iterations);
+  /// stops once the force |L_ff x_f + L_fb x_b| is at most tolerance |L_fb x_b| or after
+  /// max_iterations.  Where L_fb x_b = 0 the free values are set to 0 (the solution).
+  MultigridStats solve(std::vector<double>& x, double tolerance, int max_iterations);
 
   /// The weights changed (in place) by a moderate factor: the finest level takes them up, the
   /// coarse levels stay those of the old weights.  A worse preconditioner, but a valid one (the

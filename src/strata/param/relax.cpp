@@ -192,16 +192,10 @@ void for_each_rhs(const System& sys, const std::vector<double>& x, F&& f) {
   }
 }
 
-/// |b| == 0: the solution is x_f = 0 (L_ff is SPD).  Returns true when it applied; sets *norm to
-/// |b| where given.
-bool solve_trivial(const System& sys, std::vector<double>& x, double* norm = nullptr) {
+/// |b| == 0: the solution is x_f = 0 (L_ff is SPD).  Returns true when it applied.
+bool solve_trivial(const System& sys, std::vector<double>& x) {
   bool zero = true;
-  double bb = 0;
-  for_each_rhs(sys, x, [&](std::size_t, double b) {
-    zero = zero && b == 0;
-    bb += b * b;
-  });
-  if (norm) *norm = std::sqrt(bb);
+  for_each_rhs(sys, x, [&](std::size_t, double b) { zero = zero && b == 0; });
   if (!zero) return false;
   for (std::size_t i = 0; i < sys.fixed.size(); ++i)
     if (!sys.fixed[i]) x[i] = 0;
@@ -334,8 +328,7 @@ struct MultigridCache {
 
 LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
                             MultigridCache& cache) {
-  double norm = 0;
-  if (solve_trivial(sys, x, &norm)) return {};
+  if (std::find(sys.fixed.begin(), sys.fixed.end(), 0) == sys.fixed.end()) return {};
   // New IRLS weights: the finest level takes them up, the coarse levels stay (the weights change
   // little from step to step, and the iteration counts measured the same as with new levels).
   if (cache.mg && cache.weight == &sys.weight && cache.weight_version != sys.weight_version &&
@@ -352,10 +345,10 @@ LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const Rel
     cache.mg.emplace(LatticeLaplacian{&sys.adj.start, &sys.adj.nbr, &sys.adj.spring, &sys.weight,
                                       &cache.fixed, sys.masses});
   }
-  LinearStats st;
-  st.iterations = cache.mg->solve(x, opt.tolerance, norm, opt.max_iterations).iterations;
-  st.residual = relative_residual(sys, x);
-  return st;
+  // The multigrid finds |b| and the final true residual (from the springs) itself, and handles
+  // b = 0: two passes over the lattice fewer than the other solvers.
+  const MultigridStats ms = cache.mg->solve(x, opt.tolerance, opt.max_iterations);
+  return {ms.iterations, ms.residual};
 }
 
 LinearStats solve_gauss_seidel(const System& sys, std::vector<double>& x, const RelaxOptions& opt,

@@ -1,8 +1,10 @@
 // The relaxation of step 4 (§3.3): per-coordinate Laplacian solves on the cut lattice, Hooke or
-// mixed cubic springs (IRLS), PCG or the plain Gauss-Seidel reference.
+// mixed cubic springs (IRLS), multigrid-preconditioned CG (the default), Eigen's PCG or the plain
+// Gauss-Seidel reference.
 //
 // The lattice is turned into an adjacency list (per mass: neighbours in increasing mass order,
-// with the index of the spring), which serves all the pieces: the assembly of L_ff (whose columns
+// with the index of the spring where the springs are weighted), which serves all the pieces: the
+// finest level of the multigrid (read in place), the assembly of L_ff for Eigen (whose columns
 // come out sorted, so it is written straight into Eigen's compressed storage), the Gauss-Seidel
 // sweeps, and the residuals, which are always recomputed from the springs rather than taken from
 // the solver's recursive estimate.
@@ -11,12 +13,16 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 
+#include "strata/param/multigrid.h"
 #include "strata/util/error.h"
 
 namespace strata {
@@ -29,10 +35,96 @@ constexpr int kGaussSeidelCheck = 8;  ///< Gauss-Seidel: sweeps between residual
 struct Adjacency {
   std::vector<std::size_t> start;    ///< per mass, into nbr/spring; size masses + 1
   std::vector<std::int32_t> nbr;     ///< neighbour masses, increasing per mass
-  std::vector<std::int32_t> spring;  ///< the spring to each neighbour
+  std::vector<std::int32_t> spring;  ///< the spring to each neighbour (empty for unit weights)
 };
 
-Adjacency build_adjacency(const SpringLattice& lattice) {
+/// The rank of offset d (components in -1..1, coded (d0+1) + 3 (d1+1) + 9 (d2+1)) among the 18
+/// neighbour offsets in scan order (z, then y, then x): masses are in scan order of their voxels,
+/// so a mass's neighbours in increasing mass order are its neighbours in this order of offsets.
+/// -1 for the centre and the 8 corners (no spring).
+const std::array<int, 27>& neighbour_rank() {
+  static const std::array<int, 27> rank = [] {
+    std::array<int, 27> r{};
+    int next = 0;
+    for (int code = 0; code < 27; ++code) {
+      const int nonzero = (code % 3 != 1) + (code / 3 % 3 != 1) + (code / 9 != 1);
+      r[static_cast<std::size_t>(code)] = nonzero == 1 || nonzero == 2 ? next++ : -1;
+    }
+    return r;
+  }();
+  return rank;
+}
+
+/// The ranks of spring s's offset in its two masses' rows (from a to b, and back), or false when
+/// the masses are not 18-neighbours.
+bool spring_ranks(const SpringLattice& lattice, std::size_t s, int& ra, int& rb) {
+  const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
+  const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
+  std::int64_t code = 13;  // the centre
+  std::int64_t scale = 1;
+  for (std::size_t k = 0; k < 3; ++k, scale *= 3) {
+    const std::int64_t d = lattice.masses[b][k] - lattice.masses[a][k];
+    if (d < -1 || d > 1) return false;
+    code += d * scale;
+  }
+  ra = neighbour_rank()[static_cast<std::size_t>(code)];
+  rb = neighbour_rank()[static_cast<std::size_t>(26 - code)];
+  return ra >= 0;
+}
+
+/// Each spring's slot in both its masses' rows, from the voxel offset: the rows come out sorted
+/// without sorting.  False (and nothing written) when some spring is not between 18-neighbours
+/// or is there twice, which a lattice from cut_lattice never has.
+bool place_by_offset(const SpringLattice& lattice, Adjacency& adj, bool with_springs) {
+  std::vector<std::uint32_t> mask(lattice.masses.size(), 0);
+  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
+    const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
+    const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
+    int ra = 0, rb = 0;
+    if (!spring_ranks(lattice, s, ra, rb) || (mask[a] >> ra & 1u) || (mask[b] >> rb & 1u))
+      return false;
+    mask[a] |= 1u << ra;
+    mask[b] |= 1u << rb;
+  }
+  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
+    std::array<int, 2> rank{};
+    spring_ranks(lattice, s, rank[0], rank[1]);
+    for (std::size_t end = 0; end < 2; ++end) {
+      const auto m = static_cast<std::size_t>(lattice.springs[s][end]);
+      const std::uint32_t below = mask[m] & ((1u << rank[end]) - 1u);
+      const std::size_t e = adj.start[m] + static_cast<std::size_t>(std::popcount(below));
+      adj.nbr[e] = lattice.springs[s][1 - end];
+      if (with_springs) adj.spring[e] = static_cast<std::int32_t>(s);
+    }
+  }
+  return true;
+}
+
+/// Any springs: filled in spring order, then each row put in neighbour order by a stable
+/// insertion sort.
+void place_and_sort(const SpringLattice& lattice, Adjacency& adj, bool with_springs) {
+  const std::size_t n = lattice.masses.size();
+  std::vector<std::size_t> fill(adj.start.begin(), adj.start.end() - 1);
+  std::vector<std::int32_t> spring(adj.nbr.size());
+  for (std::size_t s = 0; s < lattice.springs.size(); ++s)
+    for (std::size_t end = 0; end < 2; ++end) {
+      const std::size_t e = fill[static_cast<std::size_t>(lattice.springs[s][end])]++;
+      adj.nbr[e] = lattice.springs[s][1 - end];
+      spring[e] = static_cast<std::int32_t>(s);
+    }
+  for (std::size_t m = 0; m < n; ++m)
+    for (std::size_t e = adj.start[m] + 1; e < adj.start[m + 1]; ++e)
+      for (std::size_t f = e; f > adj.start[m] && adj.nbr[f - 1] > adj.nbr[f]; --f) {
+        std::swap(adj.nbr[f - 1], adj.nbr[f]);
+        std::swap(spring[f - 1], spring[f]);
+      }
+  if (with_springs) adj.spring = std::move(spring);
+}
+
+/// The spring indices are only kept `with_springs` (for weighted springs): the adjacency is the
+/// largest array of the relaxation after the lattice, and memory that is new to the process is
+/// slow to touch.
+Adjacency build_adjacency(const SpringLattice& lattice, bool with_springs) {
   const std::size_t n = lattice.masses.size();
   Adjacency adj;
   adj.start.assign(n + 1, 0);
@@ -41,26 +133,14 @@ Adjacency build_adjacency(const SpringLattice& lattice) {
     ++adj.start[static_cast<std::size_t>(s[1]) + 1];
   }
   for (std::size_t m = 0; m < n; ++m) adj.start[m + 1] += adj.start[m];
-  std::vector<std::size_t> fill(adj.start.begin(), adj.start.end() - 1);
-  std::vector<std::pair<std::int32_t, std::int32_t>> entry(adj.start[n]);
-  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
-    const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
-    const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
-    const auto si = static_cast<std::int32_t>(s);
-    entry[fill[a]++] = {static_cast<std::int32_t>(b), si};
-    entry[fill[b]++] = {static_cast<std::int32_t>(a), si};
-  }
-  adj.nbr.resize(entry.size());
-  adj.spring.resize(entry.size());
-  for (std::size_t m = 0; m < n; ++m) {
-    const auto first = entry.begin() + static_cast<std::ptrdiff_t>(adj.start[m]);
-    const auto last = entry.begin() + static_cast<std::ptrdiff_t>(adj.start[m + 1]);
-    std::sort(first, last);
-    for (std::size_t e = adj.start[m]; e < adj.start[m + 1]; ++e) {
-      adj.nbr[e] = entry[e].first;
-      adj.spring[e] = entry[e].second;
-    }
-  }
+  adj.nbr.resize(adj.start[n]);
+  if (with_springs) adj.spring.resize(adj.start[n]);
+  bool sorted = place_by_offset(lattice, adj, with_springs);
+  // Masses not in scan order (never from cut_lattice) would leave rows unsorted: check.
+  for (std::size_t m = 0; sorted && m < n; ++m)
+    for (std::size_t e = adj.start[m] + 1; e < adj.start[m + 1]; ++e)
+      sorted = sorted && adj.nbr[e - 1] < adj.nbr[e];
+  if (!sorted) place_and_sort(lattice, adj, with_springs);
   return adj;
 }
 
@@ -69,6 +149,9 @@ struct System {
   const Adjacency& adj;
   const std::vector<std::uint8_t>& fixed;
   const std::vector<double>& weight;
+  /// Identifies the values of `weight`, so a multigrid hierarchy can be reused (0: all 1).
+  std::uint64_t weight_version = 0;
+  const std::vector<Index3>* masses = nullptr;  ///< lattice points, for multigrid's aggregates
   double w(std::size_t e) const {
     return weight.empty() ? 1.0 : weight[static_cast<std::size_t>(adj.spring[e])];
   }
@@ -95,18 +178,26 @@ double relative_residual(const System& sys, const std::vector<double>& x) {
   return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
 }
 
-/// |b| == 0: the solution is x_f = 0 (L_ff is SPD).  Returns true when it applied.
-bool solve_trivial(const System& sys, std::vector<double>& x) {
-  const std::size_t n = sys.fixed.size();
-  for (std::size_t i = 0; i < n; ++i) {
+/// Calls f(i, b_i) for every free mass i, b_i = sum over its fixed neighbours of w x_j.
+template <class F>
+void for_each_rhs(const System& sys, const std::vector<double>& x, F&& f) {
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
     if (sys.fixed[i]) continue;
     double b = 0;
-    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e)
-      if (sys.fixed[static_cast<std::size_t>(sys.adj.nbr[e])])
-        b += sys.w(e) * x[static_cast<std::size_t>(sys.adj.nbr[e])];
-    if (b != 0) return false;
+    for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
+      if (sys.fixed[j]) b += sys.w(e) * x[j];
+    }
+    f(i, b);
   }
-  for (std::size_t i = 0; i < n; ++i)
+}
+
+/// |b| == 0: the solution is x_f = 0 (L_ff is SPD).  Returns true when it applied.
+bool solve_trivial(const System& sys, std::vector<double>& x) {
+  bool zero = true;
+  for_each_rhs(sys, x, [&](std::size_t, double b) { zero = zero && b == 0; });
+  if (!zero) return false;
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i)
     if (!sys.fixed[i]) x[i] = 0;
   return true;
 }
@@ -133,66 +224,131 @@ int run_cg(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b, Eigen
   return static_cast<int>(cg.iterations());
 }
 
-LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOptions& opt) {
-  const std::size_t n = sys.fixed.size();
-  std::vector<std::int32_t> free_of(n, -1);
-  std::int32_t nf = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (!sys.fixed[i]) free_of[i] = nf++;
-  if (nf == 0) return {};
-  if (solve_trivial(sys, x)) return {};
+/// The free unknowns of a system: their numbering, and for each free mass its index (or -1).
+struct FreeSet {
+  std::vector<std::int32_t> free_of;
+  std::int32_t count = 0;
+};
 
-  // Column i of L_ff: the free neighbours (in increasing order, so increasing free index) with
-  // the diagonal inserted in its place.
+FreeSet free_set(const System& sys) {
+  FreeSet fs;
+  fs.free_of.assign(sys.fixed.size(), -1);
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i)
+    if (!sys.fixed[i]) fs.free_of[i] = fs.count++;
+  return fs;
+}
+
+/// Number of stored entries of L_ff (the diagonal and the free-free springs).
+std::size_t count_entries(const System& sys) {
   std::size_t nnz = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
     if (sys.fixed[i]) continue;
     ++nnz;
     for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e)
       nnz += sys.fixed[static_cast<std::size_t>(sys.adj.nbr[e])] ? 0 : 1;
   }
-  Eigen::SparseMatrix<double> A(nf, nf);
-  A.resizeNonZeros(static_cast<Eigen::Index>(nnz));
-  int* outer = A.outerIndexPtr();
-  int* inner = A.innerIndexPtr();
-  double* val = A.valuePtr();
-  Eigen::VectorXd b(nf), xf(nf);
-  int k = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  return nnz;
+}
+
+/// b = -L_fb x_b and the guess x_f, over the free masses.
+void right_hand_side(const System& sys, const FreeSet& fs, const std::vector<double>& x, double* b,
+                     double* xf) {
+  for_each_rhs(sys, x, [&](std::size_t i, double bi) {
+    b[fs.free_of[i]] = bi;
+    xf[fs.free_of[i]] = x[i];
+  });
+}
+
+/// Writes L_ff in compressed rows (= compressed columns: it is symmetric) into outer/inner/val,
+/// sized by count_entries.  Row i holds the free neighbours in increasing order (so increasing
+/// free index) with the diagonal inserted in its place.
+template <class Outer>
+void assemble(const System& sys, const FreeSet& fs, Outer* outer, std::int32_t* inner,
+              double* val) {
+  Outer k = 0;
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
     if (sys.fixed[i]) continue;
-    const std::int32_t fi = free_of[i];
+    const auto fi = static_cast<std::size_t>(fs.free_of[i]);
     outer[fi] = k;
-    double diag = 0, bi = 0;
-    int diag_at = -1;
+    double diag = 0;
+    bool placed = false;
+    Outer diag_at = 0;
     for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
       const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
       const double wj = sys.w(e);
       diag += wj;
-      if (sys.fixed[j]) {
-        bi += wj * x[j];
-        continue;
+      if (sys.fixed[j]) continue;
+      if (!placed && static_cast<std::size_t>(fs.free_of[j]) > fi) {
+        diag_at = k++;
+        placed = true;
       }
-      if (diag_at < 0 && free_of[j] > fi) diag_at = k++;
-      inner[k] = free_of[j];
+      inner[k] = fs.free_of[j];
       val[k++] = -wj;
     }
-    if (diag_at < 0) diag_at = k++;
-    inner[diag_at] = fi;
+    if (!placed) diag_at = k++;
+    inner[diag_at] = static_cast<std::int32_t>(fi);
     val[diag_at] = diag;
-    b[fi] = bi;
-    xf[fi] = x[i];
   }
-  outer[nf] = k;
+  outer[fs.count] = k;
+}
+
+void scatter_free(const System& sys, const FreeSet& fs, const double* xf, std::vector<double>& x) {
+  for (std::size_t i = 0; i < sys.fixed.size(); ++i)
+    if (!sys.fixed[i]) x[i] = xf[fs.free_of[i]];
+}
+
+LinearStats solve_pcg(const System& sys, std::vector<double>& x, const RelaxOptions& opt) {
+  const FreeSet fs = free_set(sys);
+  if (fs.count == 0 || solve_trivial(sys, x)) return {};
+  Eigen::SparseMatrix<double> A(fs.count, fs.count);
+  A.resizeNonZeros(static_cast<Eigen::Index>(count_entries(sys)));
+  Eigen::VectorXd b(fs.count), xf(fs.count);
+  assemble(sys, fs, A.outerIndexPtr(), A.innerIndexPtr(), A.valuePtr());
+  right_hand_side(sys, fs, x, b.data(), xf.data());
 
   LinearStats st;
   bool ic_ok = false;
   if (opt.preconditioner == RelaxPreconditioner::incomplete_cholesky)
     st.iterations = run_cg<Eigen::IncompleteCholesky<double>>(A, b, xf, opt, &ic_ok);
   if (!ic_ok) st.iterations = run_cg<Eigen::DiagonalPreconditioner<double>>(A, b, xf, opt, nullptr);
-  for (std::size_t i = 0; i < n; ++i)
-    if (!sys.fixed[i]) x[i] = xf[free_of[i]];
+  scatter_free(sys, fs, xf.data(), x);
   st.residual = relative_residual(sys, x);
   return st;
+}
+
+/// The multigrid hierarchy of the last system solved, reused while the next system has the same
+/// fixed set (the coordinates of one step often share it); only one is kept, as a hierarchy with
+/// its work vectors is about as large as the lattice's adjacency.
+struct MultigridCache {
+  std::vector<std::uint8_t> fixed;
+  const std::vector<double>* weight = nullptr;
+  std::uint64_t weight_version = 0;
+  std::optional<AggregationMultigrid> mg;
+};
+
+LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
+                            MultigridCache& cache) {
+  if (std::find(sys.fixed.begin(), sys.fixed.end(), 0) == sys.fixed.end()) return {};
+  // New IRLS weights: the finest level takes them up, the coarse levels stay (the weights change
+  // little from step to step, and the iteration counts measured the same as with new levels).
+  if (cache.mg && cache.weight == &sys.weight && cache.weight_version != sys.weight_version &&
+      cache.fixed == sys.fixed) {
+    cache.weight_version = sys.weight_version;
+    cache.mg->reweigh();
+  }
+  if (!cache.mg || cache.weight_version != sys.weight_version || cache.fixed != sys.fixed) {
+    cache.mg.reset();  // free the old hierarchy before building the new one
+    cache.fixed = sys.fixed;
+    cache.weight = &sys.weight;
+    cache.weight_version = sys.weight_version;
+    // The multigrid reads the adjacency, the weights and cache.fixed in place.
+    cache.mg.emplace(LatticeLaplacian{&sys.adj.start, &sys.adj.nbr, &sys.adj.spring, &sys.weight,
+                                      &cache.fixed, sys.masses});
+  }
+  // The multigrid finds |b| and the final true residual (from the springs) itself, and handles
+  // b = 0: two passes over the lattice fewer than the other solvers.
+  const MultigridStats ms = cache.mg->solve(x, opt.tolerance, opt.max_iterations);
+  return {ms.iterations, ms.residual};
 }
 
 LinearStats solve_gauss_seidel(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
@@ -225,10 +381,27 @@ LinearStats solve_gauss_seidel(const System& sys, std::vector<double>& x, const 
   return st;
 }
 
+LinearStats solve_with(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
+                       MultigridCache& cache, const std::function<void(double)>& report) {
+  switch (opt.solver) {
+    case RelaxSolver::multigrid:
+      return solve_multigrid(sys, x, opt, cache);
+    case RelaxSolver::pcg:
+      return solve_pcg(sys, x, opt);
+    case RelaxSolver::gauss_seidel:
+      break;
+  }
+  return solve_gauss_seidel(sys, x, opt, report);
+}
+
+/// The chosen solver, its time added to *seconds.
 LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
-                  const std::function<void(double)>& report) {
-  return opt.solver == RelaxSolver::pcg ? solve_pcg(sys, x, opt)
-                                        : solve_gauss_seidel(sys, x, opt, report);
+                  MultigridCache& cache, const std::function<void(double)>& report,
+                  double* seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const LinearStats st = solve_with(sys, x, opt, cache, report);
+  *seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return st;
 }
 
 double length(const std::array<std::vector<double>, 3>& x, const std::array<std::int32_t, 2>& s) {
@@ -325,8 +498,9 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
     if (island[static_cast<std::size_t>(comp[m])])
       res.island_masses.push_back(static_cast<std::int32_t>(m));
 
-  const Adjacency adj = build_adjacency(lattice);
   const bool cubic = opt.law == SpringLaw::cubic;
+  // Per-spring indices are needed for any weights: IRLS, or a given stiffness.
+  const Adjacency adj = build_adjacency(lattice, cubic || !opt.spring_weight.empty());
   const double stages = 3.0 * (1.0 + (cubic ? opt.cubic_iterations : 0));
   double stage = 0;
   auto report = [&](double within) {
@@ -336,9 +510,10 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
 
   // Hooke.
   const std::vector<double>& stiffness = opt.spring_weight;  // empty: all 1
+  MultigridCache cache;
   for (std::size_t c = 0; c < 3; ++c) {
-    const System sys{adj, fx[c], stiffness};
-    const LinearStats st = solve(sys, x[c], opt, report);
+    const System sys{adj, fx[c], stiffness, 0, &lattice.masses};
+    const LinearStats st = solve(sys, x[c], opt, cache, report, &res.solve_seconds);
     res.iterations += st.iterations;
     res.relative_residual = std::max(res.relative_residual, st.residual);
     ++stage;
@@ -351,7 +526,9 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
     for (const auto& s : lattice.springs) l0 += length(x, s);
     l0 /= static_cast<double>(lattice.springs.size());
     std::vector<double> weight(lattice.springs.size(), 1.0);
+    std::uint64_t weight_version = 0;
     auto update_weights = [&] {
+      ++weight_version;
       for (std::size_t s = 0; s < weight.size(); ++s) {
         const double l = length(x, lattice.springs[s]);
         weight[s] = (l0 > 0 ? 1.0 + opt.cubic_beta * l * l / (l0 * l0) : 1.0) *
@@ -362,7 +539,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
       update_weights();
       double r = 0;
       for (std::size_t c = 0; c < 3; ++c)
-        r = std::max(r, relative_residual(System{adj, fx[c], weight}, x[c]));
+        r = std::max(r, relative_residual(System{adj, fx[c], weight, weight_version}, x[c]));
       return r;
     };
     res.relative_residual = nonlinear_residual();
@@ -370,7 +547,8 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
       // `weight` holds the weights of the current positions (set by nonlinear_residual).
       for (std::size_t c = 0; c < 3; ++c) {
         std::vector<double> xn = x[c];
-        const LinearStats st = solve(System{adj, fx[c], weight}, xn, opt, report);
+        const System sys{adj, fx[c], weight, weight_version, &lattice.masses};
+        const LinearStats st = solve(sys, xn, opt, cache, report, &res.solve_seconds);
         res.iterations += st.iterations;
         for (std::size_t m = 0; m < n; ++m)  // fixed values stay bit-exact
           if (!fx[c][m]) x[c][m] = (1.0 - kEta) * x[c][m] + kEta * xn[m];

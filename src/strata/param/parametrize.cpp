@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <set>
 #include <unordered_map>
@@ -326,7 +327,10 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
                    &b = lat.masses[static_cast<std::size_t>(lat.springs[s][1])];
       const double d =
           0.5 * (dist.data[g.linear(a[0], a[1], a[2])] + dist.data[g.linear(b[0], b[1], b[2])]);
-      rw.spring_weight[s] = std::pow(std::max(1.0, d), -opt.w_stiffness_exponent);
+      const double dc = std::max(1.0, d);
+      rw.spring_weight[s] = opt.w_stiffness_exponent == 3.0
+                                ? 1.0 / (dc * dc * dc)  // the default, without pow's cost
+                                : std::pow(dc, -opt.w_stiffness_exponent);
     }
   }
   const RelaxResult rr =
@@ -334,6 +338,9 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   pv.quality.relative_residual = std::max(ruv.relative_residual, rr.relative_residual);
   pv.quality.islands = std::max(ruv.islands, rr.islands);
   pv.quality.iterations = ruv.iterations + rr.iterations;
+  pv.seconds_relax_uv = ruv.seconds;
+  pv.seconds_relax_w = rr.seconds;
+  pv.seconds_solve = ruv.solve_seconds + rr.solve_seconds;
   pv.seconds_relax = since(t0);
 
   // Step 5, and the volume.

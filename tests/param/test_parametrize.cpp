@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "strata/param/parametrize.h"
+#include "strata/param/pipeline.h"
 #include "strata/skeleton/curve_skeleton.h"
 #include "strata/util/error.h"
 #include "strata/volume/classify.h"
@@ -256,4 +257,68 @@ TEST(Parametrize, RejectsBadLayers) {
   other.geom.dims = {8, 8, 8};
   other.data.assign(512, 1);
   EXPECT_THROW(parametrize(r.mask, r.skeleton.tree, r.cut, {{"grid", other, {}}}), InputError);
+}
+
+namespace {
+
+/// An ellipsoid (semi-axes a, b, b along x, y, z) centred in its grid.
+Mask ellipsoid(int a, int b) {
+  Geometry g;
+  g.dims = {2 * a + 5, 2 * b + 5, 2 * b + 5};
+  Mask m(g, 0);
+  const double cx = a + 2, c = b + 2;
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+        const double x = (static_cast<double>(i) - cx) / a, y = (static_cast<double>(j) - c) / b,
+                     z = (static_cast<double>(k) - c) / b;
+        m.data[g.linear(i, j, k)] = x * x + y * y + z * z <= 1.0;
+      }
+  return m;
+}
+
+}  // namespace
+
+// §5.1: an elongated object whose innermost layer is a small ball off its middle.  The outer
+// object's skeleton runs outside the ball (a warning says so); computed from the layer, it
+// stays inside, and the layer still sits at its w.
+TEST(Parametrize, SkeletonFromTheInnermostLayer) {
+  const Mask outer = ellipsoid(22, 9);
+  Mask ball = outer;
+  const double cx = 24 + 12, c = 11;  // off the middle, where the outer skeleton is
+  for (std::size_t n = 0; n < ball.data.size(); ++n) {
+    const Index3 v = ball.geom.unlinear(n);
+    const double dx = static_cast<double>(v[0]) - cx, dy = static_cast<double>(v[1]) - c,
+                 dz = static_cast<double>(v[2]) - c;
+    ball.data[n] = dx * dx + dy * dy + dz * dz <= 25.0;
+  }
+  const std::vector<LayerOfInterest> layers{{"ball", ball, 0.4}};
+  const PipelineResult plain = parametrize_volume(outer, layers);
+  EXPECT_GT(plain.skeleton_outside_innermost, 0.3);
+  ASSERT_EQ(plain.warnings.size(), 1u);
+  EXPECT_NE(plain.warnings[0].find("--skeleton-from-layer"), std::string::npos);
+  const PipelineResult inner = parametrize_volume(outer, layers, {.skeleton_from_layer = true});
+  EXPECT_EQ(inner.skeleton_source, "ball");
+  EXPECT_LE(inner.skeleton_outside_innermost, 0.02);
+  EXPECT_TRUE(inner.warnings.empty());
+  EXPECT_LT(inner.param.quality.relative_residual, 1e-8);
+  EXPECT_DOUBLE_EQ(inner.param.layers[0].w, 0.4);
+  EXPECT_THROW(parametrize_volume(outer, {}, {.skeleton_from_layer = true}), InputError);
+}
+
+// The mixed cubic law (relax.h) in the <u, v> relaxation: still a valid map.  Its IRLS does not
+// converge here (measured: the nonlinear residual stays at 0.25-0.37 from 0 to 40 steps, since u
+// winds once around the skeleton within a voxel or two and those springs' weights swing by
+// 100x between steps), so the report must say so rather than claim convergence.
+TEST(Parametrize, CubicSpringsGiveAValidMap) {
+  ParamOptions opt;
+  opt.relax.law = SpringLaw::cubic;
+  const Pipeline r = run(PhantomKind::sphere, 40, opt);
+  EXPECT_LE(r.param.quality.flipped_fraction, 0.005);
+  EXPECT_EQ(r.param.quality.islands, 0u);
+  EXPECT_TRUE(std::isfinite(r.param.quality.relative_residual));
+  EXPECT_GT(r.param.quality.relative_residual, 1e-8);
+  const Pipeline h = run(PhantomKind::sphere, 40);
+  EXPECT_NE(r.param.u, h.param.u);  // the law changed the map
+  EXPECT_EQ(r.param.w, h.param.w);  // w is always Hooke
 }

@@ -33,7 +33,8 @@ enum class Values { unit, entry, spring };
 /// A level's matrix as the solver reads it: the diagonal apart, the off-diagonal entries in
 /// compressed rows (columns increasing).  The finest level points into the lattice's adjacency
 /// and has rows of fixed masses (zero diagonal and inverse diagonal: never changed) and entries
-/// to them (their values multiply zeros in every correction); coarse levels own their storage.
+/// to them (their values multiply zeros in every correction); coarse levels own their storage
+/// (the pointers stay valid when an Operator is moved: a moved vector keeps its buffer).
 struct Operator {
   const std::size_t* start = nullptr;
   const std::int32_t* col = nullptr;

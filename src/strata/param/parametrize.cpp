@@ -300,45 +300,56 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
           std::clamp(dist.data[g.linear(v[0], v[1], v[2])] / std::max(d_o, 1e-9), 0.0, 1.0);
     }
 
-  // Step 4.  <u, v> on uniform springs (w held, so its system is trivial), then w on springs of
-  // stiffness 1 / max(1, d)^alpha (d: the mean skeleton distance of the spring's ends).
-  RelaxOptions ro = opt.relax;
-  std::vector<std::array<bool, 3>> fixed_uv = fixed;
-  std::vector<Vec3> value_uv = value;
-  for (std::size_t m = 0; m < M; ++m) {
-    fixed_uv[m][2] = true;
-    value_uv[m][2] = 0;  // so that cubic springs measure lengths in <u, v> only
-  }
-  const RelaxResult ruv = relax(lat, value_uv, fixed_uv, ro,
-                                [&](std::string_view, double f) { report("relax uv", f); });
-  std::vector<std::array<bool, 3>> fixed_w = fixed;
-  std::vector<Vec3> value_w = value;
-  for (std::size_t m = 0; m < M; ++m) {
-    fixed_w[m][0] = fixed_w[m][1] = true;
-    value_w[m][0] = ruv.x[m][0];
-    value_w[m][1] = ruv.x[m][1];
-  }
-  RelaxOptions rw = opt.relax;
-  rw.law = SpringLaw::hooke;
+  // Step 4.  <u, v> on uniform springs, w on springs of stiffness 1 / max(1, d)^alpha (d: the
+  // mean skeleton distance of the spring's ends).  With Hooke springs one call does both (they
+  // decouple; the islands and neighbour lists are shared); cubic springs relax <u, v> first, with
+  // w held at 0 so that their lengths are measured in <u, v> only, then w on Hooke springs.
+  std::vector<double> w_stiffness;
   if (opt.w_stiffness_exponent != 0) {
-    rw.spring_weight.resize(lat.springs.size());
+    w_stiffness.resize(lat.springs.size());
     for (std::size_t s = 0; s < lat.springs.size(); ++s) {
       const Index3 &a = lat.masses[static_cast<std::size_t>(lat.springs[s][0])],
                    &b = lat.masses[static_cast<std::size_t>(lat.springs[s][1])];
       const double d =
           0.5 * (dist.data[g.linear(a[0], a[1], a[2])] + dist.data[g.linear(b[0], b[1], b[2])]);
       const double dc = std::max(1.0, d);
-      rw.spring_weight[s] = opt.w_stiffness_exponent == 3.0
-                                ? 1.0 / (dc * dc * dc)  // the default, without pow's cost
-                                : std::pow(dc, -opt.w_stiffness_exponent);
+      w_stiffness[s] = opt.w_stiffness_exponent == 3.0
+                           ? 1.0 / (dc * dc * dc)  // the default, without pow's cost
+                           : std::pow(dc, -opt.w_stiffness_exponent);
     }
   }
-  const RelaxResult rr =
-      relax(lat, value_w, fixed_w, rw, [&](std::string_view, double f) { report("relax w", f); });
+  RelaxResult ruv, rr;
+  if (opt.relax.law == SpringLaw::hooke) {
+    RelaxOptions ro = opt.relax;
+    ro.spring_weight = std::move(w_stiffness);
+    ro.weighted_coordinates = {false, false, true};
+    rr = relax(lat, value, fixed, ro, [&](std::string_view, double f) { report("relax", f); });
+  } else {
+    std::vector<std::array<bool, 3>> fixed_uv = fixed;
+    std::vector<Vec3> value_uv = value;
+    for (std::size_t m = 0; m < M; ++m) {
+      fixed_uv[m][2] = true;
+      value_uv[m][2] = 0;
+    }
+    ruv = relax(lat, value_uv, fixed_uv, opt.relax,
+                [&](std::string_view, double f) { report("relax uv", f); });
+    std::vector<std::array<bool, 3>> fixed_w = fixed;
+    std::vector<Vec3> value_w = value;
+    for (std::size_t m = 0; m < M; ++m) {
+      fixed_w[m][0] = fixed_w[m][1] = true;
+      value_w[m][0] = ruv.x[m][0];
+      value_w[m][1] = ruv.x[m][1];
+    }
+    RelaxOptions rw = opt.relax;
+    rw.law = SpringLaw::hooke;
+    rw.spring_weight = std::move(w_stiffness);
+    rr =
+        relax(lat, value_w, fixed_w, rw, [&](std::string_view, double f) { report("relax w", f); });
+  }
   pv.quality.relative_residual = std::max(ruv.relative_residual, rr.relative_residual);
   pv.quality.islands = std::max(ruv.islands, rr.islands);
   pv.quality.iterations = ruv.iterations + rr.iterations;
-  pv.seconds_relax_uv = ruv.seconds;
+  pv.seconds_relax_uv = opt.relax.law == SpringLaw::hooke ? 0.0 : ruv.seconds;  // 0: one call
   pv.seconds_relax_w = rr.seconds;
   pv.seconds_solve = ruv.solve_seconds + rr.solve_seconds;
   pv.seconds_relax = since(t0);

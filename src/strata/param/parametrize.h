@@ -93,7 +93,8 @@ struct ParamVolume {
   std::size_t cut_adjacent = 0;  ///< voxels whose u, v came from the cut
   std::size_t skeleton_voxels = 0;
   double seconds_boundary_uv = 0, seconds_relax = 0, seconds_adapt = 0, seconds_quality = 0;
-  /// The two relaxations (u, v; then w) and, within them, the linear solves themselves.
+  /// The relaxations (one call with Hooke springs: relax_uv = 0; cubic: u, v, then w) and, within
+  /// them, the linear solves themselves.
   double seconds_relax_uv = 0, seconds_relax_w = 0, seconds_solve = 0;
 };
 

@@ -120,9 +120,9 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
                 {"cut", r.seconds_cut},
                 {"boundary_uv", p.seconds_boundary_uv},
                 {"relax", p.seconds_relax},
-        {"relax_uv", p.seconds_relax_uv},
-        {"relax_w", p.seconds_relax_w},
-        {"linear_solves", p.seconds_solve},
+                {"relax_uv", p.seconds_relax_uv},
+                {"relax_w", p.seconds_relax_w},
+                {"linear_solves", p.seconds_solve},
                 {"w_adaption", p.seconds_adapt},
                 {"quality", p.seconds_quality},
                 {"total", r.seconds_skeleton + r.seconds_cut + r.seconds_param}}}};

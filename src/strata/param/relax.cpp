@@ -336,7 +336,8 @@ LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const Rel
     cache.weight_version = sys.weight_version;
     cache.mg->reweigh();
   }
-  if (!cache.mg || cache.weight_version != sys.weight_version || cache.fixed != sys.fixed) {
+  if (!cache.mg || cache.weight != &sys.weight || cache.weight_version != sys.weight_version ||
+      cache.fixed != sys.fixed) {
     cache.mg.reset();  // free the old hierarchy before building the new one
     cache.fixed = sys.fixed;
     cache.weight = &sys.weight;
@@ -510,9 +511,12 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
 
   // Hooke.
   const std::vector<double>& stiffness = opt.spring_weight;  // empty: all 1
+  const std::vector<double> unit;
   MultigridCache cache;
   for (std::size_t c = 0; c < 3; ++c) {
-    const System sys{adj, fx[c], stiffness, 0, &lattice.masses};
+    const bool weighted = opt.weighted_coordinates[c] && !stiffness.empty();
+    // Versions tell the multigrid cache the two weightings apart.
+    const System sys{adj, fx[c], weighted ? stiffness : unit, weighted ? 1u : 0u, &lattice.masses};
     const LinearStats st = solve(sys, x[c], opt, cache, report, &res.solve_seconds);
     res.iterations += st.iterations;
     res.relative_residual = std::max(res.relative_residual, st.residual);

@@ -185,11 +185,12 @@ TEST(Relax, GivenSpringStiffnessesActInSeries) {
   for (std::size_t m = 0; m < n; ++m) {
     const Index3& v = L.masses[m];
     const bool end = v[0] == 0 || v[0] == 23;
-    value[m] = {v[0] == 23 ? 1.0 : 0.0, 0, 0};
-    fixed[m] = {end, true, true};
+    value[m] = {v[0] == 23 ? 1.0 : 0.0, v[0] == 23 ? 1.0 : 0.0, 0};
+    fixed[m] = {end, end, true};
   }
   RelaxOptions base;
   base.tolerance = 1e-12;
+  base.weighted_coordinates = {true, false, true};  // coordinate 1: unit springs, linear
   for (const auto& s : L.springs) {
     const double mid = 0.5 * static_cast<double>(L.masses[static_cast<std::size_t>(s[0])][0] +
                                                  L.masses[static_cast<std::size_t>(s[1])][0]);
@@ -205,6 +206,7 @@ TEST(Relax, GivenSpringStiffnessesActInSeries) {
       const auto i = static_cast<double>(L.masses[m][0]);
       const double expect = (i <= 11 ? i : 11 + (i - 11) / 4) / 14.0;
       err = std::max(err, std::abs(r.x[m][0] - expect));
+      err = std::max(err, std::abs(r.x[m][1] - i / 23.0));
     }
     EXPECT_LT(err, 1e-8);
   }

@@ -24,3 +24,21 @@ target_include_directories(strata_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_library(FFTW3_THREADS_LIBRARY fftw3_threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Renderer: headless OpenGL 4.5 core through EGL (Mesa llvmpipe without a GPU), see
+# ../shared/docs/dependencies.md §3.  GLVND gives OpenGL::OpenGL (libOpenGL.so) and OpenGL::EGL.
+set(OpenGL_GL_PREFERENCE GLVND)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+# stb_image / stb_image_write: Debian's libstb ships the implementations in libstb.so.
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# glad2 loader generated at build time, offline, from Debian's python3-glad (bundled gl.xml);
+# no extensions, so the generated gl.c stays small (about 110 KB).
+find_program(GLAD_EXE glad REQUIRED)
+set(STRATA_GLAD_DIR ${CMAKE_BINARY_DIR}/glad)
+add_custom_command(
+  OUTPUT ${STRATA_GLAD_DIR}/src/gl.c ${STRATA_GLAD_DIR}/include/glad/gl.h
+  COMMAND ${GLAD_EXE} --quiet --reproducible --api gl:core=4.5 --extensions= --out-path ${STRATA_GLAD_DIR} c
+  COMMENT "Generating the glad GL 4.5 core loader")
+add_library(strata_glad STATIC ${STRATA_GLAD_DIR}/src/gl.c)
+target_include_directories(strata_glad SYSTEM PUBLIC ${STRATA_GLAD_DIR}/include)
+set_target_properties(strata_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)

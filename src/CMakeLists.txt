@@ -1,7 +1,25 @@
-# One library, one folder per stage of the paper's pipeline.
+# One library, one folder per stage of the paper's pipeline.  The renderer (strata/render/) is a
+# library of its own so that only the programs that draw link OpenGL and EGL.
 file(GLOB_RECURSE STRATA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/strata/*.cpp)
+list(FILTER STRATA_SOURCES EXCLUDE REGEX "/strata/render/")
 add_library(strata STATIC ${STRATA_SOURCES})
 target_include_directories(strata PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(strata PRIVATE ${STRATA_WARNINGS})
 target_link_libraries(strata PUBLIC nlohmann_json::nlohmann_json Threads::Threads
                       PRIVATE strata_teem strata_nifti ZLIB::ZLIB PkgConfig::FFTW3 ${FFTW3_THREADS_LIBRARY} Eigen3::Eigen)
+
+# Renderer: the GLSL snippets are embedded at build time as string constants.
+file(GLOB STRATA_GLSL CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/strata/render/glsl/*.glsl)
+set(STRATA_GLSL_CPP ${CMAKE_CURRENT_BINARY_DIR}/glsl_snippets.cpp)
+add_custom_command(
+  OUTPUT ${STRATA_GLSL_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${STRATA_GLSL_CPP}
+          -DGLSL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/strata/render/glsl
+          -P ${CMAKE_SOURCE_DIR}/cmake/embed_glsl.cmake
+  DEPENDS ${STRATA_GLSL} ${CMAKE_SOURCE_DIR}/cmake/embed_glsl.cmake
+  COMMENT "Embedding the GLSL snippets")
+file(GLOB_RECURSE STRATA_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/strata/render/*.cpp)
+add_library(strata_render STATIC ${STRATA_RENDER_SOURCES} ${STRATA_GLSL_CPP})
+target_compile_options(strata_render PRIVATE ${STRATA_WARNINGS})
+target_link_libraries(strata_render PUBLIC strata
+                      PRIVATE strata_glad OpenGL::EGL PkgConfig::STB ${CMAKE_DL_LIBS})

@@ -1,0 +1,214 @@
+#include "strata/render/cpu_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+
+namespace strata::render {
+
+namespace {
+
+Vec3f add(Vec3f a, Vec3f b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec3f scale(Vec3f a, float s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+Vec3f cross(Vec3f a, Vec3f b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+Vec3f normalize(Vec3f a) {
+  const float n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  return scale(a, 1.0f / n);
+}
+float radians(float deg) { return deg * float(std::numbers::pi / 180.0); }
+
+std::uint32_t hash32(std::uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352dU;
+  x ^= x >> 15;
+  x *= 0x846ca68bU;
+  x ^= x >> 16;
+  return x;
+}
+
+/// Slab test against the model box; {t_enter, t_exit}, empty when t_exit <= t_enter.
+std::array<float, 2> intersect_box(const Ray& r, const Vec3f& ext) {
+  float t0 = -1e30f, t1 = 1e30f;
+  for (int a = 0; a < 3; ++a) {
+    // The shader does the same substitution so that both divide by the same number.
+    const float d = std::abs(r.dir[a]) < 1e-12f ? 1e-12f : r.dir[a];
+    const float inv = 1.0f / d;
+    float ta = (-0.5f * ext[a] - r.origin[a]) * inv, tb = (0.5f * ext[a] - r.origin[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return {t0, t1};
+}
+
+}  // namespace
+
+Vec3f model_extent(const Geometry& g) {
+  Vec3f e;
+  for (int a = 0; a < 3; ++a) e[a] = float(double(g.dims[a]) * g.spacing[a]);
+  const float m = std::max({e[0], e[1], e[2]});
+  return scale(e, 1.0f / m);
+}
+
+CameraBasis camera_basis(const Camera& c) {
+  const float az = radians(c.azimuth_deg), el = radians(std::clamp(c.elevation_deg, -89.0f, 89.0f));
+  CameraBasis b;
+  b.eye = {c.distance * std::cos(el) * std::cos(az), c.distance * std::cos(el) * std::sin(az),
+           c.distance * std::sin(el)};
+  b.forward = normalize(scale(b.eye, -1.0f));
+  b.right = normalize(cross(b.forward, {0, 0, 1}));
+  b.up = cross(b.right, b.forward);
+  return b;
+}
+
+Ray camera_ray(const Camera& c, int width, int height, int col, int row) {
+  const CameraBasis b = camera_basis(c);
+  const float x = (float(col) + 0.5f) / float(width) * 2.0f - 1.0f;
+  const float y = (float(height - 1 - row) + 0.5f) / float(height) * 2.0f - 1.0f;
+  const float aspect = float(width) / float(height);
+  if (c.ortho) {
+    const float h = 0.5f * c.ortho_height;
+    return {add(b.eye, add(scale(b.right, x * aspect * h), scale(b.up, y * h))), b.forward};
+  }
+  const float th = std::tan(0.5f * radians(c.fov_deg));
+  return {b.eye,
+          normalize(add(b.forward, add(scale(b.right, x * aspect * th), scale(b.up, y * th))))};
+}
+
+float pixel_jitter(int col, int frag_row) {
+  const std::uint32_t h = hash32(std::uint32_t(col) + hash32(std::uint32_t(frag_row)));
+  return float(h >> 8) / 16777216.0f;
+}
+
+float sample_volume(const Grid<float>& v, const Vec3f& tc) {
+  const Index3& n = v.dims();
+  std::array<std::int64_t, 3> i0{};
+  Vec3f f{};
+  for (int a = 0; a < 3; ++a) {
+    const float x = tc[a] * float(n[a]) - 0.5f;
+    const float b = std::floor(x);
+    i0[a] = std::int64_t(b);
+    f[a] = x - b;
+  }
+  float sum = 0;
+  for (int k = 0; k < 8; ++k) {
+    const int o[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
+    float w = 1;
+    std::int64_t idx[3];
+    for (int a = 0; a < 3; ++a) {
+      w *= o[a] ? f[a] : 1.0f - f[a];
+      idx[a] = std::clamp<std::int64_t>(i0[a] + o[a], 0, n[a] - 1);
+    }
+    sum += w * v(idx[0], idx[1], idx[2]);
+  }
+  return sum;
+}
+
+UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau) {
+  const Index3& n = uvw.geom.dims;
+  std::array<std::int64_t, 3> i0{};
+  Vec3f f{};
+  for (int a = 0; a < 3; ++a) {
+    const float x = tc[a] * float(n[a]) - 0.5f;
+    const float b = std::floor(x);
+    i0[a] = std::int64_t(b);
+    f[a] = x - b;
+  }
+  std::array<std::array<float, 4>, 8> c{};
+  std::array<float, 8> w{};
+  std::array<Vec3f, 8> dw{};
+  int ref = -1;
+  float best = -1;
+  for (int k = 0; k < 8; ++k) {
+    const int o[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
+    Vec3f wa, s;
+    std::int64_t idx[3];
+    for (int a = 0; a < 3; ++a) {
+      wa[a] = o[a] ? f[a] : 1.0f - f[a];
+      s[a] = o[a] ? 1.0f : -1.0f;
+      idx[a] = std::clamp<std::int64_t>(i0[a] + o[a], 0, n[a] - 1);
+    }
+    c[k] = uvw(idx[0], idx[1], idx[2]);
+    w[k] = wa[0] * wa[1] * wa[2];
+    dw[k] = {s[0] * wa[1] * wa[2], wa[0] * s[1] * wa[2], wa[0] * wa[1] * s[2]};
+    if (c[k][3] > 0.5f && w[k] > best) {
+      best = w[k];
+      ref = k;
+    }
+  }
+  UvwSample out;
+  if (ref < 0) return out;
+  float W = 0;
+  Vec3f A{0, 0, 0}, dW{0, 0, 0};
+  std::array<Vec3f, 3> dA{};
+  for (int k = 0; k < 8; ++k) {
+    bool use = c[k][3] > 0.5f;
+    if (filter == UvwFilter::seam_aware)
+      use = use && std::abs(c[k][0] - c[ref][0]) < tau && std::abs(c[k][1] - c[ref][1]) < tau;
+    if (!use) continue;
+    W += w[k];
+    for (int m = 0; m < 3; ++m) {
+      A[m] += w[k] * c[k][m];
+      for (int a = 0; a < 3; ++a) dA[m][a] += dw[k][a] * c[k][m];
+    }
+    for (int a = 0; a < 3; ++a) dW[a] += dw[k][a];
+  }
+  const Vec3f ext = model_extent(uvw.geom);
+  out.valid = true;
+  for (int m = 0; m < 3; ++m) {
+    out.uvw[m] = A[m] / W;
+    for (int a = 0; a < 3; ++a)
+      out.grad[m][a] = (dA[m][a] - out.uvw[m] * dW[a]) / W * (float(n[a]) / ext[a]);
+  }
+  return out;
+}
+
+float hit_threshold(const RenderSettings& s) {
+  if (!std::isnan(s.hit_threshold)) return s.hit_threshold;
+  const auto& p = s.tf.points;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p[i].rgba[3] <= 0) continue;
+    if (i == 0) return p[0].value;
+    // Opacity rises linearly from the previous (transparent) point: take the start of the rise.
+    return p[i - 1].value;
+  }
+  return std::numeric_limits<float>::infinity();
+}
+
+FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const RenderSettings& s,
+                   int col, int row) {
+  FirstHit out;
+  const Ray r = camera_ray(s.camera, s.width, s.height, col, row);
+  const Vec3f ext = model_extent(volume.geom);
+  auto [t0, t1] = intersect_box(r, ext);
+  t0 = std::max(t0, 0.0f);
+  if (t1 <= t0) return out;
+  const Index3& n = volume.dims();
+  const float step = s.sample_distance / float(std::max({n[0], n[1], n[2]}));
+  const float start = t0 + (s.jitter ? pixel_jitter(col, s.height - 1 - row) : 0.0f) * step;
+  const float thr = hit_threshold(s);
+  auto tc_at = [&](float t) {
+    Vec3f tc;
+    for (int a = 0; a < 3; ++a) tc[a] = (r.origin[a] + t * r.dir[a]) / ext[a] + 0.5f;
+    return tc;
+  };
+  for (int i = 0;; ++i) {
+    const float t = start + float(i) * step;
+    if (t >= t1) return out;
+    if (sample_volume(volume, tc_at(t)) < thr) continue;
+    float lo = std::max(t - step, t0), hi = t;
+    for (int b = 0; b < 6; ++b) {
+      const float mid = 0.5f * (lo + hi);
+      (sample_volume(volume, tc_at(mid)) >= thr ? hi : lo) = mid;
+    }
+    out.hit = true;
+    for (int a = 0; a < 3; ++a) out.position[a] = r.origin[a] + hi * r.dir[a];
+    if (uvw) out.uvw = sample_uvw(*uvw, tc_at(hi), s.filter, s.seam_tau);
+    return out;
+  }
+}
+
+}  // namespace strata::render

@@ -1,0 +1,62 @@
+#pragma once
+// CPU twins of the ray caster's sampling (the GLSL in glsl/sampling.glsl and glsl/raycast.glsl),
+// in float arithmetic like the shader: the test oracle for the first-hit <u,v,w> attachment and
+// the seam-aware filter.  Conventions shared with the shader:
+//   model space: the volume's box centred at 0, longest side 1 (model_extent());
+//   texture coordinate tc = p / extent + 0.5; voxel i's centre at (i + 0.5) / N; clamp to edge.
+#include <array>
+
+#include "strata/render/settings.h"
+#include "strata/render/uvw.h"
+#include "strata/volume/grid.h"
+
+namespace strata::render {
+
+/// Box size in model units: dims * spacing over its largest component.
+Vec3f model_extent(const Geometry& g);
+
+struct CameraBasis {
+  Vec3f eye, right, up, forward;
+};
+CameraBasis camera_basis(const Camera& c);
+
+struct Ray {
+  Vec3f origin, dir;
+};
+/// The ray through the centre of pixel (col, row), row 0 at the top of the image.
+Ray camera_ray(const Camera& c, int width, int height, int col, int row);
+
+/// Deterministic start offset in [0, 1) of the ray through pixel (col, frag_row), frag_row
+/// counted from the bottom as gl_FragCoord does (a 32-bit integer hash, exact in both).
+float pixel_jitter(int col, int frag_row);
+
+/// Trilinear, clamp-to-edge, like GL_LINEAR on the R32F volume texture.
+float sample_volume(const Grid<float>& v, const Vec3f& tc);
+
+struct UvwSample {
+  bool valid = false;
+  Vec3f uvw{0, 0, 0};
+  /// Gradients of u, v and w in model units (the derivative of the filter's weights).
+  std::array<Vec3f, 3> grad{};
+};
+
+/// The uvw lookup of §7.1: the 8 corners with their trilinear weights; only valid corners, and
+/// with `UvwFilter::seam_aware` only those on the reference corner's side of the seam (|du| and
+/// |dv| < tau; the reference is the valid corner with the largest weight), normalised.
+UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau);
+
+/// The threshold of RenderSettings::hit_threshold (resolved when NaN).
+float hit_threshold(const RenderSettings& s);
+
+struct FirstHit {
+  bool hit = false;
+  Vec3f position{0, 0, 0};  ///< model space
+  UvwSample uvw;
+};
+
+/// March the ray of pixel (col, row) with the shader's sample positions (jitter included) to the
+/// first sample at or above the hit threshold, refined by bisection with the previous sample.
+FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const RenderSettings& s,
+                   int col, int row);
+
+}  // namespace strata::render

@@ -1,0 +1,96 @@
+// Compositing: ray-box entry and exit, jittered start, empty-space skipping over the min-max
+// brick grid (samples stay on the same lattice, so skipping changes no pixel), front-to-back
+// compositing with opacity correction, early ray termination, and the first hit's uvw.
+
+vec2 intersect_box(vec3 ro, vec3 rd) {
+  vec3 d = mix(rd, vec3(1e-12), lessThan(abs(rd), vec3(1e-12)));
+  vec3 inv = 1.0 / d;
+  vec3 ta = (-0.5 * u_extent - ro) * inv, tb = (0.5 * u_extent - ro) * inv;
+  vec3 lo = min(ta, tb), hi = max(ta, tb);
+  return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
+}
+
+void main() {
+  int col = int(gl_FragCoord.x), frow = int(gl_FragCoord.y);
+  vec2 ndc = gl_FragCoord.xy / u_viewport * 2.0 - 1.0;
+  float aspect = u_viewport.x / u_viewport.y;
+  vec3 ro, rd;
+  if (u_ortho != 0) {
+    ro = u_eye + (ndc.x * aspect * u_ortho_half) * u_right + (ndc.y * u_ortho_half) * u_up;
+    rd = u_forward;
+  } else {
+    ro = u_eye;
+    rd = normalize(u_forward + (ndc.x * aspect * u_tan_half_fov) * u_right +
+                   (ndc.y * u_tan_half_fov) * u_up);
+  }
+  out_first_hit = vec4(0);
+  vec2 tt = intersect_box(ro, rd);
+  float t0 = max(tt.x, 0.0);
+  if (tt.y <= t0) {
+    out_color = u_background;
+    return;
+  }
+  float start = t0 + (u_jitter != 0 ? pixel_jitter(col, frow) : 0.0) * u_step;
+  vec4 acc = vec4(0);
+  bool hit = false;
+  vec3 d_safe = mix(rd, vec3(1e-12), lessThan(abs(rd), vec3(1e-12)));
+  for (int i = 0; i < 1 << 20; ++i) {
+    float t = start + float(i) * u_step;
+    if (t >= tt.y) break;
+    vec3 p = ro + t * rd;
+    vec3 tc = to_tc(p);
+    if (u_skip != 0) {
+      ivec3 b = clamp(ivec3(tc * vec3(u_dims)) / u_brick_size, ivec3(0), u_brick_count - 1);
+      if (texelFetch(u_bricks, b, 0).r == 0u) {
+        vec3 lo = (vec3(b * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
+        vec3 hi = (vec3((b + 1) * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
+        vec3 tmax = max((lo - ro) / d_safe, (hi - ro) / d_safe);
+        float te = min(min(tmax.x, tmax.y), tmax.z);
+        i = max(i, int(ceil((te - start) / u_step)) - 1);  // next sample on the lattice
+        continue;
+      }
+    }
+    Sample s;
+    s.p = p;
+    s.tc = tc;
+    s.t = t;
+    s.value = sample_value(tc);
+    s.have_uvw = false;
+    if (!hit && s.value >= u_hit_threshold) {
+      hit = true;
+      float lo = max(t - u_step, t0), hi = t;
+      for (int k = 0; k < 6; ++k) {
+        float mid = 0.5 * (lo + hi);
+        if (sample_value(to_tc(ro + mid * rd)) >= u_hit_threshold) hi = mid; else lo = mid;
+      }
+      if (u_has_uvw != 0) {
+        Uvw q = sample_uvw(to_tc(ro + hi * rd));
+        out_first_hit = q.valid ? vec4(q.uvw, 1.0) : vec4(0);
+      } else {
+        out_first_hit = vec4(to_tc(ro + hi * rd), 0.0);
+      }
+    }
+#ifdef EFFECT_DISPLACEMENT
+    if (u_has_uvw != 0) displace(s);
+#endif
+    vec4 c = classify(s.value);
+    if (c.a <= 0.0) continue;
+    Surface m;
+    m.diffuse = c.rgb;
+    m.alpha = c.a;
+    vec3 g = value_gradient(s.tc);
+    m.normal = dot(g, g) > 0.0 ? -normalize(g) : vec3(0);
+    m.lit = true;
+    m.tam = false;
+    m.tam_uv = vec2(0);
+    m.tam_lod = 0.0;
+    texture_layers(s, m);
+    vec3 rgb = shade(m, rd);
+    float a = 1.0 - pow(1.0 - clamp(m.alpha, 0.0, 1.0), u_step_voxels);
+    acc.rgb += (1.0 - acc.a) * a * rgb;
+    acc.a += (1.0 - acc.a) * a;
+    if (u_early != 0 && acc.a > 0.99) break;
+  }
+  out_color = vec4(acc.rgb + (1.0 - acc.a) * u_background.rgb * u_background.a,
+                   acc.a + (1.0 - acc.a) * u_background.a);
+}

@@ -1,0 +1,405 @@
+#include "strata/render/renderer.h"
+
+#include <glad/gl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "strata/render/cpu_sampler.h"
+#include "strata/render/gl/context.h"
+#include "strata/render/shader_source.h"
+#include "strata/util/error.h"
+
+namespace strata::render {
+
+std::vector<Rgba> tf_table(const TransferFunction& tf) {
+  std::vector<Rgba> table(256, Rgba{0, 0, 0, 0});
+  const auto& p = tf.points;
+  if (p.empty()) return table;
+  const float lo = p.front().value, hi = p.back().value;
+  for (int i = 0; i < 256; ++i) {
+    const float v = hi > lo ? lo + (hi - lo) * float(i) / 255.0f : lo;
+    std::size_t k = 0;
+    while (k + 1 < p.size() && p[k + 1].value < v) ++k;
+    if (k + 1 >= p.size() || v <= p[k].value) {
+      table[std::size_t(i)] = v <= p[k].value ? p[k].rgba : p.back().rgba;
+      continue;
+    }
+    const float t = (v - p[k].value) / (p[k + 1].value - p[k].value);
+    for (int c = 0; c < 4; ++c)
+      table[std::size_t(i)][std::size_t(c)] =
+          p[k].rgba[std::size_t(c)] +
+          t * (p[k + 1].rgba[std::size_t(c)] - p[k].rgba[std::size_t(c)]);
+  }
+  return table;
+}
+
+namespace {
+
+struct BrickGrid {
+  std::array<int, 3> count{0, 0, 0};
+  std::vector<float> min, max;
+};
+
+/// Min and max over each brick's voxels plus one voxel around (the trilinear footprint of any
+/// sample inside the brick's box).
+BrickGrid build_bricks(const Grid<float>& v) {
+  BrickGrid g;
+  const Index3& n = v.dims();
+  for (int a = 0; a < 3; ++a) g.count[a] = int((n[a] + brick_size - 1) / brick_size);
+  const std::size_t total =
+      std::size_t(g.count[0]) * std::size_t(g.count[1]) * std::size_t(g.count[2]);
+  g.min.assign(total, std::numeric_limits<float>::infinity());
+  g.max.assign(total, -std::numeric_limits<float>::infinity());
+  for (int bz = 0; bz < g.count[2]; ++bz)
+    for (int by = 0; by < g.count[1]; ++by)
+      for (int bx = 0; bx < g.count[0]; ++bx) {
+        const std::size_t b = std::size_t(bx + g.count[0] * (by + g.count[1] * bz));
+        for (std::int64_t k = std::max<std::int64_t>(0, bz * brick_size - 1);
+             k <= std::min<std::int64_t>(n[2] - 1, (bz + 1) * brick_size); ++k)
+          for (std::int64_t j = std::max<std::int64_t>(0, by * brick_size - 1);
+               j <= std::min<std::int64_t>(n[1] - 1, (by + 1) * brick_size); ++j)
+            for (std::int64_t i = std::max<std::int64_t>(0, bx * brick_size - 1);
+                 i <= std::min<std::int64_t>(n[0] - 1, (bx + 1) * brick_size); ++i) {
+              const float x = v(i, j, k);
+              g.min[b] = std::min(g.min[b], x);
+              g.max[b] = std::max(g.max[b], x);
+            }
+      }
+  return g;
+}
+
+/// 1 where the transfer function gives some opacity within the brick's [min, max] (the table
+/// entries covering it, conservatively), dilated by one brick when displacement moves data.
+std::vector<std::uint8_t> brick_occupancy(const BrickGrid& g, const TransferFunction& tf,
+                                          bool dilate) {
+  const std::vector<Rgba> table = tf_table(tf);
+  std::vector<int> prefix(257, 0);
+  for (int i = 0; i < 256; ++i)
+    prefix[std::size_t(i + 1)] = prefix[std::size_t(i)] + (table[std::size_t(i)][3] > 0 ? 1 : 0);
+  const float lo = tf.points.empty() ? 0 : tf.points.front().value;
+  const float hi = tf.points.empty() ? 1 : tf.points.back().value;
+  auto index = [&](float v) {
+    return hi > lo ? std::clamp((v - lo) / (hi - lo), 0.0f, 1.0f) * 255.0f
+                   : (v >= lo ? 255.0f : 0.0f);
+  };
+  std::vector<std::uint8_t> occ(g.min.size(), 0);
+  for (std::size_t b = 0; b < occ.size(); ++b) {
+    const int i0 = int(std::floor(index(g.min[b]))), i1 = int(std::ceil(index(g.max[b])));
+    occ[b] = prefix[std::size_t(i1 + 1)] - prefix[std::size_t(i0)] > 0 ? 1 : 0;
+  }
+  if (!dilate) return occ;
+  std::vector<std::uint8_t> out(occ.size(), 0);
+  const auto& c = g.count;
+  for (int z = 0; z < c[2]; ++z)
+    for (int y = 0; y < c[1]; ++y)
+      for (int x = 0; x < c[0]; ++x) {
+        bool any = false;
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int X = x + dx, Y = y + dy, Z = z + dz;
+              if (X < 0 || Y < 0 || Z < 0 || X >= c[0] || Y >= c[1] || Z >= c[2]) continue;
+              any = any || occ[std::size_t(X + c[0] * (Y + c[1] * Z))];
+            }
+        out[std::size_t(x + c[0] * (y + c[1] * z))] = any ? 1 : 0;
+      }
+  return out;
+}
+
+ShaderFeatures features_of(const RenderSettings& s) {
+  ShaderFeatures f;
+  for (const auto& L : s.layers) {
+    f.color = f.color || (L.effects & effect_bit(Effect::color));
+    f.bump = f.bump || (L.effects & effect_bit(Effect::bump));
+    f.displacement = f.displacement || (L.effects & effect_bit(Effect::displacement));
+    f.tam = f.tam || (L.effects & effect_bit(Effect::tam));
+    f.alpha = f.alpha || (L.effects & effect_bit(Effect::alpha));
+    f.solid = f.solid || L.solid != SolidKind::none;
+    f.detail = f.detail || L.detail_texture >= 0;
+  }
+  return f;
+}
+
+void set_sampling(GLuint tex, GLint filter, GLint wrap) {
+  glTextureParameteri(tex, GL_TEXTURE_MIN_FILTER, filter);
+  glTextureParameteri(tex, GL_TEXTURE_MAG_FILTER,
+                      filter == GL_LINEAR_MIPMAP_LINEAR ? GL_LINEAR : filter);
+  glTextureParameteri(tex, GL_TEXTURE_WRAP_S, wrap);
+  glTextureParameteri(tex, GL_TEXTURE_WRAP_T, wrap);
+  glTextureParameteri(tex, GL_TEXTURE_WRAP_R, wrap);
+}
+
+gl::Texture make_array(const std::vector<const Image*>& images, int size) {
+  gl::Texture t = gl::make_texture(GL_TEXTURE_2D_ARRAY);
+  const int levels = 1 + int(std::floor(std::log2(double(size))));
+  glTextureStorage3D(t.id(), levels, GL_RGBA8, size, size, GLsizei(images.size()));
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const Image img = resize(*images[i], size, size);
+    glTextureSubImage3D(t.id(), 0, 0, 0, GLint(i), size, size, 1, GL_RGBA, GL_UNSIGNED_BYTE,
+                        img.rgba.data());
+  }
+  glGenerateTextureMipmap(t.id());
+  set_sampling(t.id(), GL_LINEAR_MIPMAP_LINEAR, GL_REPEAT);
+  gl::check("texture array upload");
+  return t;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  gl::Context* ctx = nullptr;
+  Index3 dims{0, 0, 0};
+  Vec3f extent{1, 1, 1};
+  gl::Texture volume, tf, bricks, uvw, textures, tam;
+  bool has_uvw = false;
+  float tex_size = 1, tam_size = 1;
+  BrickGrid grid;
+  TransferFunction bricks_tf;  // the transfer function the occupancy was built for
+  bool bricks_dilated = false, bricks_valid = false;
+  std::vector<std::pair<ShaderFeatures, gl::Program>> programs;
+  gl::Framebuffer fbo;
+  gl::Texture color_rt, hit_rt;
+  int fbo_w = 0, fbo_h = 0;
+  gl::VertexArray vao;
+
+  GLuint program_for(const ShaderFeatures& f) {
+    for (auto& [k, p] : programs)
+      if (k == f) return p.id();
+    const ShaderSources src = assemble_raycaster(f);
+    programs.emplace_back(f, gl::link_program("raycaster", src.vertex, src.fragment));
+    return programs.back().second.id();
+  }
+
+  void ensure_targets(int w, int h) {
+    if (fbo && w == fbo_w && h == fbo_h) return;
+    color_rt = gl::make_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(color_rt.id(), 1, GL_RGBA8, w, h);
+    hit_rt = gl::make_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(hit_rt.id(), 1, GL_RGBA32F, w, h);
+    GLuint id = 0;
+    glCreateFramebuffers(1, &id);
+    fbo = gl::Framebuffer(id);
+    glNamedFramebufferTexture(id, GL_COLOR_ATTACHMENT0, color_rt.id(), 0);
+    glNamedFramebufferTexture(id, GL_COLOR_ATTACHMENT1, hit_rt.id(), 0);
+    const GLenum bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glNamedFramebufferDrawBuffers(id, 2, bufs);
+    if (glCheckNamedFramebufferStatus(id, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("framebuffer incomplete");
+    fbo_w = w;
+    fbo_h = h;
+    gl::check("framebuffer");
+  }
+
+  void update_bricks(const RenderSettings& s) {
+    const bool dilate = features_of(s).displacement;
+    auto same_tf = [&] {
+      if (bricks_tf.points.size() != s.tf.points.size()) return false;
+      for (std::size_t i = 0; i < s.tf.points.size(); ++i)
+        if (bricks_tf.points[i].value != s.tf.points[i].value ||
+            bricks_tf.points[i].rgba != s.tf.points[i].rgba)
+          return false;
+      return true;
+    };
+    if (bricks_valid && dilate == bricks_dilated && same_tf()) return;
+    const std::vector<std::uint8_t> occ = brick_occupancy(grid, s.tf, dilate);
+    bricks = gl::make_texture(GL_TEXTURE_3D);
+    glTextureStorage3D(bricks.id(), 1, GL_R8UI, grid.count[0], grid.count[1], grid.count[2]);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage3D(bricks.id(), 0, 0, 0, 0, grid.count[0], grid.count[1], grid.count[2],
+                        GL_RED_INTEGER, GL_UNSIGNED_BYTE, occ.data());
+    set_sampling(bricks.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
+    gl::check("brick grid upload");
+    bricks_tf = s.tf;
+    bricks_dilated = dilate;
+    bricks_valid = true;
+  }
+};
+
+Renderer::Renderer() : impl_(std::make_unique<Impl>()) {
+  impl_->ctx = &gl::Context::shared();
+  impl_->ctx->make_current();
+  GLuint vao = 0;
+  glCreateVertexArrays(1, &vao);
+  impl_->vao = gl::VertexArray(vao);
+  // 1-texel stand-ins, so that every sampler of the program is complete before uploads.
+  const Image white{1, 1, {255, 255, 255, 255}};
+  impl_->textures = make_array({&white}, 1);
+  impl_->tam = make_array({&white, &white, &white, &white, &white, &white}, 1);
+  impl_->uvw = gl::make_texture(GL_TEXTURE_3D);
+  const float zero[4] = {0, 0, 0, 0};
+  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA32F, 1, 1, 1);
+  glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, 1, 1, 1, GL_RGBA, GL_FLOAT, zero);
+  set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
+  impl_->tf = gl::make_texture(GL_TEXTURE_1D);
+  glTextureStorage1D(impl_->tf.id(), 1, GL_RGBA32F, 256);
+  set_sampling(impl_->tf.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
+  gl::check("renderer setup");
+}
+
+Renderer::~Renderer() = default;
+
+void Renderer::set_volume(const Grid<float>& v) {
+  impl_->ctx->make_current();
+  const Index3& n = v.dims();
+  impl_->dims = n;
+  impl_->extent = model_extent(v.geom);
+  impl_->volume = gl::make_texture(GL_TEXTURE_3D);
+  glTextureStorage3D(impl_->volume.id(), 1, GL_R32F, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(impl_->volume.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
+                      GL_RED, GL_FLOAT, v.data.data());
+  set_sampling(impl_->volume.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
+  gl::check("volume upload");
+  impl_->grid = build_bricks(v);
+  impl_->bricks_valid = false;
+}
+
+void Renderer::set_uvw(const UvwVolume& uvw) {
+  if (uvw.geom.dims != impl_->dims)
+    throw InputError("uvw", "dims " + std::to_string(uvw.geom.dims[0]) + "x" +
+                                std::to_string(uvw.geom.dims[1]) + "x" +
+                                std::to_string(uvw.geom.dims[2]) + " differ from the volume's");
+  impl_->ctx->make_current();
+  const Index3& n = uvw.geom.dims;
+  impl_->uvw = gl::make_texture(GL_TEXTURE_3D);
+  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA32F, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+  glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
+                      GL_RGBA, GL_FLOAT, uvw.data.data());
+  set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
+  gl::check("uvw upload");
+  impl_->has_uvw = true;
+}
+
+void Renderer::set_textures(const std::vector<Image>& images, int texture_size) {
+  if (images.empty()) return;
+  impl_->ctx->make_current();
+  std::vector<const Image*> p;
+  for (const auto& i : images) p.push_back(&i);
+  impl_->textures = make_array(p, texture_size);
+  impl_->tex_size = float(texture_size);
+}
+
+void Renderer::set_tam(const std::array<Image, 6>& tones) {
+  impl_->ctx->make_current();
+  std::vector<const Image*> p;
+  for (const auto& i : tones) p.push_back(&i);
+  impl_->tam = make_array(p, tones[0].width);
+  impl_->tam_size = float(tones[0].width);
+}
+
+Frame Renderer::render(const RenderSettings& s) {
+  Impl& m = *impl_;
+  if (!m.volume) throw std::logic_error("Renderer::render before set_volume");
+  if (s.width < 1 || s.height < 1 || s.width > 8192 || s.height > 8192)
+    throw InputError("size", std::to_string(s.width) + "x" + std::to_string(s.height) +
+                                 " is outside 1x1 .. 8192x8192");
+  if (s.layers.size() > std::size_t(max_layers))
+    throw InputError("texture_layers", "at most " + std::to_string(max_layers) + " layers");
+  m.ctx->make_current();
+  const GLuint prog = m.program_for(features_of(s));
+  m.ensure_targets(s.width, s.height);
+  m.update_bricks(s);
+  const std::vector<Rgba> table = tf_table(s.tf);
+  glTextureSubImage1D(m.tf.id(), 0, 0, 256, GL_RGBA, GL_FLOAT, table.data());
+
+  glUseProgram(prog);
+  auto loc = [&](const char* name) { return glGetUniformLocation(prog, name); };
+  const CameraBasis cam = camera_basis(s.camera);
+  const Index3& n = m.dims;
+  const auto maxdim = float(std::max({n[0], n[1], n[2]}));
+  glUniform3i(loc("u_dims"), GLint(n[0]), GLint(n[1]), GLint(n[2]));
+  glUniform3fv(loc("u_extent"), 1, m.extent.data());
+  glUniform2f(loc("u_viewport"), float(s.width), float(s.height));
+  glUniform3fv(loc("u_eye"), 1, cam.eye.data());
+  glUniform3fv(loc("u_right"), 1, cam.right.data());
+  glUniform3fv(loc("u_up"), 1, cam.up.data());
+  glUniform3fv(loc("u_forward"), 1, cam.forward.data());
+  glUniform1f(loc("u_tan_half_fov"),
+              std::tan(0.5f * s.camera.fov_deg * float(std::numbers::pi / 180)));
+  glUniform1i(loc("u_ortho"), s.camera.ortho ? 1 : 0);
+  glUniform1f(loc("u_ortho_half"), 0.5f * s.camera.ortho_height);
+  glUniform1f(loc("u_step"), s.sample_distance / maxdim);
+  glUniform1f(loc("u_step_voxels"), s.sample_distance);
+  glUniform1i(loc("u_jitter"), s.jitter ? 1 : 0);
+  glUniform1i(loc("u_early"), s.early_termination ? 1 : 0);
+  glUniform1i(loc("u_skip"), s.empty_space_skipping ? 1 : 0);
+  glUniform3i(loc("u_brick_count"), m.grid.count[0], m.grid.count[1], m.grid.count[2]);
+  glUniform1i(loc("u_brick_size"), brick_size);
+  const float lo = s.tf.points.empty() ? 0 : s.tf.points.front().value;
+  const float hi = s.tf.points.empty() ? 1 : s.tf.points.back().value;
+  glUniform2f(loc("u_tf_range"), lo, hi > lo ? hi : lo + 1);
+  glUniform1f(loc("u_hit_threshold"), hit_threshold(s));
+  glUniform1i(loc("u_has_uvw"), m.has_uvw ? 1 : 0);
+  glUniform1i(loc("u_filter"), s.filter == UvwFilter::seam_aware ? 0 : 1);
+  glUniform1f(loc("u_tau"), s.seam_tau);
+  glUniform4fv(loc("u_background"), 1, s.background.data());
+  Vec3f L = s.light.direction;
+  if (L == Vec3f{0, 0, 0}) L = {0.3f, 0.4f, 1.0f};  // headlight, a little above and right
+  Vec3f Lw{};
+  for (int a = 0; a < 3; ++a)
+    Lw[a] = L[0] * cam.right[a] + L[1] * cam.up[a] - L[2] * cam.forward[a];
+  const float ln = std::sqrt(Lw[0] * Lw[0] + Lw[1] * Lw[1] + Lw[2] * Lw[2]);
+  for (float& c : Lw) c /= ln;
+  glUniform3fv(loc("u_light_dir"), 1, Lw.data());
+  glUniform4f(loc("u_light"), s.light.ambient, s.light.diffuse, s.light.specular,
+              s.light.shininess);
+  glUniform1i(loc("u_debug"), int(s.debug));
+  glUniform1f(loc("u_tex_size"), m.tex_size);
+  glUniform1f(loc("u_tam_size"), m.tam_size);
+  glUniform1i(loc("u_layer_count"), GLint(s.layers.size()));
+  for (std::size_t i = 0; i < s.layers.size(); ++i) {
+    const TextureLayer& l = s.layers[i];
+    auto at = [&](const char* name) {
+      return loc((std::string(name) + "[" + std::to_string(i) + "]").c_str());
+    };
+    const float rot = l.rotation_deg * float(std::numbers::pi / 180);
+    glUniform4f(at("u_layer_range"), l.value_lo, l.value_hi, l.w_lo, l.w_hi);
+    glUniform4i(at("u_layer_tex"), l.texture, GLint(l.effects), l.w_layers, l.detail_texture);
+    glUniform4f(at("u_layer_xform"), l.scale_u, l.scale_v, std::cos(rot), std::sin(rot));
+    glUniform4f(at("u_layer_xform2"), l.offset_u, l.offset_v, l.repeat ? 1.0f : 0.0f, 0.0f);
+    glUniform4f(at("u_layer_fx"), l.bump_strength, l.displacement / maxdim, l.alpha_strength, 0.0f);
+    glUniform4f(at("u_layer_detail"), l.detail_scale, l.detail_strength, 0.0f, 0.0f);
+    glUniform4f(at("u_layer_solid"), float(int(l.solid)), l.solid_scale, l.solid_w0, l.solid_w1);
+  }
+  const GLuint units[] = {m.volume.id(), m.tf.id(),       m.bricks.id(),
+                          m.uvw.id(),    m.textures.id(), m.tam.id()};
+  glBindTextures(0, 6, units);
+  glBindFramebuffer(GL_FRAMEBUFFER, m.fbo.id());
+  glViewport(0, 0, s.width, s.height);
+  glBindVertexArray(m.vao.id());
+  glFinish();
+  const auto t0 = std::chrono::steady_clock::now();
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glFinish();
+  const auto t1 = std::chrono::steady_clock::now();
+  gl::check("ray casting");
+
+  Frame f;
+  f.render_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  f.color = Image{s.width, s.height,
+                  std::vector<std::uint8_t>(std::size_t(s.width) * std::size_t(s.height) * 4)};
+  f.first_hit = FloatImage{s.width, s.height, std::vector<float>(f.color.rgba.size())};
+  std::vector<std::uint8_t> c(f.color.rgba.size());
+  std::vector<float> h(f.first_hit.rgba.size());
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, s.width, s.height, GL_RGBA, GL_UNSIGNED_BYTE, c.data());
+  glReadBuffer(GL_COLOR_ATTACHMENT1);
+  glReadPixels(0, 0, s.width, s.height, GL_RGBA, GL_FLOAT, h.data());
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  gl::check("readback");
+  const std::size_t row = std::size_t(s.width) * 4;
+  for (int y = 0; y < s.height; ++y) {  // GL's rows start at the bottom
+    const std::size_t src = std::size_t(s.height - 1 - y) * row, dst = std::size_t(y) * row;
+    std::copy_n(c.begin() + std::ptrdiff_t(src), row, f.color.rgba.begin() + std::ptrdiff_t(dst));
+    std::copy_n(h.begin() + std::ptrdiff_t(src), row,
+                f.first_hit.rgba.begin() + std::ptrdiff_t(dst));
+  }
+  return f;
+}
+
+}  // namespace strata::render

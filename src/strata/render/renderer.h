@@ -1,0 +1,52 @@
+#pragma once
+// The textured volume ray caster ([UBAT] §4) on OpenGL 4.5 through EGL: one fragment shader
+// assembled from snippets (shader_source.h), rendering into an RGBA8 colour attachment and an
+// RGBA32F first-hit <u,v,w> attachment (picking, tests).
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "strata/render/image.h"
+#include "strata/render/settings.h"
+#include "strata/render/uvw.h"
+#include "strata/volume/grid.h"
+
+namespace strata::render {
+
+struct Frame {
+  Image color;           ///< row 0 at the top
+  FloatImage first_hit;  ///< u, v, w, valid of the first hit (tc, 0 without a uvw volume)
+  double render_ms = 0;  ///< draw + glFinish, without readback
+};
+
+/// The 256-entry table baked from the keypoints, over [first value, last value].
+std::vector<Rgba> tf_table(const TransferFunction& tf);
+
+/// Voxels per side of a brick of the min-max grid used for empty-space skipping.
+constexpr int brick_size = 8;
+
+class Renderer {
+ public:
+  /// Makes the process's shared EGL context current (creating it on first use).
+  Renderer();
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  /// Uploads the intensities and builds the min-max brick grid.
+  void set_volume(const Grid<float>& volume);
+  /// Uploads the parametrization; InputError if its dims differ from the volume's.
+  void set_uvw(const UvwVolume& uvw);
+  /// The 2D texture array (TextureLayer::texture indexes it); resized to texture_size^2.
+  void set_textures(const std::vector<Image>& images, int texture_size = 256);
+  /// The 6 tones of the tonal art map.
+  void set_tam(const std::array<Image, 6>& tones);
+
+  Frame render(const RenderSettings& s);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace strata::render

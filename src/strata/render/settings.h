@@ -1,0 +1,92 @@
+#pragma once
+// What one frame of the textured ray caster is made of: camera, transfer functions, texture
+// layers and their effects ([UBAT] §4, Fig. 2), light and sampling.  Plain structs; scenes
+// (scene.h) fill them from JSON, tests and benchmarks fill them directly.
+#include <array>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace strata::render {
+
+using Rgba = std::array<float, 4>;
+using Vec3f = std::array<float, 3>;
+
+/// Orbit camera around the volume's centre.  The model space is the volume's box centred at the
+/// origin, scaled so that its longest side is 1; z is up.
+struct Camera {
+  float azimuth_deg = 30;    ///< around z, from +x towards +y
+  float elevation_deg = 20;  ///< above the xy plane
+  float distance = 2.2f;     ///< eye to centre, in units of the longest side
+  float fov_deg = 30;        ///< vertical field of view (perspective)
+  bool ortho = false;
+  float ortho_height = 1.2f;  ///< visible height (orthographic)
+};
+
+/// A 1D transfer function from RGBA keypoints at intensities (sorted by value); linear in
+/// between, the end colours outside.  Opacity is per voxel length of ray.
+struct TransferFunction {
+  struct Point {
+    float value = 0;
+    Rgba rgba{0, 0, 0, 0};
+  };
+  std::vector<Point> points;
+};
+
+enum class Effect { color, bump, displacement, tam, alpha };
+/// Bit of `e` in TextureLayer::effects.
+constexpr unsigned effect_bit(Effect e) { return 1u << static_cast<unsigned>(e); }
+
+enum class SolidKind { none, brick, wood, marble };
+
+/// One row of the texture transfer function: an intensity range (optionally a w range) mapped to
+/// a layer of the 2D texture array, with its effects.
+struct TextureLayer {
+  float value_lo = 0, value_hi = 0;
+  float w_lo = 0, w_hi = 1;
+  int texture = 0;  ///< index into the renderer's 2D texture array
+  unsigned effects = effect_bit(Effect::color);
+  // texture coordinate transform: uv' = R(rotation) * (scale .* uv) + offset
+  float scale_u = 1, scale_v = 1, rotation_deg = 0, offset_u = 0, offset_v = 0;
+  int w_layers = 1;           ///< density along w: layer texture + floor(w * w_layers) (clamped)
+  bool repeat = true;         ///< else clamp to the edge
+  float bump_strength = 1;    ///< scale of the height gradient (§9.2)
+  float displacement = 1.5f;  ///< in voxels at w = 1 (displacement is modulated by w)
+  float alpha_strength = 1;   ///< 0: texture alpha ignored, 1: opacity *= texture alpha
+  int detail_texture = -1;    ///< -1: none
+  float detail_scale = 8, detail_strength = 0.5f;
+  SolidKind solid = SolidKind::none;  ///< 3D texture filling the region, 2D near the boundary
+  float solid_scale = 6, solid_w0 = 0.6f, solid_w1 = 0.9f;  ///< 2D weight = smoothstep(w0,w1,w)
+};
+
+enum class UvwFilter { seam_aware, trilinear };
+enum class DebugView { none, uvw, checker };
+
+struct Light {
+  Vec3f direction{0, 0,
+                  0};  ///< towards the light, in view space (x right, y up, z back); 0 = headlight
+  float ambient = 0.25f, diffuse = 0.75f, specular = 0.3f, shininess = 24;
+};
+
+struct RenderSettings {
+  int width = 256, height = 256;
+  Camera camera;
+  TransferFunction tf;
+  std::vector<TextureLayer> layers;  ///< at most max_layers
+  Light light;
+  Rgba background{0, 0, 0, 1};
+  float sample_distance = 0.5f;  ///< in voxels of the longest axis
+  UvwFilter filter = UvwFilter::seam_aware;
+  float seam_tau = 0.25f;  ///< uv jump that marks corners as being on the other side (§7.1)
+  DebugView debug = DebugView::none;
+  bool jitter = true;  ///< deterministic per-pixel start offset
+  bool empty_space_skipping = true;
+  bool early_termination = true;
+  /// Intensity whose first crossing along the ray is the "first hit" (uvw attachment); NaN:
+  /// the lowest intensity where the transfer function's opacity is non-zero.
+  float hit_threshold = std::numeric_limits<float>::quiet_NaN();
+};
+
+constexpr int max_layers = 4;
+
+}  // namespace strata::render

@@ -1,0 +1,44 @@
+#include "strata/render/shader_source.h"
+
+#include <stdexcept>
+
+namespace strata::render {
+
+std::string_view glsl_snippet(std::string_view name) {
+  for (const auto& s : glsl_snippets())
+    if (s.name == name) return s.text;
+  throw std::runtime_error("no embedded GLSL snippet \"" + std::string(name) + "\"");
+}
+
+ShaderSources assemble_raycaster(const ShaderFeatures& f) {
+  const std::string version = "#version 450 core\n";
+  ShaderSources out;
+  out.vertex = version + std::string(glsl_snippet("fullscreen_vs"));
+  struct Optional {
+    bool on;
+    const char* define;
+    const char* snippet;
+  };
+  const Optional effects[] = {
+      {f.color, "EFFECT_COLOR", "effect_color"},
+      {f.solid, "EFFECT_SOLID", "effect_solid"},
+      {f.detail, "EFFECT_DETAIL", "effect_detail"},
+      {f.bump, "EFFECT_BUMP", "effect_bump"},
+      {f.displacement, "EFFECT_DISPLACEMENT", "effect_displacement"},
+      {f.tam, "EFFECT_TAM", "effect_tam"},
+      {f.alpha, "EFFECT_ALPHA", "effect_alpha"},
+  };
+  std::string frag = version;
+  for (const auto& e : effects)
+    if (e.on) frag += std::string("#define ") + e.define + " 1\n";
+  for (const char* name : {"common", "sampling", "classification", "texture_coords"})
+    frag += std::string(glsl_snippet(name)) + "\n";
+  for (const auto& e : effects)
+    if (e.on) frag += std::string(glsl_snippet(e.snippet)) + "\n";
+  for (const char* name : {"texture_layers", "shading", "raycast"})
+    frag += std::string(glsl_snippet(name)) + "\n";
+  out.fragment = std::move(frag);
+  return out;
+}
+
+}  // namespace strata::render

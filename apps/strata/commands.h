@@ -17,5 +17,6 @@ Run add_phantom(CLI::App& app, const Globals& g);
 Run add_classify(CLI::App& app, const Globals& g);
 Run add_skeleton(CLI::App& app, const Globals& g);
 Run add_cut(CLI::App& app, const Globals& g);
+Run add_render(CLI::App& app, const Globals& g);
 
 }  // namespace strata::cli

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   reg(&strata::cli::add_classify);
   reg(&strata::cli::add_skeleton);
   reg(&strata::cli::add_cut);
+  reg(&strata::cli::add_render);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,108 @@
+// strata render SCENE.json -o out.png: the textured volume ray caster ([UBAT] §4), headless
+// through EGL (Mesa llvmpipe without a GPU).  --phantom KIND renders a built-in scene instead.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <regex>
+
+#include "commands.h"
+#include "strata/render/renderer.h"
+#include "strata/render/scene.h"
+#include "strata/render/textures.h"
+#include "strata/util/error.h"
+#include "strata/util/progress.h"
+
+namespace strata::cli {
+
+namespace {
+
+struct RenderArgs {
+  std::string scene, output, size, phantom, save_uvw;
+  int phantom_size = 64;
+  int turntable = 0;
+};
+
+/// out.png -> out-003.png for frame 3 of a turntable.
+std::filesystem::path frame_path(const std::filesystem::path& out, int i) {
+  char num[16];
+  std::snprintf(num, sizeof num, "-%03d", i);
+  std::filesystem::path p = out;
+  p.replace_filename(out.stem().string() + num + out.extension().string());
+  return p;
+}
+
+int run_render(const RenderArgs& a, const Globals& g) {
+  if (a.scene.empty() == a.phantom.empty())
+    throw InputError("render", "give either SCENE.json or --phantom KIND");
+  render::Scene scene;
+  if (!a.phantom.empty()) {
+    const auto kind = parse_phantom_kind(a.phantom);
+    if (!kind) throw InputError("--phantom", "unknown kind \"" + a.phantom + "\"");
+    scene = render::phantom_scene(*kind, a.phantom_size);
+  } else {
+    scene = render::load_scene(a.scene);
+  }
+  if (!a.size.empty()) {
+    std::smatch m;
+    if (!std::regex_match(a.size, m, std::regex(R"((\d{1,4})x(\d{1,4}))")))
+      throw InputError("--size", "expected WxH, e.g. 512x512, got \"" + a.size + "\"");
+    scene.settings.width = std::stoi(m[1]);
+    scene.settings.height = std::stoi(m[2]);
+    if (scene.settings.width < 1 || scene.settings.height < 1)
+      throw InputError("--size", "width and height must be positive");
+  }
+  const render::SceneData data = render::load_scene_data(scene);
+  if (!a.save_uvw.empty()) {
+    if (!data.uvw) throw InputError("--save-uvw", "the scene has no uvw volume");
+    render::write_uvw(a.save_uvw, *data.uvw);
+  }
+  render::Renderer r;
+  r.set_volume(data.volume);
+  if (data.uvw) r.set_uvw(*data.uvw);
+  if (!data.textures.empty()) r.set_textures(data.textures, scene.texture_size);
+  for (const auto& L : scene.settings.layers)
+    if (L.effects & render::effect_bit(render::Effect::tam)) {
+      r.set_tam(render::hatching_tam(256));
+      break;
+    }
+  const int frames = std::max(1, a.turntable);
+  ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
+  double total_ms = 0;
+  for (int i = 0; i < frames; ++i) {
+    render::RenderSettings s = scene.settings;
+    s.camera.azimuth_deg += 360.0f * float(i) / float(frames);
+    bar.update("render", double(i) / frames);
+    const render::Frame f = r.render(s);
+    total_ms += f.render_ms;
+    render::write_png(a.turntable > 0 ? frame_path(a.output, i) : std::filesystem::path(a.output),
+                      f.color);
+  }
+  bar.finish();
+  std::cout << a.output << ": " << frames << " frame" << (frames > 1 ? "s" : "") << " of "
+            << scene.settings.width << "x" << scene.settings.height << ", "
+            << std::lround(total_ms / frames) << " ms/frame\n";
+  return 0;
+}
+
+}  // namespace
+
+Run add_render(CLI::App& app, const Globals& g) {
+  auto a = std::make_shared<RenderArgs>();
+  auto* sub = app.add_subcommand(
+      "render", "Textured volume rendering of a scene (JSON) to PNG, headless (EGL)");
+  sub->add_option("SCENE", a->scene, "Scene file (.json, see docs/render.md)");
+  sub->add_option("-o,--output", a->output, "Output PNG")->required();
+  sub->add_option("--size", a->size, "Image size WxH (overrides the scene's)");
+  sub->add_option("--turntable", a->turntable,
+                  "Render N frames around the object (out-000.png ...)")
+      ->check(CLI::Range(1, 3600));
+  sub->add_option("--phantom", a->phantom,
+                  "Built-in scene: this phantom with its analytic uvw and a brick texture");
+  sub->add_option("--save-uvw", a->save_uvw,
+                  "Also write the scene's uvw volume (e.g. an analytic one) as a NRRD file");
+  sub->add_option("--phantom-size", a->phantom_size, "Phantom size for --phantom")
+      ->check(CLI::Range(8, 512));
+  return [a, &g] { return run_render(*a, g); };
+}
+
+}  // namespace strata::cli

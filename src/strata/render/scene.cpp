@@ -1,0 +1,426 @@
+#include "strata/render/scene.h"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "strata/render/analytic_uvw.h"
+#include "strata/render/textures.h"
+#include "strata/util/error.h"
+#include "strata/volume/io.h"
+
+namespace strata::render {
+
+namespace {
+
+using nlohmann::json;
+
+/// A JSON value with its key path, for errors that name the key.
+class Node {
+ public:
+  Node(const json& j, std::string file, std::string path)
+      : j_(j), file_(std::move(file)), path_(std::move(path)) {}
+
+  [[noreturn]] void fail(const std::string& reason) const {
+    throw InputError(file_, (path_.empty() ? "" : path_ + ": ") + reason);
+  }
+  const json& raw() const { return j_; }
+  const std::string& path() const { return path_; }
+
+  Node operator[](const std::string& key) const {
+    return Node(j_.at(key), file_, path_.empty() ? key : path_ + "." + key);
+  }
+  Node operator[](std::size_t i) const {
+    return Node(j_.at(i), file_, path_ + "[" + std::to_string(i) + "]");
+  }
+  bool has(const std::string& key) const { return j_.contains(key); }
+
+  void require_object(const std::set<std::string>& allowed) const {
+    if (!j_.is_object()) fail("expected an object, got " + type_name());
+    for (const auto& [k, v] : j_.items())
+      if (!allowed.count(k)) fail_key(k);
+  }
+  void require_array() const {
+    if (!j_.is_array()) fail("expected an array, got " + type_name());
+  }
+  std::size_t size() const { return j_.size(); }
+
+  double number(double lo = -1e300, double hi = 1e300) const {
+    if (!j_.is_number()) fail("expected a number, got " + type_name());
+    const double v = j_.get<double>();
+    if (v < lo || v > hi) {
+      std::ostringstream s;
+      s << v << " is outside [" << lo << ", " << hi << "]";
+      fail(s.str());
+    }
+    return v;
+  }
+  float f(double lo = -1e30, double hi = 1e30) const { return float(number(lo, hi)); }
+  int integer(int lo, int hi) const {
+    const double v = number(lo, hi);
+    if (v != double(int(v))) fail("expected an integer, got " + j_.dump());
+    return int(v);
+  }
+  bool boolean() const {
+    if (!j_.is_boolean()) fail("expected true or false, got " + type_name());
+    return j_.get<bool>();
+  }
+  std::string string() const {
+    if (!j_.is_string()) fail("expected a string, got " + type_name());
+    return j_.get<std::string>();
+  }
+  template <std::size_t N>
+  std::array<float, N> floats(double lo = -1e30, double hi = 1e30) const {
+    require_array();
+    if (j_.size() != N)
+      fail("expected " + std::to_string(N) + " numbers, got " + std::to_string(j_.size()));
+    std::array<float, N> out{};
+    for (std::size_t i = 0; i < N; ++i) out[i] = (*this)[i].f(lo, hi);
+    return out;
+  }
+
+ private:
+  [[noreturn]] void fail_key(const std::string& k) const {
+    throw InputError(file_, (path_.empty() ? k : path_ + "." + k) + ": unknown key");
+  }
+  std::string type_name() const {
+    if (j_.is_null()) return "null";
+    if (j_.is_boolean()) return "a boolean";
+    if (j_.is_number()) return "a number";
+    if (j_.is_string()) return "a string";
+    if (j_.is_array()) return "an array";
+    return "an object";
+  }
+  const json& j_;
+  std::string file_, path_;
+};
+
+std::filesystem::path existing_file(const Node& n, const std::filesystem::path& base) {
+  std::filesystem::path p = n.string();
+  if (p.is_relative()) p = base / p;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec)) n.fail("file \"" + p.string() + "\" not found");
+  return p;
+}
+
+PhantomKind phantom_kind(const Node& n) {
+  const std::string s = n.string();
+  const auto k = parse_phantom_kind(s);
+  if (!k) n.fail("unknown phantom \"" + s + "\"");
+  return *k;
+}
+
+VolumeSource parse_volume(const Node& n, const std::filesystem::path& base) {
+  VolumeSource v;
+  if (n.raw().is_string()) {
+    v.path = existing_file(n, base);
+    return v;
+  }
+  n.require_object({"phantom", "size"});
+  if (!n.has("phantom")) n.fail("expected a file name or {\"phantom\": KIND}");
+  v.phantom = phantom_kind(n["phantom"]);
+  if (n.has("size")) v.size = n["size"].integer(8, 512);
+  return v;
+}
+
+UvwSource parse_uvw(const Node& n, const std::filesystem::path& base) {
+  UvwSource u;
+  if (n.raw().is_string()) {
+    u.path = existing_file(n, base);
+    return u;
+  }
+  n.require_object({"analytic", "size"});
+  if (!n.has("analytic")) n.fail("expected a file name or {\"analytic\": KIND}");
+  u.analytic = phantom_kind(n["analytic"]);
+  if (*u.analytic != PhantomKind::sphere && *u.analytic != PhantomKind::onion &&
+      *u.analytic != PhantomKind::cylinder)
+    n["analytic"].fail("no analytic uvw for \"" + n["analytic"].string() +
+                       "\" (sphere, onion or cylinder)");
+  if (n.has("size")) u.size = n["size"].integer(8, 512);
+  return u;
+}
+
+void parse_camera(const Node& n, Camera& c) {
+  n.require_object({"azimuth", "elevation", "distance", "fov", "ortho", "ortho_height"});
+  if (n.has("azimuth")) c.azimuth_deg = n["azimuth"].f();
+  if (n.has("elevation")) c.elevation_deg = n["elevation"].f(-89, 89);
+  if (n.has("distance")) c.distance = n["distance"].f(0.01, 1000);
+  if (n.has("fov")) c.fov_deg = n["fov"].f(1, 170);
+  if (n.has("ortho")) c.ortho = n["ortho"].boolean();
+  if (n.has("ortho_height")) c.ortho_height = n["ortho_height"].f(1e-3, 1000);
+}
+
+TransferFunction parse_tf(const Node& n) {
+  n.require_array();
+  if (n.size() < 1) n.fail("needs at least one point");
+  TransferFunction tf;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const Node p = n[i];
+    p.require_object({"value", "rgba"});
+    if (!p.has("value") || !p.has("rgba"))
+      p.fail("expected {\"value\": V, \"rgba\": [r, g, b, a]}");
+    TransferFunction::Point q;
+    q.value = p["value"].f();
+    q.rgba = p["rgba"].floats<4>(0, 1);
+    if (!tf.points.empty() && q.value < tf.points.back().value)
+      p["value"].fail("points must be sorted by value");
+    tf.points.push_back(q);
+  }
+  return tf;
+}
+
+std::optional<Effect> parse_effect_name(const std::string& s) {
+  if (s == "color") return Effect::color;
+  if (s == "bump") return Effect::bump;
+  if (s == "displacement") return Effect::displacement;
+  if (s == "tam" || s == "hatching") return Effect::tam;
+  if (s == "alpha") return Effect::alpha;
+  return std::nullopt;
+}
+
+unsigned parse_effects(const Node& n) {
+  auto one = [](const Node& e) {
+    const std::string s = e.string();
+    const auto k = parse_effect_name(s);
+    if (!k) e.fail("unknown effect \"" + s + "\" (expected color, bump, displacement, tam, alpha)");
+    return effect_bit(*k);
+  };
+  if (n.raw().is_string()) return one(n);
+  n.require_array();
+  unsigned bits = 0;
+  for (std::size_t i = 0; i < n.size(); ++i) bits |= one(n[i]);
+  return bits;
+}
+
+int add_texture(const TextureSource& src, std::vector<TextureSource>& list) {
+  for (std::size_t i = 0; i < list.size(); ++i)
+    if (list[i] == src) return int(i);
+  list.push_back(src);
+  return int(list.size() - 1);
+}
+
+int texture_index(const Node& n, const std::filesystem::path& base,
+                  std::vector<TextureSource>& list) {
+  const std::string s = n.string();
+  TextureSource src;
+  const auto names = procedural_texture_names();
+  if (std::find(names.begin(), names.end(), s) != names.end())
+    src.procedural = s;
+  else if (s.find('.') != std::string::npos || s.find('/') != std::string::npos)
+    src.path = existing_file(n, base);
+  else
+    n.fail("unknown texture \"" + s +
+           "\" (a file name, or checker, brick, grass, wood, marble, leaf)");
+  return add_texture(src, list);
+}
+
+TextureLayer parse_layer(const Node& n, const std::filesystem::path& base,
+                         std::vector<TextureSource>& list) {
+  n.require_object({"range", "w_range", "texture", "effect", "scale", "rotation", "offset",
+                    "w_layers", "wrap", "bump_strength", "displacement", "alpha_strength", "detail",
+                    "solid"});
+  TextureLayer L;
+  if (!n.has("range")) n.fail("missing key \"range\" ([lo, hi] intensities)");
+  const auto r = n["range"].floats<2>();
+  L.value_lo = r[0];
+  L.value_hi = r[1];
+  if (n.has("w_range")) {
+    const auto w = n["w_range"].floats<2>(0, 1);
+    L.w_lo = w[0];
+    L.w_hi = w[1];
+  }
+  L.texture = n.has("texture") ? texture_index(n["texture"], base, list)
+                               : add_texture({"checker", {}}, list);
+  if (n.has("effect")) L.effects = parse_effects(n["effect"]);
+  if (n.has("scale")) {
+    const auto s = n["scale"].floats<2>(1e-3, 1e3);
+    L.scale_u = s[0];
+    L.scale_v = s[1];
+  }
+  if (n.has("rotation")) L.rotation_deg = n["rotation"].f();
+  if (n.has("offset")) {
+    const auto o = n["offset"].floats<2>();
+    L.offset_u = o[0];
+    L.offset_v = o[1];
+  }
+  if (n.has("w_layers")) L.w_layers = n["w_layers"].integer(1, 64);
+  if (n.has("wrap")) {
+    const std::string w = n["wrap"].string();
+    if (w != "repeat" && w != "clamp")
+      n["wrap"].fail("expected \"repeat\" or \"clamp\", got \"" + w + "\"");
+    L.repeat = w == "repeat";
+  }
+  if (n.has("bump_strength")) L.bump_strength = n["bump_strength"].f(-100, 100);
+  if (n.has("displacement")) L.displacement = n["displacement"].f(-16, 16);
+  if (n.has("alpha_strength")) L.alpha_strength = n["alpha_strength"].f(0, 1);
+  if (n.has("detail")) {
+    const Node d = n["detail"];
+    d.require_object({"texture", "scale", "strength"});
+    if (!d.has("texture")) d.fail("missing key \"texture\"");
+    L.detail_texture = texture_index(d["texture"], base, list);
+    if (d.has("scale")) L.detail_scale = d["scale"].f(1e-3, 1e3);
+    if (d.has("strength")) L.detail_strength = d["strength"].f(0, 1);
+  }
+  if (n.has("solid")) {
+    const Node s = n["solid"];
+    s.require_object({"kind", "scale", "w0", "w1"});
+    if (!s.has("kind")) s.fail("missing key \"kind\" (brick, wood, marble)");
+    const std::string k = s["kind"].string();
+    if (k == "brick")
+      L.solid = SolidKind::brick;
+    else if (k == "wood")
+      L.solid = SolidKind::wood;
+    else if (k == "marble")
+      L.solid = SolidKind::marble;
+    else
+      s["kind"].fail("unknown solid texture \"" + k + "\" (expected brick, wood, marble)");
+    if (s.has("scale")) L.solid_scale = s["scale"].f(1e-3, 1e3);
+    if (s.has("w0")) L.solid_w0 = s["w0"].f(0, 1);
+    if (s.has("w1")) L.solid_w1 = s["w1"].f(0, 1);
+  }
+  return L;
+}
+
+void parse_light(const Node& n, Light& l) {
+  n.require_object({"direction", "ambient", "diffuse", "specular", "shininess"});
+  if (n.has("direction")) l.direction = n["direction"].floats<3>();
+  if (n.has("ambient")) l.ambient = n["ambient"].f(0, 10);
+  if (n.has("diffuse")) l.diffuse = n["diffuse"].f(0, 10);
+  if (n.has("specular")) l.specular = n["specular"].f(0, 10);
+  if (n.has("shininess")) l.shininess = n["shininess"].f(1, 1000);
+}
+
+}  // namespace
+
+Scene parse_scene(const json& j, const std::string& name, const std::filesystem::path& base) {
+  const Node root(j, name, "");
+  root.require_object({"volume", "uvw", "camera", "transfer_function", "texture_layers", "light",
+                       "background", "size", "sample_distance", "filter", "seam_tau", "debug",
+                       "jitter", "empty_space_skipping", "early_termination", "hit_threshold",
+                       "texture_size"});
+  Scene s;
+  RenderSettings& r = s.settings;
+  if (!root.has("volume")) root.fail("missing key \"volume\"");
+  s.volume = parse_volume(root["volume"], base);
+  if (root.has("uvw")) s.uvw = parse_uvw(root["uvw"], base);
+  if (root.has("camera")) parse_camera(root["camera"], r.camera);
+  if (!root.has("transfer_function")) root.fail("missing key \"transfer_function\"");
+  r.tf = parse_tf(root["transfer_function"]);
+  if (root.has("texture_layers")) {
+    const Node layers = root["texture_layers"];
+    layers.require_array();
+    if (layers.size() > std::size_t(max_layers))
+      layers.fail("at most " + std::to_string(max_layers) + " layers, got " +
+                  std::to_string(layers.size()));
+    for (std::size_t i = 0; i < layers.size(); ++i)
+      r.layers.push_back(parse_layer(layers[i], base, s.textures));
+    if (!r.layers.empty() && !s.uvw) layers.fail("texture layers need a \"uvw\" volume");
+  }
+  if (root.has("light")) parse_light(root["light"], r.light);
+  if (root.has("background")) r.background = root["background"].floats<4>(0, 1);
+  if (root.has("size")) {
+    const Node sz = root["size"];
+    sz.require_array();
+    if (sz.size() != 2) sz.fail("expected [width, height]");
+    r.width = sz[0].integer(1, 8192);
+    r.height = sz[1].integer(1, 8192);
+  }
+  if (root.has("sample_distance")) r.sample_distance = root["sample_distance"].f(0.01, 16);
+  if (root.has("filter")) {
+    const std::string f = root["filter"].string();
+    if (f == "seam_aware")
+      r.filter = UvwFilter::seam_aware;
+    else if (f == "trilinear")
+      r.filter = UvwFilter::trilinear;
+    else
+      root["filter"].fail("expected \"seam_aware\" or \"trilinear\", got \"" + f + "\"");
+  }
+  if (root.has("seam_tau")) r.seam_tau = root["seam_tau"].f(1e-4, 1);
+  if (root.has("debug")) {
+    const std::string d = root["debug"].string();
+    if (d == "none")
+      r.debug = DebugView::none;
+    else if (d == "uvw")
+      r.debug = DebugView::uvw;
+    else if (d == "checker")
+      r.debug = DebugView::checker;
+    else
+      root["debug"].fail("expected \"none\", \"uvw\" or \"checker\", got \"" + d + "\"");
+    if (r.debug != DebugView::none && !s.uvw)
+      root["debug"].fail("debug views need a \"uvw\" volume");
+  }
+  if (root.has("jitter")) r.jitter = root["jitter"].boolean();
+  if (root.has("empty_space_skipping"))
+    r.empty_space_skipping = root["empty_space_skipping"].boolean();
+  if (root.has("early_termination")) r.early_termination = root["early_termination"].boolean();
+  if (root.has("hit_threshold")) r.hit_threshold = root["hit_threshold"].f();
+  if (root.has("texture_size")) s.texture_size = root["texture_size"].integer(4, 4096);
+  return s;
+}
+
+Scene load_scene(const std::filesystem::path& path) {
+  std::ifstream f(path);
+  if (!f) throw InputError(path.string(), "cannot open scene file");
+  json j;
+  try {
+    j = json::parse(f);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    throw InputError(path.string(), "invalid JSON: " + what);
+  }
+  return parse_scene(j, path.string(), path.parent_path());
+}
+
+SceneData load_scene_data(const Scene& scene) {
+  SceneData d;
+  int phantom_size = scene.volume.size;
+  if (scene.volume.phantom) {
+    d.volume = make_phantom(*scene.volume.phantom, {.size = scene.volume.size}).volume;
+  } else {
+    const Volume v = read_volume(scene.volume.path);
+    d.volume.geom = v.geom();
+    d.volume.data.resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) d.volume.data[i] = float(v.value(i));
+    phantom_size = int(v.geom().dims[0]);
+  }
+  if (scene.uvw) {
+    if (scene.uvw->analytic) {
+      const int size = scene.uvw->size > 0 ? scene.uvw->size : phantom_size;
+      d.uvw = analytic_uvw(*scene.uvw->analytic, {.size = size});
+    } else {
+      d.uvw = read_uvw(scene.uvw->path);
+    }
+    if (d.uvw->geom.dims != d.volume.geom.dims)
+      throw InputError("uvw", "uvw dims differ from the volume's");
+    d.uvw->geom = d.volume.geom;
+  }
+  for (const auto& t : scene.textures)
+    d.textures.push_back(t.procedural.empty()
+                             ? load_image(t.path)
+                             : *procedural_texture(t.procedural, scene.texture_size));
+  return d;
+}
+
+Scene phantom_scene(PhantomKind kind, int size) {
+  Scene s;
+  s.volume.phantom = kind;
+  s.volume.size = size;
+  if (kind == PhantomKind::sphere || kind == PhantomKind::onion || kind == PhantomKind::cylinder)
+    s.uvw = UvwSource{{}, kind, 0};
+  RenderSettings& r = s.settings;
+  r.tf.points = {{400, {0.9f, 0.85f, 0.8f, 0}}, {600, {0.9f, 0.85f, 0.8f, 1}}};
+  if (s.uvw) {
+    s.textures.push_back({"brick", {}});
+    TextureLayer L;
+    L.value_lo = 400;
+    L.value_hi = 1e9f;
+    L.texture = 0;
+    L.effects = effect_bit(Effect::color) | effect_bit(Effect::bump);
+    L.scale_u = 4;
+    L.scale_v = 2;
+    r.layers.push_back(L);
+  }
+  return s;
+}
+
+}  // namespace strata::render

@@ -1,0 +1,363 @@
+// The ray caster on OpenGL through EGL (llvmpipe on CI): reference images, the first-hit uvw
+// attachment against the CPU oracle, the seam, the locality of each effect, and invariances of
+// the speed-ups (empty-space skipping must not change a pixel).
+// Reference images live in tests/render/reference/; STRATA_REGENERATE_REFERENCES=1 rewrites them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+
+#include "strata/render/analytic_uvw.h"
+#include "strata/render/cpu_sampler.h"
+#include "strata/render/renderer.h"
+#include "strata/render/textures.h"
+#include "support/support.h"
+
+namespace strata::render {
+namespace {
+
+constexpr int kSize = 48;  // phantom voxels per side
+constexpr int kPx = 96;    // image pixels per side
+
+/// One renderer (one GL context) per test program, with a phantom and its analytic uvw.
+struct Fixture {
+  PhantomKind kind;
+  Grid<float> volume;
+  UvwVolume uvw;
+  Renderer renderer;
+  explicit Fixture(PhantomKind k) : kind(k) {
+    volume = make_phantom(k, {.size = kSize}).volume;
+    uvw = analytic_uvw(k, {.size = kSize});
+    renderer.set_volume(volume);
+    renderer.set_uvw(uvw);
+  }
+};
+
+/// A texture whose colour depends only on u, smoothly and periodically (cos 2 pi u): continuous
+/// across the seam u = 0 == 1, so any jump there is the filter's doing.
+Image u_gradient(int n) {
+  Image img{n, n, std::vector<std::uint8_t>(std::size_t(n) * n * 4)};
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const double c = 0.5 + 0.5 * std::cos(2 * std::numbers::pi * (x + 0.5) / n);
+      auto* p = img.at(x, y);
+      p[0] = std::uint8_t(std::lround(255 * c));
+      p[1] = std::uint8_t(std::lround(255 * (1 - c)));
+      p[2] = 128;
+      p[3] = 255;
+    }
+  return img;
+}
+
+/// Checkerboard alpha (for the alpha effect), opaque white colour.
+Image alpha_checker(int n) {
+  Image img = *procedural_texture("checker", n);
+  for (std::size_t i = 0; i < img.rgba.size(); i += 4)
+    img.rgba[i + 3] = img.rgba[i] > 128 ? 255 : 0;
+  return img;
+}
+
+/// Textures of every test: 0 brick, 1 u gradient, 2 alpha checker, 3 grass.
+std::vector<Image> test_textures() {
+  return {*procedural_texture("brick", 128), u_gradient(128), alpha_checker(128),
+          *procedural_texture("grass", 128)};
+}
+
+Fixture& sphere() {
+  static Fixture f(PhantomKind::sphere);
+  return f;
+}
+
+RenderSettings base_settings() {
+  RenderSettings s;
+  s.width = s.height = kPx;
+  s.tf.points = {{400, {0.9f, 0.85f, 0.8f, 0}}, {600, {0.9f, 0.85f, 0.8f, 1}}};
+  s.background = {0, 0, 0, 0};
+  return s;
+}
+
+TextureLayer layer(float lo, float hi, int texture, unsigned effects) {
+  TextureLayer L;
+  L.value_lo = lo;
+  L.value_hi = hi;
+  L.texture = texture;
+  L.effects = effects;
+  L.scale_u = 4;
+  L.scale_v = 2;
+  return L;
+}
+
+struct Diff {
+  double rmse = 0;
+  int max = 0;
+  int changed = 0;  ///< pixels with a channel differing by more than 8
+};
+
+Diff compare(const Image& a, const Image& b, const std::vector<bool>* only = nullptr) {
+  Diff d;
+  double sum = 0;
+  std::size_t n = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      if (only && !(*only)[std::size_t(y * a.width + x)]) continue;
+      int m = 0;
+      for (int c = 0; c < 4; ++c) {
+        const int e = std::abs(int(a.at(x, y)[c]) - int(b.at(x, y)[c]));
+        sum += double(e) * e;
+        m = std::max(m, e);
+      }
+      n += 4;
+      d.max = std::max(d.max, m);
+      d.changed += m > 8 ? 1 : 0;
+    }
+  d.rmse = n ? std::sqrt(sum / double(n)) : 0;
+  return d;
+}
+
+/// Compares with tests/render/reference/NAME.png (RMSE <= 2.5 and every channel within 64, so
+/// that other Mesa versions or GPUs pass while a changed image fails).
+void expect_matches_reference(const Image& img, const std::string& name) {
+  const auto path =
+      std::filesystem::path(STRATA_SOURCE_DIR) / "tests/render/reference" / (name + ".png");
+  const char* regen = std::getenv("STRATA_REGENERATE_REFERENCES");
+  if (regen && std::string(regen) == "1") {
+    write_png(path, img);
+    GTEST_SKIP() << "regenerated " << path;
+  }
+  ASSERT_TRUE(std::filesystem::exists(path))
+      << path << " missing; run with STRATA_REGENERATE_REFERENCES=1 to create it";
+  const Image ref = load_image(path);
+  ASSERT_EQ(ref.width, img.width);
+  ASSERT_EQ(ref.height, img.height);
+  const Diff d = compare(img, ref);
+  EXPECT_LE(d.rmse, 2.5) << name;
+  EXPECT_LE(d.max, 64) << name;
+}
+
+class RendererTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    sphere().renderer.set_textures(test_textures(), 128);
+    sphere().renderer.set_tam(hatching_tam(128));
+  }
+};
+
+TEST_F(RendererTest, PlainDvrMatchesReference) {
+  const Frame f = sphere().renderer.render(base_settings());
+  expect_matches_reference(f.color, "sphere_plain");
+  // Not empty: the sphere covers the middle, the corner is background.
+  EXPECT_GT(f.color.at(kPx / 2, kPx / 2)[3], 250);
+  EXPECT_EQ(f.color.at(0, 0)[3], 0);
+}
+
+TEST_F(RendererTest, UvwDebugViewMatchesReference) {
+  RenderSettings s = base_settings();
+  s.debug = DebugView::uvw;
+  expect_matches_reference(sphere().renderer.render(s).color, "sphere_uvw");
+}
+
+TEST_F(RendererTest, ColorAndBumpMatchReference) {
+  RenderSettings s = base_settings();
+  s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color) | effect_bit(Effect::bump))};
+  expect_matches_reference(sphere().renderer.render(s).color, "sphere_brick_bump");
+}
+
+TEST_F(RendererTest, HatchingMatchesReference) {
+  RenderSettings s = base_settings();
+  s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::tam))};
+  s.background = {1, 1, 1, 1};
+  expect_matches_reference(sphere().renderer.render(s).color, "sphere_tam");
+}
+
+TEST_F(RendererTest, FirstHitUvwEqualsCpuOracle) {
+  RenderSettings s = base_settings();
+  s.camera.azimuth_deg = 50;
+  const Frame f = sphere().renderer.render(s);
+  int compared = 0, close = 0, agree = 0, total = 0;
+  for (int row = 2; row < kPx; row += 5)
+    for (int col = 2; col < kPx; col += 5) {
+      const FirstHit cpu = first_hit(sphere().volume, &sphere().uvw, s, col, row);
+      const float* gpu = f.first_hit.at(col, row);
+      const bool gpu_hit = gpu[3] > 0.5f;
+      ++total;
+      agree += (gpu_hit == (cpu.hit && cpu.uvw.valid)) ? 1 : 0;
+      if (!gpu_hit || !cpu.hit || !cpu.uvw.valid) continue;
+      ++compared;
+      float du = std::abs(gpu[0] - cpu.uvw.uvw[0]);
+      du = std::min(du, 1.0f - du);  // u is periodic on the sphere
+      const float e =
+          std::max({du, std::abs(gpu[1] - cpu.uvw.uvw[1]), std::abs(gpu[2] - cpu.uvw.uvw[2])});
+      close += e < 0.01f ? 1 : 0;
+    }
+  EXPECT_GT(compared, 100);
+  EXPECT_GE(agree, total - 3) << "hit / no hit differ at more than 3 of " << total << " pixels";
+  EXPECT_GE(close, compared * 97 / 100) << close << " of " << compared << " within 0.01";
+}
+
+/// Largest horizontal colour step along the middle rows within columns [c0, c1).
+int max_step(const Image& img, int c0, int c1) {
+  int m = 0;
+  for (int y = img.height / 2 - 12; y < img.height / 2 + 12; ++y)
+    for (int x = c0; x < c1; ++x)
+      for (int c = 0; c < 3; ++c)
+        m = std::max(m, std::abs(int(img.at(x + 1, y)[c]) - int(img.at(x, y)[c])));
+  return m;
+}
+
+TEST_F(RendererTest, SeamAwareFilterRemovesTheSeamLine) {
+  // Looking along -x at the +x half plane: the seam is the image's vertical centre line.
+  RenderSettings s = base_settings();
+  s.camera.azimuth_deg = 0;
+  s.camera.elevation_deg = 0;
+  s.layers = {layer(400, 1e9f, 1, effect_bit(Effect::color))};
+  s.layers[0].scale_u = s.layers[0].scale_v = 1;
+  s.light.specular = 0;
+  const Image aware = sphere().renderer.render(s).color;
+  s.filter = UvwFilter::trilinear;
+  const Image tri = sphere().renderer.render(s).color;
+  const int c = kPx / 2;
+  const int seam_aware = max_step(aware, c - 3, c + 3), seam_tri = max_step(tri, c - 3, c + 3);
+  const int off = std::max(max_step(aware, c - 20, c - 8), max_step(aware, c + 8, c + 20));
+  EXPECT_LE(seam_aware, off + 4) << "seam-aware step " << seam_aware << ", off the seam " << off;
+  EXPECT_GT(seam_tri, 3 * off + 20) << "trilinear step " << seam_tri << ", off the seam " << off;
+}
+
+TEST_F(RendererTest, EmptySpaceSkippingChangesNoPixel) {
+  RenderSettings s = base_settings();
+  s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color))};
+  const Frame on = sphere().renderer.render(s);
+  s.empty_space_skipping = false;
+  const Frame off = sphere().renderer.render(s);
+  EXPECT_LE(compare(on.color, off.color).max, 1);
+  EXPECT_EQ(on.first_hit.rgba, off.first_hit.rgba);
+}
+
+TEST_F(RendererTest, TransferFunctionChangeRebuildsTheBrickGrid) {
+  RenderSettings s = base_settings();
+  const Frame a = sphere().renderer.render(s);
+  // Shift the opacity ramp to the inside only: the first frame's occupancy would be wrong for
+  // bricks that are now empty, so a stale grid would show up as a difference to no skipping.
+  s.tf.points = {{900, {0.2f, 0.8f, 0.3f, 0}}, {1000, {0.2f, 0.8f, 0.3f, 0.05f}}};
+  const Frame b = sphere().renderer.render(s);
+  s.empty_space_skipping = false;
+  const Frame c = sphere().renderer.render(s);
+  EXPECT_GT(compare(a.color, b.color).changed, 100);
+  EXPECT_LE(compare(b.color, c.color).max, 1);
+}
+
+TEST_F(RendererTest, SmallerSampleDistanceConverges) {
+  RenderSettings s = base_settings();
+  s.tf.points = {{400, {0.9f, 0.6f, 0.3f, 0}}, {900, {0.9f, 0.6f, 0.3f, 0.08f}}};
+  s.sample_distance = 1.0f;
+  const Image coarse = sphere().renderer.render(s).color;
+  s.sample_distance = 0.25f;
+  const Image fine = sphere().renderer.render(s).color;
+  s.sample_distance = 0.125f;
+  const Image finer = sphere().renderer.render(s).color;
+  // Opacity correction makes the integral step-independent up to discretisation error.
+  EXPECT_LT(compare(fine, finer).rmse, compare(coarse, finer).rmse + 0.5);
+  EXPECT_LT(compare(coarse, finer).rmse, 8.0);
+}
+
+// --- each effect changes the image where its layer is visible and nowhere else ---------------
+
+struct CylinderScene {
+  Fixture f{PhantomKind::cylinder};
+  RenderSettings s;
+  std::vector<bool> inner_visible;
+  CylinderScene() {
+    f.renderer.set_textures(test_textures(), 128);
+    f.renderer.set_tam(hatching_tam(128));
+    s = base_settings();
+    s.camera.elevation_deg = 35;
+    // Outer cylinder (1000) faint, inner cylinder (2000) opaque.
+    s.tf.points = {{400, {0.8f, 0.8f, 0.9f, 0}},      {600, {0.8f, 0.8f, 0.9f, 0.03f}},
+                   {1400, {0.8f, 0.8f, 0.9f, 0.03f}}, {1450, {0.9f, 0.7f, 0.5f, 0}},
+                   {1500, {0.9f, 0.7f, 0.5f, 0}},     {1700, {0.9f, 0.7f, 0.5f, 1}}};
+    RenderSettings only_inner = s;
+    only_inner.tf.points = {{1500, {1, 1, 1, 0}}, {1700, {1, 1, 1, 1}}};
+    const Image inner = f.renderer.render(only_inner).color;
+    inner_visible.assign(std::size_t(kPx * kPx), false);
+    for (int y = 0; y < kPx; ++y)
+      for (int x = 0; x < kPx; ++x) inner_visible[std::size_t(y * kPx + x)] = inner.at(x, y)[3] > 0;
+  }
+  /// The inner cylinder's pixels grown by r (displacement pushes the surface out).
+  std::vector<bool> grown(int r) const {
+    std::vector<bool> g(inner_visible.size(), false);
+    for (int y = 0; y < kPx; ++y)
+      for (int x = 0; x < kPx; ++x)
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            const int X = x + dx, Y = y + dy;
+            if (X >= 0 && Y >= 0 && X < kPx && Y < kPx && inner_visible[std::size_t(Y * kPx + X)])
+              g[std::size_t(y * kPx + x)] = true;
+          }
+    return g;
+  }
+};
+
+CylinderScene& cylinder() {
+  static CylinderScene c;
+  return c;
+}
+
+struct EffectCase {
+  const char* name;
+  unsigned effects;
+  int texture;
+  int grow;  ///< pixels the layer's footprint may grow
+};
+
+class EffectLocality : public ::testing::TestWithParam<EffectCase> {};
+
+TEST_P(EffectLocality, ChangesOnlyWhereItsLayerIsVisible) {
+  const EffectCase& e = GetParam();
+  CylinderScene& c = cylinder();
+  RenderSettings without = c.s, with = c.s;
+  without.layers = {layer(1500, 1e9f, e.texture, 0)};
+  with.layers = {layer(1500, 1e9f, e.texture, e.effects)};
+  with.layers[0].bump_strength = 3;  // the inner cylinder is small: make the bumps visible
+  const Image a = c.f.renderer.render(without).color, b = c.f.renderer.render(with).color;
+  const std::vector<bool> inside = c.grown(e.grow);
+  std::vector<bool> outside(inside.size());
+  int n_inside = 0;
+  for (std::size_t i = 0; i < inside.size(); ++i) {
+    outside[i] = !inside[i];
+    n_inside += c.inner_visible[i] ? 1 : 0;
+  }
+  ASSERT_GT(n_inside, 500);
+  EXPECT_LE(compare(a, b, &outside).max, 2) << e.name << " changed pixels where its layer is not";
+  EXPECT_GT(compare(a, b, &inside).changed, n_inside / 10) << e.name << " changed too little";
+}
+
+INSTANTIATE_TEST_SUITE_P(Effects, EffectLocality,
+                         ::testing::Values(EffectCase{"color", effect_bit(Effect::color), 0, 0},
+                                           EffectCase{"bump", effect_bit(Effect::bump), 0, 0},
+                                           EffectCase{"displacement",
+                                                      effect_bit(Effect::displacement), 0, 4},
+                                           EffectCase{"tam", effect_bit(Effect::tam), 0, 0},
+                                           EffectCase{"alpha", effect_bit(Effect::alpha), 2, 0}),
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(RendererSolid, SolidTextureFillsTheInteriorAndBlendsToTheSurface) {
+  CylinderScene& c = cylinder();
+  RenderSettings s = c.s;
+  s.tf.points = {{1500, {1, 1, 1, 0}}, {1700, {1, 1, 1, 1}}};
+  s.layers = {layer(1500, 1e9f, 3, effect_bit(Effect::color))};
+  const Image surface = c.f.renderer.render(s).color;
+  s.layers[0].solid = SolidKind::brick;
+  s.layers[0].solid_w0 = 0.0f;  // the inner cylinder has w <= 0.5: blend mostly to the solid
+  s.layers[0].solid_w1 = 1.0f;
+  const Image solid = c.f.renderer.render(s).color;
+  EXPECT_GT(compare(surface, solid, &c.inner_visible).changed, 300);
+  const std::vector<bool> none_mask = [&] {
+    std::vector<bool> m(c.inner_visible.size());
+    for (std::size_t i = 0; i < m.size(); ++i) m[i] = !c.grown(1)[i];
+    return m;
+  }();
+  EXPECT_LE(compare(surface, solid, &none_mask).max, 2);
+}
+
+}  // namespace
+}  // namespace strata::render

@@ -1,0 +1,169 @@
+// CPU parts of the renderer: the analytic uvw, the seam-aware filter (the shader's oracle), the
+// transfer function table, the procedural textures and the tonal art map, uvw files, images.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "strata/render/analytic_uvw.h"
+#include "strata/render/cpu_sampler.h"
+#include "strata/render/renderer.h"
+#include "strata/render/textures.h"
+#include "strata/util/error.h"
+#include "support/support.h"
+
+namespace strata::render {
+namespace {
+
+constexpr int kSize = 48;
+
+const UvwVolume& sphere_uvw() {
+  static const UvwVolume u = analytic_uvw(PhantomKind::sphere, {.size = kSize});
+  return u;
+}
+
+/// Texture coordinate of continuous voxel index (i, j, k) of an N^3 grid.
+Vec3f tc_of(double i, double j, double k, int n = kSize) {
+  return {float((i + 0.5) / n), float((j + 0.5) / n), float((k + 0.5) / n)};
+}
+
+TEST(AnalyticUvw, SphereCoordinatesAndValidity) {
+  const UvwVolume& u = sphere_uvw();
+  nlohmann::json facts = make_phantom(PhantomKind::sphere, {.size = kSize}).facts;
+  const double c = facts["layers"][0]["center"][0].get<double>();
+  const double R = facts["layers"][0]["radius"].get<double>();
+  // On the -x axis, halfway out: azimuth pi -> u = 0.5; on the equator -> v = 0.5; w = 0.5.
+  const auto i = std::int64_t(std::lround(c - R / 2)), ic = std::int64_t(std::lround(c));
+  const auto& a = u(i, ic, ic);
+  const double cx = double(i) - c;
+  EXPECT_NEAR(a[0], 0.5, 0.03);
+  EXPECT_NEAR(a[1], 0.5, 0.03);
+  EXPECT_NEAR(a[2], std::abs(cx) / R, 0.03);
+  EXPECT_EQ(a[3], 1.0f);
+  EXPECT_EQ(u(0, 0, 0)[3], 0.0f);  // corner of the grid: outside the ball
+  // On +z: polar angle 0 -> v near 0.
+  EXPECT_LT(u(ic, ic, std::int64_t(std::lround(c + R - 2)))[1], 0.1f);
+}
+
+TEST(AnalyticUvw, RejectsKindsWithoutOne) {
+  EXPECT_THROW(analytic_uvw(PhantomKind::hand, {.size = 40}), InputError);
+}
+
+TEST(SeamAwareFilter, KeepsOneSideAtTheSeamWhereTrilinearSmears) {
+  const UvwVolume& u = sphere_uvw();
+  const double c = (kSize - 1) / 2.0;
+  // Just above the +x half plane (y = c + 0.1), where neighbours below have u near 1 and above
+  // near 0: plain trilinear mixes them to about 0.5.
+  for (double y : {c - 0.25, c - 0.1, c + 0.1, c + 0.25}) {
+    const Vec3f tc = tc_of(c + 10, y, c + 0.25);
+    const UvwSample seam = sample_uvw(u, tc, UvwFilter::seam_aware, 0.25f);
+    const UvwSample tri = sample_uvw(u, tc, UvwFilter::trilinear, 0.25f);
+    ASSERT_TRUE(seam.valid && tri.valid);
+    const float dist_to_edge = std::min(seam.uvw[0], 1.0f - seam.uvw[0]);
+    EXPECT_LT(dist_to_edge, 0.03f) << "y=" << y << " u=" << seam.uvw[0];
+    EXPECT_GT(tri.uvw[0], 0.15f);
+    EXPECT_LT(tri.uvw[0], 0.85f);
+  }
+  // Off the seam both agree.
+  const Vec3f tc = tc_of(c - 10.3, c + 3.2, c + 1.7);
+  const UvwSample a = sample_uvw(u, tc, UvwFilter::seam_aware, 0.25f);
+  const UvwSample b = sample_uvw(u, tc, UvwFilter::trilinear, 0.25f);
+  for (int m = 0; m < 3; ++m) EXPECT_FLOAT_EQ(a.uvw[m], b.uvw[m]);
+}
+
+TEST(SeamAwareFilter, GradientOfWIsRadialOverTheRadius) {
+  const UvwVolume& u = sphere_uvw();
+  nlohmann::json facts = make_phantom(PhantomKind::sphere, {.size = kSize}).facts;
+  const double c = facts["layers"][0]["center"][0].get<double>();
+  const double R = facts["layers"][0]["radius"].get<double>();
+  const Vec3 p{c + 6.3, c - 4.1, c + 3.7};
+  const UvwSample s = sample_uvw(u, tc_of(p[0], p[1], p[2]), UvwFilter::seam_aware, 0.25f);
+  ASSERT_TRUE(s.valid);
+  const double r = std::hypot(p[0] - c, p[1] - c, p[2] - c);
+  // Model units: the longest side is 1, so one voxel is 1 / kSize.
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(s.grad[2][a], (p[a] - c) / r / R * kSize, 0.08 * kSize / R) << a;
+}
+
+TEST(SeamAwareFilter, InvalidFarOutside) {
+  EXPECT_FALSE(sample_uvw(sphere_uvw(), tc_of(1, 1, 1), UvwFilter::seam_aware, 0.25f).valid);
+}
+
+TEST(TransferFunction, TableInterpolatesBetweenKeypoints) {
+  TransferFunction tf;
+  tf.points = {{0, {0, 0, 0, 0}}, {255, {1, 0.5f, 0, 1}}};
+  const auto t = tf_table(tf);
+  ASSERT_EQ(t.size(), 256u);
+  EXPECT_FLOAT_EQ(t[0][3], 0);
+  EXPECT_FLOAT_EQ(t[255][0], 1);
+  EXPECT_NEAR(t[128][3], 128 / 255.0, 1e-5);
+  EXPECT_NEAR(t[128][1], 0.5 * 128 / 255.0, 1e-5);
+}
+
+TEST(TransferFunction, HitThresholdIsWhereOpacityStarts) {
+  RenderSettings s;
+  s.tf.points = {{100, {1, 1, 1, 0}}, {400, {1, 1, 1, 0}}, {600, {1, 1, 1, 1}}};
+  EXPECT_FLOAT_EQ(hit_threshold(s), 400);
+  s.hit_threshold = 123;
+  EXPECT_FLOAT_EQ(hit_threshold(s), 123);
+}
+
+TEST(Textures, ProceduralAreDeterministicAndDistinct) {
+  std::vector<Image> all;
+  for (auto name : procedural_texture_names()) {
+    const auto a = procedural_texture(name, 64), b = procedural_texture(name, 64);
+    ASSERT_TRUE(a && b) << name;
+    EXPECT_EQ(a->rgba, b->rgba) << name;
+    for (const auto& other : all) EXPECT_NE(a->rgba, other.rgba) << name;
+    all.push_back(*a);
+  }
+  EXPECT_FALSE(procedural_texture("bumpy", 64));
+}
+
+TEST(Textures, TonalArtMapTonesDarkenAndNest) {
+  const auto tam = hatching_tam(64);
+  for (int t = 1; t < 6; ++t) {
+    EXPECT_GT(mean_darkness(tam[t]), mean_darkness(tam[t - 1]) + 0.05) << t;
+    // Tone nesting: no pixel of a darker tone is lighter than in the lighter tone.
+    for (std::size_t i = 0; i < tam[t].rgba.size(); i += 4)
+      ASSERT_LE(tam[t].rgba[i], tam[t - 1].rgba[i]) << "tone " << t << " pixel " << i / 4;
+  }
+  EXPECT_GT(mean_darkness(tam[5]), 0.7);
+  EXPECT_LT(mean_darkness(tam[0]), 0.2);
+}
+
+TEST(UvwFile, RoundTripsAndRejectsOtherFiles) {
+  test::ScratchDir dir;
+  const UvwVolume u = analytic_uvw(PhantomKind::cylinder, {.size = 24});
+  write_uvw(dir / "c.nrrd", u);
+  const UvwVolume r = read_uvw(dir / "c.nrrd");
+  EXPECT_EQ(r.geom.dims, u.geom.dims);
+  EXPECT_EQ(r.data, u.data);
+  test::write_file(dir / "bad.nrrd", "NRRD0004\ntype: short\nsizes: 4 2 2 2\n\n");
+  EXPECT_THROW(read_uvw(dir / "bad.nrrd"), InputError);
+  EXPECT_THROW(read_uvw(dir / "missing.nrrd"), InputError);
+}
+
+TEST(Images, BadFileIsOneLineInputError) {
+  test::ScratchDir dir;
+  test::write_file(dir / "x.png", "not a png at all");
+  try {
+    load_image(dir / "x.png");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("x.png"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+}
+
+TEST(Images, PngRoundTrip) {
+  test::ScratchDir dir;
+  const Image img = *procedural_texture("leaf", 32);
+  write_png(dir / "leaf.png", img);
+  const Image back = load_image(dir / "leaf.png");
+  EXPECT_EQ(back.width, 32);
+  EXPECT_EQ(back.rgba, img.rgba);
+}
+
+}  // namespace
+}  // namespace strata::render

@@ -1,0 +1,193 @@
+// Scene files and `strata render`: good scenes render, bad ones exit 2 with one line naming the
+// key and the reason.
+#include <gtest/gtest.h>
+
+#include "strata/render/image.h"
+#include "strata/render/scene.h"
+#include "strata/util/error.h"
+#include "support/support.h"
+
+namespace strata::render {
+namespace {
+
+using nlohmann::json;
+
+json minimal() {
+  return json::parse(R"({
+    "volume": {"phantom": "sphere", "size": 32},
+    "uvw": {"analytic": "sphere"},
+    "size": [48, 40],
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 0]}, {"value": 600, "rgba": [1, 1, 1, 1]}],
+    "texture_layers": [{"range": [400, 5000], "texture": "brick", "effect": ["color", "bump"]},
+                       {"range": [0, 1], "texture": "grass", "effect": "tam"}]
+  })");
+}
+
+/// `p` in single quotes, for run_cli's shell command line.
+std::string quoted(const std::filesystem::path& p) {
+  std::string s = "'";
+  s += p.string();
+  s += '\'';
+  return s;
+}
+
+/// The InputError message of parsing `j`, or "" if it parses.
+std::string error_of(const json& j) {
+  try {
+    parse_scene(j, "scene.json", ".");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scene, ParsesLayersAndTextures) {
+  const Scene s = parse_scene(minimal(), "scene.json", ".");
+  ASSERT_EQ(s.settings.layers.size(), 2u);
+  EXPECT_EQ(s.settings.width, 48);
+  EXPECT_EQ(s.settings.height, 40);
+  EXPECT_EQ(s.settings.layers[0].effects, effect_bit(Effect::color) | effect_bit(Effect::bump));
+  EXPECT_EQ(s.settings.layers[1].effects, effect_bit(Effect::tam));
+  ASSERT_EQ(s.textures.size(), 2u);
+  EXPECT_EQ(s.textures[1].procedural, "grass");
+  EXPECT_EQ(s.settings.layers[1].texture, 1);
+}
+
+TEST(Scene, ErrorsNameTheKey) {
+  struct Case {
+    std::function<void(json&)> edit;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {[](json& j) { j["texture_layers"][1]["effect"] = "bumpy"; },
+       "scene.json: texture_layers[1].effect: unknown effect \"bumpy\""},
+      {[](json& j) {
+         j["texture_layers"][0]["effect"] = json::array({"color", "x"});
+       },
+       "scene.json: texture_layers[0].effect[1]: unknown effect \"x\""},
+      {[](json& j) {
+         j["camera"] = {{"azimut", 3}};
+       },
+       "scene.json: camera.azimut: unknown key"},
+      {[](json& j) {
+         j["camera"] = {{"fov", "wide"}};
+       },
+       "scene.json: camera.fov: expected a number, got a string"},
+      {[](json& j) { j["volume"] = "no-such-volume.nrrd"; },
+       "scene.json: volume: file \"./no-such-volume.nrrd\" not found"},
+      {[](json& j) {
+         j["transfer_function"][0]["rgba"] = {1, 2, 0, 0};
+       },
+       "scene.json: transfer_function[0].rgba[1]: 2 is outside [0, 1]"},
+      {[](json& j) { j.erase("transfer_function"); },
+       "scene.json: missing key \"transfer_function\""},
+      {[](json& j) { j["texture_layers"][0]["texture"] = "velvet"; },
+       "scene.json: texture_layers[0].texture: unknown texture \"velvet\""},
+      {[](json& j) {
+         j["size"] = {0, 10};
+       },
+       "scene.json: size[0]: 0 is outside [1, 8192]"},
+      {[](json& j) { j["filter"] = "cubic"; }, "scene.json: filter: expected \"seam_aware\""},
+      {[](json& j) { j.erase("uvw"); },
+       "scene.json: texture_layers: texture layers need a \"uvw\" volume"},
+      {[](json& j) {
+         j["uvw"] = {{"analytic", "hand"}};
+       },
+       "scene.json: uvw.analytic: no analytic uvw"},
+  };
+  for (const auto& c : cases) {
+    json j = minimal();
+    c.edit(j);
+    const std::string e = error_of(j);
+    EXPECT_EQ(e.rfind(c.expected, 0), 0u)
+        << "got: " << e << "\nexpected to start with: " << c.expected;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  }
+}
+
+TEST(Scene, ExampleCylinderSceneParses) {
+  const Scene s =
+      load_scene(std::filesystem::path(STRATA_SOURCE_DIR) / "examples/render-cylinder.json");
+  ASSERT_EQ(s.settings.layers.size(), 2u);
+  EXPECT_TRUE(s.settings.layers[0].effects & effect_bit(Effect::displacement));
+  EXPECT_TRUE(s.uvw && s.uvw->analytic);
+}
+
+TEST(RenderCli, RendersASceneToPng) {
+  test::ScratchDir dir;
+  test::write_file(dir / "s.json", minimal().dump());
+  const auto r =
+      test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "out.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image img = load_image(dir / "out.png");
+  EXPECT_EQ(img.width, 48);
+  EXPECT_EQ(img.height, 40);
+}
+
+TEST(RenderCli, PhantomSizeOverrideTurntableAndUvwFile) {
+  test::ScratchDir dir;
+  const auto r =
+      test::run_cli("render --phantom cylinder --phantom-size 32 --size 40x32 --turntable 2 -o " +
+                    quoted(dir / "t.png") + " --save-uvw " + quoted(dir / "u.nrrd"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"t-000.png", "t-001.png"}) {
+    const Image img = load_image(dir / f);
+    EXPECT_EQ(img.width, 40);
+    EXPECT_EQ(img.height, 32);
+  }
+  EXPECT_NE(test::read_file(dir / "t-000.png"), test::read_file(dir / "t-001.png"));
+  // The saved uvw renders with a phantom file from `strata phantom` (the examples/ workflow).
+  ASSERT_EQ(test::run_cli("phantom cylinder --size 32 -o " + quoted(dir / "c.nrrd")).exit_code, 0);
+  json j = minimal();
+  j["volume"] = "c.nrrd";
+  j["uvw"] = "u.nrrd";
+  test::write_file(dir / "s.json", j.dump());
+  const auto r2 =
+      test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "f.png"));
+  EXPECT_EQ(r2.exit_code, 0) << r2.err;
+}
+
+TEST(RenderCli, BadScenesExit2WithOneLine) {
+  test::ScratchDir dir;
+  json j = minimal();
+  j["texture_layers"][1]["effect"] = "bumpy";
+  test::write_file(dir / "scene.json", j.dump());
+  test::write_file(dir / "broken.json", "{\"volume\": ");
+  test::write_file(dir / "badtex.json", [] {
+    json k = minimal();
+    k["texture_layers"][0]["texture"] = "missing.png";
+    return k.dump();
+  }());
+  struct Case {
+    std::string args, expected;
+  };
+  const std::vector<Case> cases = {
+      {quoted(dir / "scene.json"), "texture_layers[1].effect: unknown effect \"bumpy\""},
+      {quoted(dir / "broken.json"), "broken.json: invalid JSON"},
+      {quoted(dir / "badtex.json"), "texture_layers[0].texture: file"},
+      {quoted(dir / "none.json"), "none.json: cannot open scene file"},
+      {"--phantom sphere --size 12by3", "--size: expected WxH"},
+      {"--phantom blob", "--phantom: unknown kind \"blob\""},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::run_cli("render " + c.args + " -o " + quoted(dir / "o.png"));
+    EXPECT_EQ(r.exit_code, 2) << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.png"));
+  }
+}
+
+TEST(RenderCli, BadTextureImageExits2) {
+  test::ScratchDir dir;
+  test::write_file(dir / "junk.png", "garbage");
+  json j = minimal();
+  j["texture_layers"][0]["texture"] = "junk.png";
+  test::write_file(dir / "s.json", j.dump());
+  const auto r = test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "o.png"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("junk.png: cannot read image"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace strata::render

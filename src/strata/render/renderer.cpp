@@ -110,8 +110,11 @@ std::vector<std::uint8_t> brick_occupancy(const BrickGrid& g, const TransferFunc
   return out;
 }
 
-ShaderFeatures features_of(const RenderSettings& s) {
+ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
   ShaderFeatures f;
+  if (!has_uvw) return f;  // without a parametrization the layers cannot apply
+  f.uvw = true;
+  f.texturing = !s.layers.empty() || s.debug != DebugView::none;
   for (const auto& L : s.layers) {
     f.color = f.color || (L.effects & effect_bit(Effect::color));
     f.bump = f.bump || (L.effects & effect_bit(Effect::bump));
@@ -156,6 +159,7 @@ struct Renderer::Impl {
   Vec3f extent{1, 1, 1};
   gl::Texture volume, tf, bricks, uvw, textures, tam;
   bool has_uvw = false;
+  float value_min = 0, value_span = 1;  // the R16 volume texture stores (v - min) / span
   float tex_size = 1, tam_size = 1;
   BrickGrid grid;
   TransferFunction bricks_tf;  // the transfer function the occupancy was built for
@@ -195,7 +199,7 @@ struct Renderer::Impl {
   }
 
   void update_bricks(const RenderSettings& s) {
-    const bool dilate = features_of(s).displacement;
+    const bool dilate = features_of(s, has_uvw).displacement;
     auto same_tf = [&] {
       if (bricks_tf.points.size() != s.tf.points.size()) return false;
       for (std::size_t i = 0; i < s.tf.points.size(); ++i)
@@ -235,7 +239,7 @@ Renderer::Renderer() : impl_(std::make_unique<Impl>()) {
   glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, 1, 1, 1, GL_RGBA, GL_FLOAT, zero);
   set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
   impl_->tf = gl::make_texture(GL_TEXTURE_1D);
-  glTextureStorage1D(impl_->tf.id(), 1, GL_RGBA32F, 256);
+  glTextureStorage1D(impl_->tf.id(), 1, GL_RGBA16, 256);
   set_sampling(impl_->tf.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
   gl::check("renderer setup");
 }
@@ -247,11 +251,20 @@ void Renderer::set_volume(const Grid<float>& v) {
   const Index3& n = v.dims();
   impl_->dims = n;
   impl_->extent = model_extent(v.geom);
+  // 16-bit normalized, not R32F: llvmpipe filters 32-bit float textures on a slow path (about
+  // 4x slower per fetch here), and 1/65535 of the range is below any CT's precision.
+  const auto [mn, mx] = std::minmax_element(v.data.begin(), v.data.end());
+  impl_->value_min = v.data.empty() ? 0.0f : *mn;
+  impl_->value_span = v.data.empty() || *mx <= *mn ? 1.0f : *mx - *mn;
+  std::vector<std::uint16_t> q(v.data.size());
+  for (std::size_t i = 0; i < q.size(); ++i)
+    q[i] =
+        std::uint16_t(std::lround((v.data[i] - impl_->value_min) / impl_->value_span * 65535.0f));
   impl_->volume = gl::make_texture(GL_TEXTURE_3D);
-  glTextureStorage3D(impl_->volume.id(), 1, GL_R32F, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+  glTextureStorage3D(impl_->volume.id(), 1, GL_R16, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   glTextureSubImage3D(impl_->volume.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
-                      GL_RED, GL_FLOAT, v.data.data());
+                      GL_RED, GL_UNSIGNED_SHORT, q.data());
   set_sampling(impl_->volume.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
   gl::check("volume upload");
   impl_->grid = build_bricks(v);
@@ -300,7 +313,7 @@ Frame Renderer::render(const RenderSettings& s) {
   if (s.layers.size() > std::size_t(max_layers))
     throw InputError("texture_layers", "at most " + std::to_string(max_layers) + " layers");
   m.ctx->make_current();
-  const GLuint prog = m.program_for(features_of(s));
+  const GLuint prog = m.program_for(features_of(s, m.has_uvw));
   m.ensure_targets(s.width, s.height);
   m.update_bricks(s);
   const std::vector<Rgba> table = tf_table(s.tf);
@@ -332,8 +345,8 @@ Frame Renderer::render(const RenderSettings& s) {
   const float lo = s.tf.points.empty() ? 0 : s.tf.points.front().value;
   const float hi = s.tf.points.empty() ? 1 : s.tf.points.back().value;
   glUniform2f(loc("u_tf_range"), lo, hi > lo ? hi : lo + 1);
+  glUniform2f(loc("u_value_map"), m.value_min, m.value_span);
   glUniform1f(loc("u_hit_threshold"), hit_threshold(s));
-  glUniform1i(loc("u_has_uvw"), m.has_uvw ? 1 : 0);
   glUniform1i(loc("u_filter"), s.filter == UvwFilter::seam_aware ? 0 : 1);
   glUniform1f(loc("u_tau"), s.seam_tau);
   glUniform4fv(loc("u_background"), 1, s.background.data());

@@ -29,14 +29,16 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
       {f.alpha, "EFFECT_ALPHA", "effect_alpha"},
   };
   std::string frag = version;
+  if (f.texturing) frag += "#define TEXTURING 1\n";
+  if (f.uvw) frag += "#define HAS_UVW 1\n";
   for (const auto& e : effects)
     if (e.on) frag += std::string("#define ") + e.define + " 1\n";
   for (const char* name : {"common", "sampling", "classification", "texture_coords"})
     frag += std::string(glsl_snippet(name)) + "\n";
   for (const auto& e : effects)
     if (e.on) frag += std::string(glsl_snippet(e.snippet)) + "\n";
-  for (const char* name : {"texture_layers", "shading", "raycast"})
-    frag += std::string(glsl_snippet(name)) + "\n";
+  if (f.texturing) frag += std::string(glsl_snippet("texture_layers")) + "\n";
+  for (const char* name : {"shading", "raycast"}) frag += std::string(glsl_snippet(name)) + "\n";
   out.fragment = std::move(frag);
   return out;
 }

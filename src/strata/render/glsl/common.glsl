@@ -23,8 +23,8 @@ uniform int u_jitter, u_early, u_skip;
 uniform ivec3 u_brick_count;
 uniform int u_brick_size;
 uniform vec2 u_tf_range;
+uniform vec2 u_value_map;  // min, span of the intensities (the volume texture is R16)
 uniform float u_hit_threshold;
-uniform int u_has_uvw;
 uniform int u_filter;  // 0 seam-aware, 1 trilinear
 uniform float u_tau;
 uniform vec4 u_background;

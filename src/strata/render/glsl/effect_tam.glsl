@@ -7,11 +7,11 @@ void effect_tam(LayerCoords c, inout Surface m) {
 }
 
 vec3 tam_color(Surface m, float shade) {
+  // Only two tones have non-zero weight: fetch just those (tone 0 is the white paper).
   float x = (1.0 - clamp(shade, 0.0, 1.0)) * 6.0;
-  float hatch = clamp(1.0 - x, 0.0, 1.0);
-  for (int k = 1; k <= 6; ++k) {
-    float w = clamp(1.0 - abs(x - float(k)), 0.0, 1.0);
-    if (w > 0.0) hatch += w * textureLod(u_tam, vec3(m.tam_uv, float(k - 1)), m.tam_lod).r;
-  }
-  return m.diffuse * hatch;
+  int k0 = min(int(floor(x)), 5);
+  float f = x - float(k0);
+  float a = k0 == 0 ? 1.0 : textureLod(u_tam, vec3(m.tam_uv, float(k0 - 1)), m.tam_lod).r;
+  float b = textureLod(u_tam, vec3(m.tam_uv, float(k0)), m.tam_lod).r;
+  return m.diffuse * mix(a, b, f);
 }

@@ -33,6 +33,7 @@ void main() {
   float start = t0 + (u_jitter != 0 ? pixel_jitter(col, frow) : 0.0) * u_step;
   vec4 acc = vec4(0);
   bool hit = false;
+  float t_hit = 0.0;
   vec3 d_safe = mix(rd, vec3(1e-12), lessThan(abs(rd), vec3(1e-12)));
   for (int i = 0; i < 1 << 20; ++i) {
     float t = start + float(i) * u_step;
@@ -58,20 +59,14 @@ void main() {
     s.have_uvw = false;
     if (!hit && s.value >= u_hit_threshold) {
       hit = true;
-      float lo = max(t - u_step, t0), hi = t;
-      for (int k = 0; k < 6; ++k) {
-        float mid = 0.5 * (lo + hi);
-        if (sample_value(to_tc(ro + mid * rd)) >= u_hit_threshold) hi = mid; else lo = mid;
-      }
-      if (u_has_uvw != 0) {
-        Uvw q = sample_uvw(to_tc(ro + hi * rd));
-        out_first_hit = q.valid ? vec4(q.uvw, 1.0) : vec4(0);
-      } else {
-        out_first_hit = vec4(to_tc(ro + hi * rd), 0.0);
-      }
+      t_hit = t;
     }
+#ifdef TEXTURING
+    // One 8-tap uvw lookup per sample, shared by displacement and the texture layers.
+    Uvw q = sample_uvw(s.tc);
+#endif
 #ifdef EFFECT_DISPLACEMENT
-    if (u_has_uvw != 0) displace(s);
+    displace(q, s);
 #endif
     vec4 c = classify(s.value);
     if (c.a <= 0.0) continue;
@@ -84,12 +79,29 @@ void main() {
     m.tam = false;
     m.tam_uv = vec2(0);
     m.tam_lod = 0.0;
-    texture_layers(s, m);
+#ifdef TEXTURING
+    texture_layers(s, q, m);
+#endif
     vec3 rgb = shade(m, rd);
     float a = 1.0 - pow(1.0 - clamp(m.alpha, 0.0, 1.0), u_step_voxels);
     acc.rgb += (1.0 - acc.a) * a * rgb;
     acc.a += (1.0 - acc.a) * a;
     if (u_early != 0 && acc.a > 0.99) break;
+  }
+  // The first hit, refined by bisection after the loop: on llvmpipe both sides of a branch
+  // run (masked) for every sample, so work inside the loop costs on every step.
+  if (hit) {
+    float lo = max(t_hit - u_step, t0), hi = t_hit;
+    for (int k = 0; k < 6; ++k) {
+      float mid = 0.5 * (lo + hi);
+      if (sample_value(to_tc(ro + mid * rd)) >= u_hit_threshold) hi = mid; else lo = mid;
+    }
+#ifdef HAS_UVW
+    Uvw q = sample_uvw(to_tc(ro + hi * rd));
+    out_first_hit = q.valid ? vec4(q.uvw, 1.0) : vec4(0);
+#else
+    out_first_hit = vec4(to_tc(ro + hi * rd), 0.0);
+#endif
   }
   out_color = vec4(acc.rgb + (1.0 - acc.a) * u_background.rgb * u_background.a,
                    acc.a + (1.0 - acc.a) * u_background.a);

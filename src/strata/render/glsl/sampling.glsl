@@ -2,7 +2,8 @@
 // trilinear filter of [UBAT] §4 / Fig. 7 (algorithms.md §7.1), whose analytic derivative gives
 // the gradients of u, v, w for free (bump mapping, mip selection, displacement direction).
 
-float sample_value(vec3 tc) { return texture(u_volume, tc).r; }
+// The volume texture is 16-bit normalized: value = min + span * texel.
+float sample_value(vec3 tc) { return u_value_map.x + u_value_map.y * texture(u_volume, tc).r; }
 
 // Gradient of the intensity in model units, central differences one voxel apart.
 vec3 value_gradient(vec3 tc) {

@@ -1,14 +1,12 @@
 // The texture transfer function ([UBAT] §4): intensity ranges (and w ranges) select a layer of
 // the 2D texture array; the layer's effects (one snippet each, compiled in only when a layer of
 // the scene uses them) modify the surface fed to the shading snippet.
-void texture_layers(Sample s, inout Surface m) {
-  if (u_has_uvw == 0) return;
+void texture_layers(Sample s, Uvw q, inout Surface m) {
   if (u_debug == 0) {
-    bool any = false;  // skip the 8-tap uvw fetch where no layer's intensity range applies
+    bool any = false;  // no layer's intensity range applies: nothing to do (a GPU branches)
     for (int L = 0; L < u_layer_count; ++L) any = any || in_value_range(L, s.value);
     if (!any) return;
   }
-  Uvw q = sample_uvw(s.tc);
   if (!q.valid) return;
   if (u_debug == 1) {  // Fig. 12: <u,v,w> as <r,g,b>
     m.diffuse = q.uvw;

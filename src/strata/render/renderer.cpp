@@ -110,6 +110,28 @@ std::vector<std::uint8_t> brick_occupancy(const BrickGrid& g, const TransferFunc
   return out;
 }
 
+/// Maximum over the (2r + 1)^3 cube around each voxel (separable, clamped at the border).
+std::vector<std::uint16_t> max_filter(const std::vector<std::uint16_t>& in, const Index3& n,
+                                      int r) {
+  std::vector<std::uint16_t> a = in, b(in.size());
+  const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
+  for (int axis = 0; axis < 3; ++axis) {
+    for (std::int64_t k = 0; k < n[2]; ++k)
+      for (std::int64_t j = 0; j < n[1]; ++j)
+        for (std::int64_t i = 0; i < n[0]; ++i) {
+          const std::int64_t idx[3] = {i, j, k};
+          const std::int64_t at = i + n[0] * (j + n[1] * k);
+          std::uint16_t m = 0;
+          for (std::int64_t d = std::max<std::int64_t>(0, idx[axis] - r);
+               d <= std::min<std::int64_t>(n[axis] - 1, idx[axis] + r); ++d)
+            m = std::max(m, a[std::size_t(at + (d - idx[axis]) * stride[axis])]);
+          b[std::size_t(at)] = m;
+        }
+    std::swap(a, b);
+  }
+  return a;
+}
+
 ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
   ShaderFeatures f;
   if (!has_uvw) return f;  // without a parametrization the layers cannot apply
@@ -159,7 +181,10 @@ struct Renderer::Impl {
   Vec3f extent{1, 1, 1};
   gl::Texture volume, tf, bricks, uvw, textures, tam;
   bool has_uvw = false;
-  float value_min = 0, value_span = 1;  // the R16 volume texture stores (v - min) / span
+  float value_min = 0, value_span = 1;   // the R16 volume texture stores (v - min) / span
+  std::vector<std::uint16_t> quantized;  // the volume texture's texels
+  gl::Texture dilated;                   // max over a (2r+1)^3 cube: displacement's candidates
+  int dilated_radius = -1;
   float tex_size = 1, tam_size = 1;
   BrickGrid grid;
   TransferFunction bricks_tf;  // the transfer function the occupancy was built for
@@ -196,6 +221,27 @@ struct Renderer::Impl {
     fbo_w = w;
     fbo_h = h;
     gl::check("framebuffer");
+  }
+
+  /// The volume's maximum within the largest displacement (+1 voxel for the trilinear footprint):
+  /// a transparent sample whose neighbourhood maximum is below the displaced layer's range cannot
+  /// be displaced into it, so the sample loop need not shade it.
+  void update_dilated(const RenderSettings& s) {
+    float d = 0;
+    for (const auto& L : s.layers)
+      if (L.effects & effect_bit(Effect::displacement)) d = std::max(d, std::abs(L.displacement));
+    const int r = int(std::ceil(d)) + 1;
+    if (r == dilated_radius) return;
+    const std::vector<std::uint16_t> mx = max_filter(quantized, dims, r);
+    dilated = gl::make_texture(GL_TEXTURE_3D);
+    glTextureStorage3D(dilated.id(), 1, GL_R16, GLsizei(dims[0]), GLsizei(dims[1]),
+                       GLsizei(dims[2]));
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage3D(dilated.id(), 0, 0, 0, 0, GLsizei(dims[0]), GLsizei(dims[1]),
+                        GLsizei(dims[2]), GL_RED, GL_UNSIGNED_SHORT, mx.data());
+    set_sampling(dilated.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
+    gl::check("dilated volume upload");
+    dilated_radius = r;
   }
 
   void update_bricks(const RenderSettings& s) {
@@ -256,7 +302,8 @@ void Renderer::set_volume(const Grid<float>& v) {
   const auto [mn, mx] = std::minmax_element(v.data.begin(), v.data.end());
   impl_->value_min = v.data.empty() ? 0.0f : *mn;
   impl_->value_span = v.data.empty() || *mx <= *mn ? 1.0f : *mx - *mn;
-  std::vector<std::uint16_t> q(v.data.size());
+  std::vector<std::uint16_t>& q = impl_->quantized;
+  q.resize(v.data.size());
   for (std::size_t i = 0; i < q.size(); ++i)
     q[i] =
         std::uint16_t(std::lround((v.data[i] - impl_->value_min) / impl_->value_span * 65535.0f));
@@ -268,6 +315,7 @@ void Renderer::set_volume(const Grid<float>& v) {
   set_sampling(impl_->volume.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
   gl::check("volume upload");
   impl_->grid = build_bricks(v);
+  impl_->dilated_radius = -1;
   impl_->bricks_valid = false;
 }
 
@@ -316,6 +364,7 @@ Frame Renderer::render(const RenderSettings& s) {
   const GLuint prog = m.program_for(features_of(s, m.has_uvw));
   m.ensure_targets(s.width, s.height);
   m.update_bricks(s);
+  if (features_of(s, m.has_uvw).displacement) m.update_dilated(s);
   const std::vector<Rgba> table = tf_table(s.tf);
   glTextureSubImage1D(m.tf.id(), 0, 0, 256, GL_RGBA, GL_FLOAT, table.data());
 

@@ -9,6 +9,7 @@ layout(binding = 2) uniform usampler3D u_bricks;
 layout(binding = 3) uniform sampler3D u_uvw;
 layout(binding = 4) uniform sampler2DArray u_textures;
 layout(binding = 5) uniform sampler2DArray u_tam;
+layout(binding = 6) uniform sampler3D u_dilated;  // max of the volume around (displacement)
 
 uniform ivec3 u_dims;
 uniform vec3 u_extent;

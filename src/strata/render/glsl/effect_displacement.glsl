@@ -2,10 +2,16 @@
 // the data along grad(w) by up to u_layer_fx.y (model units) times w, so thin inner layers with
 // small w keep their shape.  The data is fetched at x - d (pushing the surface out by d) — one
 // extra 2D and two extra 3D fetches; the texture stays attached to uvw(x).
-void displace(Uvw q, inout Sample s) {
+// The first layer with displacement, or -1.
+int displacement_layer() {
   int L = -1;
   for (int k = 0; k < u_layer_count; ++k)
     if (L < 0 && (u_layer_tex[k].y & FX_DISPLACEMENT) != 0) L = k;
+  return L;
+}
+
+void displace(Uvw q, inout Sample s) {
+  int L = displacement_layer();
   if (L < 0) return;
   if (!q.valid || q.uvw.z < u_layer_range[L].z || q.uvw.z > u_layer_range[L].w) return;
   if (dot(q.gw, q.gw) == 0.0) return;

@@ -35,41 +35,70 @@ void main() {
   bool hit = false;
   float t_hit = 0.0;
   vec3 d_safe = mix(rd, vec3(1e-12), lessThan(abs(rd), vec3(1e-12)));
-  for (int i = 0; i < 1 << 20; ++i) {
-    float t = start + float(i) * u_step;
-    if (t >= tt.y) break;
-    vec3 p = ro + t * rd;
-    vec3 tc = to_tc(p);
-    if (u_skip != 0) {
-      ivec3 b = clamp(ivec3(tc * vec3(u_dims)) / u_brick_size, ivec3(0), u_brick_count - 1);
-      if (texelFetch(u_bricks, b, 0).r == 0u) {
-        vec3 lo = (vec3(b * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
-        vec3 hi = (vec3((b + 1) * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
-        vec3 tmax = max((lo - ro) / d_safe, (hi - ro) / d_safe);
-        float te = min(min(tmax.x, tmax.y), tmax.z);
-        i = max(i, int(ceil((te - start) / u_step)) - 1);  // next sample on the lattice
-        continue;
-      }
-    }
+#ifdef EFFECT_DISPLACEMENT
+  int disp_layer = displacement_layer();
+#endif
+  // Two nested loops, because llvmpipe runs SIMD lanes in lockstep and both sides of every
+  // branch: the inner loop only advances over samples the transfer function makes transparent
+  // (one fetch and a table lookup each, empty bricks skipped), the outer body shades and textures
+  // a visible sample.  The expensive part then runs once per round of visible samples of the
+  // lanes instead of on every step.
+  int i = 0;
+  for (int round = 0; round < 1 << 20; ++round) {
+    bool found = false;
     Sample s;
-    s.p = p;
-    s.tc = tc;
-    s.t = t;
-    s.value = sample_value(tc);
-    s.have_uvw = false;
-    if (!hit && s.value >= u_hit_threshold) {
-      hit = true;
-      t_hit = t;
+    vec4 c;
+    for (; i < 1 << 20; ++i) {
+      float t = start + float(i) * u_step;
+      if (t >= tt.y) break;
+      vec3 tc = to_tc(ro + t * rd);
+      if (u_skip != 0) {
+        ivec3 b = clamp(ivec3(tc * vec3(u_dims)) / u_brick_size, ivec3(0), u_brick_count - 1);
+        if (texelFetch(u_bricks, b, 0).r == 0u) {
+          vec3 lo = (vec3(b * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
+          vec3 hi = (vec3((b + 1) * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
+          vec3 tmax = max((lo - ro) / d_safe, (hi - ro) / d_safe);
+          float te = min(min(tmax.x, tmax.y), tmax.z);
+          i = max(i, int(ceil((te - start) / u_step)) - 1);  // next sample on the lattice
+          continue;
+        }
+      }
+      s.p = ro + t * rd;
+      s.tc = tc;
+      s.t = t;
+      s.value = sample_value(tc);
+      s.have_uvw = false;
+      if (!hit && s.value >= u_hit_threshold) {
+        hit = true;
+        t_hit = t;
+      }
+      c = classify(s.value);
+#ifdef EFFECT_DISPLACEMENT
+      // Candidates also where displacement could move the layer's data in: the neighbourhood
+      // maximum reaches the layer's range (see displacement_layer()).
+      if (c.a > 0.0 || (disp_layer >= 0 && (in_value_range(disp_layer, s.value) ||
+                                            u_value_map.x + u_value_map.y * texture(u_dilated, tc).r >=
+                                                u_layer_range[disp_layer].x))) {
+        found = true;
+        break;
+      }
+#else
+      if (c.a > 0.0) {
+        found = true;
+        break;
+      }
+#endif
     }
+    if (!found) break;
+    ++i;
 #ifdef TEXTURING
     // One 8-tap uvw lookup per sample, shared by displacement and the texture layers.
     Uvw q = sample_uvw(s.tc);
 #endif
 #ifdef EFFECT_DISPLACEMENT
     displace(q, s);
+    c = classify(s.value);
 #endif
-    vec4 c = classify(s.value);
-    if (c.a <= 0.0) continue;
     Surface m;
     m.diffuse = c.rgb;
     m.alpha = c.a;

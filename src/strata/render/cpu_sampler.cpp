@@ -20,13 +20,21 @@ Vec3f normalize(Vec3f a) {
 }
 float radians(float deg) { return deg * float(std::numbers::pi / 180.0); }
 
-std::uint32_t hash32(std::uint32_t x) {
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
+/// The trilinear cell of texture coordinate tc: lower corner index and fractions (GL's texel
+/// centres at (i + 0.5) / n).
+struct Cell {
+  std::array<std::int64_t, 3> i0;
+  Vec3f f;
+};
+Cell cell_of(const Vec3f& tc, const Index3& n) {
+  Cell c{};
+  for (int a = 0; a < 3; ++a) {
+    const float x = tc[a] * float(n[a]) - 0.5f;
+    const float b = std::floor(x);
+    c.i0[a] = std::int64_t(b);
+    c.f[a] = x - b;
+  }
+  return c;
 }
 
 /// Slab test against the model box; {t_enter, t_exit}, empty when t_exit <= t_enter.
@@ -45,6 +53,15 @@ std::array<float, 2> intersect_box(const Ray& r, const Vec3f& ext) {
 }
 
 }  // namespace
+
+std::uint32_t hash32(std::uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352dU;
+  x ^= x >> 15;
+  x *= 0x846ca68bU;
+  x ^= x >> 16;
+  return x;
+}
 
 Vec3f model_extent(const Geometry& g) {
   Vec3f e;
@@ -85,14 +102,7 @@ float pixel_jitter(int col, int frag_row) {
 
 float sample_volume(const Grid<float>& v, const Vec3f& tc) {
   const Index3& n = v.dims();
-  std::array<std::int64_t, 3> i0{};
-  Vec3f f{};
-  for (int a = 0; a < 3; ++a) {
-    const float x = tc[a] * float(n[a]) - 0.5f;
-    const float b = std::floor(x);
-    i0[a] = std::int64_t(b);
-    f[a] = x - b;
-  }
+  const auto [i0, f] = cell_of(tc, n);
   float sum = 0;
   for (int k = 0; k < 8; ++k) {
     const int o[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
@@ -109,14 +119,7 @@ float sample_volume(const Grid<float>& v, const Vec3f& tc) {
 
 UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau) {
   const Index3& n = uvw.geom.dims;
-  std::array<std::int64_t, 3> i0{};
-  Vec3f f{};
-  for (int a = 0; a < 3; ++a) {
-    const float x = tc[a] * float(n[a]) - 0.5f;
-    const float b = std::floor(x);
-    i0[a] = std::int64_t(b);
-    f[a] = x - b;
-  }
+  const auto [i0, f] = cell_of(tc, n);
   std::array<std::array<float, 4>, 8> c{};
   std::array<float, 8> w{};
   std::array<Vec3f, 8> dw{};

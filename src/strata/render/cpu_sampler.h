@@ -5,6 +5,7 @@
 //   model space: the volume's box centred at 0, longest side 1 (model_extent());
 //   texture coordinate tc = p / extent + 0.5; voxel i's centre at (i + 0.5) / N; clamp to edge.
 #include <array>
+#include <cstdint>
 
 #include "strata/render/settings.h"
 #include "strata/render/uvw.h"
@@ -25,6 +26,9 @@ struct Ray {
 };
 /// The ray through the centre of pixel (col, row), row 0 at the top of the image.
 Ray camera_ray(const Camera& c, int width, int height, int col, int row);
+
+/// The 32-bit integer hash of the shader's jitter and of the procedural textures.
+std::uint32_t hash32(std::uint32_t x);
 
 /// Deterministic start offset in [0, 1) of the ray through pixel (col, frag_row), frag_row
 /// counted from the bottom as gl_FragCoord does (a 32-bit integer hash, exact in both).

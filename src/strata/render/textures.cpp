@@ -6,25 +6,18 @@
 #include <functional>
 #include <numbers>
 
+#include "strata/render/cpu_sampler.h"
+
 namespace strata::render {
 
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::uint32_t mix32(std::uint32_t x) {
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
-}
-
 double lattice(int x, int y, int period, std::uint32_t seed) {
   const auto px = std::uint32_t((x % period + period) % period),
              py = std::uint32_t((y % period + period) % period);
-  return double(mix32(px + mix32(py + mix32(seed))) >> 8) / 16777216.0;
+  return double(hash32(px + hash32(py + hash32(seed))) >> 8) / 16777216.0;
 }
 
 /// Tileable value noise on a `period`-cell lattice over the unit square; (x, y) in [0, 1).
@@ -138,10 +131,10 @@ std::array<Image, 6> hatching_tam(int size) {
     return s / double(ink.size());
   };
   auto stroke = [&](std::uint32_t k, bool cross) {
-    const double x0 = double(mix32(k * 4 + 0) >> 8) / 16777216.0 * size;
-    const double y0 = double(mix32(k * 4 + 1) >> 8) / 16777216.0 * size;
-    const double len = (0.25 + 0.35 * double(mix32(k * 4 + 2) >> 8) / 16777216.0) * size;
-    const double jitter = (double(mix32(k * 4 + 3) >> 8) / 16777216.0 - 0.5) * 0.12;
+    const double x0 = double(hash32(k * 4 + 0) >> 8) / 16777216.0 * size;
+    const double y0 = double(hash32(k * 4 + 1) >> 8) / 16777216.0 * size;
+    const double len = (0.25 + 0.35 * double(hash32(k * 4 + 2) >> 8) / 16777216.0) * size;
+    const double jitter = (double(hash32(k * 4 + 3) >> 8) / 16777216.0 - 0.5) * 0.12;
     const double dx = cross ? -std::sin(jitter) : std::cos(jitter),
                  dy = cross ? std::cos(jitter) : std::sin(jitter);
     for (double s = 0; s < len; s += 0.5) {

@@ -25,9 +25,15 @@ foreach(src ${STRATA_TEST_SOURCES})
   target_compile_options(${target} PRIVATE ${STRATA_WARNINGS})
   target_link_libraries(${target} PRIVATE strata_test_support GTest::gtest_main strata_nifti Eigen3::Eigen)
   add_dependencies(${target} strata_cli)
+  set(extra_properties "")
   if(module STREQUAL "render")
     target_link_libraries(${target} PRIVATE strata_render)
+    # Sanitizer builds: llvmpipe's JIT registers EH frames with libgcc; ASan's slow unwinder
+    # (fast_unwind_on_malloc=0, cmake/sanitizer_defaults.cpp) then deadlocks inside libgcc's
+    # unwinder lock on a malloc.  The render tests (and the CLI they start) unwind fast.
+    set(extra_properties ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=set:fast_unwind_on_malloc=1")
   endif()
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "STRATA_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+                       PROPERTIES ENVIRONMENT "STRATA_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp"
+                                  ${extra_properties})
 endforeach()

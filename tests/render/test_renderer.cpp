@@ -260,6 +260,30 @@ TEST_F(RendererTest, SmallerSampleDistanceConverges) {
   EXPECT_LT(compare(coarse, finer).rmse, 8.0);
 }
 
+TEST_F(RendererTest, TextureCoordinateTransforms) {
+  RenderSettings s = base_settings();
+  s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color))};
+  const Image plain = sphere().renderer.render(s).color;
+  // w density: the visible surface has w near 1, so with 2 layers along w it shows texture 0 + 1.
+  s.layers[0].w_layers = 2;
+  const Image dense = sphere().renderer.render(s).color;
+  s.layers[0].w_layers = 1;
+  s.layers[0].texture = 1;
+  const Image next = sphere().renderer.render(s).color;
+  EXPECT_LE(compare(dense, next).max, 1);
+  EXPECT_GT(compare(dense, plain).changed, 500);
+  // Rotation, offset, clamping and a detail texture each change what the surface shows.
+  for (int k = 0; k < 4; ++k) {
+    RenderSettings t = base_settings();
+    t.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color))};
+    if (k == 0) t.layers[0].rotation_deg = 90;
+    if (k == 1) t.layers[0].offset_u = 0.37f;
+    if (k == 2) t.layers[0].repeat = false;  // uv * 4 beyond 1 clamps to the edge texels
+    if (k == 3) t.layers[0].detail_texture = 3;
+    EXPECT_GT(compare(sphere().renderer.render(t).color, plain).changed, 300) << "variant " << k;
+  }
+}
+
 // --- each effect changes the image where its layer is visible and nowhere else ---------------
 
 struct CylinderScene {
@@ -352,8 +376,8 @@ TEST(RendererSolid, SolidTextureFillsTheInteriorAndBlendsToTheSurface) {
   const Image solid = c.f.renderer.render(s).color;
   EXPECT_GT(compare(surface, solid, &c.inner_visible).changed, 300);
   const std::vector<bool> none_mask = [&] {
-    std::vector<bool> m(c.inner_visible.size());
-    for (std::size_t i = 0; i < m.size(); ++i) m[i] = !c.grown(1)[i];
+    std::vector<bool> m = c.grown(1);
+    m.flip();
     return m;
   }();
   EXPECT_LE(compare(surface, solid, &none_mask).max, 2);

@@ -84,8 +84,10 @@ void Context::make_current() {
 }
 
 Context& Context::shared() {
-  static Context ctx;
-  return ctx;
+  // Never destroyed: terminating EGL at exit unloads the driver (swrast_dri.so), after which the
+  // leak checker cannot name the module of Mesa's own leftovers; the OS reclaims everything.
+  static Context* ctx = new Context;
+  return *ctx;
 }
 
 void check(std::string_view what) {

@@ -9,7 +9,7 @@
 namespace strata::render::gl {
 
 /// Owns the EGL display and a GL 4.5 core context, current on the creating thread.  One per
-/// process is enough; `shared()` gives a lazily created one that lives until exit.
+/// process is enough; `shared()` gives a lazily created one that is never destroyed.
 class Context {
  public:
   Context();

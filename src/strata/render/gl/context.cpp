@@ -5,6 +5,7 @@
 #include <glad/gl.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -35,11 +36,26 @@ Context::Context() {
   auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
       eglGetProcAddress("eglGetPlatformDisplayEXT"));
   if (!get_platform_display) egl_fail("eglGetPlatformDisplayEXT lookup");
-  EGLDisplay dpy =
-      get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-  if (dpy == EGL_NO_DISPLAY) egl_fail("eglGetPlatformDisplayEXT(surfaceless)");
   EGLint major = 0, minor = 0;
-  if (!eglInitialize(dpy, &major, &minor)) egl_fail("eglInitialize");
+  EGLDisplay dpy = EGL_NO_DISPLAY;
+  const char* want_device = std::getenv("STRATA_EGL_DEVICE");
+  if (!want_device || std::string(want_device) != "1") {
+    dpy = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    if (dpy != EGL_NO_DISPLAY && !eglInitialize(dpy, &major, &minor)) dpy = EGL_NO_DISPLAY;
+  }
+  if (dpy == EGL_NO_DISPLAY) {
+    // Vendor drivers (NVIDIA) offer no Mesa surfaceless platform, but the device platform: the
+    // first EGL device (STRATA_EGL_DEVICE=1 asks for it first).
+    auto query_devices =
+        reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+    EGLDeviceEXT device = nullptr;
+    EGLint count = 0;
+    if (!query_devices || !query_devices(1, &device, &count) || count < 1)
+      egl_fail("no EGL display: neither the surfaceless platform nor an EGL device");
+    dpy = get_platform_display(EGL_PLATFORM_DEVICE_EXT, device, nullptr);
+    if (dpy == EGL_NO_DISPLAY) egl_fail("eglGetPlatformDisplayEXT(device)");
+    if (!eglInitialize(dpy, &major, &minor)) egl_fail("eglInitialize(device)");
+  }
   display_ = dpy;
   if (!eglBindAPI(EGL_OPENGL_API)) egl_fail("eglBindAPI(OpenGL)");
   const EGLint config_attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,

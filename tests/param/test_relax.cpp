@@ -1,8 +1,11 @@
-// The relaxation of step 4 (§3.3) on masks made directly (boxes, spheres) and their uncut
-// 18-neighbourhood lattices: exact reproduction of the functions the stencil is exact for, PCG
-// against the Gauss-Seidel reference, the maximum principle, islands, the mixed cubic law.
+// The relaxation of step 4 (§3.3) on masks made directly (boxes, spheres) and their
+// 18-neighbourhood lattices, uncut or cut by planar sheets: exact reproduction of the functions the
+// stencil is exact for, multigrid and PCG against the Gauss-Seidel reference and a sparse direct
+// solve, the maximum principle, islands, the mixed cubic law, multigrid's grid-independent
+// iteration count.
 #include <gtest/gtest.h>
 
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -34,6 +37,29 @@ Mask box(std::int64_t nx, std::int64_t ny, std::int64_t nz) {
 }
 
 Mask sphere(int r) { return centred_ball(r); }
+
+/// A rectangle in the plane x = x0 (between voxel centres), over y in [y0, y1], z in [z0, z1].
+void add_sheet(CutGeometry& cut, double x0, double y0, double y1, double z0, double z1) {
+  const int b = static_cast<int>(cut.vertices.size());
+  cut.vertices.insert(cut.vertices.end(), {{x0, y0, z0}, {x0, y1, z0}, {x0, y1, z1}, {x0, y0, z1}});
+  cut.triangles.push_back({b, b + 1, b + 2});
+  cut.triangles.push_back({b, b + 2, b + 3});
+}
+
+/// The lattice of centred_ball(r) cut by a half sheet through its centre: the plane just past
+/// the centre in x, above the centre in z (so the upper half is split in two, the lower is not).
+SpringLattice half_cut(const Mask& ball) {
+  CutGeometry cut;
+  cut.geom = ball.geom;
+  const double c = static_cast<double>(ball.geom.dims[0] - 1) / 2.0;
+  const double far = static_cast<double>(ball.geom.dims[0]) + 1.0;
+  add_sheet(cut, c + 0.5, -1.0, far, c + 0.5, far);
+  return cut_lattice(ball, cut);
+}
+
+const char* solver_name(RelaxSolver s) {
+  return s == RelaxSolver::multigrid ? "multigrid" : s == RelaxSolver::pcg ? "pcg" : "gauss-seidel";
+}
 
 /// Position of mass m relative to the centre of the grid.
 Vec3 centred(const SpringLattice& L, std::size_t m) {
@@ -126,8 +152,8 @@ TEST(Relax, BoxReproducesLinearFunctionWithBothSolvers) {
                 -1.0 / 3.0 * static_cast<double>(v[2])};
     fixed[m] = {end, true, true};
   }
-  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
-    SCOPED_TRACE(solver == RelaxSolver::pcg ? "pcg" : "gauss-seidel");
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
     RelaxOptions opt;
     opt.solver = solver;
     opt.tolerance = 1e-10;
@@ -147,6 +173,49 @@ TEST(Relax, BoxReproducesLinearFunctionWithBothSolvers) {
   }
 }
 
+// Given stiffnesses: two slabs in series, springs of stiffness 1 in the first 11 gaps along x and 4
+// in the other 12, the ends fixed at 0 and 1.  Every gap carries the same force, so the drop per
+// gap is 1/k of the first's: x(i) = (drops up to i) / (11 + 12 / 4), exactly.
+TEST(Relax, GivenSpringStiffnessesActInSeries) {
+  const Mask mask = box(24, 6, 6);
+  const SpringLattice L = uncut(mask);
+  const std::size_t n = L.masses.size();
+  std::vector<Vec3> value(n);
+  Fixed fixed(n);
+  for (std::size_t m = 0; m < n; ++m) {
+    const Index3& v = L.masses[m];
+    const bool end = v[0] == 0 || v[0] == 23;
+    value[m] = {v[0] == 23 ? 1.0 : 0.0, 0, 0};
+    fixed[m] = {end, true, true};
+  }
+  RelaxOptions base;
+  base.tolerance = 1e-12;
+  for (const auto& s : L.springs) {
+    const double mid = 0.5 * static_cast<double>(L.masses[static_cast<std::size_t>(s[0])][0] +
+                                                 L.masses[static_cast<std::size_t>(s[1])][0]);
+    base.spring_weight.push_back(mid < 11.5 ? 1.0 : 4.0);
+  }
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
+    RelaxOptions opt = base;
+    opt.solver = solver;
+    const RelaxResult r = relax(L, value, fixed, opt);
+    double err = 0;
+    for (std::size_t m = 0; m < n; ++m) {
+      const auto i = static_cast<double>(L.masses[m][0]);
+      const double expect = (i <= 11 ? i : 11 + (i - 11) / 4) / 14.0;
+      err = std::max(err, std::abs(r.x[m][0] - expect));
+    }
+    EXPECT_LT(err, 1e-8);
+  }
+  RelaxOptions bad = base;
+  bad.spring_weight.pop_back();
+  EXPECT_THROW(relax(L, value, fixed, bad), InputError);
+  bad = base;
+  bad.spring_weight[0] = 0;
+  EXPECT_THROW(relax(L, value, fixed, bad), InputError);
+}
+
 TEST(Relax, BoxDefaultToleranceIsMetByBothSolvers) {
   const Mask mask = box(24, 6, 6);
   const SpringLattice L = uncut(mask);
@@ -158,7 +227,8 @@ TEST(Relax, BoxDefaultToleranceIsMetByBothSolvers) {
       value[m][0] = static_cast<double>(L.masses[m][0]) / 23.0;
       fixed[m][0] = true;
     }
-  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
     RelaxOptions opt;
     opt.solver = solver;
     const RelaxResult r = relax(L, value, fixed, opt);
@@ -221,6 +291,7 @@ TEST(Relax, PcgAgreesWithGaussSeidelAndMaximumPrincipleHolds) {
     }
   RelaxOptions opt;
   opt.tolerance = 1e-10;
+  opt.solver = RelaxSolver::pcg;
   opt.preconditioner = RelaxPreconditioner::incomplete_cholesky;
   const RelaxResult pcg = relax(L, value, fixed, opt);
   opt.preconditioner = RelaxPreconditioner::jacobi;
@@ -284,7 +355,8 @@ TEST(Relax, IslandWithoutFixedMassIsPinnedAtItsMean) {
   }
   ASSERT_GE(pinned2, 0);
   for (std::size_t c = 0; c < 2; ++c) mean[c] /= static_cast<double>(second.size());
-  for (RelaxSolver solver : {RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
     RelaxOptions opt;
     opt.solver = solver;
     const RelaxResult r = relax(L, value, fixed, opt);
@@ -389,20 +461,6 @@ TEST(Relax, CubicKeepsLinearSolutionsAndBetaZeroIsHooke) {
   EXPECT_LE(z.relative_residual, 1e-8);
 }
 
-TEST(Relax, DeterministicWhateverTheThreadCount) {
-  const Stretched s = stretched(7);
-  RelaxOptions opt;
-  opt.law = SpringLaw::cubic;
-  const RelaxResult a = relax(s.lattice, s.value, s.fixed, opt);
-  const RelaxResult b = relax(s.lattice, s.value, s.fixed, opt);
-  opt.threads = 1;
-  const RelaxResult c = relax(s.lattice, s.value, s.fixed, opt);
-  EXPECT_EQ(a.x, b.x);
-  EXPECT_EQ(a.x, c.x);
-  EXPECT_EQ(a.iterations, c.iterations);
-  EXPECT_EQ(a.relative_residual, c.relative_residual);
-}
-
 TEST(Relax, ReportsProgress) {
   const Stretched s = stretched(5);
   RelaxOptions opt;
@@ -455,4 +513,268 @@ TEST(Relax, BadInputIsAnInputError) {
   SpringLattice broken = L;
   broken.springs.push_back({0, static_cast<std::int32_t>(n)});
   EXPECT_THROW(relax(broken, value, fixed), InputError);
+}
+
+namespace {
+
+/// Random values in [0, 1) on the surface of `mask` in all three coordinates (fixed there), the
+/// interior guessed at 0.
+void random_surface(const Mask& mask, const SpringLattice& L, unsigned seed,
+                    std::vector<Vec3>& value, Fixed& fixed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  value.assign(L.masses.size(), {0, 0, 0});
+  fixed.assign(L.masses.size(), {false, false, false});
+  for (std::size_t m = 0; m < L.masses.size(); ++m)
+    if (on_surface(mask, L.masses[m])) {
+      value[m] = {uni(rng), uni(rng), uni(rng)};
+      fixed[m] = {true, true, true};
+    }
+}
+
+/// centred_ball(r) cut by half_cut, with random_surface values.
+struct CutBall {
+  Mask mask;
+  SpringLattice lattice;
+  std::vector<Vec3> value;
+  Fixed fixed;
+};
+
+CutBall cut_ball(int r, unsigned seed) {
+  CutBall b{sphere(r), {}, {}, {}};
+  b.lattice = half_cut(b.mask);
+  random_surface(b.mask, b.lattice, seed, b.value, b.fixed);
+  return b;
+}
+
+/// L_ff x_f = -L_fb x_b of coordinate c, solved by sparse Cholesky (the reference).
+std::vector<double> direct_solve(const SpringLattice& L, const std::vector<Vec3>& value,
+                                 const Fixed& fixed, std::size_t c) {
+  const std::size_t n = L.masses.size();
+  std::vector<int> free_of(n, -1);
+  int nf = 0;
+  for (std::size_t m = 0; m < n; ++m)
+    if (!fixed[m][c]) free_of[m] = nf++;
+  std::vector<Eigen::Triplet<double>> t;
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(nf);
+  auto half = [&](std::size_t a, std::size_t o) {  // the spring's terms in row a
+    if (free_of[a] < 0) return;
+    t.emplace_back(free_of[a], free_of[a], 1.0);
+    if (free_of[o] >= 0)
+      t.emplace_back(free_of[a], free_of[o], -1.0);
+    else
+      b[free_of[a]] += value[o][c];
+  };
+  for (const auto& s : L.springs) {
+    half(static_cast<std::size_t>(s[0]), static_cast<std::size_t>(s[1]));
+    half(static_cast<std::size_t>(s[1]), static_cast<std::size_t>(s[0]));
+  }
+  Eigen::SparseMatrix<double> A(nf, nf);
+  A.setFromTriplets(t.begin(), t.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+  EXPECT_EQ(ldlt.info(), Eigen::Success);
+  const Eigen::VectorXd xf = ldlt.solve(b);
+  std::vector<double> x(n);
+  for (std::size_t m = 0; m < n; ++m) x[m] = free_of[m] >= 0 ? xf[free_of[m]] : value[m][c];
+  return x;
+}
+
+double max_abs_diff(const std::vector<Vec3>& a, const std::vector<double>& b, std::size_t c) {
+  double d = 0;
+  for (std::size_t m = 0; m < a.size(); ++m) d = std::max(d, std::abs(a[m][c] - b[m]));
+  return d;
+}
+
+}  // namespace
+
+TEST(Relax, MultigridMatchesSparseDirectAndGaussSeidelOnCutBall) {
+  const CutBall b = cut_ball(9, 99);
+  ASSERT_GT(b.lattice.springs_cut, 100u);
+  int ncomp = 0;
+  lattice_components(b.lattice, &ncomp);
+  ASSERT_EQ(ncomp, 1);  // a half sheet opens the ball without splitting it
+  RelaxOptions opt;
+  opt.tolerance = 1e-11;
+  const RelaxResult mg = relax(b.lattice, b.value, b.fixed, opt);
+  EXPECT_LE(mg.relative_residual, opt.tolerance);
+  for (std::size_t c = 0; c < 3; ++c)
+    EXPECT_LT(max_abs_diff(mg.x, direct_solve(b.lattice, b.value, b.fixed, c), c), 1e-9)
+        << "coordinate " << c;
+  opt.solver = RelaxSolver::gauss_seidel;
+  const RelaxResult gs = relax(b.lattice, b.value, b.fixed, opt);
+  EXPECT_LT(max_abs_diff(mg.x, gs.x), 1e-8);
+  // The cut matters: the uncut lattice's solution is elsewhere.
+  const RelaxResult whole = relax(uncut(b.mask), b.value, b.fixed);
+  EXPECT_GT(max_abs_diff(mg.x, whole.x), 1e-2);
+}
+
+TEST(Relax, MultigridReachesToleranceOnCutBallInFewIterations) {
+  const CutBall b = cut_ball(20, 5);
+  const RelaxResult mg = relax(b.lattice, b.value, b.fixed);  // the defaults
+  EXPECT_LE(mg.relative_residual, 1e-8);
+  RelaxOptions opt;
+  opt.solver = RelaxSolver::pcg;
+  opt.preconditioner = RelaxPreconditioner::jacobi;
+  const RelaxResult cg = relax(b.lattice, b.value, b.fixed, opt);
+  EXPECT_LE(cg.relative_residual, 1e-8);
+  EXPECT_LT(max_abs_diff(mg.x, cg.x), 1e-6);
+  EXPECT_LT(mg.iterations * 4, cg.iterations);  // 3 coordinates each
+}
+
+TEST(Relax, MultigridIterationsStayFlatAsTheLatticeGrows) {
+  // Balls in grids of 33^3, 65^3 and 97^3, cut by a half sheet, one coordinate free.  CG with a
+  // diagonal preconditioner needs about 3x the iterations from the first to the last; multigrid
+  // about the same number.
+  std::vector<int> iterations;
+  for (int r : {15, 31, 47}) {
+    CutBall b = cut_ball(r, 17);
+    for (auto& f : b.fixed) f[1] = f[2] = true;
+    const RelaxResult mg = relax(b.lattice, b.value, b.fixed);
+    EXPECT_LE(mg.relative_residual, 1e-8) << "r = " << r;
+    iterations.push_back(mg.iterations);
+  }
+  EXPECT_LE(iterations[2], iterations[0] + 3)
+      << iterations[0] << " " << iterations[1] << " " << iterations[2];
+  EXPECT_LE(iterations[1], iterations[0] + 2);
+}
+
+TEST(Relax, DeterministicWhateverTheThreadCount) {
+  // Cubic springs (so IRLS rebuilds the multigrid hierarchy with new weights), on the stretched
+  // uncut ball and on a cut one.
+  auto check = [](const SpringLattice& L, const std::vector<Vec3>& value, const Fixed& fixed) {
+    RelaxOptions opt;
+    opt.law = SpringLaw::cubic;
+    const RelaxResult a = relax(L, value, fixed, opt);
+    const RelaxResult b = relax(L, value, fixed, opt);
+    opt.threads = 2;
+    const RelaxResult c = relax(L, value, fixed, opt);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.x, c.x);
+    EXPECT_EQ(a.iterations, c.iterations);
+    EXPECT_EQ(a.relative_residual, c.relative_residual);
+    opt.solver = RelaxSolver::pcg;
+    const RelaxResult cg = relax(L, value, fixed, opt);
+    EXPECT_LT(max_abs_diff(a.x, cg.x), 1e-6);  // the same equilibrium
+  };
+  const Stretched s = stretched(7);
+  check(s.lattice, s.value, s.fixed);
+  const CutBall ball = cut_ball(10, 3);
+  check(ball.lattice, ball.value, ball.fixed);
+}
+
+TEST(Relax, MultigridSolvesCoordinatesWithDifferentFixedSets) {
+  // Coordinate 0: the surface fixed; 1: also the plane z = centre; 2: only the bottom cap.  Each
+  // needs its own hierarchy, so one kept from the coordinate before would show.
+  CutBall b = cut_ball(8, 11);
+  const auto centre = static_cast<std::int64_t>(b.mask.geom.dims[2] / 2);
+  for (std::size_t m = 0; m < b.lattice.masses.size(); ++m) {
+    const std::int64_t z = b.lattice.masses[m][2];
+    if (z == centre) {
+      b.fixed[m][1] = true;
+      b.value[m][1] = 2.0;
+    }
+    b.fixed[m][2] = b.fixed[m][2] && z < centre - 4;
+  }
+  RelaxOptions opt;
+  opt.tolerance = 1e-11;
+  const RelaxResult mg = relax(b.lattice, b.value, b.fixed, opt);
+  EXPECT_EQ(mg.islands, 0u);
+  EXPECT_LE(mg.relative_residual, opt.tolerance);
+  for (std::size_t c = 0; c < 3; ++c)
+    EXPECT_LT(max_abs_diff(mg.x, direct_solve(b.lattice, b.value, b.fixed, c), c), 1e-8)
+        << "coordinate " << c;
+}
+
+TEST(Relax, MultigridPinsAnIslandCutOffBySheets) {
+  // A full sheet cuts the ball in two; only the half below x = centre has fixed masses.
+  const Mask mask = sphere(9);
+  CutGeometry cut;
+  cut.geom = mask.geom;
+  const double c = static_cast<double>(mask.geom.dims[0] - 1) / 2.0, far = 30;
+  add_sheet(cut, c + 0.5, -1.0, far, -1.0, far);
+  const SpringLattice L = cut_lattice(mask, cut);
+  std::vector<Vec3> value;
+  Fixed fixed;
+  random_surface(mask, L, 23, value, fixed);
+  std::vector<std::int32_t> upper;
+  for (std::size_t m = 0; m < L.masses.size(); ++m)
+    if (static_cast<double>(L.masses[m][0]) > c) {
+      fixed[m] = {false, false, false};
+      upper.push_back(static_cast<std::int32_t>(m));
+    }
+  const RelaxResult r = relax(L, value, fixed);
+  EXPECT_EQ(r.islands, 1u);
+  EXPECT_EQ(r.island_masses, upper);
+  EXPECT_TRUE(all_finite(r.x));
+  EXPECT_LE(r.relative_residual, 1e-8);
+  // The rest solves as if the island were fixed at its pinned values.
+  Fixed pinned = fixed;
+  for (std::int32_t m : upper) pinned[static_cast<std::size_t>(m)] = {true, true, true};
+  for (std::size_t k = 0; k < 3; ++k)
+    EXPECT_LT(max_abs_diff(r.x, direct_solve(L, r.x, pinned, k), k), 1e-7);
+}
+
+TEST(Relax, MassesOutOfScanOrderAndLongSpringsSolveTheSame) {
+  // The adjacency places springs by their voxel offset where the lattice is a cut_lattice one;
+  // masses in another order, or a spring between voxels that are not 18-neighbours, take the
+  // general path.  Both must give the same equilibrium.
+  const CutBall b = cut_ball(9, 31);
+  const std::size_t n = b.lattice.masses.size();
+  SpringLattice reversed = b.lattice;
+  std::vector<Vec3> value(n);
+  Fixed fixed(n);
+  auto rev = [&](std::int32_t m) { return static_cast<std::int32_t>(n) - 1 - m; };
+  for (std::size_t m = 0; m < n; ++m) {
+    const auto r = static_cast<std::size_t>(rev(static_cast<std::int32_t>(m)));
+    reversed.masses[r] = b.lattice.masses[m];
+    value[r] = b.value[m];
+    fixed[r] = b.fixed[m];
+  }
+  for (auto& s : reversed.springs) s = {rev(s[1]), rev(s[0])};
+  SpringLattice longer = b.lattice;
+  longer.springs.push_back({0, static_cast<std::int32_t>(n) - 1});
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
+    RelaxOptions opt;
+    opt.solver = solver;
+    opt.tolerance = 1e-11;
+    const RelaxResult a = relax(b.lattice, b.value, b.fixed, opt);
+    const RelaxResult r = relax(reversed, value, fixed, opt);
+    EXPECT_LE(r.relative_residual, opt.tolerance);
+    double d = 0;
+    for (std::size_t m = 0; m < n; ++m)
+      for (std::size_t c = 0; c < 3; ++c)
+        d = std::max(d,
+                     std::abs(a.x[m][c] -
+                              r.x[static_cast<std::size_t>(rev(static_cast<std::int32_t>(m)))][c]));
+    EXPECT_LT(d, 1e-8);
+    // Masses 0 and n - 1 are fixed surface masses: the extra spring changes nothing free.
+    ASSERT_TRUE(b.fixed[0][0] && b.fixed[n - 1][0]);
+    const RelaxResult l = relax(longer, b.value, b.fixed, opt);
+    EXPECT_LT(max_abs_diff(a.x, l.x), 1e-8);
+  }
+}
+
+TEST(Relax, MultigridSolvesIsolatedFreeMasses) {
+  // Free masses only at even coordinates: no spring joins two of them, so no block holds an
+  // aggregate of two and the multigrid leaves the whole (diagonal) system to its direct solve.
+  const SpringLattice L = uncut(box(30, 30, 12));
+  const std::size_t n = L.masses.size();
+  std::vector<Vec3> value(n);
+  Fixed fixed(n);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::size_t free = 0;
+  for (std::size_t m = 0; m < n; ++m) {
+    const Index3& v = L.masses[m];
+    const bool inner = v[0] > 0 && v[1] > 0 && v[2] > 0 && v[0] < 29 && v[1] < 29 && v[2] < 11;
+    const bool even = v[0] % 2 == 0 && v[1] % 2 == 0 && v[2] % 2 == 0;
+    fixed[m] = {!(inner && even), true, true};
+    value[m] = {fixed[m][0] ? uni(rng) : 0.0, 0.0, 0.0};
+    free += fixed[m][0] ? 0 : 1;
+  }
+  ASSERT_GT(free, 800u);  // more than the multigrid's direct limit of a first level
+  const RelaxResult mg = relax(L, value, fixed);
+  EXPECT_LE(mg.relative_residual, 1e-8);
+  EXPECT_LT(max_abs_diff(mg.x, direct_solve(L, value, fixed, 0), 0), 1e-12);
 }

@@ -1,32 +1,18 @@
 // Step 3 (§3.3): <u, v> of the outer surface cut open along the seam tree; see boundary_uv.h.
 #include "strata/param/boundary_uv.h"
 
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <unordered_set>
 
+#include "strata/param/boundary_uv_detail.h"
 #include "strata/util/error.h"
 
-namespace strata {
+namespace strata::uv_detail {
 
-namespace {
-
-struct Edge {
-  std::int32_t a, b;
-  double w;
-};
-
-struct Solved {
-  std::vector<double> x;
-  double residual = 0;
-  std::size_t islands = 0;
-};
-
-/// Weighted graph Laplacian with Dirichlet vertices: every free vertex at the weighted mean of its
-/// neighbours.  Free vertices not connected to any fixed vertex are pinned at 0.5.
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
                        std::vector<double> x) {
   Solved out;
@@ -84,10 +70,26 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
   }
   Eigen::SparseMatrix<double> A(nf, nf);
   A.setFromTriplets(trip.begin(), trip.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
-  if (ldlt.info() != Eigen::Success)
-    throw InputError("boundary uv", "the Laplacian factorization failed");
-  const Eigen::VectorXd xf = ldlt.solve(b);
+  // Small systems: a sparse Cholesky factorization.  Large ones (the cranium's skin has ~300k
+  // surface voxels): CG with a diagonal preconditioner, which is several times faster there and
+  // needs no fill-in; its tolerance is far below the 1e-8 the callers ask for.
+  Eigen::VectorXd xf;
+  if (nf <= 20000) {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    if (ldlt.info() != Eigen::Success)
+      throw InputError("boundary uv", "the Laplacian factorization failed");
+    xf = ldlt.solve(b);
+  } else {
+    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(A);
+    cg.setTolerance(1e-10);
+    cg.setMaxIterations(100000);
+    Eigen::VectorXd guess(nf);
+    for (std::size_t i = 0; i < n; ++i)
+      if (free_index[i] >= 0) guess[free_index[i]] = x[i];
+    xf = cg.solveWithGuess(b, guess);
+    if (cg.info() != Eigen::Success)
+      throw InputError("boundary uv", "the surface Laplacian solve did not converge");
+  }
   const double bn = b.norm();
   out.residual = bn > 0 ? (b - A * xf).norm() / bn : (A * xf).norm();
   for (std::size_t i = 0; i < n; ++i)
@@ -96,22 +98,38 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
   return out;
 }
 
-std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
-         static_cast<std::uint32_t>(b);
+std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,
+                                        const std::vector<std::int32_t>& surf_of_voxel) {
+  const Geometry& g = lat.geom;
+  std::size_t n = 0;
+  for (auto s : surf_of_voxel) n += s >= 0;
+  std::vector<std::uint16_t> bits(n, 0);
+  const auto& offs = spring_offsets();
+  for (const auto& s : lat.springs) {
+    const Index3 &a = lat.masses[static_cast<std::size_t>(s[0])],
+                 &b = lat.masses[static_cast<std::size_t>(s[1])];
+    const std::int32_t sa = surf_of_voxel[g.linear(a[0], a[1], a[2])];
+    const std::int32_t sb = surf_of_voxel[g.linear(b[0], b[1], b[2])];
+    if (sa < 0 || sb < 0) continue;
+    const Index3 d{b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    for (std::size_t o = 0; o < offs.size(); ++o) {
+      if (offs[o] == d) bits[static_cast<std::size_t>(sa)] |= static_cast<std::uint16_t>(1u << o);
+      if (offs[o] == Index3{-d[0], -d[1], -d[2]})
+        bits[static_cast<std::size_t>(sb)] |= static_cast<std::uint16_t>(1u << o);
+    }
+  }
+  return bits;
 }
 
-}  // namespace
+}  // namespace strata::uv_detail
 
-BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
-  if (opt.virtual_layers < 0 || opt.virtual_layers > 64)
-    throw InputError("boundary uv", "virtual_layers must be in [0, 64]");
-  if (!(opt.virtual_weight > 0) || !std::isfinite(opt.virtual_weight))
-    throw InputError("boundary uv", "virtual_weight must be positive");
-  if (cut.seam.paths.size() != 1)
-    throw InputError("boundary uv", "seam tree with " + std::to_string(cut.seam.paths.size()) +
-                                        " paths: only a single seam path is supported");
+namespace strata {
+
+namespace {
+
+using namespace uv_detail;
+
+BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
   const SpringLattice& lat = cut.lattice;
   const Geometry& g = outer.geom;
   const Mask surface = outer_surface(outer);
@@ -158,24 +176,22 @@ BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOption
 
   auto is_end = [&](std::int32_t s) { return s == seam_surf.front() || s == seam_surf.back(); };
   // Surface springs: kept ones, and removed ones touching a seam voxel.
-  std::unordered_set<std::uint64_t> kept;
-  kept.reserve(lat.springs.size() * 2);
-  for (const auto& s : lat.springs) kept.insert(pair_key(s[0], s[1]));
+  const std::vector<std::uint16_t> kept = kept_offsets(lat, surf_of_voxel);
   std::vector<Edge> edges_u, edges_v;  // u: cut open with B copies at N + k; v: merged copies
   for (std::size_t p = 0; p < N; ++p) {
     const Index3& vp = r.voxels[p];
     const std::int32_t mp = mass_at(vp);
     if (mp < 0) throw InputError("boundary uv", "a surface voxel has no lattice mass");
-    for (const auto& o : spring_offsets()) {
+    for (std::size_t oi = 0; oi < spring_offsets().size(); ++oi) {
+      const Index3& o = spring_offsets()[oi];
       const Index3 vq{vp[0] + o[0], vp[1] + o[1], vp[2] + o[2]};
       const std::int32_t q = surf_at(vq);
       if (q < 0) continue;
-      const std::int32_t mq = mass_at(vq);
       const auto pi = static_cast<std::int32_t>(p);
       // The end nodes map to whole edges of the square (v = 0, v = 1): their u is undefined, so
       // they are no u-neighbours (their neighbours' u is free there, as with a Neumann end).
       const bool end_node = is_end(pi) || is_end(q);
-      if (kept.count(pair_key(mp, mq))) {
+      if (kept[p] >> oi & 1u) {
         if (!end_node) edges_u.push_back({pi, q, 1.0});
         edges_v.push_back({pi, q, 1.0});
         continue;
@@ -261,7 +277,26 @@ BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOption
     r.copy_uv[k] = {su.x[N + k], sv.x[static_cast<std::size_t>(seam_surf[k])]};
   r.relative_residual = std::max(su.residual, sv.residual);
   r.islands = su.islands + sv.islands;
+  SeamSideUv side;
+  side.arc = arc;
+  for (std::size_t k = 0; k < K; ++k) {
+    side.side[0].push_back(r.uv[static_cast<std::size_t>(seam_surf[k])]);
+    side.side[1].push_back(r.copy_uv[k]);
+  }
+  r.seam_sides.push_back(std::move(side));
   return r;
+}
+
+}  // namespace
+
+BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
+  if (opt.virtual_layers < 0 || opt.virtual_layers > 64)
+    throw InputError("boundary uv", "virtual_layers must be in [0, 64]");
+  if (!(opt.virtual_weight > 0) || !std::isfinite(opt.virtual_weight))
+    throw InputError("boundary uv", "virtual_weight must be positive");
+  if (cut.seam.paths.empty()) throw InputError("boundary uv", "the seam tree has no path");
+  if (cut.seam.paths.size() == 1) return single_path_uv(outer, cut, opt);
+  return tree_uv(outer, cut);
 }
 
 }  // namespace strata

@@ -1,71 +1,36 @@
 #include "strata/render/uvw.h"
 
-#include <cstring>
-#include <fstream>
-#include <sstream>
-
-#include "strata/util/atomic_file.h"
-#include "strata/util/error.h"
+#include "strata/param/param_io.h"
 
 namespace strata::render {
 
+// The file is the parametrization pipeline's own (param_io.h: `strata parametrize` writes it), so
+// the renderer reads computed and analytic parametrizations alike.
+
 void write_uvw(const std::filesystem::path& path, const UvwVolume& uvw) {
-  const Geometry& g = uvw.geom;
-  std::ostringstream h;
-  h.precision(17);
-  h << "NRRD0004\n# strata uvw parametrization: u, v, w, valid\ntype: float\ndimension: 4\n"
-    << "sizes: 4 " << g.dims[0] << " " << g.dims[1] << " " << g.dims[2] << "\n"
-    << "kinds: vector domain domain domain\nspace: left-posterior-superior\n"
-    << "space directions: none";
-  for (int a = 0; a < 3; ++a)
-    h << " (" << g.direction[0 * 3 + a] * g.spacing[a] << ","
-      << g.direction[1 * 3 + a] * g.spacing[a] << "," << g.direction[2 * 3 + a] * g.spacing[a]
-      << ")";
-  h << "\nspace origin: (" << g.origin[0] << "," << g.origin[1] << "," << g.origin[2] << ")\n"
-    << "endian: little\nencoding: raw\n\n";
-  write_atomically(path, [&](const std::filesystem::path& tmp) {
-    std::ofstream f(tmp, std::ios::binary);
-    const std::string head = h.str();
-    f.write(head.data(), std::streamsize(head.size()));
-    f.write(reinterpret_cast<const char*>(uvw.data.data()),
-            std::streamsize(uvw.data.size() * sizeof(uvw.data[0])));
-    if (!f) throw InputError(path.string(), "cannot write");
-  });
+  ParamVolume p;
+  p.geom = uvw.geom;
+  const std::size_t n = uvw.data.size();
+  p.u.resize(n);
+  p.v.resize(n);
+  p.w.resize(n);
+  p.valid.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    p.u[i] = uvw.data[i][0];
+    p.v[i] = uvw.data[i][1];
+    p.w[i] = uvw.data[i][2];
+    p.valid[i] = uvw.data[i][3] > 0.5f ? 1 : 0;
+  }
+  write_param(path, p);
 }
 
 UvwVolume read_uvw(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw InputError(name, "cannot open uvw volume");
-  std::string line;
-  std::getline(f, line);
-  if (line.rfind("NRRD", 0) != 0) throw InputError(name, "not a NRRD file");
+  const ParamVolume p = read_param(path);
   UvwVolume out;
-  bool sizes = false;
-  while (std::getline(f, line) && !line.empty()) {
-    if (line[0] == '#') continue;
-    const auto colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    const std::string key = line.substr(0, colon), val = line.substr(colon + 1);
-    std::istringstream in(val);
-    if (key == "type" && val != " float")
-      throw InputError(name, "uvw volume must be float, not" + val);
-    if (key == "encoding" && val != " raw")
-      throw InputError(name, "uvw volume must be raw, not" + val);
-    if (key == "endian" && val != " little")
-      throw InputError(name, "uvw volume must be little endian");
-    if (key == "sizes") {
-      int comps = 0;
-      in >> comps >> out.geom.dims[0] >> out.geom.dims[1] >> out.geom.dims[2];
-      if (!in || comps != 4) throw InputError(name, "uvw volume must have sizes 4 X Y Z");
-      sizes = true;
-    }
-  }
-  if (!sizes) throw InputError(name, "no sizes in the uvw header");
-  const std::size_t n = checked_voxel_count(out.geom.dims, 16, name);
-  out.data.resize(n);
-  f.read(reinterpret_cast<char*>(out.data.data()), std::streamsize(n * 16));
-  if (!f) throw InputError(name, "uvw data is shorter than the header says");
+  out.geom = p.geom;
+  out.data.resize(p.u.size());
+  for (std::size_t i = 0; i < out.data.size(); ++i)
+    out.data[i] = {p.u[i], p.v[i], p.w[i], p.valid[i] ? 1.0f : 0.0f};
   return out;
 }
 

@@ -17,10 +17,10 @@ struct UvwVolume {
   }
 };
 
-/// Writes a 4-component float NRRD (raw, little endian, "kinds: vector domain domain domain"),
-/// readable by ParaView and teem; temporary file then rename.
+/// Writes the parametrization file of `strata parametrize` (param_io.h: gzip NRRD, 4 float
+/// components u, v, w, valid); temporary file then rename.
 void write_uvw(const std::filesystem::path& path, const UvwVolume& uvw);
-/// Reads what write_uvw writes; InputError naming the file otherwise.
+/// Reads a parametrization file (`strata parametrize`'s or write_uvw's); InputError otherwise.
 UvwVolume read_uvw(const std::filesystem::path& path);
 
 }  // namespace strata::render

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   reg(&strata::cli::add_skeleton);
   reg(&strata::cli::add_cut);
   reg(&strata::cli::add_parametrize);
+  reg(&strata::cli::add_render);
 
   try {
     app.parse(argc, argv);

@@ -40,11 +40,11 @@ void row(const std::filesystem::path& shared, const Scan& s) {
   if (!std::filesystem::exists(path)) return;
   const Volume v = read_volume(path);
   const Mask outer = clean_mask(classify(v, parse_spec(s.outer)), s.outer_clean);
-  LayerOfInterest layer{s.layer, clean_mask(classify(v, parse_spec(s.layer)),
-                                            {.largest = true,
-                                             .fill_cavities = true,
-                                             .close_radius = s.layer_close}),
-                        {}};
+  LayerOfInterest layer{
+      s.layer,
+      clean_mask(classify(v, parse_spec(s.layer)),
+                 {.largest = true, .fill_cavities = true, .close_radius = s.layer_close}),
+      {}};
   PipelineOptions opt;
   opt.skeleton.open_radius = s.skeleton_open;
   const PipelineResult r = parametrize_volume(outer, {layer}, opt);
@@ -69,11 +69,19 @@ int main(int argc, char** argv) {
       "s | total s | peak RSS MiB | layer w | residual | flipped | w monotone |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   row(shared, {"tooth CT (iso:500 --largest --fill-cavities; iso:750, layer close 3)",
-               "tooth-ct/tooth.nhdr", "iso:500", "iso:750", {.largest = true, .fill_cavities = true},
-               3, 0});
+               "tooth-ct/tooth.nhdr",
+               "iso:500",
+               "iso:750",
+               {.largest = true, .fill_cavities = true},
+               3,
+               0});
   row(shared, {"cranium CT (skin iso:-142 --largest --fill-cavities --close 6, skeleton open 6; "
                "bone iso:226, layer close 3)",
-               "cranium-ct/cranium.nhdr", "iso:-142", "iso:226",
-               {.largest = true, .fill_cavities = true, .close_radius = 6}, 3, 6});
+               "cranium-ct/cranium.nhdr",
+               "iso:-142",
+               "iso:226",
+               {.largest = true, .fill_cavities = true, .close_radius = 6},
+               3,
+               6});
   return 0;
 }

@@ -27,41 +27,6 @@ struct ParamArgs {
   int layer_close = 0;
 };
 
-/// "iso:1500@0.4" -> the layer of iso:1500 with w = 0.4; "iso:1500" -> w from d_f / d_o.
-/// The region is cleaned as a nested genus-0 layer needs: closed by `close_radius` (bridges the
-/// narrow openings of canals and pores), cavities filled, the largest component kept.
-LayerOfInterest make_layer(const Volume& v, const std::string& file, const std::string& text,
-                           int close_radius) {
-  std::string spec_text = text;
-  std::optional<double> w;
-  const auto at = text.rfind('@');
-  if (at != std::string::npos) {
-    const std::string tail = text.substr(at + 1);
-    char* end = nullptr;
-    const double x = std::strtod(tail.c_str(), &end);
-    if (tail.empty() || end != tail.c_str() + tail.size() || !(x > 0 && x < 1))
-      throw InputError(text, "the layer's w after '@' must be a number strictly between 0 and 1");
-    w = x;
-    spec_text = text.substr(0, at);
-  }
-  const OuterSpec spec = parse_spec(spec_text);
-  LayerOfInterest l;
-  l.name = spec_text;
-  l.w = w;
-  if (spec.kind == OuterSpec::Kind::mask) {
-    const Volume mv = read_volume(spec.file);
-    if (mv.geom().dims != v.geom().dims)
-      throw InputError(spec.file, "mask dims differ from those of " + file);
-    l.region = classify(mv, spec);
-    l.region.geom = v.geom();
-  } else {
-    l.region = classify(v, spec);
-  }
-  l.region = clean_mask(std::move(l.region),
-                        {.largest = true, .fill_cavities = true, .close_radius = close_radius});
-  return l;
-}
-
 int run_parametrize(ParamArgs& a, const Globals& g) {
   namespace fs = std::filesystem;
   if (a.springs == "cubic") a.opt.param.relax.law = SpringLaw::cubic;
@@ -75,7 +40,8 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const Volume v = read_volume(a.file);
   const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
   std::vector<LayerOfInterest> layers;
-  for (const auto& t : a.layers) layers.push_back(make_layer(v, a.file, t, a.layer_close));
+  for (const auto& t : a.layers)
+    layers.push_back(make_layer_of_interest(v, a.file, t, a.layer_close));
   const PipelineResult r = parametrize_volume(om.mask, layers, a.opt, bar.callback());
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   reg(&strata::cli::add_cut);
   reg(&strata::cli::add_parametrize);
   reg(&strata::cli::add_render);
+  reg(&strata::cli::add_demo);
 
   try {
     app.parse(argc, argv);

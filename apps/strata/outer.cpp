@@ -1,14 +1,16 @@
 #include "outer.h"
 
+#include <cstdlib>
+
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
 
 namespace strata::cli {
 
-void add_outer_options(CLI::App* sub, OuterArgs& a) {
+void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required) {
   sub->add_option("--outer", a.spec,
                   "Outer object: iso:V (value >= V), range:A:B, label:N or mask:FILE")
-      ->required();
+      ->required(outer_required);
   sub->add_flag("--largest", a.clean.largest, "Keep only the largest connected component");
   sub->add_flag("--fill-cavities", a.clean.fill_cavities, "Fill enclosed background cavities");
   sub->add_option("--open", a.clean.open_radius, "Morphological opening, ball radius in voxels")
@@ -41,6 +43,38 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
   if (progress) progress("classify", 1.0);
   if (!a.any_topology) require_genus0(out.topology, file + " (" + a.spec + ")");
   return out;
+}
+
+LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
+                                       const std::string& text, int close_radius) {
+  std::string spec_text = text;
+  std::optional<double> w;
+  const auto at = text.rfind('@');
+  if (at != std::string::npos) {
+    const std::string tail = text.substr(at + 1);
+    char* end = nullptr;
+    const double x = std::strtod(tail.c_str(), &end);
+    if (tail.empty() || end != tail.c_str() + tail.size() || !(x > 0 && x < 1))
+      throw InputError(text, "the layer's w after '@' must be a number strictly between 0 and 1");
+    w = x;
+    spec_text = text.substr(0, at);
+  }
+  const OuterSpec spec = parse_spec(spec_text);
+  LayerOfInterest l;
+  l.name = spec_text;
+  l.w = w;
+  if (spec.kind == OuterSpec::Kind::mask) {
+    const Volume mv = read_volume(spec.file);
+    if (mv.geom().dims != v.geom().dims)
+      throw InputError(spec.file, "mask dims differ from those of " + file);
+    l.region = classify(mv, spec);
+    l.region.geom = v.geom();
+  } else {
+    l.region = classify(v, spec);
+  }
+  l.region = clean_mask(std::move(l.region),
+                        {.largest = true, .fill_cavities = true, .close_radius = close_radius});
+  return l;
 }
 
 }  // namespace strata::cli

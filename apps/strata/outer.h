@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "strata/param/parametrize.h"
 #include "strata/util/progress.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/grid.h"
@@ -17,8 +18,9 @@ struct OuterArgs {
   bool any_topology = false;
 };
 
-/// Adds --outer, --largest, --fill-cavities, --open, --close and --any-topology to `sub`.
-void add_outer_options(CLI::App* sub, OuterArgs& a);
+/// Adds --outer, --largest, --fill-cavities, --open, --close and --any-topology to `sub`;
+/// --outer is required unless `outer_required` is false (strata demo: only with --scan).
+void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required = true);
 
 struct OuterMask {
   Mask mask;
@@ -29,5 +31,11 @@ struct OuterMask {
 /// genus 0 unless --any-topology was given (InputError with what was found and what to try).
 OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
                           const ProgressFn& progress);
+
+/// "iso:1500@0.4" -> the layer of iso:1500 with w = 0.4; "iso:1500" -> w from d_f / d_o.
+/// The region is cleaned as a nested genus-0 layer needs: closed by `close_radius` (bridges the
+/// narrow openings of canals and pores), cavities filled, the largest component kept.
+LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
+                                       const std::string& text, int close_radius);
 
 }  // namespace strata::cli

@@ -1,0 +1,498 @@
+// strata demo [-o DIR] [--scan FILE --outer SPEC [--layer SPEC]]: the gallery of the paper's
+// figures on phantoms that are parametrized by the real pipeline (steps 1-5, not the analytic
+// uvw) and rendered headless: Fig. 12 (uvw as rgb), Fig. 7 (seam-aware vs trilinear uvw
+// filtering), Fig. 2 b-g (the effects on the cylinder), Fig. 1 (a texture per layer), and the same
+// kind of panels for a real scan.  DIR/index.md and DIR/index.html show every image with its
+// caption and the parametrization quality report.  The index is written last, so a failed run
+// leaves none.
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+
+#include "commands.h"
+#include "outer.h"
+#include "strata/param/pipeline.h"
+#include "strata/render/renderer.h"
+#include "strata/render/textures.h"
+#include "strata/util/atomic_file.h"
+#include "strata/util/error.h"
+#include "strata/volume/io.h"
+#include "strata/volume/phantom.h"
+
+namespace strata::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using render::Effect;
+using render::effect_bit;
+using render::RenderSettings;
+using render::TextureLayer;
+
+struct DemoArgs {
+  std::string output = "demo-out", scan;
+  OuterArgs outer;
+  std::vector<std::string> layers;
+  int layer_close = 0, skeleton_open = 0;
+  int size = 96;    ///< the hand phantom's; the others get 2/3 of it (at least 40)
+  int image = 256;  ///< pixels per side of every image
+};
+
+// The 2D texture array of every panel (TextureLayer::texture indexes it).
+enum Tex { checker, brick, grass, wood, marble, leaf };
+
+struct Panel {
+  std::string file, title, caption;
+};
+
+/// One parametrized object: its intensities, its uvw, and the pipeline's report.
+struct Object {
+  std::string name;
+  Grid<float> volume;
+  render::UvwVolume uvw;
+  nlohmann::ordered_json report;
+};
+
+render::UvwVolume to_uvw(const ParamVolume& p) {
+  render::UvwVolume out;
+  out.geom = p.geom;
+  out.data.resize(p.u.size());
+  for (std::size_t i = 0; i < out.data.size(); ++i)
+    out.data[i] = {p.u[i], p.v[i], p.w[i], p.valid[i] ? 1.0f : 0.0f};
+  return out;
+}
+
+/// The azimuth (degrees, the camera's convention) of the centroid of the voxels where u or v wraps
+/// between x or y neighbours: the seam, which Fig. 7 looks at.  The cut is where the pipeline put
+/// it, so the camera has to find it rather than assume it.
+float seam_azimuth(const render::UvwVolume& uvw) {
+  const auto& d = uvw.geom.dims;
+  double sx = 0, sy = 0;
+  for (std::int64_t k = 0; k < d[2]; ++k)
+    for (std::int64_t j = 0; j + 1 < d[1]; ++j)
+      for (std::int64_t i = 0; i + 1 < d[0]; ++i) {
+        const auto& a = uvw(i, j, k);
+        if (a[3] < 0.5f) continue;
+        for (const auto& b : {uvw(i + 1, j, k), uvw(i, j + 1, k)})
+          if (b[3] > 0.5f && (std::abs(a[0] - b[0]) > 0.5f || std::abs(a[1] - b[1]) > 0.5f)) {
+            sx += double(i) - 0.5 * double(d[0] - 1);
+            sy += double(j) - 0.5 * double(d[1] - 1);
+          }
+      }
+  if (sx == 0 && sy == 0) return 30;
+  return float(std::atan2(sy, sx) * 180 / std::numbers::pi);
+}
+
+Object parametrize_phantom(PhantomKind kind, int size, const std::vector<std::string>& layer_isos) {
+  Object o;
+  o.name = std::string(to_string(kind));
+  Phantom ph = make_phantom(kind, {.size = size});
+  const Volume v{ph.volume};
+  OuterArgs outer;
+  outer.spec = "iso:500";
+  outer.clean.largest = true;
+  outer.clean.fill_cavities = true;
+  const OuterMask om = make_outer_mask(v, o.name, outer, {});
+  std::vector<LayerOfInterest> layers;
+  for (const auto& l : layer_isos) layers.push_back(make_layer_of_interest(v, o.name, l, 0));
+  const PipelineResult r = parametrize_volume(om.mask, layers, {}, {});
+  o.volume = std::move(ph.volume);
+  o.uvw = to_uvw(r.param);
+  o.report = pipeline_report(r);
+  return o;
+}
+
+/// A scan as the renderer sees it in the demo: the cleaned outer mask at 1000 and the layers'
+/// regions at 2000, 3000 ..., smoothed by one 3^3 box pass so that the gradients (shading) are
+/// not those of voxel steps.  The masks, not the raw values, because --largest, --fill-cavities
+/// and --close changed what the object is (the airway sealed, the table removed).
+Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers) {
+  Grid<float> g;
+  g.geom = outer.geom;
+  g.data.assign(outer.data.size(), 0.0f);
+  for (std::size_t n = 0; n < g.data.size(); ++n) {
+    if (!outer.data[n]) continue;
+    float x = 1000;
+    for (const auto& l : layers) x += l.region.data[n] ? 1000.0f : 0.0f;
+    g.data[n] = x;
+  }
+  const auto& d = g.geom.dims;
+  Grid<float> s = g;
+  for (std::int64_t k = 1; k + 1 < d[2]; ++k)
+    for (std::int64_t j = 1; j + 1 < d[1]; ++j)
+      for (std::int64_t i = 1; i + 1 < d[0]; ++i) {
+        float sum = 0;
+        for (int c = -1; c <= 1; ++c)
+          for (int b = -1; b <= 1; ++b)
+            for (int a = -1; a <= 1; ++a) sum += g.data[g.geom.linear(i + a, j + b, k + c)];
+        s.data[g.geom.linear(i, j, k)] = sum / 27;
+      }
+  return s;
+}
+
+Object parametrize_scan(const DemoArgs& a) {
+  Object o;
+  o.name = fs::path(a.scan).filename().string();
+  const Volume v = read_volume(a.scan);
+  const OuterMask om = make_outer_mask(v, a.scan, a.outer, {});
+  std::vector<LayerOfInterest> layers;
+  for (const auto& t : a.layers)
+    layers.push_back(make_layer_of_interest(v, a.scan, t, a.layer_close));
+  PipelineOptions opt;
+  opt.skeleton.open_radius = a.skeleton_open;
+  const PipelineResult r = parametrize_volume(om.mask, layers, opt, {});
+  for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
+  o.volume = mask_volume(om.mask, layers);
+  o.uvw = to_uvw(r.param);
+  o.report = pipeline_report(r);
+  return o;
+}
+
+TextureLayer layer(float lo, float hi, Tex tex, unsigned effects, float su, float sv) {
+  TextureLayer L;
+  L.value_lo = lo;
+  L.value_hi = hi;
+  L.texture = tex;
+  L.effects = effects;
+  L.scale_u = su;
+  L.scale_v = sv;
+  return L;
+}
+
+constexpr unsigned color_bit = effect_bit(Effect::color);
+
+class Gallery {
+ public:
+  Gallery(fs::path dir, int image) : dir_(std::move(dir)), image_(image) {
+    std::vector<render::Image> tex;
+    for (auto name : render::procedural_texture_names())
+      tex.push_back(*render::procedural_texture(name, 256));
+    r_.set_textures(tex, 256);
+    r_.set_tam(render::hatching_tam(256));
+  }
+
+  void use(const Object& o) {
+    r_.set_volume(o.volume);
+    r_.set_uvw(o.uvw);
+  }
+
+  RenderSettings settings() const {
+    RenderSettings s;
+    s.width = s.height = image_;
+    s.background = {1, 1, 1, 1};
+    return s;
+  }
+
+  void add(const std::string& file, const RenderSettings& s, std::string title,
+           std::string caption) {
+    const render::Frame f = r_.render(s);
+    render::write_png(dir_ / file, f.color);
+    panels_.push_back({file, std::move(title), std::move(caption)});
+    std::cout << "  " << (dir_ / file).string() << "\n";
+  }
+
+  const std::vector<Panel>& panels() const { return panels_; }
+
+ private:
+  fs::path dir_;
+  int image_;
+  render::Renderer r_;
+  std::vector<Panel> panels_;
+};
+
+/// Opaque surface at `iso` (the outer object of a phantom or of a mask volume).
+render::TransferFunction opaque(float iso) {
+  return {{{iso - 100, {0.9f, 0.85f, 0.8f, 0}}, {iso + 100, {0.9f, 0.85f, 0.8f, 1}}}};
+}
+
+/// The outer layer as a faint haze, the second one (from 1500) opaque: the cylinder of Fig. 2.
+render::TransferFunction haze_and_core() {
+  return {{{400, {0.8f, 0.8f, 0.9f, 0}},
+           {600, {0.8f, 0.8f, 0.9f, 0.04f}},
+           {1400, {0.8f, 0.8f, 0.9f, 0.04f}},
+           {1500, {0.9f, 0.7f, 0.5f, 0}},
+           {1700, {0.9f, 0.7f, 0.5f, 1}}}};
+}
+
+void fig12(Gallery& g, const Object& o, const std::string& what) {
+  g.use(o);
+  RenderSettings s = g.settings();
+  s.tf = opaque(500);
+  s.debug = render::DebugView::uvw;
+  s.layers.push_back(layer(400, 1e9f, checker, color_bit, 1, 1));
+  g.add(o.name + "-uvw.png", s, "Fig. 12: <u,v,w> of the " + what,
+        "The parametrization computed by `strata parametrize`'s pipeline (steps 1-5) shown as "
+        "rgb = <u,v,w> at the first hit on the outer surface (the debug view of the paper's Fig. "
+        "12). The colour jumps only across the seam.");
+}
+
+void fig7(Gallery& g, const Object& o) {
+  g.use(o);
+  RenderSettings s = g.settings();
+  s.tf = opaque(500);
+  s.camera.azimuth_deg = seam_azimuth(o.uvw);
+  s.camera.elevation_deg = 15;
+  s.layers.push_back(layer(400, 1e9f, checker, color_bit, 4, 4));
+  g.add(o.name + "-seam-aware.png", s, "Fig. 7b: seam-aware uvw filtering",
+        "A checker texture across the seam of the " + o.name +
+            " (the camera looks at the seam the pipeline cut): the seam-aware filter drops the "
+            "corners on the other side of the cut, so the texture stays sharp across it.");
+  s.filter = render::UvwFilter::trilinear;
+  g.add(o.name + "-trilinear.png", s, "Fig. 7a: plain trilinear uvw filtering",
+        "The same view with plain trilinear interpolation of <u,v,w>: at the seam u jumps from 1 "
+        "to 0, and interpolating across the jump squeezes the whole texture into one voxel (the "
+        "smear of the paper's Fig. 7a).");
+}
+
+void fig2(Gallery& g, const Object& o) {
+  g.use(o);
+  struct Effect2 {
+    const char* file;
+    const char* title;
+    const char* caption;
+    TextureLayer inner;
+  };
+  TextureLayer bump = layer(1500, 1e9f, brick, color_bit | effect_bit(Effect::bump), 3, 2);
+  bump.bump_strength = 1.5f;
+  TextureLayer disp = layer(1500, 1e9f, leaf, color_bit | effect_bit(Effect::displacement), 3, 2);
+  disp.displacement = 2;
+  TextureLayer tam = layer(1500, 1e9f, grass, effect_bit(Effect::tam), 6, 3);
+  TextureLayer alpha = layer(1500, 1e9f, leaf, color_bit | effect_bit(Effect::alpha), 3, 2);
+  TextureLayer solid = layer(1500, 1e9f, brick, color_bit, 3, 2);
+  solid.solid = render::SolidKind::wood;
+  const std::vector<Effect2> effects = {
+      {"cylinder-color.png", "Fig. 2b: color texture",
+       "The inner cylinder (a layer of interest at iso:1500) with a leaf texture as its diffuse "
+       "colour; the outer cylinder is a faint haze.",
+       layer(1500, 1e9f, leaf, color_bit, 3, 2)},
+      {"cylinder-bump.png", "Fig. 2c: bump mapping",
+       "A brick texture's luminance as a height field: the normal is tilted by grad h = h_u grad u "
+       "+ h_v grad v, so the mortar reads as grooves without changing the geometry.",
+       bump},
+      {"cylinder-displacement.png", "Fig. 2d: displacement mapping",
+       "The leaf texture's height displaces the volume along grad w (modulated by w): the "
+       "silhouette itself changes.",
+       disp},
+      {"cylinder-tam.png", "Fig. 2e: tonal art map hatching",
+       "Six hatching tones chosen by the Phong intensity (Praun et al.), mapped through <u,v>.",
+       tam},
+      {"cylinder-alpha.png", "Fig. 2f: alpha mapping",
+       "The leaf texture's alpha scales the opacity of the inner cylinder: outside the leaves it "
+       "is cut away.",
+       alpha},
+      {"cylinder-solid.png", "Fig. 2g: 3D solid texture",
+       "A procedural 3D wood texture fills the inner region; near its boundary (w from 0.6 to 0.9) "
+       "it blends into the 2D brick texture.",
+       solid},
+  };
+  for (const auto& e : effects) {
+    RenderSettings s = g.settings();
+    s.tf = haze_and_core();
+    s.camera.azimuth_deg = 20;
+    s.camera.elevation_deg = 30;
+    s.layers.push_back(e.inner);
+    g.add(e.file, s, e.title, e.caption);
+  }
+}
+
+void fig1(Gallery& g, const Object& o) {
+  g.use(o);
+  RenderSettings s = g.settings();
+  s.tf = {{{400, {0.9f, 0.9f, 0.9f, 0}},
+           {600, {0.9f, 0.9f, 0.9f, 0.03f}},
+           {1400, {0.9f, 0.9f, 0.9f, 0.03f}},
+           {1500, {0.9f, 0.9f, 0.9f, 0}},
+           {1600, {0.9f, 0.9f, 0.9f, 0.15f}},
+           {2400, {0.9f, 0.9f, 0.9f, 0.15f}},
+           {2500, {0.9f, 0.9f, 0.9f, 0}},
+           {2600, {0.9f, 0.9f, 0.9f, 1}}}};
+  s.layers.push_back(layer(400, 1499, grass, color_bit, 4, 2));
+  s.layers.push_back(layer(1500, 2499, leaf, color_bit | effect_bit(Effect::alpha), 4, 2));
+  s.layers.push_back(layer(2500, 1e9f, brick, color_bit | effect_bit(Effect::bump), 4, 2));
+  g.add("onion-layers.png", s, "Fig. 1: a texture per layer",
+        "The onion's three nested shells, parametrized with two layers of interest (iso:1500, "
+        "iso:2500) so that their <u,v> are synchronized: grass on the outer haze, leaves (alpha "
+        "mapped) on the middle shell, bump-mapped brick on the core.");
+}
+
+void scan_panels(Gallery& g, const Object& o, bool has_layer) {
+  g.use(o);
+  RenderSettings s = g.settings();
+  s.tf = opaque(500);
+  s.debug = render::DebugView::uvw;
+  s.layers.push_back(layer(400, 1e9f, checker, color_bit, 1, 1));
+  g.add("scan-uvw.png", s, "Fig. 12: <u,v,w> of " + o.name,
+        "The scan's outer object parametrized by the pipeline, shown as rgb = <u,v,w>.");
+  s = g.settings();
+  s.tf = opaque(500);
+  s.layers.push_back(layer(400, 1e9f, checker, color_bit | effect_bit(Effect::bump), 8, 8));
+  g.add("scan-checker.png", s, "Fig. 4: a checker texture on " + o.name,
+        "A checker texture mapped through <u,v> on the scan's outer surface, bump mapped.");
+  if (!has_layer) return;
+  s = g.settings();
+  s.tf = haze_and_core();
+  s.layers.push_back(layer(400, 1499, grass, effect_bit(Effect::tam), 6, 3));
+  s.layers.push_back(layer(1500, 1e9f, brick, color_bit | effect_bit(Effect::bump), 6, 4));
+  g.add("scan-layers.png", s, "Fig. 1: a texture per layer of " + o.name,
+        "The outer object as a haze, the layer of interest opaque with bump-mapped brick: the "
+        "layer's <u,v> comes from the same parametrization, synchronized with the outer one.");
+}
+
+std::string fmt(double x, int digits = 3) {
+  std::ostringstream os;
+  os << std::setprecision(digits) << x;
+  return os.str();
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
+  }
+  return out;
+}
+
+/// One row per object of the report: the quality figures of NAME.uvw.json.
+struct ReportRow {
+  std::string object, layers;
+  double voxels = 0, flipped = 0, residual = 0, seconds = 0;
+};
+
+ReportRow report_row(const Object& o) {
+  ReportRow r;
+  r.object = o.name;
+  const auto& q = o.report["quality"];
+  r.flipped = q["flipped_fraction"].get<double>();
+  r.residual = q["relative_residual"].get<double>();
+  r.seconds = o.report["seconds"]["total"].get<double>();
+  r.voxels = q.contains("voxels") ? q["voxels"].get<double>() : 0;
+  for (const auto& l : o.report["layers"]) {
+    if (!r.layers.empty()) r.layers += ", ";
+    r.layers += l["name"].get<std::string>() + " w = " + fmt(l["w"].get<double>());
+  }
+  return r;
+}
+
+void write_index(const fs::path& dir, const std::vector<Panel>& panels,
+                 const std::vector<ReportRow>& rows, double seconds) {
+  std::ostringstream md, html;
+  md << "# Strata demo gallery\n\n"
+     << "The figures of *Unified Boundary-Aware Texturing for Interactive Volume Rendering*, "
+        "reproduced by `strata demo` on phantoms parametrized by the real pipeline (steps 1-5) and "
+        "rendered headless. "
+     << panels.size() << " images in " << fmt(seconds, 3) << " s.\n\n"
+     << "## Parametrization report\n\n"
+     << "| object | layers (w) | flipped fraction | relative residual | seconds |\n"
+     << "|---|---|---|---|---|\n";
+  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>Strata demo "
+          "gallery</title>\n<style>body{font-family:sans-serif;max-width:70em;margin:auto}"
+          "figure{display:inline-block;width:20em;vertical-align:top;margin:0.5em}"
+          "img{width:100%}td,th{padding:0 0.6em}</style></head><body>\n"
+       << "<h1>Strata demo gallery</h1>\n<p>The figures of <i>Unified Boundary-Aware Texturing "
+          "for Interactive Volume Rendering</i>, reproduced by <code>strata demo</code> on "
+          "phantoms parametrized by the real pipeline (steps 1-5). "
+       << panels.size() << " images in " << fmt(seconds, 3) << " s.</p>\n"
+       << "<h2>Parametrization report</h2>\n<table><tr><th>object</th><th>layers (w)</th>"
+          "<th>flipped fraction</th><th>relative residual</th><th>seconds</th></tr>\n";
+  for (const auto& r : rows) {
+    md << "| " << r.object << " | " << r.layers << " | " << fmt(r.flipped) << " | "
+       << fmt(r.residual) << " | " << fmt(r.seconds) << " |\n";
+    html << "<tr><td>" << html_escape(r.object) << "</td><td>" << html_escape(r.layers)
+         << "</td><td>" << fmt(r.flipped) << "</td><td>" << fmt(r.residual) << "</td><td>"
+         << fmt(r.seconds) << "</td></tr>\n";
+  }
+  md << "\n## Images\n\n";
+  html << "</table>\n<h2>Images</h2>\n";
+  for (const auto& p : panels) {
+    md << "### " << p.title << "\n\n![" << p.title << "](" << p.file << ")\n\n"
+       << p.caption << "\n\n";
+    html << "<figure><img src=\"" << p.file << "\" alt=\"" << html_escape(p.title)
+         << "\"><figcaption><b>" << html_escape(p.title) << "</b>. " << html_escape(p.caption)
+         << "</figcaption></figure>\n";
+  }
+  html << "</body></html>\n";
+  write_text_atomically(dir / "index.md", md.str());
+  write_text_atomically(dir / "index.html", html.str());
+}
+
+int run_demo(const DemoArgs& a, const Globals&) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (a.scan.empty() && (!a.outer.spec.empty() || !a.layers.empty()))
+    throw InputError("--outer", "--outer and --layer describe the --scan FILE; give --scan too");
+  if (!a.scan.empty() && a.outer.spec.empty())
+    throw InputError("--scan", "--scan FILE needs --outer SPEC");
+  std::error_code ec;
+  if (fs::exists(a.output, ec) && !fs::is_directory(a.output, ec))
+    throw InputError(a.output, "exists and is not a directory");
+  // The scan first: a bad file or spec fails before any work, and before any output.
+  std::optional<Object> scan;
+  if (!a.scan.empty()) scan = parametrize_scan(a);
+  fs::create_directories(a.output, ec);
+  if (ec) throw InputError(a.output, "cannot create the folder: " + ec.message());
+
+  const int small = std::max(40, a.size * 2 / 3);
+  std::cout << "demo: parametrizing the phantoms (hand " << a.size << "^3, others " << small
+            << "^3)\n";
+  std::vector<Object> objects;
+  objects.push_back(parametrize_phantom(PhantomKind::hand, a.size, {}));
+  objects.push_back(parametrize_phantom(PhantomKind::onion, small, {"iso:1500", "iso:2500"}));
+  objects.push_back(parametrize_phantom(PhantomKind::cylinder, small, {"iso:1500"}));
+  objects.push_back(parametrize_phantom(PhantomKind::sphere, small, {}));
+  const Object &hand = objects[0], &onion = objects[1], &cylinder = objects[2],
+               &sphere = objects[3];
+
+  std::cout << "demo: rendering\n";
+  Gallery g(a.output, a.image);
+  fig12(g, hand, "hand phantom (a forked seam tree)");
+  fig12(g, onion, "onion phantom");
+  fig7(g, sphere);
+  fig2(g, cylinder);
+  fig1(g, onion);
+  if (scan) {
+    objects.push_back(std::move(*scan));
+    scan_panels(g, objects.back(), !a.layers.empty());
+  }
+  std::vector<ReportRow> rows;
+  for (const auto& o : objects) rows.push_back(report_row(o));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_index(a.output, g.panels(), rows, seconds);
+  std::cout << "demo: " << g.panels().size() << " images and "
+            << (fs::path(a.output) / "index.html").string() << " in " << fmt(seconds) << " s\n";
+  return 0;
+}
+
+}  // namespace
+
+Run add_demo(CLI::App& app, const Globals& g) {
+  auto a = std::make_shared<DemoArgs>();
+  auto* sub = app.add_subcommand(
+      "demo", "Gallery of the paper's figures on parametrized phantoms (and a scan): PNG + index");
+  sub->add_option("-o,--output", a->output, "Output folder (index.md, index.html, *.png)");
+  sub->add_option("--size", a->size, "Hand phantom size (the others get 2/3 of it, >= 40)")
+      ->check(CLI::Range(40, 256));
+  sub->add_option("--image", a->image, "Image size in pixels (square)")
+      ->check(CLI::Range(16, 2048));
+  sub->add_option("--scan", a->scan, "Also parametrize and render this volume (needs --outer)");
+  add_outer_options(sub, a->outer, false);
+  sub->add_option("--layer", a->layers, "Layer of interest of the scan (as for parametrize)");
+  sub->add_option("--layer-close", a->layer_close, "Close the scan's layers by this radius")
+      ->check(CLI::Range(0, 64));
+  sub->add_option("--skeleton-open", a->skeleton_open,
+                  "Compute the scan's skeleton of the outer mask opened by this radius")
+      ->check(CLI::Range(0, 64));
+  return [a, &g] { return run_demo(*a, g); };
+}
+
+}  // namespace strata::cli

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 #include "commands.h"
 #include "outer.h"
@@ -43,7 +44,16 @@ struct DemoArgs {
 };
 
 // The 2D texture array of every panel (TextureLayer::texture indexes it).
-enum Tex { checker, brick, grass, wood, marble, leaf };
+enum Tex { checker, brick, grass, wood, marble, leaf, holes };
+
+/// The built-in textures are opaque; alpha mapping (Fig. 2f, the cutaways of Fig. 10) needs one
+/// with holes: the checker's light squares kept, its dark squares transparent.
+render::Image holes_texture(int size) {
+  render::Image img = *render::procedural_texture("checker", size);
+  for (std::size_t i = 0; i < img.rgba.size(); i += 4)
+    img.rgba[i + 3] = img.rgba[i] + img.rgba[i + 1] + img.rgba[i + 2] > 3 * 128 ? 255 : 0;
+  return img;
+}
 
 struct Panel {
   std::string file, title, caption;
@@ -66,25 +76,28 @@ render::UvwVolume to_uvw(const ParamVolume& p) {
   return out;
 }
 
-/// The azimuth (degrees, the camera's convention) of the centroid of the voxels where u or v wraps
-/// between x or y neighbours: the seam, which Fig. 7 looks at.  The cut is where the pipeline put
+/// The camera's azimuth and elevation (degrees) towards the centroid of the voxels where u or v
+/// wraps between neighbours: the seam, which Fig. 7 looks at.  The cut is where the pipeline put
 /// it, so the camera has to find it rather than assume it.
-float seam_azimuth(const render::UvwVolume& uvw) {
+std::pair<float, float> seam_direction(const render::UvwVolume& uvw) {
   const auto& d = uvw.geom.dims;
-  double sx = 0, sy = 0;
-  for (std::int64_t k = 0; k < d[2]; ++k)
+  double s[3] = {0, 0, 0};
+  for (std::int64_t k = 0; k + 1 < d[2]; ++k)
     for (std::int64_t j = 0; j + 1 < d[1]; ++j)
       for (std::int64_t i = 0; i + 1 < d[0]; ++i) {
         const auto& a = uvw(i, j, k);
         if (a[3] < 0.5f) continue;
-        for (const auto& b : {uvw(i + 1, j, k), uvw(i, j + 1, k)})
+        for (const auto& b : {uvw(i + 1, j, k), uvw(i, j + 1, k), uvw(i, j, k + 1)})
           if (b[3] > 0.5f && (std::abs(a[0] - b[0]) > 0.5f || std::abs(a[1] - b[1]) > 0.5f)) {
-            sx += double(i) - 0.5 * double(d[0] - 1);
-            sy += double(j) - 0.5 * double(d[1] - 1);
+            s[0] += double(i) - 0.5 * double(d[0] - 1);
+            s[1] += double(j) - 0.5 * double(d[1] - 1);
+            s[2] += double(k) - 0.5 * double(d[2] - 1);
           }
       }
-  if (sx == 0 && sy == 0) return 30;
-  return float(std::atan2(sy, sx) * 180 / std::numbers::pi);
+  if (s[0] == 0 && s[1] == 0) return {30, 20};
+  const double deg = 180 / std::numbers::pi;
+  return {float(std::atan2(s[1], s[0]) * deg),
+          float(std::atan2(s[2], std::hypot(s[0], s[1])) * deg)};
 }
 
 Object parametrize_phantom(PhantomKind kind, int size, const std::vector<std::string>& layer_isos) {
@@ -171,6 +184,7 @@ class Gallery {
     std::vector<render::Image> tex;
     for (auto name : render::procedural_texture_names())
       tex.push_back(*render::procedural_texture(name, 256));
+    tex.push_back(holes_texture(256));
     r_.set_textures(tex, 256);
     r_.set_tam(render::hatching_tam(256));
   }
@@ -218,9 +232,10 @@ render::TransferFunction haze_and_core() {
            {1700, {0.9f, 0.7f, 0.5f, 1}}}};
 }
 
-void fig12(Gallery& g, const Object& o, const std::string& what) {
+void fig12(Gallery& g, const Object& o, const std::string& what, float elevation) {
   g.use(o);
   RenderSettings s = g.settings();
+  s.camera.elevation_deg = elevation;
   s.tf = opaque(500);
   s.debug = render::DebugView::uvw;
   s.layers.push_back(layer(400, 1e9f, checker, color_bit, 1, 1));
@@ -234,8 +249,8 @@ void fig7(Gallery& g, const Object& o) {
   g.use(o);
   RenderSettings s = g.settings();
   s.tf = opaque(500);
-  s.camera.azimuth_deg = seam_azimuth(o.uvw);
-  s.camera.elevation_deg = 15;
+  std::tie(s.camera.azimuth_deg, s.camera.elevation_deg) = seam_direction(o.uvw);
+  s.camera.distance = 1.9f;
   s.layers.push_back(layer(400, 1e9f, checker, color_bit, 4, 4));
   g.add(o.name + "-seam-aware.png", s, "Fig. 7b: seam-aware uvw filtering",
         "A checker texture across the seam of the " + o.name +
@@ -261,7 +276,7 @@ void fig2(Gallery& g, const Object& o) {
   TextureLayer disp = layer(1500, 1e9f, leaf, color_bit | effect_bit(Effect::displacement), 3, 2);
   disp.displacement = 2;
   TextureLayer tam = layer(1500, 1e9f, grass, effect_bit(Effect::tam), 6, 3);
-  TextureLayer alpha = layer(1500, 1e9f, leaf, color_bit | effect_bit(Effect::alpha), 3, 2);
+  TextureLayer alpha = layer(400, 1499, holes, color_bit | effect_bit(Effect::alpha), 1, 0.5f);
   TextureLayer solid = layer(1500, 1e9f, brick, color_bit, 3, 2);
   solid.solid = render::SolidKind::wood;
   const std::vector<Effect2> effects = {
@@ -281,17 +296,21 @@ void fig2(Gallery& g, const Object& o) {
        "Six hatching tones chosen by the Phong intensity (Praun et al.), mapped through <u,v>.",
        tam},
       {"cylinder-alpha.png", "Fig. 2f: alpha mapping",
-       "The leaf texture's alpha scales the opacity of the inner cylinder: outside the leaves it "
-       "is cut away.",
+       "The outer cylinder, opaque here, with a texture whose alpha has holes: alpha scales the "
+       "opacity, so the outer layer is cut away in a checker pattern and the inner cylinder shows "
+       "through (the cutaways of Fig. 10).",
        alpha},
       {"cylinder-solid.png", "Fig. 2g: 3D solid texture",
-       "A procedural 3D wood texture fills the inner region; near its boundary (w from 0.6 to 0.9) "
-       "it blends into the 2D brick texture.",
+       "A procedural 3D wood texture fills the inner region; it would blend into the 2D brick "
+       "texture for w from 0.6 to 0.9, but the inner cylinder's surface lies at w = 0.575, so the "
+       "solid texture shows on it.",
        solid},
   };
   for (const auto& e : effects) {
     RenderSettings s = g.settings();
     s.tf = haze_and_core();
+    if (e.inner.effects & effect_bit(Effect::alpha))
+      s.tf.points[1].rgba[3] = s.tf.points[2].rgba[3] = 1;  // an opaque outer layer to cut away
     s.camera.azimuth_deg = 20;
     s.camera.elevation_deg = 30;
     s.layers.push_back(e.inner);
@@ -302,21 +321,23 @@ void fig2(Gallery& g, const Object& o) {
 void fig1(Gallery& g, const Object& o) {
   g.use(o);
   RenderSettings s = g.settings();
+  // The outer shell opaque but cut away by alpha mapping, the middle one a light veil, the core
+  // opaque: every layer visible at once, each with its own texture.
   s.tf = {{{400, {0.9f, 0.9f, 0.9f, 0}},
-           {600, {0.9f, 0.9f, 0.9f, 0.03f}},
-           {1400, {0.9f, 0.9f, 0.9f, 0.03f}},
+           {600, {0.9f, 0.9f, 0.9f, 1}},
+           {1400, {0.9f, 0.9f, 0.9f, 1}},
            {1500, {0.9f, 0.9f, 0.9f, 0}},
-           {1600, {0.9f, 0.9f, 0.9f, 0.15f}},
-           {2400, {0.9f, 0.9f, 0.9f, 0.15f}},
+           {1600, {0.9f, 0.9f, 0.9f, 0.25f}},
+           {2400, {0.9f, 0.9f, 0.9f, 0.25f}},
            {2500, {0.9f, 0.9f, 0.9f, 0}},
            {2600, {0.9f, 0.9f, 0.9f, 1}}}};
-  s.layers.push_back(layer(400, 1499, grass, color_bit, 4, 2));
-  s.layers.push_back(layer(1500, 2499, leaf, color_bit | effect_bit(Effect::alpha), 4, 2));
+  s.layers.push_back(layer(400, 1499, holes, color_bit | effect_bit(Effect::alpha), 1, 0.5f));
+  s.layers.push_back(layer(1500, 2499, grass, color_bit, 4, 2));
   s.layers.push_back(layer(2500, 1e9f, brick, color_bit | effect_bit(Effect::bump), 4, 2));
   g.add("onion-layers.png", s, "Fig. 1: a texture per layer",
         "The onion's three nested shells, parametrized with two layers of interest (iso:1500, "
-        "iso:2500) so that their <u,v> are synchronized: grass on the outer haze, leaves (alpha "
-        "mapped) on the middle shell, bump-mapped brick on the core.");
+        "iso:2500) so that their <u,v> are synchronized: the outer shell cut away by alpha "
+        "mapping, grass on the veil of the middle shell, bump-mapped brick on the core.");
 }
 
 void scan_panels(Gallery& g, const Object& o, bool has_layer) {
@@ -448,15 +469,13 @@ int run_demo(const DemoArgs& a, const Globals&) {
   objects.push_back(parametrize_phantom(PhantomKind::hand, a.size, {}));
   objects.push_back(parametrize_phantom(PhantomKind::onion, small, {"iso:1500", "iso:2500"}));
   objects.push_back(parametrize_phantom(PhantomKind::cylinder, small, {"iso:1500"}));
-  objects.push_back(parametrize_phantom(PhantomKind::sphere, small, {}));
-  const Object &hand = objects[0], &onion = objects[1], &cylinder = objects[2],
-               &sphere = objects[3];
+  const Object &hand = objects[0], &onion = objects[1], &cylinder = objects[2];
 
   std::cout << "demo: rendering\n";
   Gallery g(a.output, a.image);
-  fig12(g, hand, "hand phantom (a forked seam tree)");
-  fig12(g, onion, "onion phantom");
-  fig7(g, sphere);
+  fig12(g, hand, "hand phantom (a forked seam tree)", 70);
+  fig12(g, onion, "onion phantom", 20);
+  fig7(g, cylinder);
   fig2(g, cylinder);
   fig1(g, onion);
   if (scan) {

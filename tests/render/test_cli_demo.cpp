@@ -72,8 +72,8 @@ TEST(CliDemo, GalleryReferencesNonBlankImages) {
     EXPECT_GT(colours.size(), 8u) << f;
   }
   // Fig. 7's two panels are the same view with two filters: they must not be the same picture.
-  const auto a = strata::render::load_image(out / "sphere-seam-aware.png");
-  const auto b = strata::render::load_image(out / "sphere-trilinear.png");
+  const auto a = strata::render::load_image(out / "cylinder-seam-aware.png");
+  const auto b = strata::render::load_image(out / "cylinder-trilinear.png");
   ASSERT_EQ(a.rgba.size(), b.rgba.size());
   std::size_t differ = 0;
   for (std::size_t i = 0; i < a.rgba.size(); ++i) differ += a.rgba[i] != b.rgba[i];

@@ -387,7 +387,7 @@ std::string html_escape(const std::string& s) {
 /// One row per object of the report: the quality figures of NAME.uvw.json.
 struct ReportRow {
   std::string object, layers;
-  double voxels = 0, flipped = 0, residual = 0, seconds = 0;
+  double flipped = 0, residual = 0, seconds = 0;
 };
 
 ReportRow report_row(const Object& o) {
@@ -397,7 +397,6 @@ ReportRow report_row(const Object& o) {
   r.flipped = q["flipped_fraction"].get<double>();
   r.residual = q["relative_residual"].get<double>();
   r.seconds = o.report["seconds"]["total"].get<double>();
-  r.voxels = q.contains("voxels") ? q["voxels"].get<double>() : 0;
   for (const auto& l : o.report["layers"]) {
     if (!r.layers.empty()) r.layers += ", ";
     r.layers += l["name"].get<std::string>() + " w = " + fmt(l["w"].get<double>());

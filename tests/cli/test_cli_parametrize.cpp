@@ -20,12 +20,6 @@ namespace {
 
 std::string q(const std::filesystem::path& p) { return strata::test::quoted(p); }
 
-std::size_t lines(const std::string& s) {
-  std::size_t n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
 }  // namespace
 
 TEST(CliParametrize, OnionWritesVolumeReportAndStages) {
@@ -99,7 +93,7 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
   for (const auto& c : cases) {
     const auto r = run_cli(c.args);
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
-    EXPECT_EQ(lines(r.err), 1u) << r.err;
+    EXPECT_EQ(strata::test::line_count(r.err), 1u) << r.err;
     EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd")) << c.args;
     EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.json")) << c.args;

@@ -30,12 +30,6 @@ std::set<std::string> references(const std::string& text, const std::regex& patt
   return out;
 }
 
-std::size_t lines(const std::string& s) {
-  std::size_t n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
 }  // namespace
 
 TEST(CliDemo, GalleryReferencesNonBlankImages) {
@@ -86,7 +80,7 @@ TEST(CliDemo, MissingScanExits2AndLeavesNoIndex) {
   const auto r = run_cli("demo --size 48 --image 64 -o " + q(dir / "g") + " --scan " + q(missing) +
                          " --outer iso:100");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_EQ(strata::test::line_count(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find(missing.string()), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "g" / "index.md"));
   EXPECT_FALSE(std::filesystem::exists(dir / "g" / "index.html"));
@@ -96,7 +90,7 @@ TEST(CliDemo, ScanNeedsOuter) {
   ScratchDir dir;
   const auto r = run_cli("demo -o " + q(dir / "g") + " --scan " + q(dir / "x.nrrd"));
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_EQ(strata::test::line_count(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find("--outer"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "g" / "index.md"));
 }

@@ -35,6 +35,12 @@ ScratchDir::~ScratchDir() {
   std::filesystem::remove_all(path_, ec);
 }
 
+std::size_t line_count(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
 // Built with append: GCC 12 warns falsely (-Wrestrict) on "'" + s + "'".
 std::string quoted(const std::filesystem::path& p) {
   std::string s(1, '\'');

@@ -44,6 +44,9 @@ struct CliResult {
   std::string err;  ///< stderr
 };
 
+/// Newlines in `s`: the CLI's errors are one line.
+std::size_t line_count(const std::string& s);
+
 /// Shell-quotes a path for run_cli.
 std::string quoted(const std::filesystem::path& p);
 

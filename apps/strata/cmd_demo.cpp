@@ -435,8 +435,10 @@ void write_index(const fs::path& dir, const std::vector<Panel>& panels,
   md << "\n## Images\n\n";
   html << "</table>\n<h2>Images</h2>\n";
   for (const auto& p : panels) {
-    md << "### " << p.title << "\n\n![" << p.title << "](" << p.file << ")\n\n"
-       << p.caption << "\n\n";
+    // Escaped in Markdown too: a bare <u,v,w> would read as an HTML tag there.
+    md << "### " << html_escape(p.title) << "\n\n![" << html_escape(p.title) << "](" << p.file
+       << ")\n\n"
+       << html_escape(p.caption) << "\n\n";
     html << "<figure><img src=\"" << p.file << "\" alt=\"" << html_escape(p.title)
          << "\"><figcaption><b>" << html_escape(p.title) << "</b>. " << html_escape(p.caption)
          << "</figcaption></figure>\n";

@@ -19,6 +19,7 @@
 #include "strata/param/pipeline.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
+#include "strata/render/uvw.h"
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
@@ -67,15 +68,6 @@ struct Object {
   nlohmann::ordered_json report;
 };
 
-render::UvwVolume to_uvw(const ParamVolume& p) {
-  render::UvwVolume out;
-  out.geom = p.geom;
-  out.data.resize(p.u.size());
-  for (std::size_t i = 0; i < out.data.size(); ++i)
-    out.data[i] = {p.u[i], p.v[i], p.w[i], p.valid[i] ? 1.0f : 0.0f};
-  return out;
-}
-
 /// The camera's azimuth and elevation (degrees) towards the centroid of the voxels where u or v
 /// wraps between neighbours: the seam, which Fig. 7 looks at.  The cut is where the pipeline put
 /// it, so the camera has to find it rather than assume it.
@@ -114,7 +106,7 @@ Object parametrize_phantom(PhantomKind kind, int size, const std::vector<std::st
   for (const auto& l : layer_isos) layers.push_back(make_layer_of_interest(v, o.name, l, 0));
   const PipelineResult r = parametrize_volume(om.mask, layers, {}, {});
   o.volume = std::move(ph.volume);
-  o.uvw = to_uvw(r.param);
+  o.uvw = render::to_uvw(r.param);
   o.report = pipeline_report(r);
   return o;
 }
@@ -160,7 +152,7 @@ Object parametrize_scan(const DemoArgs& a) {
   const PipelineResult r = parametrize_volume(om.mask, layers, opt, {});
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
   o.volume = mask_volume(om.mask, layers);
-  o.uvw = to_uvw(r.param);
+  o.uvw = render::to_uvw(r.param);
   o.report = pipeline_report(r);
   return o;
 }

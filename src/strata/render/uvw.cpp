@@ -24,8 +24,9 @@ void write_uvw(const std::filesystem::path& path, const UvwVolume& uvw) {
   write_param(path, p);
 }
 
-UvwVolume read_uvw(const std::filesystem::path& path) {
-  const ParamVolume p = read_param(path);
+UvwVolume read_uvw(const std::filesystem::path& path) { return to_uvw(read_param(path)); }
+
+UvwVolume to_uvw(const ParamVolume& p) {
   UvwVolume out;
   out.geom = p.geom;
   out.data.resize(p.u.size());

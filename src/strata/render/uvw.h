@@ -7,6 +7,10 @@
 
 #include "strata/volume/grid.h"
 
+namespace strata {
+struct ParamVolume;
+}
+
 namespace strata::render {
 
 struct UvwVolume {
@@ -20,6 +24,8 @@ struct UvwVolume {
 /// Writes the parametrization file of `strata parametrize` (param_io.h: gzip NRRD, 4 float
 /// components u, v, w, valid); temporary file then rename.
 void write_uvw(const std::filesystem::path& path, const UvwVolume& uvw);
+/// The pipeline's parametrization (parametrize.h) as the renderer takes it.
+UvwVolume to_uvw(const ParamVolume& p);
 /// Reads a parametrization file (`strata parametrize`'s or write_uvw's); InputError otherwise.
 UvwVolume read_uvw(const std::filesystem::path& path);
 

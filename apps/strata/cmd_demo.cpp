@@ -44,7 +44,7 @@ struct DemoArgs {
   int image = 256;  ///< pixels per side of every image
 };
 
-// The 2D texture array of every panel (TextureLayer::texture indexes it).
+// The 2D texture array of every panel (TextureLayer::texture indexes it; Gallery fills it).
 enum Tex { checker, brick, grass, wood, marble, leaf, holes };
 
 /// The built-in textures are opaque; alpha mapping (Fig. 2f, the cutaways of Fig. 10) needs one
@@ -139,17 +139,19 @@ Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& l
   return s;
 }
 
-Object parametrize_scan(const DemoArgs& a) {
+Object parametrize_scan(const DemoArgs& a, const Globals& g) {
+  ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   Object o;
   o.name = fs::path(a.scan).filename().string();
   const Volume v = read_volume(a.scan);
-  const OuterMask om = make_outer_mask(v, a.scan, a.outer, {});
+  const OuterMask om = make_outer_mask(v, a.scan, a.outer, bar.callback());
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.scan, t, a.layer_close));
   PipelineOptions opt;
   opt.skeleton.open_radius = a.skeleton_open;
-  const PipelineResult r = parametrize_volume(om.mask, layers, opt, {});
+  const PipelineResult r = parametrize_volume(om.mask, layers, opt, bar.callback());
+  bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
   o.volume = mask_volume(om.mask, layers);
   o.uvw = render::to_uvw(r.param);
@@ -174,7 +176,7 @@ class Gallery {
  public:
   Gallery(fs::path dir, int image) : dir_(std::move(dir)), image_(image) {
     std::vector<render::Image> tex;
-    for (auto name : render::procedural_texture_names())
+    for (const char* name : {"checker", "brick", "grass", "wood", "marble", "leaf"})
       tex.push_back(*render::procedural_texture(name, 256));
     tex.push_back(holes_texture(256));
     r_.set_textures(tex, 256);
@@ -440,7 +442,7 @@ void write_index(const fs::path& dir, const std::vector<Panel>& panels,
   write_text_atomically(dir / "index.html", html.str());
 }
 
-int run_demo(const DemoArgs& a, const Globals&) {
+int run_demo(const DemoArgs& a, const Globals& globals) {
   const auto t0 = std::chrono::steady_clock::now();
   if (a.scan.empty() && (!a.outer.spec.empty() || !a.layers.empty()))
     throw InputError("--outer", "--outer and --layer describe the --scan FILE; give --scan too");
@@ -451,7 +453,7 @@ int run_demo(const DemoArgs& a, const Globals&) {
     throw InputError(a.output, "exists and is not a directory");
   // The scan first: a bad file or spec fails before any work, and before any output.
   std::optional<Object> scan;
-  if (!a.scan.empty()) scan = parametrize_scan(a);
+  if (!a.scan.empty()) scan = parametrize_scan(a, globals);
   fs::create_directories(a.output, ec);
   if (ec) throw InputError(a.output, "cannot create the folder: " + ec.message());
 
@@ -459,6 +461,7 @@ int run_demo(const DemoArgs& a, const Globals&) {
   std::cout << "demo: parametrizing the phantoms (hand " << a.size << "^3, others " << small
             << "^3)\n";
   std::vector<Object> objects;
+  objects.reserve(4);  // the references below stay valid when the scan joins
   objects.push_back(parametrize_phantom(PhantomKind::hand, a.size, {}));
   objects.push_back(parametrize_phantom(PhantomKind::onion, small, {"iso:1500", "iso:2500"}));
   objects.push_back(parametrize_phantom(PhantomKind::cylinder, small, {"iso:1500"}));

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include "bench_util.h"
 #include "strata/param/pipeline.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/io.h"
@@ -14,19 +15,7 @@ using namespace strata;
 
 namespace {
 
-long peak_rss_mib() {
-  std::ifstream in("/proc/self/status");
-  std::string key;
-  long kb = 0;
-  while (in >> key) {
-    if (key == "VmHWM:") {
-      in >> kb;
-      return kb / 1024;
-    }
-    in.ignore(256, '\n');
-  }
-  return -1;
-}
+using strata::bench::peak_rss_mib;
 
 struct Scan {
   std::string name, file, outer, layer;

@@ -98,6 +98,19 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
   return out;
 }
 
+SurfaceIndex index_surface(const Mask& outer) {
+  const Mask surface = outer_surface(outer);
+  SurfaceIndex s;
+  s.geom = outer.geom;
+  s.of_voxel.assign(outer.geom.voxel_count(), -1);
+  for (std::size_t n = 0; n < surface.data.size(); ++n)
+    if (surface.data[n]) {
+      s.of_voxel[n] = static_cast<std::int32_t>(s.voxels.size());
+      s.voxels.push_back(outer.geom.unlinear(n));
+    }
+  return s;
+}
+
 std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,
                                         const std::vector<std::int32_t>& surf_of_voxel) {
   const Geometry& g = lat.geom;
@@ -132,19 +145,13 @@ using namespace uv_detail;
 BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
   const SpringLattice& lat = cut.lattice;
   const Geometry& g = outer.geom;
-  const Mask surface = outer_surface(outer);
 
   BoundaryUv r;
-  std::vector<std::int32_t> surf_of_voxel(g.voxel_count(), -1);
-  for (std::size_t n = 0; n < surface.data.size(); ++n)
-    if (surface.data[n]) {
-      surf_of_voxel[n] = static_cast<std::int32_t>(r.voxels.size());
-      r.voxels.push_back(g.unlinear(n));
-    }
+  SurfaceIndex surf = index_surface(outer);
+  const std::vector<std::int32_t>& surf_of_voxel = surf.of_voxel;
+  r.voxels = std::move(surf.voxels);  // surf.at() reads of_voxel only
   const std::size_t N = r.voxels.size();
-  auto surf_at = [&](const Index3& v) -> std::int32_t {
-    return g.contains(v[0], v[1], v[2]) ? surf_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
-  };
+  auto surf_at = [&](const Index3& v) { return surf.at(v); };
   auto mass_at = [&](const Index3& v) -> std::int32_t {
     return g.contains(v[0], v[1], v[2]) ? lat.mass_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
   };

@@ -25,6 +25,17 @@ struct Solved {
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
                        std::vector<double> x);
 
+/// The outer-surface voxels (outer_surface(), scan order) and the inverse map voxel -> index.
+struct SurfaceIndex {
+  Geometry geom;
+  std::vector<Index3> voxels;
+  std::vector<std::int32_t> of_voxel;  ///< per grid voxel: surface index, or -1
+  std::int32_t at(const Index3& v) const {
+    return geom.contains(v[0], v[1], v[2]) ? of_voxel[geom.linear(v[0], v[1], v[2])] : -1;
+  }
+};
+SurfaceIndex index_surface(const Mask& outer);
+
 /// Per surface voxel (surf_of_voxel's numbering), bit o set when its spring to the voxel at
 /// +spring_offsets()[o] is kept (both ends on the surface).
 std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,

@@ -64,23 +64,17 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut) {
   const SeamTree& seam = cut.seam;
   const SpringLattice& lat = cut.lattice;
   const Geometry& g = outer.geom;
-  const Mask surface = outer_surface(outer);
   auto pos = [&](const Index3& v) -> Vec3 {
     return {static_cast<double>(v[0]) * g.spacing[0], static_cast<double>(v[1]) * g.spacing[1],
             static_cast<double>(v[2]) * g.spacing[2]};
   };
 
   BoundaryUv r;
-  std::vector<std::int32_t> surf_of_voxel(g.voxel_count(), -1);
-  for (std::size_t n = 0; n < surface.data.size(); ++n)
-    if (surface.data[n]) {
-      surf_of_voxel[n] = static_cast<std::int32_t>(r.voxels.size());
-      r.voxels.push_back(g.unlinear(n));
-    }
+  SurfaceIndex surf = index_surface(outer);
+  const std::vector<std::int32_t>& surf_of_voxel = surf.of_voxel;
+  r.voxels = std::move(surf.voxels);  // surf.at() reads of_voxel only
   const std::size_t N = r.voxels.size();
-  auto surf_at = [&](const Index3& v) -> std::int32_t {
-    return g.contains(v[0], v[1], v[2]) ? surf_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
-  };
+  auto surf_at = [&](const Index3& v) { return surf.at(v); };
   auto mass_at = [&](const Index3& v) -> std::int32_t {
     return g.contains(v[0], v[1], v[2]) ? lat.mass_of_voxel[g.linear(v[0], v[1], v[2])] : -1;
   };

@@ -29,29 +29,30 @@ std::size_t count_inside(const Mask& region, const Mask& outer) {
 PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers,
                                   const PipelineOptions& opt, const ProgressFn& progress) {
   PipelineResult r;
-  // The innermost layer: fewest voxels inside the outer object.
+  // The innermost layer: fewest voxels in its solid region (kept for the checks below).
   const LayerOfInterest* inner = nullptr;
+  Mask inner_region;
   std::size_t inner_count = 0;
   for (const auto& l : layers) {
     if (!l.region.geom.same_grid(outer.geom) || l.region.data.size() != outer.data.size())
       throw InputError(l.name, "the layer of interest is not on the outer volume's grid");
-    const std::size_t c = count_inside(solid_layer_region(l.region, outer), outer);
-    if (!inner || c < inner_count) inner = &l, inner_count = c;
+    Mask solid = solid_layer_region(l.region, outer);
+    const std::size_t c = count_inside(solid, outer);
+    if (!inner || c < inner_count) inner = &l, inner_count = c, inner_region = std::move(solid);
   }
   if (opt.skeleton_from_layer && !inner)
     throw InputError("--skeleton-from-layer", "needs at least one layer of interest");
 
   auto t0 = Clock::now();
   if (opt.skeleton_from_layer) {
-    r.skeleton = curve_skeleton(solid_layer_region(inner->region, outer), opt.skeleton, progress);
+    r.skeleton = curve_skeleton(inner_region, opt.skeleton, progress);
     r.skeleton_source = inner->name;
   } else {
     r.skeleton = curve_skeleton(outer, opt.skeleton, progress);
   }
   r.seconds_skeleton = since(t0);
   if (inner) {
-    r.skeleton_outside_innermost =
-        skeleton_outside_fraction(r.skeleton.tree, solid_layer_region(inner->region, outer));
+    r.skeleton_outside_innermost = skeleton_outside_fraction(r.skeleton.tree, inner_region);
     if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * r.skeleton_outside_innermost);

@@ -57,8 +57,9 @@ struct ParamOptions {
   bool adapt_w = true;  ///< step 5 (sqrt); off: the relaxation's w as is
   /// alpha: the w springs have stiffness 1 / max(1, d)^alpha, d the skeleton distance (voxels).
   /// 0 gives the paper's uniform springs, whose exact equilibrium is harmonic (logarithmic around
-  /// a curve skeleton: w > 0.9 at a quarter of a cylinder's radius); 2 makes w grow with d^2
-  /// around a curve skeleton, so step 5's square root makes it linear (see docs/param.md).
+  /// a curve skeleton: w > 0.9 at a quarter of a cylinder's radius); 3 (the default) makes w grow
+  /// with d^2 around a point skeleton (d^3 around a long line), so step 5's square root makes it
+  /// linear in a ball (r^1.5 around a line; see docs/param.md); 2 does the same for a line.
   double w_stiffness_exponent = 3.0;
 };
 

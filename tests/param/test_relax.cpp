@@ -646,6 +646,7 @@ TEST(Relax, DeterministicWhateverTheThreadCount) {
   auto check = [](const SpringLattice& L, const std::vector<Vec3>& value, const Fixed& fixed) {
     RelaxOptions opt;
     opt.law = SpringLaw::cubic;
+    opt.threads = 1;
     const RelaxResult a = relax(L, value, fixed, opt);
     const RelaxResult b = relax(L, value, fixed, opt);
     opt.threads = 2;
@@ -662,6 +663,29 @@ TEST(Relax, DeterministicWhateverTheThreadCount) {
   check(s.lattice, s.value, s.fixed);
   const CutBall ball = cut_ball(10, 3);
   check(ball.lattice, ball.value, ball.fixed);
+
+  // Hooke springs as in step 4: <u, v> uniform, w weighted with another fixed set, so the two
+  // systems are solved on threads of their own when allowed.
+  CutBall b = cut_ball(10, 5);
+  const auto centre = static_cast<std::int64_t>(b.mask.geom.dims[2] / 2);
+  for (std::size_t m = 0; m < b.lattice.masses.size(); ++m)
+    if (b.lattice.masses[m][2] == centre) {
+      b.fixed[m][2] = true;
+      b.value[m][2] = 0.5;
+    }
+  RelaxOptions opt;
+  opt.weighted_coordinates = {false, false, true};
+  for (const auto& spring : b.lattice.springs)
+    opt.spring_weight.push_back(1.0 + 0.1 * static_cast<double>(spring[0] % 7));
+  opt.threads = 1;
+  const RelaxResult one = relax(b.lattice, b.value, b.fixed, opt);
+  for (int threads : {2, 3, 0}) {
+    opt.threads = threads;
+    const RelaxResult many = relax(b.lattice, b.value, b.fixed, opt);
+    EXPECT_EQ(one.x, many.x) << threads << " threads";
+    EXPECT_EQ(one.iterations, many.iterations);
+  }
+  EXPECT_LE(one.relative_residual, opt.tolerance);
 }
 
 TEST(Relax, MultigridSolvesCoordinatesWithDifferentFixedSets) {

@@ -13,13 +13,16 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <algorithm>
-#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
+#include <functional>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include "strata/param/multigrid.h"
@@ -38,64 +41,26 @@ struct Adjacency {
   std::vector<std::int32_t> spring;  ///< the spring to each neighbour (empty for unit weights)
 };
 
-/// The rank of offset d (components in -1..1, coded (d0+1) + 3 (d1+1) + 9 (d2+1)) among the 18
-/// neighbour offsets in scan order (z, then y, then x): masses are in scan order of their voxels,
-/// so a mass's neighbours in increasing mass order are its neighbours in this order of offsets.
-/// -1 for the centre and the 8 corners (no spring).
-const std::array<int, 27>& neighbour_rank() {
-  static const std::array<int, 27> rank = [] {
-    std::array<int, 27> r{};
-    int next = 0;
-    for (int code = 0; code < 27; ++code) {
-      const int nonzero = (code % 3 != 1) + (code / 3 % 3 != 1) + (code / 9 != 1);
-      r[static_cast<std::size_t>(code)] = nonzero == 1 || nonzero == 2 ? next++ : -1;
-    }
-    return r;
-  }();
-  return rank;
-}
-
-/// The ranks of spring s's offset in its two masses' rows (from a to b, and back), or false when
-/// the masses are not 18-neighbours.
-bool spring_ranks(const SpringLattice& lattice, std::size_t s, int& ra, int& rb) {
-  const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
-  const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
-  std::int64_t code = 13;  // the centre
-  std::int64_t scale = 1;
-  for (std::size_t k = 0; k < 3; ++k, scale *= 3) {
-    const std::int64_t d = lattice.masses[b][k] - lattice.masses[a][k];
-    if (d < -1 || d > 1) return false;
-    code += d * scale;
-  }
-  ra = neighbour_rank()[static_cast<std::size_t>(code)];
-  rb = neighbour_rank()[static_cast<std::size_t>(26 - code)];
-  return ra >= 0;
-}
-
-/// Each spring's slot in both its masses' rows, from the voxel offset: the rows come out sorted
-/// without sorting.  False (and nothing written) when some spring is not between 18-neighbours
-/// or is there twice, which a lattice from cut_lattice never has.
-bool place_by_offset(const SpringLattice& lattice, Adjacency& adj, bool with_springs) {
-  std::vector<std::uint32_t> mask(lattice.masses.size(), 0);
-  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
-    const auto a = static_cast<std::size_t>(lattice.springs[s][0]);
-    const auto b = static_cast<std::size_t>(lattice.springs[s][1]);
-    int ra = 0, rb = 0;
-    if (!spring_ranks(lattice, s, ra, rb) || (mask[a] >> ra & 1u) || (mask[b] >> rb & 1u))
-      return false;
-    mask[a] |= 1u << ra;
-    mask[b] |= 1u << rb;
-  }
-  for (std::size_t s = 0; s < lattice.springs.size(); ++s) {
-    std::array<int, 2> rank{};
-    spring_ranks(lattice, s, rank[0], rank[1]);
-    for (std::size_t end = 0; end < 2; ++end) {
-      const auto m = static_cast<std::size_t>(lattice.springs[s][end]);
-      const std::uint32_t below = mask[m] & ((1u << rank[end]) - 1u);
-      const std::size_t e = adj.start[m] + static_cast<std::size_t>(std::popcount(below));
-      adj.nbr[e] = lattice.springs[s][1 - end];
-      if (with_springs) adj.spring[e] = static_cast<std::int32_t>(s);
-    }
+/// Springs sorted by (a, b) with a < b, as cut_lattice lists them: row m is its lower
+/// neighbours (the springs (a, m), met in increasing a) followed by its upper ones (the springs
+/// (m, b), met in increasing b), so one pass in spring order fills every row sorted.  `lower`
+/// counts each mass's lower neighbours.  False (and nothing written) when the springs are not in
+/// that order or one is there twice.
+bool place_in_order(const SpringLattice& lattice, Adjacency& adj,
+                    const std::vector<std::int32_t>& lower, bool with_springs) {
+  const auto& springs = lattice.springs;
+  for (std::size_t s = 0; s < springs.size(); ++s)
+    if (springs[s][0] >= springs[s][1] || (s > 0 && springs[s - 1] >= springs[s])) return false;
+  std::vector<std::size_t> low(adj.start.begin(), adj.start.end() - 1);
+  std::vector<std::size_t> up(low.size());
+  for (std::size_t m = 0; m < up.size(); ++m) up[m] = low[m] + static_cast<std::size_t>(lower[m]);
+  for (std::size_t s = 0; s < springs.size(); ++s) {
+    const auto a = static_cast<std::size_t>(springs[s][0]);
+    const auto b = static_cast<std::size_t>(springs[s][1]);
+    const std::size_t ea = up[a]++, eb = low[b]++;
+    adj.nbr[ea] = springs[s][1];
+    adj.nbr[eb] = springs[s][0];
+    if (with_springs) adj.spring[ea] = adj.spring[eb] = static_cast<std::int32_t>(s);
   }
   return true;
 }
@@ -128,19 +93,17 @@ Adjacency build_adjacency(const SpringLattice& lattice, bool with_springs) {
   const std::size_t n = lattice.masses.size();
   Adjacency adj;
   adj.start.assign(n + 1, 0);
+  std::vector<std::int32_t> lower(n, 0);
   for (const auto& s : lattice.springs) {
     ++adj.start[static_cast<std::size_t>(s[0]) + 1];
     ++adj.start[static_cast<std::size_t>(s[1]) + 1];
+    ++lower[static_cast<std::size_t>(std::max(s[0], s[1]))];
   }
   for (std::size_t m = 0; m < n; ++m) adj.start[m + 1] += adj.start[m];
   adj.nbr.resize(adj.start[n]);
   if (with_springs) adj.spring.resize(adj.start[n]);
-  bool sorted = place_by_offset(lattice, adj, with_springs);
-  // Masses not in scan order (never from cut_lattice) would leave rows unsorted: check.
-  for (std::size_t m = 0; sorted && m < n; ++m)
-    for (std::size_t e = adj.start[m] + 1; e < adj.start[m + 1]; ++e)
-      sorted = sorted && adj.nbr[e - 1] < adj.nbr[e];
-  if (!sorted) place_and_sort(lattice, adj, with_springs);
+  if (!place_in_order(lattice, adj, lower, with_springs))
+    place_and_sort(lattice, adj, with_springs);
   return adj;
 }
 
@@ -509,20 +472,74 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
   };
   if (progress) progress("relax", 0.0);
 
-  // Hooke.
+  // Hooke.  Coordinates with the same fixed set and weighting share a multigrid hierarchy and
+  // are solved one after the other; different groups (<u, v> and w in step 4) are independent
+  // systems, solved on threads of their own when allowed.  Each solve is serial and reads only
+  // its own group's data, so the result does not depend on the thread count.
   const std::vector<double>& stiffness = opt.spring_weight;  // empty: all 1
   const std::vector<double> unit;
-  MultigridCache cache;
+  auto weighted = [&](std::size_t c) { return opt.weighted_coordinates[c] && !stiffness.empty(); };
+  std::vector<std::vector<std::size_t>> groups;
   for (std::size_t c = 0; c < 3; ++c) {
-    const bool weighted = opt.weighted_coordinates[c] && !stiffness.empty();
-    // Versions tell the multigrid cache the two weightings apart.
-    const System sys{adj, fx[c], weighted ? stiffness : unit, weighted ? 1u : 0u, &lattice.masses};
-    const LinearStats st = solve(sys, x[c], opt, cache, report, &res.solve_seconds);
+    auto same = [&](const std::vector<std::size_t>& g) {
+      return weighted(g[0]) == weighted(c) && fx[g[0]] == fx[c];
+    };
+    const auto it = std::find_if(groups.begin(), groups.end(), same);
+    if (it != groups.end())
+      it->push_back(c);
+    else
+      groups.push_back({c});
+  }
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t workers = std::min<std::size_t>(
+      groups.size(), opt.threads == 0 ? hw : static_cast<std::size_t>(opt.threads));
+  const bool parallel = workers > 1 && opt.solver != RelaxSolver::gauss_seidel;
+  std::array<LinearStats, 3> hooke{};
+  std::mutex progress_mutex;
+  auto solve_group = [&](const std::vector<std::size_t>& group, double* seconds) {
+    MultigridCache cache;
+    for (std::size_t c : group) {
+      // Versions tell the multigrid cache the two weightings apart.
+      const System sys{adj, fx[c], weighted(c) ? stiffness : unit, weighted(c) ? 1u : 0u,
+                       &lattice.masses};
+      // Progress within a solve only when serial (reports must come in order).
+      const std::function<void(double)> within =
+          parallel ? std::function<void(double)>{} : std::function<void(double)>{report};
+      hooke[c] = solve(sys, x[c], opt, cache, within, seconds);
+      const std::lock_guard lock(progress_mutex);
+      ++stage;
+      report(0.0);
+    }
+  };
+  if (parallel) {
+    const auto t_solve = std::chrono::steady_clock::now();
+    std::vector<double> group_seconds(groups.size(), 0.0);
+    std::vector<std::exception_ptr> error(groups.size());
+    {
+      std::vector<std::jthread> pool;
+      for (std::size_t w = 0; w < workers; ++w)
+        pool.emplace_back([&, w] {
+          for (std::size_t g = w; g < groups.size(); g += workers) {
+            try {
+              solve_group(groups[g], &group_seconds[g]);
+            } catch (...) {
+              error[g] = std::current_exception();
+            }
+          }
+        });
+    }
+    for (const auto& e : error)
+      if (e) std::rethrow_exception(e);
+    res.solve_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
+  } else {
+    for (const auto& group : groups) solve_group(group, &res.solve_seconds);
+  }
+  for (const LinearStats& st : hooke) {
     res.iterations += st.iterations;
     res.relative_residual = std::max(res.relative_residual, st.residual);
-    ++stage;
-    report(0.0);
   }
+  MultigridCache cache;  // for the IRLS steps
 
   // Mixed cubic springs by IRLS.
   if (cubic && !lattice.springs.empty()) {

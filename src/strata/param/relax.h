@@ -42,9 +42,11 @@
 // plain sweeps in mass order, the reference.  All stop at the same relative residual
 // |b - A x| / |b| of each coordinate (b = -L_fb x_b; where b = 0 the solution is x_f = 0
 // exactly), and each solve starts from the current values (a warm start in the IRLS steps).
-// Everything is double precision and serial: the library is not built with OpenMP, so Eigen's
-// CG runs on one thread, and the result is deterministic whatever the thread count (`threads` is
-// accepted for interface stability and does not change anything).
+// Everything is double precision.  Each linear solve is serial (the library is not built with
+// OpenMP, so Eigen's CG runs on one thread too); coordinates that need different systems (in
+// step 4: <u, v> on uniform springs, w on weighted ones with other fixed masses) are solved on
+// threads of their own, up to `threads`.  Either way every solve reads only its own system, so the
+// result is the same bit for bit whatever the thread count.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -72,7 +74,9 @@ struct RelaxOptions {
   int max_iterations = 20000;  ///< per linear solve (CG iterations or Gauss-Seidel sweeps)
   double cubic_beta = 1.0;     ///< weight of the cubic term of the mixed law (>= 0)
   int cubic_iterations = 10;   ///< IRLS outer steps at most
-  int threads = 0;             ///< accepted, no effect: the solve is serial (see above)
+  /// Threads for independent coordinate systems (0: all cores); the Gauss-Seidel reference and
+  /// the IRLS steps stay on one.  Does not change the result.
+  int threads = 0;
   /// Stiffness of each kept spring (lattice.springs order), all > 0; empty: all 1.  The cubic
   /// law multiplies its IRLS weights by it.
   std::vector<double> spring_weight;

@@ -12,3 +12,8 @@ foreach(src ${STRATA_BENCH_SOURCES})
     target_link_libraries(strata_${name} PRIVATE strata_render)
   endif()
 endforeach()
+
+option(STRATA_BENCH_VTK "Build the VTK comparison benchmark when VTK 9 is installed" ON)
+if(STRATA_BENCH_VTK)
+  add_subdirectory(vtk)
+endif()

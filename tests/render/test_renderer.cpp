@@ -10,6 +10,7 @@
 
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/cpu_sampler.h"
+#include "strata/render/entry_pass.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
 #include "support/support.h"
@@ -231,6 +232,59 @@ TEST_F(RendererTest, EmptySpaceSkippingChangesNoPixel) {
   const Frame off = sphere().renderer.render(s);
   EXPECT_LE(compare(on.color, off.color).max, 1);
   EXPECT_EQ(on.first_hit.rgba, off.first_hit.rgba);
+}
+
+TEST_F(RendererTest, EntryPassChangesNoPixelFromAnyCamera) {
+  // The proxy-geometry start (entry_pass.h) leaves out only samples in invisible bricks: every
+  // camera gives the image of no skipping at all, including orthographic views, grazing views
+  // and an eye inside the volume (where the entry pass is not used).
+  RenderSettings s = base_settings();
+  s.tf.points = {{400, {0.9f, 0.6f, 0.3f, 0}}, {900, {0.9f, 0.6f, 0.3f, 0.2f}}};
+  struct View {
+    float azimuth, elevation, distance;
+    bool ortho;
+  };
+  for (const View v : {View{30, 20, 2.2f, false}, View{-135, 60, 1.4f, false},
+                       View{90, -5, 2.0f, true}, View{10, 0, 0.3f, false}}) {
+    SCOPED_TRACE(testing::Message() << "azimuth " << v.azimuth << " elevation " << v.elevation
+                                    << " distance " << v.distance << (v.ortho ? " ortho" : ""));
+    s.camera.azimuth_deg = v.azimuth;
+    s.camera.elevation_deg = v.elevation;
+    s.camera.distance = v.distance;
+    s.camera.ortho = v.ortho;
+    s.empty_space_skipping = true;
+    const Frame on = sphere().renderer.render(s);
+    s.empty_space_skipping = false;
+    const Frame off = sphere().renderer.render(s);
+    EXPECT_LE(compare(on.color, off.color).max, 1);
+    EXPECT_EQ(on.first_hit.rgba, off.first_hit.rgba);
+    EXPECT_GT(
+        compare(on.color, Image{kPx, kPx, std::vector<std::uint8_t>(on.color.rgba.size())}).changed,
+        50);  // something is visible
+  }
+}
+
+TEST(EntryPass, FacesAreTheBoundaryOfTheOccupiedBricks) {
+  // 3 x 2 x 1 bricks of 4 voxels, a 12 x 8 x 4 volume, extent (1, 2/3, 1/3).
+  const std::array<int, 3> count{3, 2, 1};
+  const Index3 dims{12, 8, 4};
+  const Vec3f extent{1.0f, 2.0f / 3, 1.0f / 3};
+  std::vector<std::uint8_t> occ(6, 0);
+  EXPECT_TRUE(brick_boundary_faces(occ, count, 4, dims, extent).empty());
+  occ[0] = 1;  // one brick: a closed box, 6 faces of 2 triangles of 3 points of 3 floats
+  std::vector<float> t = brick_boundary_faces(occ, count, 4, dims, extent);
+  ASSERT_EQ(t.size(), 6u * 2 * 9);
+  for (std::size_t i = 0; i < t.size(); i += 3) {  // on the brick's box, the volume's corner
+    EXPECT_NEAR(std::min(std::abs(t[i] + 0.5f), std::abs(t[i] + 0.5f - 1.0f / 3)), 0, 1e-6);
+    EXPECT_NEAR(std::min(std::abs(t[i + 1] + 1.0f / 3), std::abs(t[i + 1])), 0, 1e-6);
+    EXPECT_NEAR(std::min(std::abs(t[i + 2] + 1.0f / 6), std::abs(t[i + 2] - 1.0f / 6)), 0, 1e-6);
+  }
+  occ[1] = 1;  // two neighbours: the shared face is inside, 10 faces remain
+  EXPECT_EQ(brick_boundary_faces(occ, count, 4, dims, extent).size(), 10u * 2 * 9);
+  std::fill(occ.begin(), occ.end(), 1);  // all: the volume's box, 2 (3x2 + 3x1 + 2x1) faces
+  EXPECT_EQ(brick_boundary_faces(occ, count, 4, dims, extent).size(), 22u * 2 * 9);
+  EXPECT_FALSE(eye_near_volume({2.2f, 0, 0}, extent, 4, dims));
+  EXPECT_TRUE(eye_near_volume({0.2f, 0.1f, 0}, extent, 4, dims));
 }
 
 TEST_F(RendererTest, TransferFunctionChangeRebuildsTheBrickGrid) {

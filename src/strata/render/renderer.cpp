@@ -6,9 +6,11 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include "strata/render/cpu_sampler.h"
+#include "strata/render/entry_pass.h"
 #include "strata/render/gl/context.h"
 #include "strata/render/shader_source.h"
 #include "strata/util/error.h"
@@ -38,6 +40,15 @@ std::vector<Rgba> tf_table(const TransferFunction& tf) {
 }
 
 namespace {
+
+/// Bit i: table entry i or i + 1 has opacity (the entries the shader's linear lookup at index i
+/// blends; classification.glsl, maybe_visible).
+std::array<std::uint32_t, 8> alpha_mask(const std::vector<Rgba>& table) {
+  std::array<std::uint32_t, 8> m{};
+  for (std::size_t i = 0; i < 256; ++i)
+    if (table[i][3] > 0 || (i + 1 < 256 && table[i + 1][3] > 0)) m[i / 32] |= 1u << (i % 32);
+  return m;
+}
 
 struct BrickGrid {
   std::array<int, 3> count{0, 0, 0};
@@ -194,6 +205,7 @@ struct Renderer::Impl {
   gl::Texture color_rt, hit_rt;
   int fbo_w = 0, fbo_h = 0;
   gl::VertexArray vao;
+  std::optional<EntryPass> entry;  // proxy-geometry ray starts (entry_pass.h)
 
   GLuint program_for(const ShaderFeatures& f) {
     for (auto& [k, p] : programs)
@@ -263,6 +275,8 @@ struct Renderer::Impl {
                         GL_RED_INTEGER, GL_UNSIGNED_BYTE, occ.data());
     set_sampling(bricks.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
     gl::check("brick grid upload");
+    if (!entry) entry.emplace();
+    entry->set_faces(brick_boundary_faces(occ, grid.count, brick_size, dims, extent));
     bricks_tf = s.tf;
     bricks_dilated = dilate;
     bricks_valid = true;
@@ -391,6 +405,10 @@ Frame Renderer::render(const RenderSettings& s) {
   glUniform1i(loc("u_skip"), s.empty_space_skipping ? 1 : 0);
   glUniform3i(loc("u_brick_count"), m.grid.count[0], m.grid.count[1], m.grid.count[2]);
   glUniform1i(loc("u_brick_size"), brick_size);
+  glUniform3f(loc("u_brick_scale"), float(n[0]) / brick_size, float(n[1]) / brick_size,
+              float(n[2]) / brick_size);
+  const std::array<std::uint32_t, 8> mask = alpha_mask(table);
+  glUniform1uiv(loc("u_alpha_mask"), 8, mask.data());
   const float lo = s.tf.points.empty() ? 0 : s.tf.points.front().value;
   const float hi = s.tf.points.empty() ? 1 : s.tf.points.back().value;
   glUniform2f(loc("u_tf_range"), lo, hi > lo ? hi : lo + 1);
@@ -430,11 +448,24 @@ Frame Renderer::render(const RenderSettings& s) {
   const GLuint units[] = {m.volume.id(), m.tf.id(),       m.bricks.id(),
                           m.uvw.id(),    m.textures.id(), m.tam.id()};
   glBindTextures(0, 6, units);
+  if (m.dilated) {  // displacement's candidates (unit 6)
+    const GLuint dilated = m.dilated.id();
+    glBindTextures(6, 1, &dilated);
+  }
+  const bool use_entry =
+      s.empty_space_skipping && !eye_near_volume(cam.eye, m.extent, brick_size, m.dims);
+  glUniform1i(loc("u_entry_on"), use_entry ? 1 : 0);
+  glFinish();
+  const auto t0 = std::chrono::steady_clock::now();
+  if (use_entry) {
+    m.entry->render(s.camera, cam, s.width, s.height);
+    const GLuint entry_unit = m.entry->texture();
+    glBindTextures(15, 1, &entry_unit);
+    glUseProgram(prog);
+  }
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo.id());
   glViewport(0, 0, s.width, s.height);
   glBindVertexArray(m.vao.id());
-  glFinish();
-  const auto t0 = std::chrono::steady_clock::now();
   glDrawArrays(GL_TRIANGLES, 0, 3);
   glFinish();
   const auto t1 = std::chrono::steady_clock::now();

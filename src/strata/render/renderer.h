@@ -23,7 +23,7 @@ struct Frame {
 std::vector<Rgba> tf_table(const TransferFunction& tf);
 
 /// Voxels per side of a brick of the min-max grid used for empty-space skipping.
-constexpr int brick_size = 8;
+constexpr int brick_size = 4;
 
 class Renderer {
  public:

@@ -115,6 +115,7 @@ void delete_texture(std::uint32_t id) { glDeleteTextures(1, &id); }
 void delete_program(std::uint32_t id) { glDeleteProgram(id); }
 void delete_framebuffer(std::uint32_t id) { glDeleteFramebuffers(1, &id); }
 void delete_vertex_array(std::uint32_t id) { glDeleteVertexArrays(1, &id); }
+void delete_buffer(std::uint32_t id) { glDeleteBuffers(1, &id); }
 
 Texture make_texture(std::uint32_t target) {
   GLuint id = 0;

@@ -63,11 +63,13 @@ void delete_texture(std::uint32_t id);
 void delete_program(std::uint32_t id);
 void delete_framebuffer(std::uint32_t id);
 void delete_vertex_array(std::uint32_t id);
+void delete_buffer(std::uint32_t id);
 
 using Texture = Handle<&delete_texture>;
 using Program = Handle<&delete_program>;
 using Framebuffer = Handle<&delete_framebuffer>;
 using VertexArray = Handle<&delete_vertex_array>;
+using Buffer = Handle<&delete_buffer>;
 
 /// A new texture name of `target` (GL_TEXTURE_3D, ...), created with glCreateTextures.
 Texture make_texture(std::uint32_t target);

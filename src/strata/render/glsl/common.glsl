@@ -10,6 +10,8 @@ layout(binding = 3) uniform sampler3D u_uvw;
 layout(binding = 4) uniform sampler2DArray u_textures;
 layout(binding = 5) uniform sampler2DArray u_tam;
 layout(binding = 6) uniform sampler3D u_dilated;  // max of the volume around (displacement)
+layout(binding = 15) uniform sampler2D u_entry;   // first visible brick's t (entry_pass.h)
+uniform int u_entry_on;
 
 uniform ivec3 u_dims;
 uniform vec3 u_extent;
@@ -23,6 +25,7 @@ uniform float u_step_voxels;  // for opacity correction
 uniform int u_jitter, u_early, u_skip;
 uniform ivec3 u_brick_count;
 uniform int u_brick_size;
+uniform vec3 u_brick_scale;  // u_dims / u_brick_size
 uniform vec2 u_tf_range;
 uniform vec2 u_value_map;  // min, span of the intensities (the volume texture is R16)
 uniform float u_hit_threshold;

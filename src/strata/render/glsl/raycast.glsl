@@ -1,5 +1,6 @@
 // Compositing: ray-box entry and exit, jittered start, empty-space skipping over the min-max
-// brick grid (samples stay on the same lattice, so skipping changes no pixel), front-to-back
+// brick grid (the first visible brick from the entry pass, entry_pass.h, then brick by brick;
+// samples stay on the same lattice, so skipping changes no pixel), front-to-back
 // compositing with opacity correction, early ray termination, and the first hit's uvw.
 
 vec2 intersect_box(vec3 ro, vec3 rd) {
@@ -44,6 +45,11 @@ void main() {
   // a visible sample.  The expensive part then runs once per round of visible samples of the
   // lanes instead of on every step.
   int i = 0;
+  if (u_entry_on != 0) {
+    // Start a step before the first visible brick, on the same sample lattice.
+    float te = min(texelFetch(u_entry, ivec2(gl_FragCoord.xy), 0).r, tt.y + u_step);
+    i = max(0, int(floor((te - start) / u_step)) - 1);
+  }
   for (int round = 0; round < 1 << 20; ++round) {
     bool found = false;
     Sample s;
@@ -53,7 +59,8 @@ void main() {
       if (t >= tt.y) break;
       vec3 tc = to_tc(ro + t * rd);
       if (u_skip != 0) {
-        ivec3 b = clamp(ivec3(tc * vec3(u_dims)) / u_brick_size, ivec3(0), u_brick_count - 1);
+        // Float, not an integer division: llvmpipe has no SIMD integer divide.
+        ivec3 b = clamp(ivec3(tc * u_brick_scale), ivec3(0), u_brick_count - 1);
         if (texelFetch(u_bricks, b, 0).r == 0u) {
           vec3 lo = (vec3(b * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
           vec3 hi = (vec3((b + 1) * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
@@ -72,18 +79,17 @@ void main() {
         hit = true;
         t_hit = t;
       }
-      c = classify(s.value);
 #ifdef EFFECT_DISPLACEMENT
       // Candidates also where displacement could move the layer's data in: the neighbourhood
       // maximum reaches the layer's range (see displacement_layer()).
-      if (c.a > 0.0 || (disp_layer >= 0 && (in_value_range(disp_layer, s.value) ||
+      if (maybe_visible(s.value) || (disp_layer >= 0 && (in_value_range(disp_layer, s.value) ||
                                             u_value_map.x + u_value_map.y * texture(u_dilated, tc).r >=
                                                 u_layer_range[disp_layer].x))) {
         found = true;
         break;
       }
 #else
-      if (c.a > 0.0) {
+      if (maybe_visible(s.value)) {
         found = true;
         break;
       }
@@ -91,6 +97,8 @@ void main() {
     }
     if (!found) break;
     ++i;
+    // A candidate the mask let through with zero opacity composites nothing (a = 0 below).
+    c = classify(s.value);
 #ifdef TEXTURING
     // One 8-tap uvw lookup per sample, shared by displacement and the texture layers.
     Uvw q = sample_uvw(s.tc);

@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "bench_util.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/gl/context.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
-#include "strata/volume/io.h"
 
 using namespace strata;
 using namespace strata::render;
@@ -61,8 +61,8 @@ struct Variant {
   SolidKind solid = SolidKind::none;
 };
 
-void bench(const char* label, const Grid<float>& volume, const UvwVolume& uvw, RenderSettings s,
-           float layer_lo) {
+void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uvw, RenderSettings s,
+               float layer_lo) {
   Renderer r;
   r.set_volume(volume);
   r.set_uvw(uvw);
@@ -109,21 +109,17 @@ int main(int argc, char** argv) {
     const PhantomOptions opt{.size = 128};
     RenderSettings s;
     s.tf.points = {{400, {0.9f, 0.85f, 0.8f, 0}}, {600, {0.9f, 0.85f, 0.8f, 1}}};
-    bench("sphere 128^3", make_phantom(PhantomKind::sphere, opt).volume,
-          analytic_uvw(PhantomKind::sphere, opt), s, 400);
+    bench_one("sphere 128^3", make_phantom(PhantomKind::sphere, opt).volume,
+              analytic_uvw(PhantomKind::sphere, opt), s, 400);
   }
   const fs::path cranium = shared / "cranium-ct/cranium.nhdr";
   if (fs::exists(cranium)) {
-    const Volume v = read_volume(cranium);
-    Grid<float> g;
-    g.geom = v.geom();
-    g.data.resize(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) g.data[i] = float(v.value(i));
+    const Grid<float> g = bench::read_float_grid(cranium);
     RenderSettings s;
     s.camera.azimuth_deg = -90;
     s.camera.elevation_deg = 10;
     s.tf.points = {{-300, {0.9f, 0.75f, 0.65f, 0}}, {-100, {0.9f, 0.75f, 0.65f, 1}}};
-    bench("cranium 256x256x108", g, spherical_uvw(g.geom), s, -300);
+    bench_one("cranium 256x256x108", g, spherical_uvw(g.geom), s, -300);
   } else {
     std::printf("\n(%s not found: cranium rows skipped)\n", cranium.c_str());
   }

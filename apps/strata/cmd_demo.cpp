@@ -5,6 +5,7 @@
 // kind of panels for a real scan.  DIR/index.md and DIR/index.html show every image with its
 // caption and the parametrization quality report.  The index is written last, so a failed run
 // leaves none.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iomanip>
@@ -45,7 +46,7 @@ struct DemoArgs {
 };
 
 // The 2D texture array of every panel (TextureLayer::texture indexes it; Gallery fills it).
-enum Tex { checker, brick, grass, wood, marble, leaf, holes };
+enum Tex { checker, brick, grass, wood, marble, leaf, holes, skin, flesh };
 
 /// The built-in textures are opaque; alpha mapping (Fig. 2f, the cutaways of Fig. 10) needs one
 /// with holes: the checker's light squares kept, its dark squares transparent.
@@ -53,6 +54,20 @@ render::Image holes_texture(int size) {
   render::Image img = *render::procedural_texture("checker", size);
   for (std::size_t i = 0; i < img.rgba.size(); i += 4)
     img.rgba[i + 3] = img.rgba[i] + img.rgba[i + 1] + img.rgba[i + 2] > 3 * 128 ? 255 : 0;
+  return img;
+}
+
+/// A built-in texture recoloured: `rgb` scaled by the texture's luminance, its contrast kept low
+/// (the skin and the red soft tissue of Fig. 9, which has photographs there).
+render::Image tinted(const char* name, int size, render::Vec3f rgb) {
+  render::Image img = *render::procedural_texture(name, size);
+  for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+    const float lum =
+        (0.2126f * img.rgba[i] + 0.7152f * img.rgba[i + 1] + 0.0722f * img.rgba[i + 2]) / 255;
+    for (std::size_t c = 0; c < 3; ++c)
+      img.rgba[i + c] =
+          std::uint8_t(std::lround(255 * std::clamp(rgb[c] * (0.7f + 0.45f * lum), 0.0f, 1.0f)));
+  }
   return img;
 }
 
@@ -179,6 +194,8 @@ class Gallery {
     for (const char* name : {"checker", "brick", "grass", "wood", "marble", "leaf"})
       tex.push_back(*render::procedural_texture(name, 256));
     tex.push_back(holes_texture(256));
+    tex.push_back(tinted("marble", 256, {0.96f, 0.78f, 0.66f}));
+    tex.push_back(tinted("leaf", 256, {0.85f, 0.32f, 0.28f}));
     r_.set_textures(tex, 256);
     r_.set_tam(render::hatching_tam(256));
   }
@@ -357,6 +374,63 @@ void scan_panels(Gallery& g, const Object& o, bool has_layer) {
         "layer's <u,v> comes from the same parametrization, synchronized with the outer one.");
 }
 
+/// Fig. 9 lighting: volumetric illumination from the upper front left of the object, fixed to it.
+RenderSettings volumetric(RenderSettings s) {
+  s.illumination.mode = render::IlluminationMode::volumetric;
+  s.illumination.direction = {0.5f, -0.6f, 0.65f};
+  return s;
+}
+
+/// Fig. 9 on a phantom (the default gallery, fast): the hand lit by the light volume, the
+/// fingers shadowing each other and the palm.
+void fig9_phantom(Gallery& g, const Object& o) {
+  g.use(o);
+  RenderSettings s = volumetric(g.settings());
+  s.tf = opaque(500);
+  s.camera.elevation_deg = 50;
+  s.layers.push_back(layer(400, 1e9f, skin, color_bit, 4, 4));
+  g.add(o.name + "-volumetric.png", s, "Fig. 9c: volumetric illumination",
+        "The hand phantom with a texture, lit by the light volume (directional occlusion with a "
+        "50 degree cone, Schott et al., and forward scattering, Kniss et al.): the fingers shade "
+        "each other and the palm, which Phong shading cannot show.");
+}
+
+/// Fig. 9 a-d on the scan: the outer object (skin and soft tissue) translucent, the layer of
+/// interest (the skull) opaque; Phong without and with textures, then volumetric illumination
+/// with one texture for skin and soft tissue and with a texture each (skin: w below 0.04).
+void fig9_scan(Gallery& g, const Object& o, bool has_layer) {
+  g.use(o);
+  RenderSettings s = g.settings();
+  s.tf = {{{400, {0.95f, 0.8f, 0.7f, 0}},
+           {600, {0.95f, 0.8f, 0.7f, 0.5f}},
+           {1000, {0.85f, 0.45f, 0.4f, 0.25f}},
+           {1500, {0.85f, 0.45f, 0.4f, 0.25f}},
+           {1800, {0.95f, 0.92f, 0.85f, 1}}}};
+  if (!has_layer) s.tf.points.resize(3);
+  s.camera.azimuth_deg = -70;
+  s.camera.elevation_deg = 10;
+  s.light.direction = {-0.4f, 0.5f, 1};
+  g.add("scan-fig9a.png", s, "Fig. 9a: Phong shading without textures of " + o.name,
+        "Skin and soft tissue (the outer object) translucent, the skull (the layer of interest) "
+        "opaque, Phong shading.");
+  TextureLayer one = layer(400, 1499, skin, color_bit, 6, 6);
+  s.layers = {one};
+  g.add("scan-fig9b.png", s, "Fig. 9b: Phong shading with textures of " + o.name,
+        "The same with a skin texture mapped through <u,v> on skin and soft tissue.");
+  RenderSettings v = volumetric(s);
+  g.add("scan-fig9c.png", v, "Fig. 9c: volumetric illumination, one texture, of " + o.name,
+        "Volumetric illumination from the light volume (directional occlusion and forward "
+        "scattering), the same texture on skin and soft tissue.");
+  TextureLayer skin_layer = one, tissue = layer(400, 1499, flesh, color_bit, 6, 6);
+  skin_layer.w_hi = 0.04f;
+  tissue.w_lo = 0.04f;
+  v.layers = {skin_layer, tissue};
+  g.add("scan-fig9d.png", v, "Fig. 9d: volumetric illumination, a texture each, of " + o.name,
+        "The skin texture on the outermost shell (w below 0.04), a red texture on the soft "
+        "tissue below: the forward-scattered light passes the skin tinted by the tissue under "
+        "it.");
+}
+
 std::string fmt(double x, int digits = 3) {
   std::ostringstream os;
   os << std::setprecision(digits) << x;
@@ -474,9 +548,11 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
   fig7(g, cylinder);
   fig2(g, cylinder);
   fig1(g, onion);
+  fig9_phantom(g, hand);
   if (scan) {
     objects.push_back(std::move(*scan));
     scan_panels(g, objects.back(), !a.layers.empty());
+    fig9_scan(g, objects.back(), !a.layers.empty());
   }
   std::vector<ReportRow> rows;
   for (const auto& o : objects) rows.push_back(report_row(o));

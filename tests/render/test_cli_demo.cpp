@@ -44,7 +44,8 @@ TEST(CliDemo, GalleryReferencesNonBlankImages) {
   EXPECT_EQ(md_refs, html_refs);
   // Figs. 12 (hand, onion), 7 (two filters), 2 b-g (six effects), 1.
   EXPECT_GE(md_refs.size(), 11u);
-  for (const char* fig : {"Fig. 12", "Fig. 7a", "Fig. 7b", "Fig. 2b", "Fig. 2g", "Fig. 1"})
+  for (const char* fig :
+       {"Fig. 12", "Fig. 7a", "Fig. 7b", "Fig. 2b", "Fig. 2g", "Fig. 1", "Fig. 9c"})
     EXPECT_NE(md.find(fig), std::string::npos) << fig;
   for (const char* k : {"flipped fraction", "relative residual", "w = "})
     EXPECT_NE(md.find(k), std::string::npos) << k;

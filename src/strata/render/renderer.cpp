@@ -10,6 +10,7 @@
 
 #include "strata/render/cpu_sampler.h"
 #include "strata/render/gl/context.h"
+#include "strata/render/illumination.h"
 #include "strata/render/shader_source.h"
 #include "strata/util/error.h"
 
@@ -134,6 +135,7 @@ std::vector<std::uint16_t> max_filter(const std::vector<std::uint16_t>& in, cons
 
 ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
   ShaderFeatures f;
+  f.illumination = s.illumination.mode == IlluminationMode::volumetric;
   if (!has_uvw) return f;  // without a parametrization the layers cannot apply
   f.uvw = true;
   f.texturing = !s.layers.empty() || s.debug != DebugView::none;
@@ -194,6 +196,7 @@ struct Renderer::Impl {
   gl::Texture color_rt, hit_rt;
   int fbo_w = 0, fbo_h = 0;
   gl::VertexArray vao;
+  LightVolumeCache light;  // volumetric illumination, recomputed only when its inputs change
 
   GLuint program_for(const ShaderFeatures& f) {
     for (auto& [k, p] : programs)
@@ -292,6 +295,8 @@ Renderer::Renderer() : impl_(std::make_unique<Impl>()) {
 
 Renderer::~Renderer() = default;
 
+int Renderer::light_volume_updates() const { return impl_->light.updates(); }
+
 void Renderer::set_volume(const Grid<float>& v) {
   impl_->ctx->make_current();
   const Index3& n = v.dims();
@@ -317,6 +322,7 @@ void Renderer::set_volume(const Grid<float>& v) {
   impl_->grid = build_bricks(v);
   impl_->dilated_radius = -1;
   impl_->bricks_valid = false;
+  impl_->light.invalidate();
 }
 
 void Renderer::set_uvw(const UvwVolume& uvw) {
@@ -365,6 +371,10 @@ Frame Renderer::render(const RenderSettings& s) {
   m.ensure_targets(s.width, s.height);
   m.update_bricks(s);
   if (features_of(s, m.has_uvw).displacement) m.update_dilated(s);
+  double light_ms = 0;
+  if (s.illumination.mode == IlluminationMode::volumetric)
+    light_ms = m.light.update({m.quantized, m.dims, m.extent, m.value_min, m.value_span}, s.tf,
+                              s.illumination);
   const std::vector<Rgba> table = tf_table(s.tf);
   glTextureSubImage1D(m.tf.id(), 0, 0, 256, GL_RGBA, GL_FLOAT, table.data());
 
@@ -430,6 +440,7 @@ Frame Renderer::render(const RenderSettings& s) {
   const GLuint units[] = {m.volume.id(), m.tf.id(),       m.bricks.id(),
                           m.uvw.id(),    m.textures.id(), m.tam.id()};
   glBindTextures(0, 6, units);
+  if (s.illumination.mode == IlluminationMode::volumetric) m.light.bind(prog, s.illumination);
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo.id());
   glViewport(0, 0, s.width, s.height);
   glBindVertexArray(m.vao.id());
@@ -442,6 +453,7 @@ Frame Renderer::render(const RenderSettings& s) {
 
   Frame f;
   f.render_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  f.light_ms = light_ms;
   f.color = Image{s.width, s.height,
                   std::vector<std::uint8_t>(std::size_t(s.width) * std::size_t(s.height) * 4)};
   f.first_hit = FloatImage{s.width, s.height, std::vector<float>(f.color.rgba.size())};

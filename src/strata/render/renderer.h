@@ -17,6 +17,7 @@ struct Frame {
   Image color;           ///< row 0 at the top
   FloatImage first_hit;  ///< u, v, w, valid of the first hit (tc, 0 without a uvw volume)
   double render_ms = 0;  ///< draw + glFinish, without readback
+  double light_ms = 0;   ///< light volume update before the draw (0 when it was current)
 };
 
 /// The 256-entry table baked from the keypoints, over [first value, last value].
@@ -43,6 +44,10 @@ class Renderer {
   void set_tam(const std::array<Image, 6>& tones);
 
   Frame render(const RenderSettings& s);
+
+  /// How many times the volumetric illumination's light volume was computed: only when the
+  /// volume, the transfer function, the light direction or the cone parameters change.
+  int light_volume_updates() const;
 
  private:
   struct Impl;

@@ -290,6 +290,30 @@ void parse_light(const Node& n, Light& l) {
   if (n.has("shininess")) l.shininess = n["shininess"].f(1, 1000);
 }
 
+void parse_illumination(const Node& n, Illumination& il) {
+  n.require_object({"mode", "direction", "occlusion", "cone_angle", "scattering", "scatter_angle",
+                    "chroma", "resolution"});
+  if (n.has("mode")) {
+    const std::string m = n["mode"].string();
+    if (m == "phong")
+      il.mode = IlluminationMode::phong;
+    else if (m == "volumetric")
+      il.mode = IlluminationMode::volumetric;
+    else
+      n["mode"].fail("expected \"phong\" or \"volumetric\", got \"" + m + "\"");
+  }
+  if (n.has("direction")) {
+    il.direction = n["direction"].floats<3>();
+    if (il.direction == Vec3f{0, 0, 0}) n["direction"].fail("must not be [0, 0, 0]");
+  }
+  if (n.has("occlusion")) il.occlusion = n["occlusion"].f(0, 1);
+  if (n.has("cone_angle")) il.cone_angle_deg = n["cone_angle"].f(0, 80);
+  if (n.has("scattering")) il.scattering = n["scattering"].f(0, 1);
+  if (n.has("scatter_angle")) il.scatter_angle_deg = n["scatter_angle"].f(0, 45);
+  if (n.has("chroma")) il.chroma = n["chroma"].f(0, 1);
+  if (n.has("resolution")) il.resolution = n["resolution"].f(0.125, 1);
+}
+
 }  // namespace
 
 Scene parse_scene(const json& j, const std::string& name, const std::filesystem::path& base) {
@@ -297,7 +321,7 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
   root.require_object({"volume", "uvw", "camera", "transfer_function", "texture_layers", "light",
                        "background", "size", "sample_distance", "filter", "seam_tau", "debug",
                        "jitter", "empty_space_skipping", "early_termination", "hit_threshold",
-                       "texture_size"});
+                       "texture_size", "illumination"});
   Scene s;
   RenderSettings& r = s.settings;
   if (!root.has("volume")) root.fail("missing key \"volume\"");
@@ -355,6 +379,7 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
   if (root.has("early_termination")) r.early_termination = root["early_termination"].boolean();
   if (root.has("hit_threshold")) r.hit_threshold = root["hit_threshold"].f();
   if (root.has("texture_size")) s.texture_size = root["texture_size"].integer(4, 4096);
+  if (root.has("illumination")) parse_illumination(root["illumination"], r.illumination);
   return s;
 }
 

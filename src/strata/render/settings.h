@@ -29,8 +29,10 @@ struct TransferFunction {
   struct Point {
     float value = 0;
     Rgba rgba{0, 0, 0, 0};
+    bool operator==(const Point&) const = default;
   };
   std::vector<Point> points;
+  bool operator==(const TransferFunction&) const = default;
 };
 
 enum class Effect { color, bump, displacement, tam, alpha };
@@ -68,6 +70,26 @@ struct Light {
   float ambient = 0.25f, diffuse = 0.75f, specular = 0.3f, shininess = 24;
 };
 
+enum class IlluminationMode { phong, volumetric };
+
+/// Volumetric illumination ([UBAT] Fig. 9, algorithms.md §6): directional occlusion shading
+/// (Schott et al. 2009, a conical phase function around the light) and forward scattering
+/// (Kniss et al. 2003, a chromatic, blurred indirect light), both read from a light volume that
+/// illumination.h propagates slice by slice away from the light.  The light is fixed to the
+/// volume, not to the camera, so orbiting reuses the light volume.
+struct Illumination {
+  IlluminationMode mode = IlluminationMode::phong;
+  Vec3f direction{0.4f, -0.5f, 0.75f};  ///< towards the light, in model space (z up)
+  float occlusion = 1;                  ///< 0: no directional occlusion, 1: full (Schott's V)
+  float cone_angle_deg = 50;     ///< half-angle of the occlusion cone (Seg3D's default, 0-80)
+  float scattering = 0.4f;       ///< weight of the forward-scattered light in the shading
+  float scatter_angle_deg = 15;  ///< half-angle of the forward-scattering cone (Kniss: 5-20)
+  /// How much less the material attenuates the scattered light where the transfer function's
+  /// colour is bright: alpha_i = alpha (1 - chroma * colour), red skin passes red light.
+  float chroma = 0.6f;
+  float resolution = 0.5f;  ///< light volume voxels per volume voxel along each axis
+};
+
 struct RenderSettings {
   int width = 256, height = 256;
   Camera camera;
@@ -85,6 +107,7 @@ struct RenderSettings {
   /// Intensity whose first crossing along the ray is the "first hit" (uvw attachment); NaN:
   /// the lowest intensity where the transfer function's opacity is non-zero.
   float hit_threshold = std::numeric_limits<float>::quiet_NaN();
+  Illumination illumination;
 };
 
 constexpr int max_layers = 4;

@@ -31,6 +31,7 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
   std::string frag = version;
   if (f.texturing) frag += "#define TEXTURING 1\n";
   if (f.uvw) frag += "#define HAS_UVW 1\n";
+  if (f.illumination) frag += "#define ILLUMINATION 1\n";
   for (const auto& e : effects)
     if (e.on) frag += std::string("#define ") + e.define + " 1\n";
   for (const char* name : {"common", "sampling", "classification", "texture_coords"})
@@ -38,7 +39,9 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
   for (const auto& e : effects)
     if (e.on) frag += std::string(glsl_snippet(e.snippet)) + "\n";
   if (f.texturing) frag += std::string(glsl_snippet("texture_layers")) + "\n";
-  for (const char* name : {"shading", "raycast"}) frag += std::string(glsl_snippet(name)) + "\n";
+  frag += std::string(glsl_snippet("shading")) + "\n";
+  if (f.illumination) frag += std::string(glsl_snippet("illumination")) + "\n";
+  frag += std::string(glsl_snippet("raycast")) + "\n";
   out.fragment = std::move(frag);
   return out;
 }

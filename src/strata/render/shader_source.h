@@ -26,6 +26,8 @@ struct ShaderFeatures {
   bool texturing = false;
   /// A uvw volume is bound: the first-hit attachment gets its uvw (else the hit's position).
   bool uvw = false;
+  /// Volumetric illumination: shading reads the light volume (illumination.h).
+  bool illumination = false;
   bool operator==(const ShaderFeatures&) const = default;
 };
 

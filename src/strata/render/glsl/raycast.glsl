@@ -111,7 +111,11 @@ void main() {
 #ifdef TEXTURING
     texture_layers(s, q, m);
 #endif
+#ifdef ILLUMINATION
+    vec3 rgb = shade_volumetric(m, rd, s.tc);
+#else
     vec3 rgb = shade(m, rd);
+#endif
     float a = 1.0 - pow(1.0 - clamp(m.alpha, 0.0, 1.0), u_step_voxels);
     acc.rgb += (1.0 - acc.a) * a * rgb;
     acc.a += (1.0 - acc.a) * a;

@@ -1,0 +1,266 @@
+#include "strata/render/illumination.h"
+
+#include <glad/gl.h>
+
+#include <algorithm>
+#include <barrier>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+#include "strata/render/renderer.h"
+
+namespace strata::render {
+
+namespace {
+
+using Rgbaf = std::array<float, 4>;
+
+/// Runs body(first, last) over [0, n) split into `threads` contiguous chunks, one thread each.
+template <class Body>
+void parallel_chunks(std::int64_t n, int threads, const Body& body) {
+  const int t = int(std::clamp<std::int64_t>(threads, 1, std::max<std::int64_t>(1, n)));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < t; ++i) pool.emplace_back([&, i] { body(n * i / t, n * (i + 1) / t); });
+  body(0, n / t);
+  for (auto& th : pool) th.join();
+}
+
+int thread_count(int requested) {
+  if (requested > 0) return requested;
+  return int(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+/// First data voxel of light voxel `i` along an axis of n data voxels and m light voxels.
+std::int64_t block_start(std::int64_t i, std::int64_t n, std::int64_t m) { return i * n / m; }
+
+/// The illumination's direction towards the light, normalized (straight up if it is 0).
+Vec3f unit_light(const Illumination& il) {
+  Vec3f l = il.direction;
+  const float len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+  if (len == 0) return {0, 0, 1};
+  for (float& c : l) c /= len;
+  return l;
+}
+
+}  // namespace
+
+Index3 light_volume_dims(const Index3& dims, float resolution) {
+  Index3 d{};
+  for (int a = 0; a < 3; ++a)
+    d[a] = std::clamp<std::int64_t>(std::llround(double(dims[a]) * double(resolution)), 1,
+                                    std::max<std::int64_t>(1, dims[a]));
+  return d;
+}
+
+Extinction classify_for_light(const QuantizedVolume& v, const TransferFunction& tf,
+                              float resolution) {
+  Extinction e;
+  const Index3& n = v.dims;
+  e.dims = light_volume_dims(n, resolution);
+  for (int a = 0; a < 3; ++a) e.voxel[a] = v.extent[a] / float(e.dims[a]);
+  e.opacity_length = 1.0f / float(std::max({n[0], n[1], n[2], std::int64_t(1)}));
+  // The ray caster's classification of every 16-bit texel value, once (64 Ki entries) rather
+  // than per voxel.
+  const std::vector<Rgba> table = tf_table(tf);
+  const float lo = tf.points.empty() ? 0 : tf.points.front().value;
+  const float hi_raw = tf.points.empty() ? 1 : tf.points.back().value;
+  const float hi = hi_raw > lo ? hi_raw : lo + 1;
+  std::vector<Rgbaf> lut(65536);
+  for (std::size_t q = 0; q < lut.size(); ++q) {
+    const float value = v.value_min + v.value_span * float(q) / 65535.0f;
+    const float x = std::clamp((value - lo) / (hi - lo), 0.0f, 1.0f) * 255.0f;
+    const auto i0 = std::size_t(std::floor(x));
+    const std::size_t i1 = std::min<std::size_t>(i0 + 1, 255);
+    const float f = x - float(i0);
+    for (std::size_t c = 0; c < 4; ++c)
+      lut[q][c] = table[i0][c] + f * (table[i1][c] - table[i0][c]);
+  }
+  const Index3& m = e.dims;
+  const std::size_t total = std::size_t(m[0] * m[1] * m[2]);
+  e.alpha.assign(total, 0.0f);
+  e.colour.assign(total, Vec3f{0, 0, 0});
+  // Light planes along z are independent: each thread averages its own range of them.
+  parallel_chunks(m[2], thread_count(0), [&](std::int64_t k0, std::int64_t k1) {
+    for (std::int64_t K = k0; K < k1; ++K)
+      for (std::int64_t J = 0; J < m[1]; ++J)
+        for (std::int64_t I = 0; I < m[0]; ++I) {
+          double sa = 0, sc[3] = {0, 0, 0};
+          std::int64_t count = 0;
+          for (std::int64_t k = block_start(K, n[2], m[2]); k < block_start(K + 1, n[2], m[2]); ++k)
+            for (std::int64_t j = block_start(J, n[1], m[1]); j < block_start(J + 1, n[1], m[1]);
+                 ++j)
+              for (std::int64_t i = block_start(I, n[0], m[0]); i < block_start(I + 1, n[0], m[0]);
+                   ++i) {
+                const Rgbaf& c = lut[v.q[std::size_t(i + n[0] * (j + n[1] * k))]];
+                sa += c[3];
+                for (int ch = 0; ch < 3; ++ch) sc[ch] += double(c[3]) * c[std::size_t(ch)];
+                ++count;
+              }
+          const std::size_t at = std::size_t(I + m[0] * (J + m[1] * K));
+          if (count == 0 || sa <= 0) continue;
+          e.alpha[at] = float(sa / double(count));
+          for (int ch = 0; ch < 3; ++ch) e.colour[at][std::size_t(ch)] = float(sc[ch] / sa);
+        }
+  });
+  return e;
+}
+
+LightVolume propagate_light(const Extinction& e, const Illumination& il, int threads) {
+  LightVolume out;
+  out.dims = e.dims;
+  const Index3& n = e.dims;
+  out.rgba.assign(std::size_t(n[0] * n[1] * n[2]), Rgbaf{1, 1, 1, 1});
+  const Vec3f l = unit_light(il);
+  // The sweep axis A is the one most aligned with the light; the planes are perpendicular to it.
+  int A = 0;
+  for (int a = 1; a < 3; ++a)
+    if (std::abs(l[std::size_t(a)]) > std::abs(l[std::size_t(A)])) A = a;
+  const int B = (A + 1) % 3, C = (A + 2) % 3;
+  const auto ua = std::size_t(A), ub = std::size_t(B), uc = std::size_t(C);
+  const float path = e.voxel[ua] / std::abs(l[ua]);  // model length from one plane to the next
+  const float exponent = path / e.opacity_length;    // opacity correction for that length
+  // Back along the light to the previous plane, in that plane's voxel units (algorithms.md §6.3:
+  // offset along l, not along the axis).
+  const float off_b = l[ub] * path / e.voxel[ub], off_c = l[uc] * path / e.voxel[uc];
+  const double deg = std::numbers::pi / 180;
+  const float r_occ = path * float(std::tan(std::clamp(il.cone_angle_deg, 0.0f, 85.0f) * deg));
+  const float r_sc = path * float(std::tan(std::clamp(il.scatter_angle_deg, 0.0f, 85.0f) * deg));
+  const std::int64_t nA = n[ua], nB = n[ub], nC = n[uc];
+  const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
+  std::vector<Rgbaf> plane[2] = {std::vector<Rgbaf>(std::size_t(nB * nC)),
+                                 std::vector<Rgbaf>(std::size_t(nB * nC))};
+  // Bilinear lookup in the previous plane's outgoing light; outside the box the light is
+  // unattenuated (nothing lies there).
+  auto lookup = [&](const std::vector<Rgbaf>& prev, float x, float y, std::size_t ch0,
+                    std::size_t ch1, Rgbaf& acc) {
+    const float fx0 = std::floor(x), fy0 = std::floor(y);
+    const float fx = x - fx0, fy = y - fy0;
+    const auto x0 = std::int64_t(fx0), y0 = std::int64_t(fy0);
+    for (int corner = 0; corner < 4; ++corner) {
+      const std::int64_t xi = x0 + (corner & 1), yi = y0 + (corner >> 1);
+      const float w = ((corner & 1) ? fx : 1 - fx) * ((corner >> 1) ? fy : 1 - fy);
+      if (xi < 0 || yi < 0 || xi >= nB || yi >= nC) {
+        for (std::size_t ch = ch0; ch < ch1; ++ch) acc[ch] += w;
+        continue;
+      }
+      const Rgbaf& p = prev[std::size_t(xi + nB * yi)];
+      for (std::size_t ch = ch0; ch < ch1; ++ch) acc[ch] += w * p[ch];
+    }
+  };
+  // Disk taps: the centre and a ring at the radius that gives a uniform disk's mean squared
+  // radius (R^2 / 2), rotated from plane to plane by the golden angle so that the ring's pattern
+  // does not build up along the sweep.
+  constexpr int occ_ring = 8, sc_ring = 4;
+  const float occ_rho = 0.75f, sc_rho = 0.79f;
+  const float golden = float(std::numbers::pi * (3 - std::sqrt(5.0)));
+  const int nthreads = nB * nC < 4096 ? 1 : int(std::min<std::int64_t>(thread_count(threads), nC));
+  std::barrier<> sync(nthreads);
+  auto sweep = [&](std::int64_t c0, std::int64_t c1) {
+    for (std::int64_t s = 0; s < nA; ++s) {
+      const std::int64_t p = l[ua] > 0 ? nA - 1 - s : s;  // plane 0 faces the light
+      const std::vector<Rgbaf>& prev = plane[(s + 1) % 2];
+      std::vector<Rgbaf>& cur = plane[s % 2];
+      float occ_dx[occ_ring], occ_dy[occ_ring], sc_dx[sc_ring], sc_dy[sc_ring];
+      for (int j = 0; j < occ_ring; ++j) {
+        const float phi = float(j) * 2 * std::numbers::pi_v<float> / occ_ring + float(s) * golden;
+        occ_dx[j] = occ_rho * r_occ * std::cos(phi) / e.voxel[ub];
+        occ_dy[j] = occ_rho * r_occ * std::sin(phi) / e.voxel[uc];
+      }
+      for (int j = 0; j < sc_ring; ++j) {
+        const float phi = float(j) * 2 * std::numbers::pi_v<float> / sc_ring + float(s) * golden;
+        sc_dx[j] = sc_rho * r_sc * std::cos(phi) / e.voxel[ub];
+        sc_dy[j] = sc_rho * r_sc * std::sin(phi) / e.voxel[uc];
+      }
+      for (std::int64_t c = c0; c < c1; ++c)
+        for (std::int64_t b = 0; b < nB; ++b) {
+          Rgbaf in{1, 1, 1, 1};
+          if (s > 0) {
+            const float x = float(b) + off_b, y = float(c) + off_c;
+            Rgbaf occ{0, 0, 0, 0}, sc{0, 0, 0, 0};
+            lookup(prev, x, y, 3, 4, occ);
+            for (int j = 0; j < occ_ring; ++j)
+              lookup(prev, x + occ_dx[j], y + occ_dy[j], 3, 4, occ);
+            lookup(prev, x, y, 0, 3, sc);
+            for (int j = 0; j < sc_ring; ++j) lookup(prev, x + sc_dx[j], y + sc_dy[j], 0, 3, sc);
+            for (std::size_t ch = 0; ch < 3; ++ch) in[ch] = sc[ch] / float(1 + sc_ring);
+            in[3] = occ[3] / float(1 + occ_ring);
+          }
+          const std::size_t at = std::size_t(p * stride[A] + b * stride[B] + c * stride[C]);
+          out.rgba[at] = in;
+          // What leaves this voxel towards the next plane: direct light attenuated by alpha,
+          // scattered light by the chromatic alpha_i = alpha (1 - chroma colour).
+          const float a = std::clamp(e.alpha[at], 0.0f, 1.0f);
+          Rgbaf& o = cur[std::size_t(b + nB * c)];
+          o = in;
+          if (a > 0) {
+            o[3] *= std::pow(1 - a, exponent);
+            for (std::size_t ch = 0; ch < 3; ++ch) {
+              const float ai = a * std::clamp(1 - il.chroma * e.colour[at][ch], 0.0f, 1.0f);
+              o[ch] *= std::pow(1 - ai, exponent);
+            }
+          }
+        }
+      sync.arrive_and_wait();
+    }
+  };
+  parallel_chunks(nC, nthreads, sweep);
+  return out;
+}
+
+double LightVolumeCache::update(const QuantizedVolume& v, const TransferFunction& tf,
+                                const Illumination& il) {
+  const bool same = valid_ && tf_ == tf && il_.direction == il.direction &&
+                    il_.cone_angle_deg == il.cone_angle_deg &&
+                    il_.scatter_angle_deg == il.scatter_angle_deg && il_.chroma == il.chroma &&
+                    il_.resolution == il.resolution;
+  if (same) return 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  const LightVolume lv = propagate_light(classify_for_light(v, tf, il.resolution), il);
+  std::vector<std::uint8_t> texels(lv.rgba.size() * 4);
+  for (std::size_t i = 0; i < lv.rgba.size(); ++i)
+    for (std::size_t c = 0; c < 4; ++c)
+      texels[i * 4 + c] = std::uint8_t(std::lround(std::clamp(lv.rgba[i][c], 0.0f, 1.0f) * 255));
+  const Index3& n = lv.dims;
+  if (!texture_ || n != dims_) {
+    texture_ = gl::make_texture(GL_TEXTURE_3D);
+    glTextureStorage3D(texture_.id(), 1, GL_RGBA8, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+    glTextureParameteri(texture_.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(texture_.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+      glTextureParameteri(texture_.id(), wrap, GL_CLAMP_TO_EDGE);
+  }
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(texture_.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
+                      GL_RGBA, GL_UNSIGNED_BYTE, texels.data());
+  gl::check("light volume upload");
+  dims_ = n;
+  extent_ = v.extent;
+  tf_ = tf;
+  il_ = il;
+  valid_ = true;
+  ++updates_;
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Texture unit of the light volume (units 0-6 are the ray caster's, see common.glsl).
+constexpr GLuint light_volume_unit = 12;
+
+void LightVolumeCache::bind(std::uint32_t program, const Illumination& il) const {
+  auto loc = [&](const char* name) { return glGetUniformLocation(program, name); };
+  glBindTextureUnit(light_volume_unit, texture_.id());
+  glUniform2f(loc("u_illum"), il.occlusion, il.scattering);
+  const Vec3f l = unit_light(il);
+  // The same light for the Phong term as for the light volume, fixed to the volume.
+  glUniform3fv(loc("u_light_dir"), 1, l.data());
+  // Read the light volume one light voxel towards the light: its texels straddle the surface,
+  // and the half inside the material would shadow the surface itself.
+  Vec3f off{};
+  const float h = std::max(
+      {extent_[0] / float(dims_[0]), extent_[1] / float(dims_[1]), extent_[2] / float(dims_[2])});
+  for (std::size_t a = 0; a < 3; ++a) off[a] = l[a] * h / extent_[a];
+  glUniform3fv(loc("u_light_offset"), 1, off.data());
+}
+
+}  // namespace strata::render

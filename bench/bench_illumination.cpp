@@ -80,21 +80,21 @@ void bench_one(const char* label, const Grid<float>& g, RenderSettings s) {
   }
   std::printf("| %s | renderer light volume update (0.5x, incl. upload) | %.1f | |\n", label,
               median(update));
-  auto orbit_ms = [&](IlluminationMode mode) {
-    RenderSettings t = s;
-    t.illumination.mode = mode;
-    r.render(t);
-    std::vector<double> ms;
-    const int before = r.light_volume_updates();
-    for (int i = 0; i < kRuns; ++i) {
-      t.camera.azimuth_deg = s.camera.azimuth_deg + 5.0f * float(i);
-      ms.push_back(r.render(t).render_ms);
-    }
-    if (r.light_volume_updates() != before) std::printf("(the camera orbit recomputed!)\n");
-    return median(ms);
-  };
-  const double phong = orbit_ms(IlluminationMode::phong);
-  const double vol = orbit_ms(IlluminationMode::volumetric);
+  // Phong and volumetric frames interleaved along a camera orbit (the light volume stays
+  // cached), so that a change of the machine's load hits both alike.
+  RenderSettings ph = s, vo = s;
+  ph.illumination.mode = IlluminationMode::phong;
+  r.render(ph);
+  r.render(vo);
+  std::vector<double> phong_ms, vol_ms;
+  const int before = r.light_volume_updates();
+  for (int i = 0; i < kRuns; ++i) {
+    ph.camera.azimuth_deg = vo.camera.azimuth_deg = s.camera.azimuth_deg + 5.0f * float(i);
+    phong_ms.push_back(r.render(ph).render_ms);
+    vol_ms.push_back(r.render(vo).render_ms);
+  }
+  if (r.light_volume_updates() != before) std::printf("(the camera orbit recomputed!)\n");
+  const double phong = median(phong_ms), vol = median(vol_ms);
   std::printf("| %s | frame, Phong | %.0f | 1.00 |\n", label, phong);
   std::printf("| %s | frame, volumetric illumination (light volume cached) | %.0f | %.2f |\n",
               label, vol, vol / phong);

@@ -18,6 +18,7 @@
 #include "commands.h"
 #include "outer.h"
 #include "strata/param/pipeline.h"
+#include "strata/render/cpu_sampler.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
 #include "strata/render/uvw.h"
@@ -381,33 +382,48 @@ RenderSettings volumetric(RenderSettings s) {
   return s;
 }
 
-/// Fig. 9 on a phantom (the default gallery, fast): the hand lit by the light volume, the
-/// fingers shadowing each other and the palm.
+/// Fig. 9 on a phantom (the default gallery, fast): the cylinder's outer layer a denser haze lit
+/// from the side through the light volume, the inner cylinder textured.
 void fig9_phantom(Gallery& g, const Object& o) {
   g.use(o);
   RenderSettings s = volumetric(g.settings());
-  s.tf = opaque(500);
-  s.camera.elevation_deg = 50;
-  s.layers.push_back(layer(400, 1e9f, skin, color_bit, 4, 4));
+  s.tf = haze_and_core();
+  s.tf.points[1].rgba[3] = s.tf.points[2].rgba[3] = 0.08f;
+  s.camera.azimuth_deg = 20;
+  s.camera.elevation_deg = 30;
+  s.illumination.direction = {0.6f, -0.7f, 0.4f};
+  s.layers.push_back(layer(1500, 1e9f, skin, color_bit, 3, 2));
   g.add(o.name + "-volumetric.png", s, "Fig. 9c: volumetric illumination",
-        "The hand phantom with a texture, lit by the light volume (directional occlusion with a "
-        "50 degree cone, Schott et al., and forward scattering, Kniss et al.): the fingers shade "
-        "each other and the palm, which Phong shading cannot show.");
+        "The cylinder phantom's outer layer as a haze and its textured core, lit from the right "
+        "through the light volume (directional occlusion with a 50 degree cone, Schott et al., "
+        "and forward scattering, Kniss et al.): the haze darkens with the depth the light "
+        "travels through it, and the core is lit through the haze, which Phong shading cannot "
+        "show.");
+}
+
+/// The settings' view-space light in model space, for a volumetric panel lit like a Phong one.
+render::Vec3f model_light(const RenderSettings& s) {
+  const render::CameraBasis b = render::camera_basis(s.camera);
+  const render::Vec3f& L = s.light.direction;
+  render::Vec3f w{};
+  for (std::size_t a = 0; a < 3; ++a)
+    w[a] = L[0] * b.right[a] + L[1] * b.up[a] - L[2] * b.forward[a];
+  return w;
 }
 
 /// Fig. 9 a-d on the scan: the outer object (skin and soft tissue) translucent, the layer of
 /// interest (the skull) opaque; Phong without and with textures, then volumetric illumination
-/// with one texture for skin and soft tissue and with a texture each (skin: w below 0.04).
+/// with one texture for skin and soft tissue and with a texture each (skin: w above 0.95).
 void fig9_scan(Gallery& g, const Object& o, bool has_layer) {
   g.use(o);
   RenderSettings s = g.settings();
   s.tf = {{{400, {0.95f, 0.8f, 0.7f, 0}},
-           {600, {0.95f, 0.8f, 0.7f, 0.5f}},
-           {1000, {0.85f, 0.45f, 0.4f, 0.25f}},
-           {1500, {0.85f, 0.45f, 0.4f, 0.25f}},
+           {600, {0.95f, 0.8f, 0.7f, 0.6f}},
+           {1000, {0.85f, 0.45f, 0.4f, 0.12f}},
+           {1500, {0.85f, 0.45f, 0.4f, 0.12f}},
            {1800, {0.95f, 0.92f, 0.85f, 1}}}};
   if (!has_layer) s.tf.points.resize(3);
-  s.camera.azimuth_deg = -70;
+  s.camera.azimuth_deg = 110;
   s.camera.elevation_deg = 10;
   s.light.direction = {-0.4f, 0.5f, 1};
   g.add("scan-fig9a.png", s, "Fig. 9a: Phong shading without textures of " + o.name,
@@ -418,15 +434,17 @@ void fig9_scan(Gallery& g, const Object& o, bool has_layer) {
   g.add("scan-fig9b.png", s, "Fig. 9b: Phong shading with textures of " + o.name,
         "The same with a skin texture mapped through <u,v> on skin and soft tissue.");
   RenderSettings v = volumetric(s);
+  v.illumination.direction = model_light(s);  // the same light as panels a and b
   g.add("scan-fig9c.png", v, "Fig. 9c: volumetric illumination, one texture, of " + o.name,
         "Volumetric illumination from the light volume (directional occlusion and forward "
         "scattering), the same texture on skin and soft tissue.");
   TextureLayer skin_layer = one, tissue = layer(400, 1499, flesh, color_bit, 6, 6);
-  skin_layer.w_hi = 0.04f;
-  tissue.w_lo = 0.04f;
+  skin_layer.w_lo = 0.95f;
+  tissue.w_hi = 0.95f;
   v.layers = {skin_layer, tissue};
   g.add("scan-fig9d.png", v, "Fig. 9d: volumetric illumination, a texture each, of " + o.name,
-        "The skin texture on the outermost shell (w below 0.04), a red texture on the soft "
+        "The skin texture on the outermost shell (w above 0.95; w is 1 on the boundary), a red "
+        "texture on the soft "
         "tissue below: the forward-scattered light passes the skin tinted by the tissue under "
         "it.");
 }
@@ -548,7 +566,7 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
   fig7(g, cylinder);
   fig2(g, cylinder);
   fig1(g, onion);
-  fig9_phantom(g, hand);
+  fig9_phantom(g, cylinder);
   if (scan) {
     objects.push_back(std::move(*scan));
     scan_panels(g, objects.back(), !a.layers.empty());

@@ -81,28 +81,47 @@ Extinction classify_for_light(const QuantizedVolume& v, const TransferFunction& 
   const std::size_t total = std::size_t(m[0] * m[1] * m[2]);
   e.alpha.assign(total, 0.0f);
   e.colour.assign(total, Vec3f{0, 0, 0});
-  // Light planes along z are independent: each thread averages its own range of them.
+  // Which light voxel each data voxel falls in, per axis.
+  std::array<std::vector<std::int64_t>, 3> map;
+  for (std::size_t a = 0; a < 3; ++a) {
+    map[a].resize(std::size_t(n[a]));
+    for (std::int64_t I = 0; I < m[a]; ++I)
+      for (std::int64_t i = block_start(I, n[a], m[a]); i < block_start(I + 1, n[a], m[a]); ++i)
+        map[a][std::size_t(i)] = I;
+  }
+  // Light planes along z are independent: each thread sums its own range of them.
   parallel_chunks(m[2], thread_count(0), [&](std::int64_t k0, std::int64_t k1) {
-    for (std::int64_t K = k0; K < k1; ++K)
-      for (std::int64_t J = 0; J < m[1]; ++J)
-        for (std::int64_t I = 0; I < m[0]; ++I) {
-          double sa = 0, sc[3] = {0, 0, 0};
-          std::int64_t count = 0;
-          for (std::int64_t k = block_start(K, n[2], m[2]); k < block_start(K + 1, n[2], m[2]); ++k)
-            for (std::int64_t j = block_start(J, n[1], m[1]); j < block_start(J + 1, n[1], m[1]);
-                 ++j)
-              for (std::int64_t i = block_start(I, n[0], m[0]); i < block_start(I + 1, n[0], m[0]);
-                   ++i) {
-                const Rgbaf& c = lut[v.q[std::size_t(i + n[0] * (j + n[1] * k))]];
-                sa += c[3];
-                for (int ch = 0; ch < 3; ++ch) sc[ch] += double(c[3]) * c[std::size_t(ch)];
-                ++count;
-              }
-          const std::size_t at = std::size_t(I + m[0] * (J + m[1] * K));
-          if (count == 0 || sa <= 0) continue;
-          e.alpha[at] = float(sa / double(count));
-          for (int ch = 0; ch < 3; ++ch) e.colour[at][std::size_t(ch)] = float(sc[ch] / sa);
+    const std::size_t plane = std::size_t(m[0] * m[1]);
+    std::vector<double> sa(plane), sr(plane), sg(plane), sb(plane);
+    std::vector<std::int64_t> count(plane);
+    for (std::int64_t K = k0; K < k1; ++K) {
+      std::fill(sa.begin(), sa.end(), 0.0);
+      std::fill(sr.begin(), sr.end(), 0.0);
+      std::fill(sg.begin(), sg.end(), 0.0);
+      std::fill(sb.begin(), sb.end(), 0.0);
+      std::fill(count.begin(), count.end(), 0);
+      for (std::int64_t k = block_start(K, n[2], m[2]); k < block_start(K + 1, n[2], m[2]); ++k)
+        for (std::int64_t j = 0; j < n[1]; ++j) {
+          const std::uint16_t* row = &v.q[std::size_t(n[0] * (j + n[1] * k))];
+          const std::int64_t base = m[0] * map[1][std::size_t(j)];
+          for (std::int64_t i = 0; i < n[0]; ++i) {
+            const Rgbaf& c = lut[row[i]];
+            const auto at = std::size_t(base + map[0][std::size_t(i)]);
+            ++count[at];
+            if (c[3] <= 0) continue;
+            sa[at] += c[3];
+            sr[at] += double(c[3]) * c[0];
+            sg[at] += double(c[3]) * c[1];
+            sb[at] += double(c[3]) * c[2];
+          }
         }
+      for (std::size_t p = 0; p < plane; ++p) {
+        if (count[p] == 0 || sa[p] <= 0) continue;
+        const std::size_t at = p + plane * std::size_t(K);
+        e.alpha[at] = float(sa[p] / double(count[p]));
+        e.colour[at] = {float(sr[p] / sa[p]), float(sg[p] / sa[p]), float(sb[p] / sa[p])};
+      }
+    }
   });
   return e;
 }
@@ -131,23 +150,36 @@ LightVolume propagate_light(const Extinction& e, const Illumination& il, int thr
   const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
   std::vector<Rgbaf> plane[2] = {std::vector<Rgbaf>(std::size_t(nB * nC)),
                                  std::vector<Rgbaf>(std::size_t(nB * nC))};
-  // Bilinear lookup in the previous plane's outgoing light; outside the box the light is
-  // unattenuated (nothing lies there).
-  auto lookup = [&](const std::vector<Rgbaf>& prev, float x, float y, std::size_t ch0,
-                    std::size_t ch1, Rgbaf& acc) {
+  // Bilinear lookup (all four channels) in the previous plane's outgoing light; outside the box
+  // the light is unattenuated (nothing lies there).
+  auto lookup = [&](const std::vector<Rgbaf>& prev, float x, float y, Rgbaf& acc) {
     const float fx0 = std::floor(x), fy0 = std::floor(y);
     const float fx = x - fx0, fy = y - fy0;
     const auto x0 = std::int64_t(fx0), y0 = std::int64_t(fy0);
+    const float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+    if (x0 >= 0 && y0 >= 0 && x0 + 1 < nB && y0 + 1 < nC) {  // the common case
+      const Rgbaf* p = &prev[std::size_t(x0 + nB * y0)];
+      const Rgbaf* q = p + nB;
+      for (std::size_t ch = 0; ch < 4; ++ch)
+        acc[ch] += w[0] * p[0][ch] + w[1] * p[1][ch] + w[2] * q[0][ch] + w[3] * q[1][ch];
+      return;
+    }
     for (int corner = 0; corner < 4; ++corner) {
       const std::int64_t xi = x0 + (corner & 1), yi = y0 + (corner >> 1);
-      const float w = ((corner & 1) ? fx : 1 - fx) * ((corner >> 1) ? fy : 1 - fy);
-      if (xi < 0 || yi < 0 || xi >= nB || yi >= nC) {
-        for (std::size_t ch = ch0; ch < ch1; ++ch) acc[ch] += w;
-        continue;
-      }
-      const Rgbaf& p = prev[std::size_t(xi + nB * yi)];
-      for (std::size_t ch = ch0; ch < ch1; ++ch) acc[ch] += w * p[ch];
+      const bool inside = xi >= 0 && yi >= 0 && xi < nB && yi < nC;
+      for (std::size_t ch = 0; ch < 4; ++ch)
+        acc[ch] += w[corner] * (inside ? prev[std::size_t(xi + nB * yi)][ch] : 1.0f);
     }
+  };
+  // (1 - alpha)^exponent tabulated (the exponent is the same for every voxel): no pow per voxel.
+  constexpr int steps = 4096;
+  std::vector<float> transmit(steps + 2);
+  for (int i = 0; i <= steps + 1; ++i)
+    transmit[std::size_t(i)] = std::pow(std::max(0.0f, 1 - float(i) / float(steps)), exponent);
+  auto transmittance = [&](float a) {
+    const float x = std::clamp(a, 0.0f, 1.0f) * float(steps);
+    const auto i = std::size_t(x);
+    return transmit[i] + (x - float(i)) * (transmit[i + 1] - transmit[i]);
   };
   // Disk taps: the centre and a ring at the radius that gives a uniform disk's mean squared
   // radius (R^2 / 2), rotated from plane to plane by the golden angle so that the ring's pattern
@@ -178,12 +210,11 @@ LightVolume propagate_light(const Extinction& e, const Illumination& il, int thr
           Rgbaf in{1, 1, 1, 1};
           if (s > 0) {
             const float x = float(b) + off_b, y = float(c) + off_c;
-            Rgbaf occ{0, 0, 0, 0}, sc{0, 0, 0, 0};
-            lookup(prev, x, y, 3, 4, occ);
-            for (int j = 0; j < occ_ring; ++j)
-              lookup(prev, x + occ_dx[j], y + occ_dy[j], 3, 4, occ);
-            lookup(prev, x, y, 0, 3, sc);
-            for (int j = 0; j < sc_ring; ++j) lookup(prev, x + sc_dx[j], y + sc_dy[j], 0, 3, sc);
+            Rgbaf centre{0, 0, 0, 0};
+            lookup(prev, x, y, centre);  // the centre tap is both disks'
+            Rgbaf occ = centre, sc = centre;
+            for (int j = 0; j < occ_ring; ++j) lookup(prev, x + occ_dx[j], y + occ_dy[j], occ);
+            for (int j = 0; j < sc_ring; ++j) lookup(prev, x + sc_dx[j], y + sc_dy[j], sc);
             for (std::size_t ch = 0; ch < 3; ++ch) in[ch] = sc[ch] / float(1 + sc_ring);
             in[3] = occ[3] / float(1 + occ_ring);
           }
@@ -195,10 +226,10 @@ LightVolume propagate_light(const Extinction& e, const Illumination& il, int thr
           Rgbaf& o = cur[std::size_t(b + nB * c)];
           o = in;
           if (a > 0) {
-            o[3] *= std::pow(1 - a, exponent);
+            o[3] *= transmittance(a);
             for (std::size_t ch = 0; ch < 3; ++ch) {
               const float ai = a * std::clamp(1 - il.chroma * e.colour[at][ch], 0.0f, 1.0f);
-              o[ch] *= std::pow(1 - ai, exponent);
+              o[ch] *= transmittance(ai);
             }
           }
         }

@@ -11,4 +11,7 @@ foreach(src ${STRATA_BENCH_SOURCES})
   if(name MATCHES "^bench_(render|illumination)$")
     target_link_libraries(strata_${name} PRIVATE strata_render)
   endif()
+  if(name STREQUAL "bench_illumination")  # its compute-shader variant of the light volume
+    target_link_libraries(strata_${name} PRIVATE strata_glad)
+  endif()
 endforeach()

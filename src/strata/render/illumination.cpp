@@ -126,27 +126,49 @@ Extinction classify_for_light(const QuantizedVolume& v, const TransferFunction& 
   return e;
 }
 
+LightSweep plan_sweep(const Extinction& e, const Illumination& il) {
+  LightSweep w;
+  const Vec3f l = unit_light(il);
+  // The sweep axis is the one most aligned with the light; the planes are perpendicular to it.
+  for (int a = 1; a < 3; ++a)
+    if (std::abs(l[std::size_t(a)]) > std::abs(l[std::size_t(w.axis)])) w.axis = a;
+  w.axis_b = (w.axis + 1) % 3;
+  w.axis_c = (w.axis + 2) % 3;
+  const auto ua = std::size_t(w.axis), ub = std::size_t(w.axis_b), uc = std::size_t(w.axis_c);
+  w.descending = l[ua] > 0;
+  const float path = e.voxel[ua] / std::abs(l[ua]);  // model length from one plane to the next
+  w.exponent = path / e.opacity_length;              // opacity correction for that length
+  // Back along the light to the previous plane, in that plane's voxel units (algorithms.md §6.3:
+  // offset along l, not along the axis).
+  w.offset = {l[ub] * path / e.voxel[ub], l[uc] * path / e.voxel[uc]};
+  // Disk taps: the centre and a ring at the radius of a uniform disk's mean squared radius
+  // (R^2 / 2), in plane voxels per axis.
+  const double deg = std::numbers::pi / 180;
+  const float r_occ = path * float(std::tan(std::clamp(il.cone_angle_deg, 0.0f, 85.0f) * deg));
+  const float r_sc = path * float(std::tan(std::clamp(il.scatter_angle_deg, 0.0f, 85.0f) * deg));
+  w.occ_radius = {0.75f * r_occ / e.voxel[ub], 0.75f * r_occ / e.voxel[uc]};
+  w.sc_radius = {0.79f * r_sc / e.voxel[ub], 0.79f * r_sc / e.voxel[uc]};
+  return w;
+}
+
+std::array<float, 2> LightSweep::tap(std::int64_t step, int j, int ring, bool occlusion) const {
+  // The ring turns by the golden angle from plane to plane, so that its pattern does not build
+  // up along the sweep.
+  const float golden = float(std::numbers::pi * (3 - std::sqrt(5.0)));
+  const float phi = float(j) * 2 * std::numbers::pi_v<float> / float(ring) + float(step) * golden;
+  const std::array<float, 2>& r = occlusion ? occ_radius : sc_radius;
+  return {r[0] * std::cos(phi), r[1] * std::sin(phi)};
+}
+
 LightVolume propagate_light(const Extinction& e, const Illumination& il, int threads) {
   LightVolume out;
   out.dims = e.dims;
   const Index3& n = e.dims;
   out.rgba.assign(std::size_t(n[0] * n[1] * n[2]), Rgbaf{1, 1, 1, 1});
-  const Vec3f l = unit_light(il);
-  // The sweep axis A is the one most aligned with the light; the planes are perpendicular to it.
-  int A = 0;
-  for (int a = 1; a < 3; ++a)
-    if (std::abs(l[std::size_t(a)]) > std::abs(l[std::size_t(A)])) A = a;
-  const int B = (A + 1) % 3, C = (A + 2) % 3;
-  const auto ua = std::size_t(A), ub = std::size_t(B), uc = std::size_t(C);
-  const float path = e.voxel[ua] / std::abs(l[ua]);  // model length from one plane to the next
-  const float exponent = path / e.opacity_length;    // opacity correction for that length
-  // Back along the light to the previous plane, in that plane's voxel units (algorithms.md §6.3:
-  // offset along l, not along the axis).
-  const float off_b = l[ub] * path / e.voxel[ub], off_c = l[uc] * path / e.voxel[uc];
-  const double deg = std::numbers::pi / 180;
-  const float r_occ = path * float(std::tan(std::clamp(il.cone_angle_deg, 0.0f, 85.0f) * deg));
-  const float r_sc = path * float(std::tan(std::clamp(il.scatter_angle_deg, 0.0f, 85.0f) * deg));
-  const std::int64_t nA = n[ua], nB = n[ub], nC = n[uc];
+  const LightSweep sw = plan_sweep(e, il);
+  const int A = sw.axis, B = sw.axis_b, C = sw.axis_c;
+  const float exponent = sw.exponent, off_b = sw.offset[0], off_c = sw.offset[1];
+  const std::int64_t nA = n[std::size_t(A)], nB = n[std::size_t(B)], nC = n[std::size_t(C)];
   const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
   std::vector<Rgbaf> plane[2] = {std::vector<Rgbaf>(std::size_t(nB * nC)),
                                  std::vector<Rgbaf>(std::size_t(nB * nC))};
@@ -181,30 +203,17 @@ LightVolume propagate_light(const Extinction& e, const Illumination& il, int thr
     const auto i = std::size_t(x);
     return transmit[i] + (x - float(i)) * (transmit[i + 1] - transmit[i]);
   };
-  // Disk taps: the centre and a ring at the radius that gives a uniform disk's mean squared
-  // radius (R^2 / 2), rotated from plane to plane by the golden angle so that the ring's pattern
-  // does not build up along the sweep.
-  constexpr int occ_ring = 8, sc_ring = 4;
-  const float occ_rho = 0.75f, sc_rho = 0.79f;
-  const float golden = float(std::numbers::pi * (3 - std::sqrt(5.0)));
+  constexpr int occ_ring = LightSweep::occ_ring, sc_ring = LightSweep::sc_ring;
   const int nthreads = nB * nC < 4096 ? 1 : int(std::min<std::int64_t>(thread_count(threads), nC));
   std::barrier<> sync(nthreads);
   auto sweep = [&](std::int64_t c0, std::int64_t c1) {
     for (std::int64_t s = 0; s < nA; ++s) {
-      const std::int64_t p = l[ua] > 0 ? nA - 1 - s : s;  // plane 0 faces the light
+      const std::int64_t p = sw.descending ? nA - 1 - s : s;  // plane 0 faces the light
       const std::vector<Rgbaf>& prev = plane[(s + 1) % 2];
       std::vector<Rgbaf>& cur = plane[s % 2];
-      float occ_dx[occ_ring], occ_dy[occ_ring], sc_dx[sc_ring], sc_dy[sc_ring];
-      for (int j = 0; j < occ_ring; ++j) {
-        const float phi = float(j) * 2 * std::numbers::pi_v<float> / occ_ring + float(s) * golden;
-        occ_dx[j] = occ_rho * r_occ * std::cos(phi) / e.voxel[ub];
-        occ_dy[j] = occ_rho * r_occ * std::sin(phi) / e.voxel[uc];
-      }
-      for (int j = 0; j < sc_ring; ++j) {
-        const float phi = float(j) * 2 * std::numbers::pi_v<float> / sc_ring + float(s) * golden;
-        sc_dx[j] = sc_rho * r_sc * std::cos(phi) / e.voxel[ub];
-        sc_dy[j] = sc_rho * r_sc * std::sin(phi) / e.voxel[uc];
-      }
+      std::array<float, 2> occ_tap[occ_ring], sc_tap[sc_ring];
+      for (int j = 0; j < occ_ring; ++j) occ_tap[j] = sw.tap(s, j, occ_ring, true);
+      for (int j = 0; j < sc_ring; ++j) sc_tap[j] = sw.tap(s, j, sc_ring, false);
       for (std::int64_t c = c0; c < c1; ++c)
         for (std::int64_t b = 0; b < nB; ++b) {
           Rgbaf in{1, 1, 1, 1};
@@ -213,8 +222,8 @@ LightVolume propagate_light(const Extinction& e, const Illumination& il, int thr
             Rgbaf centre{0, 0, 0, 0};
             lookup(prev, x, y, centre);  // the centre tap is both disks'
             Rgbaf occ = centre, sc = centre;
-            for (int j = 0; j < occ_ring; ++j) lookup(prev, x + occ_dx[j], y + occ_dy[j], occ);
-            for (int j = 0; j < sc_ring; ++j) lookup(prev, x + sc_dx[j], y + sc_dy[j], sc);
+            for (const auto& t : occ_tap) lookup(prev, x + t[0], y + t[1], occ);
+            for (const auto& t : sc_tap) lookup(prev, x + t[0], y + t[1], sc);
             for (std::size_t ch = 0; ch < 3; ++ch) in[ch] = sc[ch] / float(1 + sc_ring);
             in[3] = occ[3] / float(1 + occ_ring);
           }

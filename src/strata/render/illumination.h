@@ -50,6 +50,21 @@ struct LightVolume {
   std::vector<std::array<float, 4>> rgba;
 };
 
+/// The geometry of the sweep (shared with the benchmark's compute-shader variant): planes
+/// perpendicular to `axis`, each voxel's incoming light gathered from the previous plane around
+/// `offset` (the step back along the light) over two disks, occlusion and scattering.
+struct LightSweep {
+  static constexpr int occ_ring = 8, sc_ring = 4;  ///< ring taps besides the centre
+  int axis = 0, axis_b = 1, axis_c = 2;            ///< sweep axis, the planes' two axes
+  bool descending = false;            ///< the light is on the + side: plane 0 is the last index
+  float exponent = 1;                 ///< opacity correction for the step between planes
+  std::array<float, 2> offset{0, 0};  ///< to the previous plane, plane voxels
+  std::array<float, 2> occ_radius{0, 0}, sc_radius{0, 0};  ///< ring radii, plane voxels
+  /// Ring tap j of `ring` at sweep step `step`, relative to the offset point.
+  std::array<float, 2> tap(std::int64_t step, int j, int ring, bool occlusion) const;
+};
+LightSweep plan_sweep(const Extinction& e, const Illumination& il);
+
 /// Propagates the light through `e` (direction towards the light in model space, cone angles and
 /// chroma from `il`).  `threads` 0: hardware concurrency.  The result does not depend on it.
 LightVolume propagate_light(const Extinction& e, const Illumination& il, int threads = 0);

@@ -75,11 +75,11 @@ TEST(LightVolume, ForwardScatteringPassesTheTissuesColour) {
   Illumination il;
   il.direction = {0, 0, 1};
   il.chroma = 0.8f;
-  const auto& below = propagate_light(e, il, 1).rgba[at(d, 8, 8, 4)];
+  const auto below = propagate_light(e, il, 1).rgba[at(d, 8, 8, 4)];
   EXPECT_GT(below[0], below[1] + 0.2f);  // red passes the red tissue
   EXPECT_LT(below[3], below[0]);         // the direct light is attenuated by the full alpha
   il.chroma = 0;
-  const auto& grey = propagate_light(e, il, 1).rgba[at(d, 8, 8, 4)];
+  const auto grey = propagate_light(e, il, 1).rgba[at(d, 8, 8, 4)];
   EXPECT_NEAR(grey[0], grey[1], 1e-6);
 }
 

@@ -1,7 +1,7 @@
 // Renderer benchmark: ms per 512x512 frame of plain DVR and of textured rendering with each
 // effect (ratio textured / plain; the design's goal is <= 1.3), on a 128^3 sphere phantom with
-// its analytic uvw and, when present, on the cranium CT (with a spherical stand-in uvw: the
-// cost of texturing does not depend on where the uvw comes from).  Prints a markdown table for
+// its analytic uvw and, when present, on the cranium CT with its own parametrization (computed
+// first by the whole pipeline, about 20 s).  Prints a markdown table for
 // docs/benchmarks.md.  Run:  build/release/bench/strata_bench_render [SHARED_DATA_DIR]
 #include <algorithm>
 #include <cmath>
@@ -12,10 +12,13 @@
 #include <vector>
 
 #include "bench_util.h"
+#include "strata/param/pipeline.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/gl/context.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
+#include "strata/volume/classify.h"
+#include "strata/volume/io.h"
 
 using namespace strata;
 using namespace strata::render;
@@ -34,25 +37,21 @@ double median_ms(Renderer& r, const RenderSettings& s) {
   return t[t.size() / 2];
 }
 
-/// Spherical coordinates about the box centre, valid everywhere (a timing stand-in).
-UvwVolume spherical_uvw(const Geometry& g) {
-  UvwVolume u;
-  u.geom = g;
-  u.data.resize(g.voxel_count());
-  const double cx = double(g.dims[0] - 1) / 2, cy = double(g.dims[1] - 1) / 2,
-               cz = double(g.dims[2] - 1) / 2;
-  const double R = std::max({cx, cy, cz});
-  for (std::int64_t k = 0; k < g.dims[2]; ++k)
-    for (std::int64_t j = 0; j < g.dims[1]; ++j)
-      for (std::int64_t i = 0; i < g.dims[0]; ++i) {
-        const double x = double(i) - cx, y = double(j) - cy, z = double(k) - cz;
-        const double r = std::sqrt(x * x + y * y + z * z);
-        double a = std::atan2(y, x) / (2 * std::numbers::pi);
-        if (a < 0) a += 1;
-        const double v = r > 0 ? std::acos(z / r) / std::numbers::pi : 0.5;
-        u.data[g.linear(i, j, k)] = {float(a), float(v), float(std::min(1.0, r / R)), 1.0f};
-      }
-  return u;
+/// The cranium's own parametrization, by the whole pipeline with the README's options (skin as
+/// the outer surface, the skull as a layer of interest; about 20 s), so that the textured layers
+/// cover what they cover in a real scene.
+UvwVolume cranium_uvw(const fs::path& file) {
+  const Volume v = read_volume(file);
+  const Mask outer = clean_mask(classify(v, parse_spec("iso:-142")),
+                                {.largest = true, .fill_cavities = true, .close_radius = 6});
+  LayerOfInterest bone{"iso:226",
+                       clean_mask(classify(v, parse_spec("iso:226")),
+                                  {.largest = true, .fill_cavities = true, .close_radius = 3}),
+                       {}};
+  PipelineOptions opt;
+  opt.skeleton.open_radius = 6;
+  const PipelineResult r = parametrize_volume(outer, {bone}, opt);
+  return to_uvw(r.param);
 }
 
 struct Variant {
@@ -119,7 +118,7 @@ int main(int argc, char** argv) {
     s.camera.azimuth_deg = -90;
     s.camera.elevation_deg = 10;
     s.tf.points = {{-300, {0.9f, 0.75f, 0.65f, 0}}, {-100, {0.9f, 0.75f, 0.65f, 1}}};
-    bench_one("cranium 256x256x108", g, spherical_uvw(g.geom), s, -300);
+    bench_one("cranium 256x256x108", g, cranium_uvw(cranium), s, -300);
   } else {
     std::printf("\n(%s not found: cranium rows skipped)\n", cranium.c_str());
   }

@@ -8,6 +8,7 @@
 
 #include "bench_util.h"
 #include "strata/param/pipeline.h"
+#include "strata/util/memory.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/io.h"
 
@@ -52,6 +53,7 @@ void row(const std::filesystem::path& shared, const Scan& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  strata::keep_freed_memory();  // util/memory.h: no fresh page faults for reused arrays
   const std::filesystem::path shared = argc > 1 ? argv[1] : STRATA_SHARED_DATA;
   std::printf(
       "| scan (outer; layer) | voxels | skeleton s | cut s | boundary uv s | relax s | w + quality "

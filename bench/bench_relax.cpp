@@ -11,6 +11,7 @@
 
 #include "strata/cut/spring_lattice.h"
 #include "strata/param/relax.h"
+#include "strata/util/memory.h"
 #include "strata/volume/phantom.h"
 
 using namespace strata;
@@ -216,6 +217,7 @@ void cubic() {
 }  // namespace
 
 int main() {
+  strata::keep_freed_memory();  // util/memory.h: no fresh page faults for reused arrays
   headline();
   small_balls();
   cubic();

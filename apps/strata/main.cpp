@@ -6,8 +6,10 @@
 
 #include "commands.h"
 #include "strata/util/error.h"
+#include "strata/util/memory.h"
 
 int main(int argc, char** argv) {
+  strata::keep_freed_memory();  // util/memory.h: no fresh page faults for reused arrays
   CLI::App app{
       "Strata: boundary-aware texturing of volume data (Unified Boundary-Aware Texturing for "
       "Interactive Volume Rendering)",

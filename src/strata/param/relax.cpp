@@ -41,19 +41,22 @@ struct Adjacency {
   std::vector<std::int32_t> spring;  ///< the spring to each neighbour (empty for unit weights)
 };
 
-/// Springs sorted by (a, b) with a < b, as cut_lattice lists them: row m is its lower
-/// neighbours (the springs (a, m), met in increasing a) followed by its upper ones (the springs
-/// (m, b), met in increasing b), so one pass in spring order fills every row sorted.  `lower`
-/// counts each mass's lower neighbours.  False (and nothing written) when the springs are not in
-/// that order or one is there twice.
+/// Springs with a < b, in non-decreasing a, as cut_lattice lists them (by voxel, then by offset):
+/// row m is its lower neighbours (the springs (a, m), met in increasing a) followed by its upper
+/// ones (the springs (m, b), at most 9 here), so one pass in spring order fills every row with
+/// its lower part sorted, and a short insertion sort puts each upper part in order.  `lower`
+/// counts each mass's lower neighbours.  False when the springs are not in that order or one is
+/// there twice.
 bool place_in_order(const SpringLattice& lattice, Adjacency& adj,
                     const std::vector<std::int32_t>& lower, bool with_springs) {
   const auto& springs = lattice.springs;
   for (std::size_t s = 0; s < springs.size(); ++s)
-    if (springs[s][0] >= springs[s][1] || (s > 0 && springs[s - 1] >= springs[s])) return false;
+    if (springs[s][0] >= springs[s][1] || (s > 0 && springs[s - 1][0] > springs[s][0]))
+      return false;
+  const std::size_t n = lattice.masses.size();
   std::vector<std::size_t> low(adj.start.begin(), adj.start.end() - 1);
-  std::vector<std::size_t> up(low.size());
-  for (std::size_t m = 0; m < up.size(); ++m) up[m] = low[m] + static_cast<std::size_t>(lower[m]);
+  std::vector<std::size_t> up(n);
+  for (std::size_t m = 0; m < n; ++m) up[m] = low[m] + static_cast<std::size_t>(lower[m]);
   for (std::size_t s = 0; s < springs.size(); ++s) {
     const auto a = static_cast<std::size_t>(springs[s][0]);
     const auto b = static_cast<std::size_t>(springs[s][1]);
@@ -61,6 +64,16 @@ bool place_in_order(const SpringLattice& lattice, Adjacency& adj,
     adj.nbr[ea] = springs[s][1];
     adj.nbr[eb] = springs[s][0];
     if (with_springs) adj.spring[ea] = adj.spring[eb] = static_cast<std::int32_t>(s);
+  }
+  for (std::size_t m = 0; m < n; ++m) {
+    const std::size_t first = adj.start[m] + static_cast<std::size_t>(lower[m]);
+    for (std::size_t e = first + 1; e < adj.start[m + 1]; ++e)
+      for (std::size_t f = e; f > first && adj.nbr[f - 1] > adj.nbr[f]; --f) {
+        std::swap(adj.nbr[f - 1], adj.nbr[f]);
+        if (with_springs) std::swap(adj.spring[f - 1], adj.spring[f]);
+      }
+    for (std::size_t e = first + 1; e < adj.start[m + 1]; ++e)
+      if (adj.nbr[e - 1] == adj.nbr[e]) return false;  // a spring listed twice
   }
   return true;
 }

@@ -8,7 +8,7 @@ foreach(src ${STRATA_BENCH_SOURCES})
   target_compile_options(strata_${name} PRIVATE ${STRATA_WARNINGS})
   target_compile_definitions(strata_${name} PRIVATE STRATA_SHARED_DATA="${STRATA_SHARED_DATA_BENCH}")
   target_link_libraries(strata_${name} PRIVATE strata)
-  if(name MATCHES "^bench_(render|illumination)$")
+  if(name MATCHES "^bench_(render|illumination|paint)$")
     target_link_libraries(strata_${name} PRIVATE strata_render)
   endif()
   if(name STREQUAL "bench_illumination")  # its compute-shader variant of the light volume

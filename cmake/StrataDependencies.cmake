@@ -42,3 +42,10 @@ add_custom_command(
 add_library(strata_glad STATIC ${STRATA_GLAD_DIR}/src/gl.c)
 target_include_directories(strata_glad SYSTEM PUBLIC ${STRATA_GLAD_DIR}/include)
 set_target_properties(strata_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Labels (Fig. 14): text rasterized with FreeType into a layer's paint overlay.
+pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
+# The interactive viewer (strata view): GLFW window, Dear ImGui (Debian's static libimgui.a with
+# the glfw and opengl3 backends), see ../shared/docs/dependencies.md §4.
+find_package(glfw3 3.3 REQUIRED)
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)

@@ -22,4 +22,4 @@ file(GLOB_RECURSE STRATA_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 add_library(strata_render STATIC ${STRATA_RENDER_SOURCES} ${STRATA_GLSL_CPP})
 target_compile_options(strata_render PRIVATE ${STRATA_WARNINGS})
 target_link_libraries(strata_render PUBLIC strata
-                      PRIVATE strata_glad OpenGL::EGL PkgConfig::STB ${CMAKE_DL_LIBS})
+                      PRIVATE strata_glad OpenGL::EGL PkgConfig::STB PkgConfig::FREETYPE ${CMAKE_DL_LIBS})

@@ -19,6 +19,7 @@
 #include "outer.h"
 #include "strata/param/pipeline.h"
 #include "strata/render/cpu_sampler.h"
+#include "strata/render/paint.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
 #include "strata/render/uvw.h"
@@ -47,7 +48,7 @@ struct DemoArgs {
 };
 
 // The 2D texture array of every panel (TextureLayer::texture indexes it; Gallery fills it).
-enum Tex { checker, brick, grass, wood, marble, leaf, holes, skin, flesh };
+enum Tex { checker, brick, grass, wood, marble, leaf, holes, skin, flesh, cut_skin };
 
 /// The built-in textures are opaque; alpha mapping (Fig. 2f, the cutaways of Fig. 10) needs one
 /// with holes: the checker's light squares kept, its dark squares transparent.
@@ -197,6 +198,9 @@ class Gallery {
     tex.push_back(holes_texture(256));
     tex.push_back(tinted("marble", 256, {0.96f, 0.78f, 0.66f}));
     tex.push_back(tinted("leaf", 256, {0.85f, 0.32f, 0.28f}));
+    // Last, so that a layer spread over w layers (TextureLayer::w_layers, the cutaways of Figs.
+    // 10 and 14) samples it at every depth: the array index is clamped.
+    tex.push_back(*render::procedural_texture("marble", 256));
     r_.set_textures(tex, 256);
     r_.set_tam(render::hatching_tam(256));
   }
@@ -222,6 +226,7 @@ class Gallery {
   }
 
   const std::vector<Panel>& panels() const { return panels_; }
+  render::Renderer& renderer() { return r_; }
 
  private:
   fs::path dir_;
@@ -350,6 +355,63 @@ void fig1(Gallery& g, const Object& o) {
         "The onion's three nested shells, parametrized with two layers of interest (iso:1500, "
         "iso:2500) so that their <u,v> are synchronized: the outer shell cut away by alpha "
         "mapping, grass on the veil of the middle shell, bump-mapped brick on the core.");
+}
+
+/// Figs. 10 and 14: paint in <u,v> on the onion.  A cutaway stroke removes the outer shell (its
+/// opening narrowing with depth over 4 w layers), a second keeps a translucent skin, a colour
+/// brush marks the middle shell through the opening (the shells' <u,v> are synchronized), and a
+/// label names the outer shell.  The second panel turns the camera: everything stays on its
+/// surface point.
+void fig10_14(Gallery& g, const Object& o) {
+  g.use(o);
+  RenderSettings s = g.settings();
+  s.tf = {{{400, {0.95f, 0.8f, 0.7f, 0}},
+           {600, {0.95f, 0.8f, 0.7f, 1}},
+           {1400, {0.95f, 0.8f, 0.7f, 1}},
+           {1500, {0.9f, 0.9f, 0.9f, 0}},
+           {1800, {0.9f, 0.9f, 0.9f, 0}},
+           {2000, {0.9f, 0.9f, 0.9f, 1}}}};
+  TextureLayer skin = layer(400, 1499, Tex::cut_skin, color_bit, 3, 1.5f);
+  skin.w_layers = 4;
+  s.layers.push_back(skin);
+  s.layers.push_back(layer(1500, 1e9f, grass, color_bit | effect_bit(Effect::bump), 4, 2));
+  // Towards the middle of the pipeline's <u,v> disc, away from the seam, where the map is
+  // closest to isotropic: text needs texels along both screen directions.
+  s.camera.azimuth_deg = 210;
+  const auto px = [&](float f) { return f * float(s.width); };
+  std::vector<render::PaintOp> ops(4);
+  ops[0].kind = render::PaintKind::cutaway;
+  ops[0].layer = 0;
+  ops[0].polyline = {{px(0.36f), px(0.52f)}, {px(0.55f), px(0.45f)}};
+  ops[0].radius = px(0.09f);
+  ops[1] = ops[0];
+  ops[1].polyline = {{px(0.62f), px(0.62f)}, {px(0.68f), px(0.70f)}};
+  ops[1].radius = px(0.05f);
+  ops[1].alpha = 0.3f;  // a translucent skin
+  ops[2].kind = render::PaintKind::brush;
+  ops[2].layer = 1;
+  ops[2].polyline = {{px(0.40f), px(0.56f)}, {px(0.47f), px(0.55f)}};
+  ops[2].radius = px(0.02f);
+  ops[2].color = {0.9f, 0.1f, 0.1f, 1};
+  ops[3].kind = render::PaintKind::label;
+  ops[3].layer = 0;
+  ops[3].at = {px(0.45f), px(0.30f)};
+  ops[3].text = "outer shell";
+  ops[3].text_size = px(0.08f);
+  ops[3].color = {0.05f, 0.05f, 0.3f, 1};
+  render::PaintSet paint;
+  render::apply_paint(paint, g.renderer(), s, ops);
+  g.renderer().set_paint(render::paint_array(paint, s.layers), paint.size);
+  g.add("onion-cutaway-labels.png", s, "Figs. 10, 14: cutaways and labels",
+        "Painted in <u,v> (strata render's \"paint\" operations, strata view's tools): a cutaway "
+        "stroke through the outer shell, its edge bevelled over 4 w layers, shows the middle "
+        "shell; a smaller one leaves a translucent skin; a colour brush marks the middle shell "
+        "through the opening; a label rasterized with FreeType names the outer shell.");
+  s.camera.azimuth_deg += 35;
+  s.camera.elevation_deg += 15;
+  g.add("onion-cutaway-turned.png", s, "Figs. 10, 14: the camera turned",
+        "The same paint from another direction: cutaways, brush and labels stay on their "
+        "surface points, since they live in the layers' <u,v>, not on the screen.");
 }
 
 void scan_panels(Gallery& g, const Object& o, bool has_layer) {
@@ -567,6 +629,7 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
   fig2(g, cylinder);
   fig1(g, onion);
   fig9_phantom(g, cylinder);
+  fig10_14(g, onion);
   if (scan) {
     objects.push_back(std::move(*scan));
     scan_panels(g, objects.back(), !a.layers.empty());

@@ -17,7 +17,7 @@ namespace strata::cli {
 namespace {
 
 struct RenderArgs {
-  std::string scene, output, size, phantom, save_uvw;
+  std::string scene, output, size, phantom, save_uvw, save_scene;
   int phantom_size = 64;
   int turntable = 0;
 };
@@ -42,6 +42,8 @@ int run_render(const RenderArgs& a, const Globals& g) {
   } else {
     scene = render::load_scene(a.scene);
   }
+  // Paint operations are screen positions of the scene's own camera and size.
+  const render::RenderSettings paint_settings = scene.settings;
   if (!a.size.empty()) {
     std::smatch m;
     if (!std::regex_match(a.size, m, std::regex(R"((\d{1,4})x(\d{1,4}))")))
@@ -65,6 +67,11 @@ int run_render(const RenderArgs& a, const Globals& g) {
       r.set_tam(render::hatching_tam(256));
       break;
     }
+  render::PaintSet paint = data.paint;
+  render::apply_paint(paint, r, paint_settings, scene.paint);
+  const std::vector<render::Image> overlays = render::paint_array(paint, scene.settings.layers);
+  if (!overlays.empty()) r.set_paint(overlays, paint.size);
+  if (!a.save_scene.empty()) render::save_scene(a.save_scene, scene, scene.settings, paint);
   const int frames = std::max(1, a.turntable);
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   double total_ms = 0;
@@ -100,6 +107,8 @@ Run add_render(CLI::App& app, const Globals& g) {
                   "Built-in scene: this phantom with its analytic uvw and a brick texture");
   sub->add_option("--save-uvw", a->save_uvw,
                   "Also write the scene's uvw volume (e.g. an analytic one) as a NRRD file");
+  sub->add_option("--save-scene", a->save_scene,
+                  "Also write the scene with its paint baked into images (NAME.paint<L>.png)");
   sub->add_option("--phantom-size", a->phantom_size, "Phantom size for --phantom")
       ->check(CLI::Range(8, 512));
   return [a, &g] { return run_render(*a, g); };

@@ -73,9 +73,10 @@ Vec3f model_extent(const Geometry& g) {
 CameraBasis camera_basis(const Camera& c) {
   const float az = radians(c.azimuth_deg), el = radians(std::clamp(c.elevation_deg, -89.0f, 89.0f));
   CameraBasis b;
-  b.eye = {c.distance * std::cos(el) * std::cos(az), c.distance * std::cos(el) * std::sin(az),
-           c.distance * std::sin(el)};
-  b.forward = normalize(scale(b.eye, -1.0f));
+  const Vec3f offset{c.distance * std::cos(el) * std::cos(az),
+                     c.distance * std::cos(el) * std::sin(az), c.distance * std::sin(el)};
+  b.eye = add(c.target, offset);
+  b.forward = normalize(scale(offset, -1.0f));
   b.right = normalize(cross(b.forward, {0, 0, 1}));
   b.up = cross(b.right, b.forward);
   return b;

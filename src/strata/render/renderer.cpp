@@ -158,6 +158,7 @@ ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
     f.alpha = f.alpha || (L.effects & effect_bit(Effect::alpha));
     f.solid = f.solid || L.solid != SolidKind::none;
     f.detail = f.detail || L.detail_texture >= 0;
+    f.paint = f.paint || L.paint >= 0;
   }
   return f;
 }
@@ -193,6 +194,8 @@ struct Renderer::Impl {
   Index3 dims{0, 0, 0};
   Vec3f extent{1, 1, 1};
   gl::Texture volume, tf, bricks, uvw, textures, tam;
+  gl::Texture paint;  // paint overlays (paint.h), a 1-texel stand-in until set_paint
+  std::array<int, 4> region{0, 0, 0, 0};  // x, y (GL rows), w, h of the picking pass; w 0: all
   bool has_uvw = false;
   float value_min = 0, value_span = 1;   // the R16 volume texture stores (v - min) / span
   std::vector<std::uint16_t> quantized;  // the volume texture's texels
@@ -204,7 +207,7 @@ struct Renderer::Impl {
   bool bricks_dilated = false, bricks_valid = false;
   std::vector<std::pair<ShaderFeatures, gl::Program>> programs;
   gl::Framebuffer fbo;
-  gl::Texture color_rt, hit_rt;
+  gl::Texture color_rt, hit_rt, layer_rt;
   int fbo_w = 0, fbo_h = 0;
   gl::VertexArray vao;
   std::optional<EntryPass> entry;  // proxy-geometry ray starts (entry_pass.h)
@@ -229,8 +232,11 @@ struct Renderer::Impl {
     fbo = gl::Framebuffer(id);
     glNamedFramebufferTexture(id, GL_COLOR_ATTACHMENT0, color_rt.id(), 0);
     glNamedFramebufferTexture(id, GL_COLOR_ATTACHMENT1, hit_rt.id(), 0);
-    const GLenum bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-    glNamedFramebufferDrawBuffers(id, 2, bufs);
+    layer_rt = gl::make_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(layer_rt.id(), 1, GL_R32F, w, h);
+    glNamedFramebufferTexture(id, GL_COLOR_ATTACHMENT2, layer_rt.id(), 0);
+    const GLenum bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+    glNamedFramebufferDrawBuffers(id, 3, bufs);
     if (glCheckNamedFramebufferStatus(id, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("framebuffer incomplete");
     fbo_w = w;
@@ -296,6 +302,7 @@ Renderer::Renderer() : impl_(std::make_unique<Impl>()) {
   const Image white{1, 1, {255, 255, 255, 255}};
   impl_->textures = make_array({&white}, 1);
   impl_->tam = make_array({&white, &white, &white, &white, &white, &white}, 1);
+  impl_->paint = make_array({&white}, 1);
   impl_->uvw = gl::make_texture(GL_TEXTURE_3D);
   const float zero[4] = {0, 0, 0, 0};
   glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA32F, 1, 1, 1);
@@ -370,6 +377,48 @@ void Renderer::set_tam(const std::array<Image, 6>& tones) {
   for (const auto& i : tones) p.push_back(&i);
   impl_->tam = make_array(p, tones[0].width);
   impl_->tam_size = float(tones[0].width);
+}
+
+void Renderer::set_paint(const std::vector<Image>& images, int size) {
+  if (images.empty()) return;
+  impl_->ctx->make_current();
+  gl::Texture t = gl::make_texture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(t.id(), 1, GL_RGBA8, size, size, GLsizei(images.size()));
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    if (images[i].width != size || images[i].height != size)
+      throw std::logic_error("Renderer::set_paint: image size differs from the array's");
+    glTextureSubImage3D(t.id(), 0, 0, 0, GLint(i), size, size, 1, GL_RGBA, GL_UNSIGNED_BYTE,
+                        images[i].rgba.data());
+  }
+  // Paint is looked up at the layer's <u,v> in [0, 1]: clamp, no wrap across the cut's edges.
+  set_sampling(t.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
+  gl::check("paint array upload");
+  impl_->paint = std::move(t);
+}
+
+Pick pick_at(const Frame& f, int x, int y) {
+  Pick p;
+  if (x < 0 || y < 0 || x >= f.first_hit.width || y >= f.first_hit.height) return p;
+  const float* h = f.first_hit.at(x, y);
+  p.hit = h[3] > 0.5f;
+  p.uvw = {h[0], h[1], h[2]};
+  if (!f.hit_layer.empty())
+    p.layer = f.hit_layer[std::size_t(y) * std::size_t(f.first_hit.width) + std::size_t(x)];
+  return p;
+}
+
+Pick Renderer::pick(const RenderSettings& s, int x, int y) {
+  if (x < 0 || y < 0 || x >= s.width || y >= s.height) return {};
+  impl_->region = {x, s.height - 1 - y, 1, 1};
+  Frame f;
+  try {
+    f = render(s);
+  } catch (...) {
+    impl_->region = {0, 0, 0, 0};
+    throw;
+  }
+  impl_->region = {0, 0, 0, 0};
+  return pick_at(f, x, y);
 }
 
 Frame Renderer::render(const RenderSettings& s) {
@@ -454,6 +503,7 @@ Frame Renderer::render(const RenderSettings& s) {
     glUniform4f(at("u_layer_fx"), l.bump_strength, l.displacement / maxdim, l.alpha_strength, 0.0f);
     glUniform4f(at("u_layer_detail"), l.detail_scale, l.detail_strength, 0.0f, 0.0f);
     glUniform4f(at("u_layer_solid"), float(int(l.solid)), l.solid_scale, l.solid_w0, l.solid_w1);
+    glUniform1i(at("u_layer_paint"), l.paint);
   }
   const GLuint units[] = {m.volume.id(), m.tf.id(),       m.bricks.id(),
                           m.uvw.id(),    m.textures.id(), m.tam.id()};
@@ -474,12 +524,22 @@ Frame Renderer::render(const RenderSettings& s) {
     glBindTextures(15, 1, &entry_unit);
     glUseProgram(prog);
   }
+  glBindTextureUnit(7, m.paint.id());
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo.id());
   glViewport(0, 0, s.width, s.height);
+  // The picking pass shades only its pixel; a full frame reads everything back.
+  const bool part = m.region[2] > 0;
+  const int rx = part ? m.region[0] : 0, ry = part ? m.region[1] : 0;
+  const int rw = part ? m.region[2] : s.width, rh = part ? m.region[3] : s.height;
+  if (part) {
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(rx, ry, rw, rh);
+  }
   glBindVertexArray(m.vao.id());
   glDrawArrays(GL_TRIANGLES, 0, 3);
   glFinish();
   const auto t1 = std::chrono::steady_clock::now();
+  if (part) glDisable(GL_SCISSOR_TEST);
   gl::check("ray casting");
 
   Frame f;
@@ -488,21 +548,30 @@ Frame Renderer::render(const RenderSettings& s) {
   f.color = Image{s.width, s.height,
                   std::vector<std::uint8_t>(std::size_t(s.width) * std::size_t(s.height) * 4)};
   f.first_hit = FloatImage{s.width, s.height, std::vector<float>(f.color.rgba.size())};
-  std::vector<std::uint8_t> c(f.color.rgba.size());
-  std::vector<float> h(f.first_hit.rgba.size());
+  f.hit_layer.assign(std::size_t(s.width) * std::size_t(s.height), -1);
+  const std::size_t pixels = std::size_t(rw) * std::size_t(rh);
+  std::vector<std::uint8_t> c(pixels * 4);
+  std::vector<float> h(pixels * 4), lay(pixels);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, s.width, s.height, GL_RGBA, GL_UNSIGNED_BYTE, c.data());
+  glReadPixels(rx, ry, rw, rh, GL_RGBA, GL_UNSIGNED_BYTE, c.data());
   glReadBuffer(GL_COLOR_ATTACHMENT1);
-  glReadPixels(0, 0, s.width, s.height, GL_RGBA, GL_FLOAT, h.data());
+  glReadPixels(rx, ry, rw, rh, GL_RGBA, GL_FLOAT, h.data());
+  glReadBuffer(GL_COLOR_ATTACHMENT2);
+  glReadPixels(rx, ry, rw, rh, GL_RED, GL_FLOAT, lay.data());
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   gl::check("readback");
-  const std::size_t row = std::size_t(s.width) * 4;
-  for (int y = 0; y < s.height; ++y) {  // GL's rows start at the bottom
-    const std::size_t src = std::size_t(s.height - 1 - y) * row, dst = std::size_t(y) * row;
+  const std::size_t row = std::size_t(rw) * 4;
+  for (int r = 0; r < rh; ++r) {  // GL's rows start at the bottom
+    const int y = s.height - 1 - (ry + r);
+    const std::size_t src = std::size_t(r) * row;
+    const std::size_t dst = (std::size_t(y) * std::size_t(s.width) + std::size_t(rx)) * 4;
     std::copy_n(c.begin() + std::ptrdiff_t(src), row, f.color.rgba.begin() + std::ptrdiff_t(dst));
     std::copy_n(h.begin() + std::ptrdiff_t(src), row,
                 f.first_hit.rgba.begin() + std::ptrdiff_t(dst));
+    for (int x = 0; x < rw; ++x)
+      f.hit_layer[dst / 4 + std::size_t(x)] =
+          std::int16_t(std::lround(lay[std::size_t(r) * std::size_t(rw) + std::size_t(x)]));
   }
   return f;
 }

@@ -18,7 +18,19 @@ struct Frame {
   FloatImage first_hit;  ///< u, v, w, valid of the first hit (tc, 0 without a uvw volume)
   double render_ms = 0;  ///< draw + glFinish, without readback
   double light_ms = 0;   ///< light volume update before the draw (0 when it was current)
+  /// Texture layer (index into RenderSettings::layers) at the first hit, -1: none; row 0 at the
+  /// top.  With first_hit, what the paint tools pick (paint.h).
+  std::vector<std::int16_t> hit_layer;
 };
+
+/// What the picking pass finds at one pixel: the first hit's <u,v,w> and texture layer.
+struct Pick {
+  bool hit = false;  ///< a valid uvw at the first hit
+  Vec3f uvw{0, 0, 0};
+  int layer = -1;  ///< -1: no texture layer there
+};
+/// The pick at pixel (x, y) of a rendered frame (row 0 at the top); no hit outside the image.
+Pick pick_at(const Frame& f, int x, int y);
 
 /// The 256-entry table baked from the keypoints, over [first value, last value].
 std::vector<Rgba> tf_table(const TransferFunction& tf);
@@ -48,6 +60,11 @@ class Renderer {
   /// How many times the volumetric illumination's light volume was computed: only when the
   /// volume, the transfer function, the light direction or the cone parameters change.
   int light_volume_updates() const;
+  /// The paint overlays' 2D texture array (TextureLayer::paint indexes it), size^2 each.
+  void set_paint(const std::vector<Image>& images, int size);
+  /// The picking pass: the ray of pixel (x, y) alone (a one-pixel scissor), the same first hit
+  /// and layer as render() gives at that pixel.
+  Pick pick(const RenderSettings& s, int x, int y);
 
  private:
   struct Impl;

@@ -141,13 +141,14 @@ UvwSource parse_uvw(const Node& n, const std::filesystem::path& base) {
 }
 
 void parse_camera(const Node& n, Camera& c) {
-  n.require_object({"azimuth", "elevation", "distance", "fov", "ortho", "ortho_height"});
+  n.require_object({"azimuth", "elevation", "distance", "fov", "ortho", "ortho_height", "target"});
   if (n.has("azimuth")) c.azimuth_deg = n["azimuth"].f();
   if (n.has("elevation")) c.elevation_deg = n["elevation"].f(-89, 89);
   if (n.has("distance")) c.distance = n["distance"].f(0.01, 1000);
   if (n.has("fov")) c.fov_deg = n["fov"].f(1, 170);
   if (n.has("ortho")) c.ortho = n["ortho"].boolean();
   if (n.has("ortho_height")) c.ortho_height = n["ortho_height"].f(1e-3, 1000);
+  if (n.has("target")) c.target = n["target"].floats<3>(-100, 100);
 }
 
 TransferFunction parse_tf(const Node& n) {
@@ -281,6 +282,75 @@ TextureLayer parse_layer(const Node& n, const std::filesystem::path& base,
   return L;
 }
 
+std::array<float, 2> point(const Node& n) { return n.floats<2>(-1e6, 1e6); }
+
+PaintOp parse_paint_op(const Node& n) {
+  n.require_object({"op", "layer", "polyline", "at", "radius", "color", "alpha", "depth", "bevel",
+                    "text", "size"});
+  if (!n.has("op")) n.fail("missing key \"op\" (cutaway, brush or label)");
+  const std::string k = n["op"].string();
+  PaintOp op;
+  if (k == "cutaway")
+    op.kind = PaintKind::cutaway;
+  else if (k == "brush")
+    op.kind = PaintKind::brush;
+  else if (k == "label")
+    op.kind = PaintKind::label;
+  else
+    n["op"].fail("unknown paint op \"" + k + "\" (expected cutaway, brush, label)");
+  if (n.has("layer")) op.layer = n["layer"].integer(0, max_layers - 1);
+  if (op.kind == PaintKind::label) {
+    if (!n.has("at") || !n.has("text")) n.fail("a label needs \"at\": [x, y] and \"text\"");
+    if (n.has("polyline")) n["polyline"].fail("a label takes \"at\", not a polyline");
+    op.at = point(n["at"]);
+    op.text = n["text"].string();
+    if (op.text.empty()) n["text"].fail("empty text");
+    if (n.has("size")) op.text_size = n["size"].f(4, 512);
+  } else {
+    if (!n.has("polyline")) n.fail("a stroke needs \"polyline\": [[x, y], ...]");
+    const Node pl = n["polyline"];
+    pl.require_array();
+    if (pl.size() < 1) pl.fail("needs at least one point");
+    for (std::size_t i = 0; i < pl.size(); ++i) op.polyline.push_back(point(pl[i]));
+    if (n.has("at") || n.has("text")) n.fail("\"at\" and \"text\" are for labels");
+  }
+  if (n.has("radius")) op.radius = n["radius"].f(0.5, 4096);
+  if (n.has("color")) op.color = n["color"].floats<4>(0, 1);
+  if (n.has("alpha")) op.alpha = n["alpha"].f(0, 1);
+  if (n.has("depth")) op.depth = n["depth"].integer(0, 64);
+  if (n.has("bevel")) op.bevel = n["bevel"].f(0, 1);
+  return op;
+}
+
+void parse_paint(const Node& root, Scene& s, const std::filesystem::path& base) {
+  if (root.has("paint")) {
+    const Node ops = root["paint"];
+    ops.require_array();
+    for (std::size_t i = 0; i < ops.size(); ++i) {
+      s.paint.push_back(parse_paint_op(ops[i]));
+      if (s.paint.back().layer >= int(s.settings.layers.size()))
+        ops[i]["layer"].fail("no such texture layer");
+    }
+    if (!s.paint.empty() && !s.uvw) ops.fail("painting needs a \"uvw\" volume");
+  }
+  if (root.has("paint_images")) {
+    const Node imgs = root["paint_images"];
+    imgs.require_array();
+    for (std::size_t i = 0; i < imgs.size(); ++i) {
+      const Node e = imgs[i];
+      e.require_object({"layer", "file"});
+      if (!e.has("layer") || !e.has("file")) e.fail("expected {\"layer\": L, \"file\": PNG}");
+      Scene::PaintImage pi;
+      pi.layer = e["layer"].integer(0, max_layers - 1);
+      if (pi.layer >= int(s.settings.layers.size())) e["layer"].fail("no such texture layer");
+      for (const auto& other : s.paint_images)
+        if (other.layer == pi.layer) e["layer"].fail("layer already has a paint image");
+      pi.path = existing_file(e["file"], base);
+      s.paint_images.push_back(pi);
+    }
+  }
+}
+
 void parse_light(const Node& n, Light& l) {
   n.require_object({"direction", "ambient", "diffuse", "specular", "shininess"});
   if (n.has("direction")) l.direction = n["direction"].floats<3>();
@@ -318,10 +388,26 @@ void parse_illumination(const Node& n, Illumination& il) {
 
 Scene parse_scene(const json& j, const std::string& name, const std::filesystem::path& base) {
   const Node root(j, name, "");
-  root.require_object({"volume", "uvw", "camera", "transfer_function", "texture_layers", "light",
-                       "background", "size", "sample_distance", "filter", "seam_tau", "debug",
-                       "jitter", "empty_space_skipping", "early_termination", "hit_threshold",
-                       "texture_size", "illumination"});
+  root.require_object({"volume",
+                       "uvw",
+                       "camera",
+                       "transfer_function",
+                       "texture_layers",
+                       "light",
+                       "background",
+                       "size",
+                       "sample_distance",
+                       "filter",
+                       "seam_tau",
+                       "debug",
+                       "jitter",
+                       "empty_space_skipping",
+                       "early_termination",
+                       "hit_threshold",
+                       "texture_size",
+                       "illumination",
+                       "paint",
+                       "paint_images"});
   Scene s;
   RenderSettings& r = s.settings;
   if (!root.has("volume")) root.fail("missing key \"volume\"");
@@ -380,6 +466,9 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
   if (root.has("hit_threshold")) r.hit_threshold = root["hit_threshold"].f();
   if (root.has("texture_size")) s.texture_size = root["texture_size"].integer(4, 4096);
   if (root.has("illumination")) parse_illumination(root["illumination"], r.illumination);
+  parse_paint(root, s, base);
+  s.json = j;
+  s.base_dir = base;
   return s;
 }
 
@@ -423,6 +512,14 @@ SceneData load_scene_data(const Scene& scene) {
     d.textures.push_back(t.procedural.empty()
                              ? load_image(t.path)
                              : *procedural_texture(t.procedural, scene.texture_size));
+  int paint_size = 0;
+  for (const auto& pi : scene.paint_images) {
+    if (d.paint.layers.size() < scene.settings.layers.size())
+      d.paint.layers.resize(scene.settings.layers.size());
+    d.paint.layers[std::size_t(pi.layer)] = read_layer_paint(
+        pi.path, std::max(1, scene.settings.layers[std::size_t(pi.layer)].w_layers), paint_size);
+  }
+  if (paint_size > 0) d.paint.size = paint_size;
   return d;
 }
 

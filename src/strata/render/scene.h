@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "strata/render/image.h"
+#include "strata/render/paint.h"
 #include "strata/render/settings.h"
 #include "strata/render/uvw.h"
 #include "strata/volume/phantom.h"
@@ -43,6 +44,17 @@ struct Scene {
   std::vector<TextureSource> textures;  ///< TextureLayer::texture indexes this
   int texture_size = 256;
   RenderSettings settings;
+  /// Paint operations in screen space of this scene's camera and size, applied in order on top
+  /// of paint_images (key "paint"; paint.h).
+  std::vector<PaintOp> paint;
+  struct PaintImage {
+    int layer = 0;
+    std::filesystem::path path;
+  };
+  /// Saved overlays (key "paint_images"; write_layer_paint's format).
+  std::vector<PaintImage> paint_images;
+  nlohmann::json json;             ///< the parsed document, rewritten by save_scene
+  std::filesystem::path base_dir;  ///< what its relative paths are relative to
 };
 
 /// Parses a scene; `name` prefixes errors, relative paths are resolved against `base_dir`.
@@ -56,11 +68,20 @@ struct SceneData {
   Grid<float> volume;
   std::optional<UvwVolume> uvw;
   std::vector<Image> textures;
+  PaintSet paint;  ///< paint_images read (the "paint" operations need a renderer: apply_paint)
 };
 SceneData load_scene_data(const Scene& scene);
 
 /// A built-in scene for a phantom: its analytic uvw (sphere, onion, cylinder), a brick texture
 /// with color and bump mapping on the outer layer.
 Scene phantom_scene(PhantomKind kind, int size);
+
+/// Writes the scene to `path` with `settings` (camera, light, transfer function, the layers'
+/// textures and effects as edited) and `paint` baked into one PNG per painted layer next to it
+/// (NAME.paint<L>.png); the "paint" operations are dropped, since they are in the images now.
+/// Paths of the original are rewritten when `path` is in another folder.  Every file is
+/// written to a temporary name and renamed.
+void save_scene(const std::filesystem::path& path, const Scene& scene,
+                const RenderSettings& settings, const PaintSet& paint);
 
 }  // namespace strata::render

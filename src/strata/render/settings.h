@@ -21,6 +21,7 @@ struct Camera {
   float fov_deg = 30;        ///< vertical field of view (perspective)
   bool ortho = false;
   float ortho_height = 1.2f;  ///< visible height (orthographic)
+  Vec3f target{0, 0, 0};      ///< the point orbited and looked at (pan), model space
 };
 
 /// A 1D transfer function from RGBA keypoints at intensities (sorted by value); linear in
@@ -59,6 +60,10 @@ struct TextureLayer {
   float detail_scale = 8, detail_strength = 0.5f;
   SolidKind solid = SolidKind::none;  ///< 3D texture filling the region, 2D near the boundary
   float solid_scale = 6, solid_w0 = 0.6f, solid_w1 = 0.9f;  ///< 2D weight = smoothstep(w0,w1,w)
+  /// The layer's paint overlay (paint.h: cutaways, brush, labels) in the renderer's paint array:
+  /// images paint .. paint + w_layers - 1 are colour over the texture, the next w_layers opacity
+  /// factors; in the layer's own <u,v> (untransformed, so tiling does not repeat it).  -1: none.
+  int paint = -1;
 };
 
 enum class UvwFilter { seam_aware, trilinear };

@@ -27,6 +27,7 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
       {f.displacement, "EFFECT_DISPLACEMENT", "effect_displacement"},
       {f.tam, "EFFECT_TAM", "effect_tam"},
       {f.alpha, "EFFECT_ALPHA", "effect_alpha"},
+      {f.paint, "EFFECT_PAINT", "effect_paint"},
   };
   std::string frag = version;
   if (f.texturing) frag += "#define TEXTURING 1\n";

@@ -22,6 +22,7 @@ std::string_view glsl_snippet(std::string_view name);
 struct ShaderFeatures {
   bool color = false, bump = false, displacement = false, tam = false, alpha = false;
   bool solid = false, detail = false;
+  bool paint = false;  ///< a layer has a paint overlay (TextureLayer::paint)
   /// Texture layers or a debug view (needs a uvw volume): compiles the uvw lookup in at all.
   bool texturing = false;
   /// A uvw volume is bound: the first-hit attachment gets its uvw (else the hit's position).

@@ -2,6 +2,7 @@
 // centred at 0, longest side 1; tc = p / u_extent + 0.5 (see cpu_sampler.h, the CPU twin).
 layout(location = 0) out vec4 out_color;
 layout(location = 1) out vec4 out_first_hit;  // first-hit u, v, w, valid (picking, tests)
+layout(location = 2) out float out_pick_layer;  // texture layer at the first hit, -1: none
 
 layout(binding = 0) uniform sampler3D u_volume;
 layout(binding = 1) uniform sampler1D u_tf;

@@ -25,6 +25,7 @@ void main() {
                    (ndc.y * u_tan_half_fov) * u_up);
   }
   out_first_hit = vec4(0);
+  out_pick_layer = -1.0;
   vec2 tt = intersect_box(ro, rd);
   float t0 = max(tt.x, 0.0);
   if (tt.y <= t0) {
@@ -140,6 +141,8 @@ void main() {
 #ifdef HAS_UVW
     Uvw q = sample_uvw(to_tc(ro + hi * rd));
     out_first_hit = q.valid ? vec4(q.uvw, 1.0) : vec4(0);
+    // The layer the paint tools write into (paint.h): the texture layer at the first hit.
+    if (q.valid) out_pick_layer = float(select_layer(sample_value(to_tc(ro + hi * rd)), q.uvw.z));
 #else
     out_first_hit = vec4(to_tc(ro + hi * rd), 0.0);
 #endif

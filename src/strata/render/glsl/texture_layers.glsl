@@ -41,4 +41,7 @@ void texture_layers(Sample s, Uvw q, inout Surface m) {
 #ifdef EFFECT_ALPHA
   if ((fx & FX_ALPHA) != 0) effect_alpha(L, tex, m);
 #endif
+#ifdef EFFECT_PAINT
+  if (u_layer_paint[L] >= 0) effect_paint(L, q, m);
+#endif
 }

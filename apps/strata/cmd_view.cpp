@@ -1,0 +1,627 @@
+// strata view SCENE.json: the interactive viewer (GLFW window, Dear ImGui panels).  The frames come
+// from the same headless ray caster as `strata render` (EGL, its own context); the window's
+// context only shows them and draws the UI, so the two contexts are made current in turn.
+// Orbit (right drag, or left drag with the orbit tool), pan (middle drag), zoom (wheel); panels
+// for the camera, the transfer function, the texture layers, the light and the paint tools
+// (cutaway, brush, label; paint.h) with undo; save (Ctrl+S) and autosave.  --script runs scripted
+// events (the smoke test under Xvfb; the commands are listed in docs/render.md).
+#define GLFW_INCLUDE_NONE  // glad declares the GL API
+#include <EGL/egl.h>
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <glad/gl.h>
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <sstream>
+
+#include "commands.h"
+#include "strata/render/cpu_sampler.h"
+#include "strata/render/paint.h"
+#include "strata/render/renderer.h"
+#include "strata/render/scene.h"
+#include "strata/render/textures.h"
+#include "strata/util/error.h"
+
+namespace strata::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct ViewArgs {
+  std::string scene, script, save_as, window;
+  int width = 1024, height = 768;
+  float render_scale = 0.5f;
+  double autosave = 30;
+};
+
+enum class Tool { orbit, cutaway, brush, label };
+
+/// One scripted event per line: "frames N", "tool T", "radius R", "color R G B A", "alpha A",
+/// "layer L|auto", "depth D", "text_size S", "stroke X Y X Y ...", "label X Y TEXT", "orbit DAZ
+/// DEL", "zoom F", "undo", "save [PATH]", "screenshot PATH", "quit".  Pixels are the rendered
+/// image's (window pixels times --render-scale).
+struct ScriptLine {
+  int number = 0;
+  std::vector<std::string> words;
+  std::string rest;  ///< after the first two numbers (label text)
+};
+
+std::vector<ScriptLine> read_script(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw InputError(p.string(), "cannot open script");
+  std::vector<ScriptLine> out;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    std::istringstream ss(line);
+    ScriptLine l;
+    l.number = n;
+    for (std::string w; ss >> w;) l.words.push_back(w);
+    if (l.words.empty() || l.words[0][0] == '#') continue;
+    if (l.words[0] == "label") {
+      std::istringstream t(line);
+      std::string cmd, x, y;
+      t >> cmd >> x >> y;
+      std::getline(t >> std::ws, l.rest);
+    }
+    out.push_back(std::move(l));
+  }
+  return out;
+}
+
+/// The EGL context of the renderer and the window's GLX context may not be current together
+/// (GLVND: one window-system API per thread at a time).
+void release_egl() {
+  const EGLDisplay d = eglGetCurrentDisplay();
+  if (d != EGL_NO_DISPLAY) eglMakeCurrent(d, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+}
+
+class Viewer {
+ public:
+  Viewer(const ViewArgs& a) : args_(a) {
+    scene_ = render::load_scene(a.scene);
+    save_path_ = a.save_as.empty() ? fs::path(a.scene) : fs::path(a.save_as);
+    // Every built-in texture is offered for every layer: append those the scene lacks.
+    for (const auto name : render::procedural_texture_names()) {
+      const render::TextureSource src{std::string(name), {}};
+      if (std::find(scene_.textures.begin(), scene_.textures.end(), src) == scene_.textures.end())
+        scene_.textures.push_back(src);
+    }
+    data_ = render::load_scene_data(scene_);
+    s_ = scene_.settings;
+    r_.set_volume(data_.volume);
+    if (data_.uvw) r_.set_uvw(*data_.uvw);
+    r_.set_textures(data_.textures, scene_.texture_size);
+    r_.set_tam(render::hatching_tam(256));
+    paint_ = data_.paint;
+    render::apply_paint(paint_, r_, scene_.settings, scene_.paint);
+    unsaved_ = !scene_.paint.empty();
+    upload_paint();
+    if (!a.script.empty()) script_ = read_script(a.script);
+    release_egl();
+
+    if (!glfwInit())
+      throw InputError("view", "cannot open a window (no display? run under xvfb-run -a)");
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+    win_ =
+        glfwCreateWindow(a.width, a.height, ("strata view " + a.scene).c_str(), nullptr, nullptr);
+    if (!win_) {
+      glfwTerminate();
+      throw InputError("view", "cannot create an OpenGL 3.3 core window");
+    }
+    glfwMakeContextCurrent(win_);
+    glfwSwapInterval(script_.empty() ? 1 : 0);
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini in the user's folder
+    ImGui_ImplGlfw_InitForOpenGL(win_, true);
+    ImGui_ImplOpenGL3_Init("#version 330");
+    glGenTextures(1, &tex_);
+    glBindTexture(GL_TEXTURE_2D, tex_);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    last_save_ = Clock::now();
+  }
+
+  ~Viewer() {
+    if (!win_) return;
+    glfwMakeContextCurrent(win_);
+    glDeleteTextures(1, &tex_);
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(win_);
+    glfwTerminate();
+  }
+
+  int run() {
+    while (!quit_ && !glfwWindowShouldClose(win_)) {
+      glfwPollEvents();
+      frame();
+      if (!script_.empty() || wait_frames_ > 0) step_script();
+      if (unsaved_ && args_.autosave > 0 &&
+          std::chrono::duration<double>(Clock::now() - last_change_).count() > args_.autosave)
+        save(save_path_);
+    }
+    if (unsaved_ && args_.autosave > 0) save(save_path_);  // nothing lost on quit
+    std::cout << "view: " << frames_ << " frames\n";
+    return 0;
+  }
+
+ private:
+  // --- rendering -------------------------------------------------------------------------
+
+  void upload_paint() {
+    const std::vector<render::Image> imgs = render::paint_array(paint_, s_.layers);
+    if (!imgs.empty()) r_.set_paint(imgs, paint_.size);
+  }
+
+  void render_frame() {
+    int fw = 0, fh = 0;
+    glfwGetFramebufferSize(win_, &fw, &fh);
+    s_.width = std::max(16, int(float(fw) * args_.render_scale));
+    s_.height = std::max(16, int(float(fh) * args_.render_scale));
+    glfwMakeContextCurrent(nullptr);
+    if (paint_changed_) upload_paint();
+    paint_changed_ = false;
+    frame_ = r_.render(s_);
+    release_egl();
+    glfwMakeContextCurrent(win_);
+    glBindTexture(GL_TEXTURE_2D, tex_);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s_.width, s_.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                 frame_.color.rgba.data());
+    dirty_ = false;
+  }
+
+  void frame() {
+    if (dirty_ || paint_changed_) render_frame();
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    const ImVec2 size = ImGui::GetIO().DisplaySize;
+    ImGui::GetBackgroundDrawList()->AddImage(ImTextureID(std::intptr_t(tex_)), ImVec2(0, 0), size);
+    panels();
+    mouse();
+    ImGui::Render();
+    int fw = 0, fh = 0;
+    glfwGetFramebufferSize(win_, &fw, &fh);
+    glViewport(0, 0, fw, fh);
+    glClearColor(0, 0, 0, 1);
+    glClear(GL_COLOR_BUFFER_BIT);
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    if (!screenshot_.empty()) {
+      write_screenshot(screenshot_, fw, fh);
+      screenshot_.clear();
+    }
+    glfwSwapBuffers(win_);
+    ++frames_;
+  }
+
+  void write_screenshot(const fs::path& p, int w, int h) {
+    render::Image img{w, h, std::vector<std::uint8_t>(std::size_t(w) * std::size_t(h) * 4)};
+    std::vector<std::uint8_t> buf(img.rgba.size());
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadBuffer(GL_BACK);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, buf.data());
+    const std::size_t row = std::size_t(w) * 4;
+    for (int y = 0; y < h; ++y)
+      std::copy_n(buf.begin() + std::ptrdiff_t(std::size_t(h - 1 - y) * row), row,
+                  img.rgba.begin() + std::ptrdiff_t(std::size_t(y) * row));
+    for (std::size_t i = 3; i < img.rgba.size(); i += 4) img.rgba[i] = 255;
+    render::write_png(p, img);
+    std::cout << "view: screenshot " << p.string() << "\n";
+  }
+
+  // --- editing ---------------------------------------------------------------------------
+
+  void changed() {
+    dirty_ = true;
+    unsaved_ = true;
+    last_change_ = Clock::now();
+  }
+
+  void push_undo() {
+    undo_.push_back(paint_);
+    if (undo_.size() > 32) undo_.erase(undo_.begin());
+  }
+
+  void undo() {
+    if (undo_.empty()) return;
+    paint_ = std::move(undo_.back());
+    undo_.pop_back();
+    paint_changed_ = true;
+    changed();
+  }
+
+  /// A stroke segment or a label with the current tool, picked in the frame on screen.
+  void paint(render::PaintOp op) {
+    op.layer = op_.layer;
+    op.radius = op_.radius;
+    op.color = op_.color;
+    op.alpha = op_.alpha;
+    op.depth = op_.depth;
+    op.bevel = op_.bevel;
+    op.text_size = op_.text_size;
+    render::apply_paint(paint_, s_, frame_, op);
+    paint_changed_ = true;
+    changed();
+  }
+
+  void stroke(const std::vector<std::array<float, 2>>& pl) {
+    render::PaintOp op;
+    op.kind = tool_ == Tool::cutaway ? render::PaintKind::cutaway : render::PaintKind::brush;
+    op.polyline = pl;
+    paint(op);
+  }
+
+  void label(float x, float y, const std::string& text) {
+    render::PaintOp op;
+    op.kind = render::PaintKind::label;
+    op.at = {x, y};
+    op.text = text;
+    paint(op);
+  }
+
+  void save(const fs::path& p) {
+    render::RenderSettings saved = s_;  // the window's size is not the scene's
+    saved.width = scene_.settings.width;
+    saved.height = scene_.settings.height;
+    render::save_scene(p, scene_, saved, paint_);
+    unsaved_ = false;
+    last_save_ = Clock::now();
+    std::cout << "view: saved " << p.string() << "\n";
+  }
+
+  void orbit(float daz, float del) {
+    s_.camera.azimuth_deg -= daz;
+    s_.camera.elevation_deg = std::clamp(s_.camera.elevation_deg + del, -89.0f, 89.0f);
+    changed();
+  }
+
+  // --- input -----------------------------------------------------------------------------
+
+  std::array<float, 2> to_image(ImVec2 m) const {
+    const ImVec2 size = ImGui::GetIO().DisplaySize;
+    return {m.x / std::max(1.0f, size.x) * float(s_.width),
+            m.y / std::max(1.0f, size.y) * float(s_.height)};
+  }
+
+  void mouse() {
+    ImGuiIO& io = ImGui::GetIO();
+    if (io.WantCaptureMouse) return;
+    const ImVec2 d = io.MouseDelta;
+    if (io.MouseWheel != 0) {
+      s_.camera.distance =
+          std::clamp(s_.camera.distance * std::pow(0.9f, io.MouseWheel), 0.2f, 50.0f);
+      changed();
+    }
+    const bool painting = tool_ == Tool::cutaway || tool_ == Tool::brush;
+    if (ImGui::IsMouseDragging(ImGuiMouseButton_Right) ||
+        (tool_ == Tool::orbit && ImGui::IsMouseDragging(ImGuiMouseButton_Left)))
+      if (d.x != 0 || d.y != 0) orbit(0.4f * d.x, 0.4f * d.y);
+    if (ImGui::IsMouseDragging(ImGuiMouseButton_Middle) && (d.x != 0 || d.y != 0)) {
+      const float h = s_.camera.ortho ? s_.camera.ortho_height
+                                      : 2 * s_.camera.distance *
+                                            std::tan(0.5f * s_.camera.fov_deg * 3.14159265f / 180);
+      const float k = h / std::max(1.0f, io.DisplaySize.y);
+      const render::CameraBasis b = render::camera_basis(s_.camera);
+      for (int a = 0; a < 3; ++a) s_.camera.target[a] += k * (-d.x * b.right[a] + d.y * b.up[a]);
+      changed();
+    }
+    if (painting && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
+      push_undo();
+      last_ = to_image(io.MousePos);
+      stroke({last_});
+    } else if (painting && ImGui::IsMouseDown(ImGuiMouseButton_Left) && (d.x != 0 || d.y != 0)) {
+      const auto p = to_image(io.MousePos);
+      stroke({last_, p});
+      last_ = p;
+    }
+    if (tool_ == Tool::label && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
+      const auto p = to_image(io.MousePos);
+      push_undo();
+      try {
+        label(p[0], p[1], text_);
+      } catch (const InputError& e) {
+        undo_.pop_back();
+        status_ = e.what();
+      }
+    }
+    if (io.KeyCtrl && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Z))) undo();
+    if (io.KeyCtrl && ImGui::IsKeyPressed('S')) save(save_path_);
+  }
+
+  // --- panels ----------------------------------------------------------------------------
+
+  void panels() {
+    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowSize(ImVec2(330, 560), ImGuiCond_FirstUseEver);
+    ImGui::Begin("Strata");
+    ImGui::Text("%dx%d, %.0f ms/frame%s", s_.width, s_.height, frame_.render_ms,
+                unsaved_ ? ", unsaved" : "");
+    if (ImGui::Button("Save")) save(save_path_);
+    ImGui::SameLine();
+    if (ImGui::Button("Undo")) undo();
+    ImGui::SameLine();
+    ImGui::Text("(%zu)", undo_.size());
+    if (!status_.empty()) ImGui::TextWrapped("%s", status_.c_str());
+    if (ImGui::CollapsingHeader("Paint", ImGuiTreeNodeFlags_DefaultOpen)) paint_panel();
+    if (ImGui::CollapsingHeader("Camera")) camera_panel();
+    if (ImGui::CollapsingHeader("Transfer function")) tf_panel();
+    if (ImGui::CollapsingHeader("Texture layers")) layers_panel();
+    if (ImGui::CollapsingHeader("Light")) {
+      bool c = ImGui::SliderFloat3("direction", s_.light.direction.data(), -1, 1);
+      c |= ImGui::SliderFloat("ambient", &s_.light.ambient, 0, 1);
+      c |= ImGui::SliderFloat("diffuse", &s_.light.diffuse, 0, 2);
+      c |= ImGui::SliderFloat("specular", &s_.light.specular, 0, 2);
+      if (c) changed();
+    }
+    ImGui::End();
+  }
+
+  void paint_panel() {
+    int t = int(tool_);
+    ImGui::RadioButton("orbit", &t, 0);
+    ImGui::SameLine();
+    ImGui::RadioButton("cutaway", &t, 1);
+    ImGui::SameLine();
+    ImGui::RadioButton("brush", &t, 2);
+    ImGui::SameLine();
+    ImGui::RadioButton("label", &t, 3);
+    tool_ = Tool(t);
+    int layer = op_.layer + 1;
+    std::string names = "picked";
+    names.push_back('\0');
+    for (std::size_t i = 0; i < s_.layers.size(); ++i) {
+      names += "layer " + std::to_string(i);
+      names.push_back('\0');
+    }
+    ImGui::Combo("layer", &layer, names.c_str());
+    op_.layer = layer - 1;
+    ImGui::SliderFloat("radius", &op_.radius, 1, 64);
+    ImGui::SliderFloat("skin alpha", &op_.alpha, 0, 1);
+    ImGui::SliderFloat("bevel", &op_.bevel, 0, 1);
+    ImGui::ColorEdit4("color", op_.color.data());
+    ImGui::SliderInt("depth (w layers)", &op_.depth, 0, 8);
+    ImGui::InputText("text", &text_);
+    ImGui::SliderFloat("text size", &op_.text_size, 6, 96);
+  }
+
+  void camera_panel() {
+    render::Camera& c = s_.camera;
+    bool ch = ImGui::SliderFloat("azimuth", &c.azimuth_deg, -360, 360);
+    ch |= ImGui::SliderFloat("elevation", &c.elevation_deg, -89, 89);
+    ch |= ImGui::SliderFloat("distance", &c.distance, 0.2f, 10);
+    ch |= ImGui::SliderFloat("fov", &c.fov_deg, 5, 90);
+    ch |= ImGui::Checkbox("orthographic", &c.ortho);
+    if (ImGui::Button("reset pan")) {
+      c.target = {0, 0, 0};
+      ch = true;
+    }
+    if (ch) changed();
+  }
+
+  void tf_panel() {
+    auto& pts = s_.tf.points;
+    std::vector<float> alpha;
+    for (const auto& p : pts) alpha.push_back(p.rgba[3]);
+    ImGui::PlotLines("opacity", alpha.data(), int(alpha.size()), 0, nullptr, 0, 1, ImVec2(0, 50));
+    bool ch = false;
+    int remove = -1;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      ImGui::PushID(int(i));
+      ImGui::SetNextItemWidth(80);
+      ch |= ImGui::DragFloat("##v", &pts[i].value, 5.0f);
+      ImGui::SameLine();
+      ch |= ImGui::ColorEdit4("##c", pts[i].rgba.data(), ImGuiColorEditFlags_NoInputs);
+      ImGui::SameLine();
+      if (ImGui::SmallButton("-") && pts.size() > 1) remove = int(i);
+      ImGui::PopID();
+    }
+    if (remove >= 0) {
+      pts.erase(pts.begin() + remove);
+      ch = true;
+    }
+    if (ImGui::Button("add point")) {
+      auto p = pts.back();
+      p.value += 100;
+      pts.push_back(p);
+      ch = true;
+    }
+    if (ch) {
+      std::stable_sort(pts.begin(), pts.end(),
+                       [](const auto& a, const auto& b) { return a.value < b.value; });
+      changed();
+    }
+  }
+
+  void layers_panel() {
+    std::string names;
+    for (const auto& t : scene_.textures) {
+      names += t.procedural.empty() ? t.path.filename().string() : t.procedural;
+      names.push_back('\0');
+    }
+    const std::pair<render::Effect, const char*> fx[] = {{render::Effect::color, "color"},
+                                                         {render::Effect::bump, "bump"},
+                                                         {render::Effect::displacement, "displace"},
+                                                         {render::Effect::tam, "hatching"},
+                                                         {render::Effect::alpha, "alpha"}};
+    bool ch = false;
+    for (std::size_t i = 0; i < s_.layers.size(); ++i) {
+      render::TextureLayer& L = s_.layers[i];
+      ImGui::PushID(int(i));
+      ImGui::Text("layer %zu: [%g, %g]", i, double(L.value_lo), double(L.value_hi));
+      ch |= ImGui::Combo("texture", &L.texture, names.c_str());
+      for (std::size_t k = 0; k < std::size(fx); ++k) {
+        bool on = (L.effects & render::effect_bit(fx[k].first)) != 0;
+        if (k > 0) ImGui::SameLine();
+        if (ImGui::Checkbox(fx[k].second, &on)) {
+          L.effects ^= render::effect_bit(fx[k].first);
+          ch = true;
+        }
+      }
+      float sc[2] = {L.scale_u, L.scale_v};
+      if (ImGui::DragFloat2("scale", sc, 0.05f, 0.01f, 100)) {
+        L.scale_u = sc[0];
+        L.scale_v = sc[1];
+        ch = true;
+      }
+      if (ImGui::SliderInt("w layers", &L.w_layers, 1, 8)) {
+        paint_changed_ = true;
+        ch = true;
+      }
+      ImGui::PopID();
+    }
+    if (ch) changed();
+  }
+
+  // --- script ----------------------------------------------------------------------------
+
+  void step_script() {
+    if (wait_frames_ > 0) {
+      --wait_frames_;
+      return;
+    }
+    if (next_ >= script_.size()) {
+      script_.clear();
+      return;
+    }
+    const ScriptLine& l = script_[next_++];
+    const auto& w = l.words;
+    auto fail = [&](const std::string& why) -> void {
+      throw InputError(args_.script, "line " + std::to_string(l.number) + ": " + why);
+    };
+    auto num = [&](std::size_t i) {
+      if (i >= w.size()) fail("\"" + w[0] + "\" needs more numbers");
+      try {
+        return std::stof(w[i]);
+      } catch (const std::exception&) {
+        fail("\"" + w[i] + "\" is not a number");
+      }
+      return 0.0f;
+    };
+    const std::string& c = w[0];
+    if (c == "frames") {
+      wait_frames_ = int(num(1));
+    } else if (c == "tool") {
+      const std::string t = w.size() > 1 ? w[1] : "";
+      if (t == "orbit")
+        tool_ = Tool::orbit;
+      else if (t == "cutaway")
+        tool_ = Tool::cutaway;
+      else if (t == "brush")
+        tool_ = Tool::brush;
+      else if (t == "label")
+        tool_ = Tool::label;
+      else
+        fail("unknown tool \"" + t + "\" (orbit, cutaway, brush, label)");
+    } else if (c == "radius") {
+      op_.radius = num(1);
+    } else if (c == "alpha") {
+      op_.alpha = num(1);
+    } else if (c == "depth") {
+      op_.depth = int(num(1));
+    } else if (c == "text_size") {
+      op_.text_size = num(1);
+    } else if (c == "color") {
+      for (std::size_t i = 0; i < 4; ++i) op_.color[i] = num(i + 1);
+    } else if (c == "layer") {
+      op_.layer = w.size() > 1 && w[1] == "auto" ? -1 : int(num(1));
+      if (op_.layer >= int(s_.layers.size())) fail("no such texture layer");
+    } else if (c == "stroke") {
+      if (tool_ != Tool::cutaway && tool_ != Tool::brush)
+        fail("stroke needs tool cutaway or brush");
+      if (w.size() < 3 || w.size() % 2 == 0) fail("stroke needs pairs X Y");
+      std::vector<std::array<float, 2>> pl;
+      for (std::size_t i = 1; i + 1 < w.size(); i += 2) pl.push_back({num(i), num(i + 1)});
+      push_undo();
+      stroke(pl);
+    } else if (c == "label") {
+      if (l.rest.empty()) fail("label needs X Y TEXT");
+      push_undo();
+      label(num(1), num(2), l.rest);
+    } else if (c == "orbit") {
+      orbit(num(1), num(2));
+    } else if (c == "zoom") {
+      s_.camera.distance /= std::max(0.01f, num(1));
+      changed();
+    } else if (c == "undo") {
+      undo();
+    } else if (c == "save") {
+      save(w.size() > 1 ? fs::path(w[1]) : save_path_);
+    } else if (c == "screenshot") {
+      if (w.size() < 2) fail("screenshot needs a PATH");
+      screenshot_ = w[1];
+    } else if (c == "quit") {
+      quit_ = true;
+    } else {
+      fail("unknown command \"" + c + "\"");
+    }
+  }
+
+  ViewArgs args_;
+  render::Scene scene_;
+  render::SceneData data_;
+  render::Renderer r_;
+  render::RenderSettings s_;
+  render::PaintSet paint_;
+  std::vector<render::PaintSet> undo_;
+  render::Frame frame_;
+  fs::path save_path_, screenshot_;
+  GLFWwindow* win_ = nullptr;
+  GLuint tex_ = 0;
+  bool dirty_ = true, paint_changed_ = false, unsaved_ = false, quit_ = false;
+  Tool tool_ = Tool::orbit;
+  render::PaintOp op_;
+  std::string text_ = "label", status_;
+  std::array<float, 2> last_{0, 0};
+  std::vector<ScriptLine> script_;
+  std::size_t next_ = 0;
+  int wait_frames_ = 0;
+  long frames_ = 0;
+  Clock::time_point last_change_ = Clock::now(), last_save_ = Clock::now();
+};
+
+}  // namespace
+
+Run add_view(CLI::App& app, const Globals&) {
+  auto a = std::make_shared<ViewArgs>();
+  auto* sub = app.add_subcommand(
+      "view", "Interactive viewer: orbit, transfer function, layers, light, cutaways, labels");
+  sub->add_option("SCENE", a->scene, "Scene file (.json, see docs/render.md)")->required();
+  sub->add_option("--script", a->script,
+                  "Run scripted events (frames, tool, stroke, label, save, screenshot, quit)");
+  sub->add_option("--save-as", a->save_as, "Save (and autosave) here instead of SCENE");
+  sub->add_option("--window-size", a->window, "Window size WxH (default 1024x768)");
+  sub->add_option("--render-scale", a->render_scale,
+                  "Rendered pixels per window pixel (llvmpipe: 0.5 keeps it interactive)")
+      ->check(CLI::Range(0.1, 2.0));
+  sub->add_option("--autosave", a->autosave, "Save after this many idle seconds (0: never)")
+      ->check(CLI::Range(0.0, 86400.0));
+  return [a] {
+    if (!a->window.empty()) {
+      std::smatch m;
+      if (!std::regex_match(a->window, m, std::regex(R"((\d{2,4})x(\d{2,4}))")))
+        throw InputError("--window-size", "expected WxH, e.g. 1024x768, got \"" + a->window + "\"");
+      a->width = std::stoi(m[1]);
+      a->height = std::stoi(m[2]);
+    }
+    Viewer v(*a);
+    return v.run();
+  };
+}
+
+}  // namespace strata::cli

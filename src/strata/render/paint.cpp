@@ -1,0 +1,344 @@
+#include "strata/render/paint.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "strata/render/annotation.h"
+#include "strata/render/cpu_sampler.h"
+#include "strata/util/error.h"
+
+namespace strata::render {
+
+namespace {
+
+/// A <u,v> step larger than this between neighbouring pixels crosses the cut (a seam), like
+/// RenderSettings::seam_tau: such neighbours say nothing about the local texel footprint.
+constexpr float seam_jump = 0.25f;
+
+int w_layers_of(const TextureLayer& L) { return std::max(1, L.w_layers); }
+
+LayerPaint blank_layer(int size, int wl) {
+  const std::size_t n = std::size_t(size) * std::size_t(size) * 4;
+  LayerPaint lp;
+  lp.color.assign(std::size_t(wl), Image{size, size, std::vector<std::uint8_t>(n, 0)});
+  lp.opacity.assign(std::size_t(wl), Image{size, size, std::vector<std::uint8_t>(n, 255)});
+  return lp;
+}
+
+/// The overlay of layer L, created blank, or re-spread over a changed w_layers (nearest image).
+LayerPaint& layer_paint(PaintSet& p, const std::vector<TextureLayer>& layers, int L) {
+  if (p.layers.size() < layers.size()) p.layers.resize(layers.size());
+  LayerPaint& lp = p.layers[std::size_t(L)];
+  const int wl = w_layers_of(layers[std::size_t(L)]);
+  if (lp.empty()) {
+    lp = blank_layer(p.size, wl);
+  } else if (int(lp.color.size()) != wl) {
+    LayerPaint r;
+    for (int k = 0; k < wl; ++k) {
+      const std::size_t src = std::size_t(k) * lp.color.size() / std::size_t(wl);
+      r.color.push_back(lp.color[src]);
+      r.opacity.push_back(lp.opacity[src]);
+    }
+    lp = std::move(r);
+  }
+  return lp;
+}
+
+/// d(u * size, v * size) / d(pixel x, pixel y) at a pixel, from its neighbours' picks (central
+/// differences, one-sided next to a silhouette or a seam); nullopt where no neighbour helps.
+std::optional<std::array<std::array<float, 2>, 2>> texel_jacobian(const Frame& f, int x, int y,
+                                                                  float size) {
+  const Pick c = pick_at(f, x, y);
+  if (!c.hit) return std::nullopt;
+  auto near = [&](int X, int Y, std::array<float, 2>& uv) {
+    const Pick p = pick_at(f, X, Y);
+    if (!p.hit || std::abs(p.uvw[0] - c.uvw[0]) > seam_jump ||
+        std::abs(p.uvw[1] - c.uvw[1]) > seam_jump)
+      return false;
+    uv = {p.uvw[0], p.uvw[1]};
+    return true;
+  };
+  std::array<std::array<float, 2>, 2> J{};  // J[axis] = derivative along pixel x (0) or y (1)
+  for (int axis = 0; axis < 2; ++axis) {
+    const int dx = axis == 0 ? 1 : 0, dy = axis == 1 ? 1 : 0;
+    std::array<float, 2> plus{}, minus{};
+    const bool hp = near(x + dx, y + dy, plus), hm = near(x - dx, y - dy, minus);
+    if (!hp && !hm) return std::nullopt;
+    for (int c2 = 0; c2 < 2; ++c2) {
+      const float mid = c.uvw[std::size_t(c2)];
+      const float d = hp && hm ? 0.5f * (plus[std::size_t(c2)] - minus[std::size_t(c2)])
+                      : hp     ? plus[std::size_t(c2)] - mid
+                               : mid - minus[std::size_t(c2)];
+      J[std::size_t(axis)][std::size_t(c2)] = d * size;
+    }
+  }
+  return J;
+}
+
+/// Calls f(tx, ty) for the texels under pixel (x, y): those whose centres lie in the pixel's
+/// footprint c + J (a, b), |a|, |b| <= half (c the pick's texel position, J its texel Jacobian),
+/// and always the texel containing c.  A parallelogram, not a disc, so that an anisotropic map
+/// (texels dense along one screen direction, sparse along the other) is not smeared.
+template <class F>
+void for_footprint(const Frame& f, int x, int y, const Pick& pk, int size, float half, F&& fn) {
+  const float S = float(size), cx = pk.uvw[0] * S, cy = pk.uvw[1] * S;
+  const int ix = std::clamp(int(std::floor(cx)), 0, size - 1);
+  const int iy = std::clamp(int(std::floor(cy)), 0, size - 1);
+  const auto J = texel_jacobian(f, x, y, S);
+  const float det = J ? J->at(0)[0] * J->at(1)[1] - J->at(1)[0] * J->at(0)[1] : 0.0f;
+  if (!J || std::abs(det) < 1e-6f) {
+    fn(ix, iy);
+    return;
+  }
+  const float ex = std::min(half * (std::abs(J->at(0)[0]) + std::abs(J->at(1)[0])), S / 8);
+  const float ey = std::min(half * (std::abs(J->at(0)[1]) + std::abs(J->at(1)[1])), S / 8);
+  const int x0 = std::max(0, int(std::floor(cx - ex))), x1 = std::min(size - 1, int(cx + ex));
+  const int y0 = std::max(0, int(std::floor(cy - ey))), y1 = std::min(size - 1, int(cy + ey));
+  for (int ty = y0; ty <= y1; ++ty)
+    for (int tx = x0; tx <= x1; ++tx) {
+      const float dx = float(tx) + 0.5f - cx, dy = float(ty) + 0.5f - cy;
+      const float a = (J->at(1)[1] * dx - J->at(1)[0] * dy) / det;
+      const float b = (-J->at(0)[1] * dx + J->at(0)[0] * dy) / det;
+      if ((std::abs(a) <= half && std::abs(b) <= half) || (tx == ix && ty == iy)) fn(tx, ty);
+    }
+}
+
+std::uint8_t to_byte(float v) { return std::uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255)); }
+
+/// Colour c with coverage a over the texel (premultiplication undone, so the overlay's alpha is
+/// the coverage the shader mixes with).
+void blend_over(std::uint8_t* px, const Rgba& c, float a) {
+  const float a0 = float(px[3]) / 255.0f, ao = a + a0 * (1 - a);
+  if (ao <= 0) return;
+  for (int ch = 0; ch < 3; ++ch)
+    px[ch] = to_byte((c[std::size_t(ch)] * a + float(px[ch]) / 255.0f * a0 * (1 - a)) / ao);
+  px[3] = to_byte(ao);
+}
+
+float distance_to_polyline(const std::vector<std::array<float, 2>>& pl, float x, float y) {
+  float best = std::hypot(x - pl[0][0], y - pl[0][1]);
+  for (std::size_t i = 1; i < pl.size(); ++i) {
+    const float ax = pl[i - 1][0], ay = pl[i - 1][1], bx = pl[i][0] - ax, by = pl[i][1] - ay;
+    const float len2 = bx * bx + by * by;
+    const float t = len2 > 0 ? std::clamp(((x - ax) * bx + (y - ay) * by) / len2, 0.0f, 1.0f) : 0;
+    best = std::min(best, std::hypot(x - ax - t * bx, y - ay - t * by));
+  }
+  return best;
+}
+
+/// The w layer of L that the pick falls in; the outermost when the pick is on another layer
+/// (painting a deeper layer through the outer one: <u,v> is shared, w is not).
+int hit_w_layer(const Pick& p, int L, int wl) {
+  return p.layer == L ? std::clamp(int(p.uvw[2] * float(wl)), 0, wl - 1) : wl - 1;
+}
+
+void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const PaintOp& op) {
+  if (op.polyline.empty()) throw InputError("paint", "a stroke needs at least one point");
+  float x0 = op.polyline[0][0], x1 = x0, y0 = op.polyline[0][1], y1 = y0;
+  for (const auto& q : op.polyline) {
+    x0 = std::min(x0, q[0]);
+    x1 = std::max(x1, q[0]);
+    y0 = std::min(y0, q[1]);
+    y1 = std::max(y1, q[1]);
+  }
+  const int W = f.first_hit.width, H = f.first_hit.height;
+  const int px0 = std::max(0, int(std::floor(x0 - op.radius))),
+            px1 = std::min(W - 1, int(std::ceil(x1 + op.radius)));
+  const int py0 = std::max(0, int(std::floor(y0 - op.radius))),
+            py1 = std::min(H - 1, int(std::ceil(y1 + op.radius)));
+  for (int y = py0; y <= py1; ++y)
+    for (int x = px0; x <= px1; ++x) {
+      const float d = distance_to_polyline(op.polyline, float(x) + 0.5f, float(y) + 0.5f);
+      if (d > op.radius) continue;
+      const Pick pk = pick_at(f, x, y);
+      if (!pk.hit) continue;
+      const int L = op.layer >= 0 ? op.layer : pk.layer;
+      if (L < 0 || L >= int(s.layers.size())) continue;
+      LayerPaint& lp = layer_paint(p, s.layers, L);
+      const int wl = int(lp.color.size()), k0 = hit_w_layer(pk, L, wl);
+      // Splat the pixel's texel footprint (a little enlarged, so that neighbouring footprints
+      // overlap): a magnified surface leaves no holes.
+      const float half = 0.75f;
+      if (op.kind == PaintKind::cutaway) {
+        const auto keep = to_byte(op.alpha);
+        for (int k = 0; k < wl; ++k) {
+          // The opening narrows towards the layer's inner side: a bevelled cut edge.
+          const float r = k >= k0
+                              ? op.radius
+                              : op.radius * (1 - op.bevel * float(k0 - k) / float(std::max(k0, 1)));
+          if (d > r) continue;
+          Image& img = lp.opacity[std::size_t(k)];
+          for_footprint(f, x, y, pk, p.size, half, [&](int tx, int ty) {
+            std::uint8_t* t = img.at(tx, ty);
+            for (int ch = 0; ch < 4; ++ch) t[ch] = std::min(t[ch], keep);
+          });
+        }
+      } else {
+        for (int j = 0; j <= op.depth && k0 - j >= 0; ++j) {
+          // Decreasing size into the deeper w layers: a volumetric blob under the stroke.
+          if (d > op.radius * (1 - float(j) / float(op.depth + 1))) continue;
+          Image& img = lp.color[std::size_t(k0 - j)];
+          for_footprint(f, x, y, pk, p.size, half,
+                        [&](int tx, int ty) { blend_over(img.at(tx, ty), op.color, op.color[3]); });
+        }
+      }
+    }
+}
+
+float bilinear(const TextBitmap& b, float x, float y) {
+  const int ix = int(std::floor(x)), iy = int(std::floor(y));
+  const float fx = x - float(ix), fy = y - float(iy);
+  auto at = [&](int X, int Y) {
+    return X < 0 || Y < 0 || X >= b.width || Y >= b.height ? 0.0f : float(b.at(X, Y));
+  };
+  return ((1 - fx) * (1 - fy) * at(ix, iy) + fx * (1 - fy) * at(ix + 1, iy) +
+          (1 - fx) * fy * at(ix, iy + 1) + fx * fy * at(ix + 1, iy + 1)) /
+         255.0f;
+}
+
+void apply_label(PaintSet& p, const RenderSettings& s, const Frame& f, const PaintOp& op) {
+  const int x = int(std::floor(op.at[0])), y = int(std::floor(op.at[1]));
+  const std::string where =
+      "label \"" + op.text + "\" at [" + std::to_string(x) + ", " + std::to_string(y) + "]";
+  const Pick pk = pick_at(f, x, y);
+  if (!pk.hit) throw InputError("paint", where + ": no parametrized surface at this pixel");
+  const int L = op.layer >= 0 ? op.layer : pk.layer;
+  if (L < 0 || L >= int(s.layers.size()))
+    throw InputError("paint", where + ": no texture layer there (give \"layer\")");
+  const TextBitmap text = rasterize_text(op.text, int(std::lround(op.text_size)));
+  // Upright on screen at the time of painting, centred on the pixel: every pixel under the text
+  // writes its coverage at its own <u,v> (its texel footprint splatted).  Per pixel rather than
+  // through one affine map from the centre, because the map may bend or be nearly singular
+  // across the label (a pole, strong anisotropy) and may cross a seam; the label then still
+  // covers exactly the pixels it covered when painted.
+  const float hw = 0.5f * float(text.width), hh = 0.5f * float(text.height);
+  const float cx = op.at[0], cy = op.at[1];
+  std::vector<float> cover(std::size_t(p.size) * std::size_t(p.size), 0.0f);
+  int written = 0;
+  const int W = f.first_hit.width, H = f.first_hit.height;
+  for (int py = std::max(0, int(std::floor(cy - hh - 1))); py <= std::min(H - 1, int(cy + hh + 1));
+       ++py)
+    for (int px = std::max(0, int(std::floor(cx - hw - 1)));
+         px <= std::min(W - 1, int(cx + hw + 1)); ++px) {
+      const float a =
+          bilinear(text, float(px) + 0.5f - cx + hw - 0.5f, float(py) + 0.5f - cy + hh - 0.5f);
+      if (a <= 0) continue;
+      const Pick q = pick_at(f, px, py);
+      if (!q.hit || (op.layer < 0 && q.layer != L)) continue;
+      for_footprint(f, px, py, q, p.size, 0.5f, [&](int tx, int ty) {
+        float& c = cover[std::size_t(ty) * std::size_t(p.size) + std::size_t(tx)];
+        c = std::max(c, a);
+      });
+      ++written;
+    }
+  if (written == 0) throw InputError("paint", where + ": the text covers no pixel of the layer");
+  LayerPaint& lp = layer_paint(p, s.layers, L);
+  for (int ty = 0; ty < p.size; ++ty)
+    for (int tx = 0; tx < p.size; ++tx) {
+      const float a = cover[std::size_t(ty) * std::size_t(p.size) + std::size_t(tx)];
+      if (a > 0)
+        for (Image& img : lp.color) blend_over(img.at(tx, ty), op.color, a * op.color[3]);
+    }
+}
+
+}  // namespace
+
+bool PaintSet::empty() const {
+  return std::all_of(layers.begin(), layers.end(), [](const LayerPaint& l) { return l.empty(); });
+}
+
+std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& layers) {
+  std::vector<Image> out;
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    layers[i].paint = -1;
+    if (i >= p.layers.size() || p.layers[i].empty()) continue;
+    const LayerPaint& lp = p.layers[i];
+    const std::size_t wl = std::size_t(w_layers_of(layers[i]));
+    layers[i].paint = int(out.size());
+    for (const auto* list : {&lp.color, &lp.opacity})
+      for (std::size_t k = 0; k < wl; ++k) out.push_back((*list)[k * list->size() / wl]);
+  }
+  return out;
+}
+
+void apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks, const PaintOp& op) {
+  if (op.layer >= int(s.layers.size()))
+    throw InputError("paint", "layer " + std::to_string(op.layer) + " does not exist (" +
+                                  std::to_string(s.layers.size()) + " texture layers)");
+  if (op.kind == PaintKind::label)
+    apply_label(p, s, picks, op);
+  else
+    apply_stroke(p, s, picks, op);
+}
+
+void apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
+                 const std::vector<PaintOp>& ops) {
+  if (ops.empty()) return;
+  const Frame f = r.render(s);
+  for (const PaintOp& op : ops) apply_paint(p, s, f, op);
+}
+
+void write_layer_paint(const std::filesystem::path& path, const LayerPaint& lp, int w_layers) {
+  const int S = lp.color.at(0).width;
+  const std::size_t wl = std::size_t(std::max(1, w_layers));
+  Image strip{S, S * int(2 * wl), {}};
+  for (const auto* list : {&lp.color, &lp.opacity})
+    for (std::size_t k = 0; k < wl; ++k) {
+      const Image& img = (*list)[k * list->size() / wl];
+      strip.rgba.insert(strip.rgba.end(), img.rgba.begin(), img.rgba.end());
+    }
+  write_png(path, strip);
+}
+
+LayerPaint read_layer_paint(const std::filesystem::path& path, int w_layers, int& size) {
+  const Image strip = load_image(path);
+  const int S = strip.width;
+  if (S < 1 || strip.height != 2 * w_layers * S)
+    throw InputError(path.string(), "paint image is " + std::to_string(strip.width) + "x" +
+                                        std::to_string(strip.height) + ", expected S x " +
+                                        std::to_string(2 * w_layers) + "S for " +
+                                        std::to_string(w_layers) + " w layers");
+  if (size != 0 && S != size)
+    throw InputError(path.string(), "paint image size " + std::to_string(S) +
+                                        " differs from the other layers' " + std::to_string(size));
+  size = S;
+  LayerPaint lp;
+  const std::size_t n = std::size_t(S) * std::size_t(S) * 4;
+  for (int i = 0; i < 2 * w_layers; ++i) {
+    Image img{
+        S, S,
+        std::vector<std::uint8_t>(strip.rgba.begin() + std::ptrdiff_t(n * std::size_t(i)),
+                                  strip.rgba.begin() + std::ptrdiff_t(n * std::size_t(i + 1)))};
+    (i < w_layers ? lp.color : lp.opacity).push_back(std::move(img));
+  }
+  return lp;
+}
+
+int select_layer(const std::vector<TextureLayer>& layers, float value, float w) {
+  for (std::size_t L = 0; L < layers.size(); ++L) {
+    const TextureLayer& l = layers[L];
+    if (value >= l.value_lo && value <= l.value_hi && w >= l.w_lo && w <= l.w_hi) return int(L);
+  }
+  return -1;
+}
+
+std::array<float, 2> project(const Camera& c, int width, int height, const Vec3f& p) {
+  const CameraBasis b = camera_basis(c);
+  const Vec3f v{p[0] - b.eye[0], p[1] - b.eye[1], p[2] - b.eye[2]};
+  auto dot = [](const Vec3f& a, const Vec3f& e) { return a[0] * e[0] + a[1] * e[1] + a[2] * e[2]; };
+  const float aspect = float(width) / float(height);
+  float nx = 0, ny = 0;
+  if (c.ortho) {
+    const float h = 0.5f * c.ortho_height;
+    nx = dot(v, b.right) / (aspect * h);
+    ny = dot(v, b.up) / h;
+  } else {
+    const float th = std::tan(0.5f * c.fov_deg * 3.14159265358979f / 180.0f), z = dot(v, b.forward);
+    nx = dot(v, b.right) / (z * th * aspect);
+    ny = dot(v, b.up) / (z * th);
+  }
+  return {(nx + 1) * 0.5f * float(width), (1 - (ny + 1) * 0.5f) * float(height)};
+}
+
+}  // namespace strata::render

@@ -1,0 +1,84 @@
+#pragma once
+// Painting into texture layers ([UBAT] §8, Figs. 10 and 14): cutaways (opacity), a colour brush
+// and text labels, all written in a layer's own <u,v> space, so that what is painted stays on the
+// surface point under any camera and, because <u,v> is synchronized across nested layers, a
+// cutaway of an outer layer lines up with the layer beneath.  Each layer spreads its paint over
+// w_layers images by w (as TextureLayer::w_layers does for textures): a brush footprint shrinks
+// in the deeper w layers, and a cutaway's opening narrows with depth (a bevelled, volumetric cut
+// edge instead of a paper-thin hole).
+//
+// Operations are given in screen space (a pixel, a polyline of pixels) and resolved through the
+// picking attachments of a frame rendered with the scene's camera (Frame::first_hit, hit_layer).
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "strata/render/image.h"
+#include "strata/render/renderer.h"
+#include "strata/render/settings.h"
+
+namespace strata::render {
+
+/// One layer's overlay: colour over the texture (alpha = coverage) and opacity factors (R), one
+/// image of each per w layer.
+struct LayerPaint {
+  std::vector<Image> color, opacity;
+  bool empty() const { return color.empty(); }
+};
+
+/// The overlays of a scene, indexed like RenderSettings::layers (empty ones are unpainted).
+struct PaintSet {
+  int size = 512;  ///< texels per side of every overlay image
+  std::vector<LayerPaint> layers;
+  bool empty() const;
+};
+
+enum class PaintKind { cutaway, brush, label };
+
+struct PaintOp {
+  PaintKind kind = PaintKind::brush;
+  int layer = -1;  ///< texture layer to paint into; -1: the layer picked at each pixel
+  std::vector<std::array<float, 2>> polyline;  ///< cutaway and brush: pixels, origin top left
+  std::array<float, 2> at{0, 0};               ///< label: its centre
+  float radius = 6;                            ///< cutaway and brush: footprint radius, pixels
+  Rgba color{1, 1, 1, 1};                      ///< brush and label
+  /// Cutaway: the opacity left in the region; 0 removes the layer, e.g. 0.3 keeps a translucent
+  /// skin.
+  float alpha = 0;
+  int depth = 2;         ///< brush: w layers below the hit's that get the shrinking footprint
+  float bevel = 0.5f;    ///< cutaway: how much narrower the opening is at the layer's inner side
+  std::string text;      ///< label
+  float text_size = 16;  ///< label: glyph height in pixels at the time of painting
+};
+
+/// The images uploaded with Renderer::set_paint; sets TextureLayer::paint of the painted layers
+/// (-1 for the others).
+std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& layers);
+
+/// Applies one operation, picking through `picks` (a frame rendered with `s`).  InputError when a
+/// label's pixel has no surface or layer to write on; strokes skip pixels without one.
+void apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks, const PaintOp& op);
+
+/// Renders the picking frame of `s` and applies `ops` in order (picking does not depend on the
+/// paint: the first hit is where the intensity crosses the hit threshold).
+void apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
+                 const std::vector<PaintOp>& ops);
+
+/// One PNG per painted layer: its colour images, then its opacity images, stacked vertically
+/// (size x 2 * w_layers * size; re-spread by nearest image if the layer's w_layers changed since
+/// it was painted).  Written atomically.
+void write_layer_paint(const std::filesystem::path& path, const LayerPaint& lp, int w_layers);
+/// Reads write_layer_paint's image for a layer with `w_layers`; InputError(path) when its shape
+/// does not fit.  Sets `size` when it is 0, else requires the same size.
+LayerPaint read_layer_paint(const std::filesystem::path& path, int w_layers, int& size);
+
+/// The CPU twin of the shader's select_layer: the first layer whose intensity and w ranges
+/// contain the sample, -1 for none.
+int select_layer(const std::vector<TextureLayer>& layers, float value, float w);
+
+/// Pixel (x, y), row 0 at the top, where model-space point p projects with camera `c` on a
+/// width x height image (continuous: pixel (i, j) covers [i, i + 1) x [j, j + 1)).
+std::array<float, 2> project(const Camera& c, int width, int height, const Vec3f& p);
+
+}  // namespace strata::render

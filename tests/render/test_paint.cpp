@@ -1,0 +1,350 @@
+// Picking, cutaways, the colour brush and labels (paint.h, Figs. 10 and 14) on the onion phantom
+// with its analytic uvw: picks against the CPU oracle, what a cutaway changes and what it leaves,
+// labels that follow the surface when the camera turns, and paint saved with the scene.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "strata/render/analytic_uvw.h"
+#include "strata/render/cpu_sampler.h"
+#include "strata/render/paint.h"
+#include "strata/render/renderer.h"
+#include "strata/render/scene.h"
+#include "strata/util/error.h"
+#include "support/support.h"
+
+namespace strata::render {
+namespace {
+
+constexpr int kSize = 48;  // phantom voxels per side
+constexpr int kPx = 96;    // image pixels per side
+
+Image solid(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+  Image img{16, 16, {}};
+  for (int i = 0; i < 16 * 16; ++i) img.rgba.insert(img.rgba.end(), {r, g, b, 255});
+  return img;
+}
+
+/// The onion with an opaque outer shell (red) and an opaque middle shell (green) beneath.
+struct Onion {
+  Grid<float> volume;
+  UvwVolume uvw;
+  Renderer renderer;
+  Onion() {
+    volume = make_phantom(PhantomKind::onion, {.size = kSize}).volume;
+    uvw = analytic_uvw(PhantomKind::onion, {.size = kSize});
+    renderer.set_volume(volume);
+    renderer.set_uvw(uvw);
+    renderer.set_textures({solid(230, 30, 30), solid(30, 220, 30)}, 16);
+  }
+};
+
+Onion& onion() {
+  static Onion o;
+  return o;
+}
+
+RenderSettings settings() {
+  RenderSettings s;
+  s.width = s.height = kPx;
+  s.background = {0, 0, 0, 1};
+  s.tf.points = {{400, {1, 1, 1, 0}},  {600, {1, 1, 1, 1}},  {1400, {1, 1, 1, 1}},
+                 {1500, {1, 1, 1, 0}}, {1800, {1, 1, 1, 0}}, {2000, {1, 1, 1, 1}}};
+  TextureLayer outer, middle;
+  outer.value_lo = 400;
+  outer.value_hi = 1499;
+  outer.texture = 0;
+  middle.value_lo = 1500;
+  middle.value_hi = 1e9f;
+  middle.texture = 1;
+  s.layers = {outer, middle};
+  return s;
+}
+
+/// Renders with the paint uploaded (TextureLayer::paint set on a copy of s).
+Frame render_painted(const PaintSet& p, RenderSettings s) {
+  const std::vector<Image> imgs = paint_array(p, s.layers);
+  if (!imgs.empty()) onion().renderer.set_paint(imgs, p.size);
+  return onion().renderer.render(s);
+}
+
+int max_diff(const Image& a, const Image& b, int x, int y) {
+  int m = 0;
+  for (int c = 0; c < 3; ++c) m = std::max(m, std::abs(int(a.at(x, y)[c]) - int(b.at(x, y)[c])));
+  return m;
+}
+
+float segment_distance(float x, float y, float ax, float ay, float bx, float by) {
+  const float dx = bx - ax, dy = by - ay;
+  const float t = std::clamp(((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy), 0.0f, 1.0f);
+  return std::hypot(x - ax - t * dx, y - ay - t * dy);
+}
+
+TEST(Paint, PickingMatchesTheCpuFirstHitAndLayer) {
+  const RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  int compared = 0, close = 0, layers_agree = 0, pass_agree = 0;
+  for (int y = 3; y < kPx; y += 6)
+    for (int x = 3; x < kPx; x += 6) {
+      const Pick p = onion().renderer.pick(s, x, y);
+      const Pick q = pick_at(f, x, y);
+      // The one-pixel picking pass sees what the full frame sees.
+      pass_agree += p.hit == q.hit && p.uvw == q.uvw && p.layer == q.layer ? 1 : 0;
+      const FirstHit cpu = first_hit(onion().volume, &onion().uvw, s, x, y);
+      if (!p.hit || !cpu.hit || !cpu.uvw.valid) continue;
+      ++compared;
+      float du = std::abs(p.uvw[0] - cpu.uvw.uvw[0]);
+      du = std::min(du, 1.0f - du);  // u is periodic on the onion's shells
+      const float e =
+          std::max({du, std::abs(p.uvw[1] - cpu.uvw.uvw[1]), std::abs(p.uvw[2] - cpu.uvw.uvw[2])});
+      close += e < 0.01f ? 1 : 0;
+      const Vec3f ext = model_extent(onion().volume.geom);
+      Vec3f tc{};
+      for (int a = 0; a < 3; ++a) tc[a] = cpu.position[a] / ext[a] + 0.5f;
+      const int cpu_layer =
+          select_layer(s.layers, sample_volume(onion().volume, tc), cpu.uvw.uvw[2]);
+      layers_agree += cpu_layer == p.layer ? 1 : 0;
+    }
+  EXPECT_GT(compared, 100);
+  EXPECT_EQ(pass_agree, 16 * 16);
+  EXPECT_GE(close, compared * 97 / 100) << close << " of " << compared << " within 0.01";
+  EXPECT_GE(layers_agree, compared * 97 / 100);
+  EXPECT_EQ(onion().renderer.pick(s, -1, 5).hit, false);
+}
+
+TEST(Paint, CutawayShowsTheLayerBeneathOnlyInTheRegion) {
+  const RenderSettings s = settings();
+  const Frame before = onion().renderer.render(s);
+  PaintSet p;
+  PaintOp op;
+  op.kind = PaintKind::cutaway;
+  op.layer = 0;
+  op.polyline = {{34, 50}, {62, 44}};
+  op.radius = 8;
+  apply_paint(p, s, before, op);
+  const Frame after = render_painted(p, s);
+  if (std::getenv("STRATA_DUMP")) {
+    write_png("/tmp/x/before.png", before.color);
+    write_png("/tmp/x/after.png", after.color);
+  }
+  int inside = 0, inside_green = 0, outside = 0, outside_same = 0;
+  for (int y = 0; y < kPx; ++y)
+    for (int x = 0; x < kPx; ++x) {
+      const float d = segment_distance(float(x) + 0.5f, float(y) + 0.5f, 34, 50, 62, 44);
+      const auto* b = before.color.at(x, y);
+      const auto* a = after.color.at(x, y);
+      // The cut is radial (in <u,v>), the rays are not: its walls through the shell's thickness
+      // show around the opening (most at the ends, seen from the side), so "inside" is its core.
+      const float core = segment_distance(float(x) + 0.5f, float(y) + 0.5f, 40, 48.7f, 56, 45.3f);
+      if (core < 0.5f * op.radius) {
+        ++inside;
+        inside_green += b[0] > b[1] && a[1] > a[0] + 40 ? 1 : 0;  // red before, green now
+      } else if (d > op.radius + 2.5f) {
+        ++outside;
+        outside_same += max_diff(before.color, after.color, x, y) == 0 ? 1 : 0;
+      }
+    }
+  EXPECT_GT(inside, 100);
+  EXPECT_GE(inside_green, inside * 95 / 100) << inside_green << " of " << inside;
+  EXPECT_EQ(outside_same, outside);
+  // The picks do not change: the first hit is where the intensity crosses the threshold.
+  EXPECT_EQ(after.first_hit.rgba, before.first_hit.rgba);
+}
+
+TEST(Paint, CutawayNarrowsWithDepthAndKeepsATranslucentSkin) {
+  RenderSettings s = settings();
+  s.layers[0].w_layers = 4;
+  const Frame f = onion().renderer.render(s);
+  PaintSet p;
+  PaintOp op;
+  op.kind = PaintKind::cutaway;
+  op.layer = 0;
+  op.polyline = {{48, 48}};
+  op.radius = 10;
+  op.alpha = 0.4f;
+  apply_paint(p, s, f, op);
+  ASSERT_EQ(p.layers.at(0).opacity.size(), 4u);
+  std::vector<int> cleared;
+  for (const Image& img : p.layers[0].opacity) {
+    int n = 0;
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+      EXPECT_TRUE(img.rgba[i] == 255 || img.rgba[i] == 102) << int(img.rgba[i]);
+      n += img.rgba[i] == 102 ? 1 : 0;
+    }
+    cleared.push_back(n);
+  }
+  // The first hit is on the shell's outer side: the opening is widest there.
+  EXPECT_GT(cleared[0], 0);
+  EXPECT_LT(cleared[0], cleared[3] * 3 / 4);
+  for (std::size_t i = 0; i + 1 < cleared.size(); ++i) EXPECT_LE(cleared[i], cleared[i + 1]);
+  // Translucent: the outer colour and the layer beneath mix in the region.
+  const Frame after = render_painted(p, s);
+  const auto* c = after.color.at(48, 48);
+  EXPECT_GT(int(c[0]), 40);
+  EXPECT_GT(int(c[1]), 40);
+}
+
+TEST(Paint, BrushShrinksIntoDeeperWLayers) {
+  RenderSettings s = settings();
+  s.layers[0].w_layers = 4;
+  const Frame f = onion().renderer.render(s);
+  PaintSet p;
+  PaintOp op;
+  op.kind = PaintKind::brush;
+  op.polyline = {{40, 40}, {56, 52}};
+  op.radius = 9;
+  op.depth = 2;
+  op.color = {0, 0, 1, 1};
+  apply_paint(p, s, f, op);  // layer picked: the outer one
+  ASSERT_FALSE(p.layers.at(0).empty());
+  std::vector<int> painted;
+  for (const Image& img : p.layers[0].color) {
+    int n = 0;
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4) n += img.rgba[i + 3] > 0 ? 1 : 0;
+    painted.push_back(n);
+  }
+  EXPECT_EQ(painted[0], 0);  // depth 2 below the hit's w layer 3
+  EXPECT_GT(painted[1], 0);
+  EXPECT_LT(painted[1], painted[2]);
+  EXPECT_LT(painted[2], painted[3]);
+  EXPECT_TRUE(p.layers.size() < 2 || p.layers[1].empty());
+  const Frame after = render_painted(p, s);
+  const auto* c = after.color.at(48, 46);
+  EXPECT_GT(int(c[2]), int(c[0]) + 40);
+}
+
+struct Centroid {
+  double x = 0, y = 0;
+  int n = 0;
+};
+Centroid changed_centroid(const Image& a, const Image& b) {
+  Centroid c;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x)
+      if (max_diff(a, b, x, y) > 30) {
+        c.x += x + 0.5;
+        c.y += y + 0.5;
+        ++c.n;
+      }
+  if (c.n) {
+    c.x /= c.n;
+    c.y /= c.n;
+  }
+  return c;
+}
+
+TEST(Paint, LabelAppearsAtThePixelAndFollowsTheSurface) {
+  RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  PaintSet p;
+  PaintOp op;
+  op.kind = PaintKind::label;
+  op.at = {50.5f, 44.5f};
+  op.text = "H";
+  op.text_size = 22;
+  op.color = {0, 0, 1, 1};
+  apply_paint(p, s, f, op);
+  const Frame labelled = render_painted(p, s);
+  const Centroid c1 = changed_centroid(f.color, labelled.color);
+  EXPECT_GT(c1.n, 20);
+  EXPECT_NEAR(c1.x, 50.5, 2.0);
+  EXPECT_NEAR(c1.y, 44.5, 2.0);
+  // The surface point under the label, by the CPU oracle, and where it goes when the camera turns.
+  const FirstHit hit = first_hit(onion().volume, &onion().uvw, s, 50, 44);
+  ASSERT_TRUE(hit.hit);
+  RenderSettings turned = s;
+  turned.camera.azimuth_deg += 25;
+  turned.camera.elevation_deg += 10;
+  const auto q = project(turned.camera, kPx, kPx, hit.position);
+  ASSERT_GT(std::hypot(q[0] - 50.5, q[1] - 44.5), 6.0) << "the turn must move the point";
+  const Frame plain = onion().renderer.render(turned);
+  const Frame moved = render_painted(p, turned);
+  const Centroid c2 = changed_centroid(plain.color, moved.color);
+  EXPECT_GT(c2.n, 10);
+  EXPECT_NEAR(c2.x, q[0], 2.0);
+  EXPECT_NEAR(c2.y, q[1], 2.0);
+}
+
+TEST(Paint, LabelWithoutSurfaceIsAnInputError) {
+  const RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  PaintSet p;
+  PaintOp op;
+  op.kind = PaintKind::label;
+  op.at = {1, 1};  // background
+  op.text = "x";
+  EXPECT_THROW(apply_paint(p, s, f, op), InputError);
+}
+
+TEST(Paint, ProjectInvertsTheCameraRay) {
+  Camera c;
+  c.azimuth_deg = 70;
+  c.target = {0.1f, -0.05f, 0.02f};
+  for (const bool ortho : {false, true}) {
+    c.ortho = ortho;
+    const Ray r = camera_ray(c, 64, 48, 17, 30);
+    const Vec3f p{r.origin[0] + 1.7f * r.dir[0], r.origin[1] + 1.7f * r.dir[1],
+                  r.origin[2] + 1.7f * r.dir[2]};
+    const auto q = project(c, 64, 48, p);
+    EXPECT_NEAR(q[0], 17.5, 1e-3);
+    EXPECT_NEAR(q[1], 30.5, 1e-3);
+  }
+}
+
+/// A scene file with paint operations; --save-scene bakes them into images, and rendering the
+/// saved scene gives the same picture.
+TEST(Paint, CliPaintIsSavedWithTheScene) {
+  test::ScratchDir dir;
+  const std::string scene = R"({
+    "volume": {"phantom": "onion", "size": 40},
+    "uvw": {"analytic": "onion"},
+    "size": [80, 80],
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 0]}, {"value": 600, "rgba": [1, 1, 1, 1]}],
+    "texture_layers": [{"range": [400, 1e9], "texture": "checker", "w_layers": 2}],
+    "paint": [
+      {"op": "cutaway", "polyline": [[30, 40], [50, 40]], "radius": 6},
+      {"op": "brush", "polyline": [[40, 25], [40, 32]], "radius": 4, "color": [0, 0, 1, 1]},
+      {"op": "label", "at": [40, 55], "text": "Hi", "size": 14, "color": [1, 0, 0, 1]}
+    ]})";
+  test::write_file(dir / "scene.json", scene);
+  auto r = test::run_cli("render " + test::quoted(dir / "scene.json") + " -o " +
+                         test::quoted(dir / "a.png") + " --save-scene " +
+                         test::quoted(dir / "saved.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(std::filesystem::exists(dir / "saved.paint0.png"));
+  const Scene saved = load_scene(dir / "saved.json");
+  EXPECT_TRUE(saved.paint.empty());
+  ASSERT_EQ(saved.paint_images.size(), 1u);
+  r = test::run_cli("render " + test::quoted(dir / "saved.json") + " -o " +
+                    test::quoted(dir / "b.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image a = load_image(dir / "a.png"), b = load_image(dir / "b.png");
+  EXPECT_EQ(a.rgba, b.rgba);
+  // And the paint changed the picture (so the comparison above means something).
+  test::write_file(dir / "plain.json", R"({"volume": {"phantom": "onion", "size": 40},
+    "uvw": {"analytic": "onion"}, "size": [80, 80],
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 0]}, {"value": 600, "rgba": [1, 1, 1, 1]}],
+    "texture_layers": [{"range": [400, 1e9], "texture": "checker", "w_layers": 2}]})");
+  r = test::run_cli("render " + test::quoted(dir / "plain.json") + " -o " +
+                    test::quoted(dir / "plain.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(load_image(dir / "plain.png").rgba, a.rgba);
+}
+
+TEST(Paint, BadPaintKeysExit2NamingTheKey) {
+  test::ScratchDir dir;
+  test::write_file(dir / "bad.json", R"({"volume": {"phantom": "onion", "size": 24},
+    "uvw": {"analytic": "onion"},
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}],
+    "texture_layers": [{"range": [400, 1e9]}],
+    "paint": [{"op": "label", "at": [4, 4], "txt": "x"}]})");
+  const auto r = test::run_cli("render " + test::quoted(dir / "bad.json") + " -o " +
+                               test::quoted(dir / "x.png"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("paint[0].txt: unknown key"), std::string::npos) << r.err;
+  EXPECT_EQ(test::line_count(r.err), 1u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+}
+
+}  // namespace
+}  // namespace strata::render

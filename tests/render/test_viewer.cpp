@@ -1,0 +1,86 @@
+// strata view under Xvfb (GLFW 3.3 has no headless platform): the viewer starts, renders frames,
+// takes a scripted cutaway stroke and label, saves, writes a screenshot that is not blank, and
+// exits cleanly; the saved scene renders with the paint.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <set>
+
+#include "strata/render/image.h"
+#include "strata/render/scene.h"
+#include "support/support.h"
+
+namespace strata::render {
+namespace {
+
+bool have_xvfb() { return std::system("command -v xvfb-run > /dev/null 2>&1") == 0; }
+
+TEST(Viewer, ScriptedSessionUnderXvfb) {
+  if (!have_xvfb()) {
+    if (std::getenv("CI") && std::string(std::getenv("CI")) == "true")
+      FAIL() << "xvfb-run missing (scripts/setup installs xvfb and xauth)";
+    GTEST_SKIP() << "xvfb-run missing";
+  }
+  test::ScratchDir dir;
+  test::write_file(dir / "scene.json", R"({
+    "volume": {"phantom": "onion", "size": 32}, "uvw": {"analytic": "onion"}, "size": [64, 64],
+    "transfer_function": [{"value": 400, "rgba": [1, 0.9, 0.8, 0]}, {"value": 600, "rgba": [1, 0.9, 0.8, 1]}],
+    "texture_layers": [{"range": [400, 1e9], "texture": "brick", "scale": [4, 2]}]})");
+  // Window 320x240 at render scale 0.5: the rendered image is 160x120, the sphere in its middle.
+  test::write_file(dir / "script.txt",
+                   "frames 2\n"
+                   "tool cutaway\nradius 8\nstroke 60 60 100 62\nframes 1\n"
+                   "tool label\ncolor 0 0 1 1\nlabel 80 40 Hi\nframes 1\n"
+                   "orbit 15 0\nframes 2\n"
+                   "save\nscreenshot " +
+                       (dir / "shot.png").string() + "\nframes 1\nquit\n");
+  const std::string cmd = "cd " + test::quoted(dir.path()) +
+                          " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
+                          " view scene.json --script script.txt --window-size 320x240"
+                          " --save-as saved.json > out.txt 2> err.txt";
+  const int rc = std::system(cmd.c_str());
+  ASSERT_EQ(rc, 0) << cmd;
+  // Not blank: the panel, the background and the rendered sphere give many distinct colours.
+  const Image shot = load_image(dir / "shot.png");
+  EXPECT_EQ(shot.width, 320);
+  std::set<std::uint32_t> colours;
+  for (std::size_t i = 0; i < shot.rgba.size(); i += 4)
+    colours.insert(std::uint32_t(shot.rgba[i]) << 16 | std::uint32_t(shot.rgba[i + 1]) << 8 |
+                   shot.rgba[i + 2]);
+  EXPECT_GT(colours.size(), 200u);
+  // Saved: the paint is in an image referenced by the scene, the scene's size kept.
+  const Scene saved = load_scene(dir / "saved.json");
+  ASSERT_EQ(saved.paint_images.size(), 1u);
+  EXPECT_EQ(saved.settings.width, 64);
+  const SceneData d = load_scene_data(saved);
+  ASSERT_FALSE(d.paint.layers.at(0).empty());
+  int cut = 0, labelled = 0;
+  for (const Image& img : d.paint.layers[0].opacity)
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4) cut += img.rgba[i] == 0 ? 1 : 0;
+  for (const Image& img : d.paint.layers[0].color)
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4) labelled += img.rgba[i + 3] > 0 ? 1 : 0;
+  EXPECT_GT(cut, 50);
+  EXPECT_GT(labelled, 10);
+}
+
+TEST(Viewer, BadScriptCommandExits2) {
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run missing";
+  test::ScratchDir dir;
+  test::write_file(dir / "scene.json", R"({"volume": {"phantom": "sphere", "size": 24},
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}]})");
+  test::write_file(dir / "script.txt", "frames 1\njump 3\n");
+  const std::string cmd = "cd " + test::quoted(dir.path()) +
+                          " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
+                          " view scene.json --script script.txt --window-size 128x128"
+                          " --autosave 0 2> err.txt";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << rc;
+  std::ifstream err(dir / "err.txt");
+  const std::string text((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("script.txt: line 2: unknown command \"jump\""), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace strata::render

@@ -513,8 +513,10 @@ Frame Renderer::render(const RenderSettings& s) {
     const GLuint dilated = m.dilated.id();
     glBindTextures(6, 1, &dilated);
   }
-  const bool use_entry =
-      s.empty_space_skipping && !eye_near_volume(cam.eye, m.extent, brick_size, m.dims);
+  // Not for the one-pixel picking pass: the entry pass would rasterize the whole frame's proxy
+  // geometry for one ray (samples stay on the same lattice either way).
+  const bool use_entry = m.region[2] == 0 && s.empty_space_skipping &&
+                         !eye_near_volume(cam.eye, m.extent, brick_size, m.dims);
   glUniform1i(loc("u_entry_on"), use_entry ? 1 : 0);
   glFinish();
   const auto t0 = std::chrono::steady_clock::now();

@@ -42,3 +42,8 @@ add_custom_command(
 add_library(strata_glad STATIC ${STRATA_GLAD_DIR}/src/gl.c)
 target_include_directories(strata_glad SYSTEM PUBLIC ${STRATA_GLAD_DIR}/include)
 set_target_properties(strata_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Evaluation baselines: CGAL's Surface_mesh_parameterization (header-only, needs GMP/MPFR and
+# Eigen), see ../shared/docs/dependencies.md §6.
+find_package(CGAL 5.5 REQUIRED)
+include(CGAL_Eigen3_support)

@@ -2,6 +2,7 @@
 # library of its own so that only the programs that draw link OpenGL and EGL.
 file(GLOB_RECURSE STRATA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/strata/*.cpp)
 list(FILTER STRATA_SOURCES EXCLUDE REGEX "/strata/render/")
+list(FILTER STRATA_SOURCES EXCLUDE REGEX "/strata/eval/")
 add_library(strata STATIC ${STRATA_SOURCES})
 target_include_directories(strata PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(strata PRIVATE ${STRATA_WARNINGS})
@@ -23,3 +24,16 @@ add_library(strata_render STATIC ${STRATA_RENDER_SOURCES} ${STRATA_GLSL_CPP})
 target_compile_options(strata_render PRIVATE ${STRATA_WARNINGS})
 target_link_libraries(strata_render PUBLIC strata
                       PRIVATE strata_glad OpenGL::EGL PkgConfig::STB ${CMAKE_DL_LIBS})
+
+# Evaluation (§5): reads uv back through the renderer's CPU sampler, so it sits on strata_render.
+# CGAL (header-only, slow to compile) is confined to one translation unit, an object library of
+# its own so that only that file gets CGAL's flags.
+add_library(strata_eval_cgal OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/strata/eval/cgal_baselines.cpp)
+target_include_directories(strata_eval_cgal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(strata_eval_cgal PRIVATE ${STRATA_WARNINGS})
+target_link_libraries(strata_eval_cgal PRIVATE CGAL::CGAL CGAL::Eigen3_support nlohmann_json::nlohmann_json)
+file(GLOB_RECURSE STRATA_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/strata/eval/*.cpp)
+list(FILTER STRATA_EVAL_SOURCES EXCLUDE REGEX "/cgal_baselines.cpp$")
+add_library(strata_eval STATIC ${STRATA_EVAL_SOURCES} $<TARGET_OBJECTS:strata_eval_cgal>)
+target_compile_options(strata_eval PRIVATE ${STRATA_WARNINGS})
+target_link_libraries(strata_eval PUBLIC strata strata_render PRIVATE CGAL::CGAL CGAL::Eigen3_support)

@@ -20,5 +20,6 @@ Run add_cut(CLI::App& app, const Globals& g);
 Run add_parametrize(CLI::App& app, const Globals& g);
 Run add_render(CLI::App& app, const Globals& g);
 Run add_demo(CLI::App& app, const Globals& g);
+Run add_eval(CLI::App& app, const Globals& g);
 
 }  // namespace strata::cli

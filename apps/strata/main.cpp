@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   reg(&strata::cli::add_parametrize);
   reg(&strata::cli::add_render);
   reg(&strata::cli::add_demo);
+  reg(&strata::cli::add_eval);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,72 @@
+// strata eval FILE NAME.uvw.nrrd --iso A [--iso B ...] -o REPORT_DIR: the evaluation of §5.2
+// (Table 1, Figs. 17 and 18) as one report; see docs/eval.md.
+#include <iostream>
+
+#include "commands.h"
+#include "strata/eval/evaluate.h"
+#include "strata/util/error.h"
+#include "strata/util/progress.h"
+#include "strata/volume/io.h"
+
+namespace strata::cli {
+
+namespace {
+
+struct EvalArgs {
+  std::string file, param, output;
+  eval::EvalOptions opt;
+  bool no_baselines = false, no_harmonic = false;
+};
+
+int run_eval(EvalArgs& a, const Globals& g) {
+  const Volume v = read_volume(a.file);
+  Grid<float> scan;
+  scan.geom = v.geom();
+  scan.data.resize(v.size());
+  for (std::size_t n = 0; n < scan.data.size(); ++n) scan.data[n] = float(v.value(n));
+  const render::UvwVolume uvw = render::read_uvw(a.param);
+  if (!scan.geom.same_grid(uvw.geom))
+    throw InputError(a.param, "not on the grid of " + a.file + " (dims, spacing or origin differ)");
+  a.opt.baselines = !a.no_baselines;
+  a.opt.harmonic = !a.no_harmonic;
+  ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
+  eval::EvalReport r = eval::evaluate(scan, uvw, a.opt, bar.callback());
+  bar.finish();
+  nlohmann::ordered_json j;
+  j["input"] = a.file;
+  j["param"] = a.param;
+  for (const auto& item : r.json.items()) j[item.key()] = item.value();
+  r.json = std::move(j);
+  eval::write_report(a.output, r);
+  std::cout << eval::stretch_table_markdown(r.json);
+  std::cout << a.output << "/index.md written\n";
+  return 0;
+}
+
+}  // namespace
+
+Run add_eval(CLI::App& app, const Globals& g) {
+  auto a = std::make_shared<EvalArgs>();
+  auto* sub = app.add_subcommand(
+      "eval", "§5.2: stretch of Strata and CGAL's parametrizations (Table 1), Figs. 17 and 18");
+  sub->add_option("FILE", a->file, "The scan")->required();
+  sub->add_option("PARAM", a->param, "Its parametrization, NAME.uvw.nrrd")->required();
+  sub->add_option("--iso", a->opt.isovalues, "Isovalue of a surface to measure; repeatable")
+      ->required();
+  sub->add_option("-o,--output", a->output, "Report folder (report.json, index.md, index.html)")
+      ->required();
+  sub->add_option("--step", a->opt.step, "Extract the isosurfaces every N voxels")
+      ->check(CLI::Range(1, 16));
+  sub->add_option("--tau", a->opt.tau, "uv jump that marks the seam (the seam-aware filter's)")
+      ->check(CLI::Range(0.01, 1.0));
+  sub->add_option("--bins", a->opt.bins, "w bins of the delta profile and the histogram")
+      ->check(CLI::Range(1, 1000));
+  sub->add_option("--phantom-size", a->opt.phantom_size,
+                  "Size of the capped-cylinder reference of the delta profile (0: none)")
+      ->check(CLI::Range(0, 256));
+  sub->add_flag("--no-baselines", a->no_baselines, "Skip CGAL's parametrizations");
+  sub->add_flag("--no-harmonic", a->no_harmonic, "Skip the harmonic w of Fig. 17");
+  return [a, &g] { return run_eval(*a, g); };
+}
+
+}  // namespace strata::cli

@@ -1,0 +1,262 @@
+#include "strata/eval/evaluate.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "strata/eval/baselines.h"
+#include "strata/eval/mesh.h"
+#include "strata/eval/readback.h"
+#include "strata/eval/volume_metrics.h"
+#include "strata/param/pipeline.h"
+#include "strata/render/analytic_uvw.h"
+#include "strata/util/error.h"
+#include "strata/volume/classify.h"
+#include "strata/volume/phantom.h"
+
+namespace strata::eval {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+nlohmann::ordered_json stretch_json(const Stretch& s) {
+  return {{"l2", s.l2},
+          {"linf", s.linf},
+          {"l2_raw", s.l2_raw},
+          {"flipped", s.flipped},
+          {"linf_raw", s.linf_raw},
+          {"triangles", s.triangles},
+          {"degenerate", s.degenerate},
+          {"mirrored", s.mirrored}};
+}
+
+nlohmann::ordered_json profile_json(const DeltaProfile& d) {
+  return {{"w", d.w_center},  {"mean", d.mean},   {"std", d.stddev},
+          {"count", d.count}, {"pairs", d.pairs}, {"seam_pairs", d.seam_pairs}};
+}
+
+std::string iso_name(float iso) {
+  std::ostringstream s;
+  s << "iso:" << iso;
+  return s.str();
+}
+
+}  // namespace
+
+SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw, float iso,
+                             const EvalOptions& opt) {
+  SurfaceEval out;
+  out.name = iso_name(iso);
+  auto& info = out.info;
+  const auto t0 = std::chrono::steady_clock::now();
+  const TriMesh mesh = isosurface(scan, iso, opt.step);
+  info["step"] = opt.step;
+  info["vertices"] = mesh.points.size();
+  info["triangles"] = mesh.triangles.size();
+  if (mesh.triangles.empty()) {
+    info["error"] = "no isosurface at this value";
+    return out;
+  }
+  const SurfaceUv suv = read_back_uv(mesh, uvw, opt.tau);
+  info["seam_triangles"] = suv.seam_triangles;
+  info["seam_area_fraction"] = suv.seam_area_fraction;
+  info["invalid_triangles"] = suv.invalid_triangles;
+  info["invalid_area_fraction"] = suv.invalid_area_fraction;
+
+  // The surface cut along the seam: every triangle that straddles it (or has no uv) removed.
+  std::vector<bool> keep(mesh.triangles.size());
+  for (std::size_t t = 0; t < keep.size(); ++t) keep[t] = !suv.seam[t] && !suv.invalid[t];
+  std::vector<std::int32_t> cut_vertex_of;
+  const TriMesh cut = submesh(mesh, keep, &cut_vertex_of);
+  const DiscResult disc = largest_disc(cut);
+  info["components"] = disc.components;
+  info["dropped_triangles"] = disc.dropped_triangles;
+  info["dropped_area_fraction"] = disc.dropped_area_fraction;
+  info["holes_filled"] = disc.holes_filled;
+  info["vertices_split"] = disc.vertices_split;
+  info["euler"] = disc.euler;
+  info["is_disc"] = disc.is_disc;
+
+  // Stretch in world units (the scan's spacing), on the disc's own triangles (not the fillers).
+  TriMesh world = disc.mesh;
+  for (auto& p : world.points) p = scan.geom.index_to_world(p);
+  std::vector<bool> use(world.triangles.size());
+  for (std::size_t t = 0; t < use.size(); ++t) use[t] = !disc.filler[t];
+  info["disc_triangles"] = std::count(use.begin(), use.end(), true);
+  std::vector<Vec2> strata_uv(world.points.size(), Vec2{0, 0});
+  for (std::size_t v = 0; v < strata_uv.size(); ++v)
+    if (disc.vertex_of[v] >= 0) strata_uv[v] = suv.uv[cut_vertex_of[disc.vertex_of[v]]];
+  out.stretch["strata"] = sander_stretch(world.points, strata_uv, world.triangles, &use);
+  {
+    // Strata on every triangle with uv off the seam (all components): for reference.
+    TriMesh all_world = mesh;
+    for (auto& p : all_world.points) p = scan.geom.index_to_world(p);
+    info["strata_all_surface"] =
+        stretch_json(sander_stretch(all_world.points, suv.uv, all_world.triangles, &keep));
+  }
+  info["seconds_mesh_readback"] = seconds_since(t0);
+  if (!opt.baselines) return out;
+  if (!disc.is_disc) {
+    info["baselines_error"] =
+        "the cut surface is not a disc (Euler characteristic " + std::to_string(disc.euler) + ")";
+    return out;
+  }
+  for (const BaselineUv& b : cgal_parametrizations(world)) {
+    info["seconds_" + b.method] = b.seconds;
+    if (!b.ok) {
+      info["error_" + b.method] = b.error;
+      continue;
+    }
+    out.stretch[b.method] = sander_stretch(world.points, b.uv, world.triangles, &use);
+  }
+  return out;
+}
+
+EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const EvalOptions& opt,
+                    const ProgressFn& progress) {
+  if (!scan.geom.same_grid(uvw.geom))
+    throw InputError("eval", "the scan and the parametrization volume are not on the same grid");
+  EvalReport r;
+  auto& j = r.json;
+  auto report = [&](std::string_view stage, double f) {
+    if (progress) progress(stage, f);
+  };
+  j["options"] = {
+      {"isovalues", opt.isovalues}, {"step", opt.step}, {"tau", opt.tau},
+      {"baselines", opt.baselines}, {"bins", opt.bins}, {"phantom_size", opt.phantom_size}};
+  nlohmann::ordered_json stretch = nlohmann::ordered_json::object(),
+                         surfaces = nlohmann::ordered_json::object(),
+                         seconds = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < opt.isovalues.size(); ++i) {
+    report("isosurfaces", double(i) / double(opt.isovalues.size()));
+    const SurfaceEval s = evaluate_surface(scan, uvw, opt.isovalues[i], opt);
+    nlohmann::ordered_json row = nlohmann::ordered_json::object();
+    for (const std::string m :
+         {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})
+      if (auto it = s.stretch.find(m); it != s.stretch.end()) row[m] = stretch_json(it->second);
+    stretch[s.name] = row;
+    nlohmann::ordered_json info = s.info;
+    for (auto it = info.begin(); it != info.end();) {
+      if (it.key().rfind("seconds", 0) == 0) {
+        seconds[s.name][it.key()] = it.value();
+        it = info.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    surfaces[s.name] = info;
+  }
+  j["stretch"] = stretch;
+  j["surfaces"] = surfaces;
+
+  // Fig. 18: the delta profile of the input, and of the capped cylinder, natural and Strata's.
+  report("delta profile", 0);
+  const DeltaProfile input_profile = delta_profile(uvw, opt.bins, opt.tau);
+  nlohmann::ordered_json dp;
+  dp["input"] = profile_json(input_profile);
+  std::vector<Series> series{
+      {input_profile.w_center, input_profile.mean, input_profile.stddev, Rgb{200, 30, 30}}};
+  if (opt.phantom_size > 0) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const PhantomOptions po{.size = opt.phantom_size};
+    const DeltaProfile nat =
+        delta_profile(render::analytic_uvw(PhantomKind::cylinder, po), opt.bins, opt.tau);
+    dp["cylinder_natural"] = profile_json(nat);
+    const Phantom ph = make_phantom(PhantomKind::cylinder, po);
+    Mask outer = clean_mask(classify(Volume{ph.volume}, parse_spec("iso:500")),
+                            {.largest = true, .fill_cavities = true});
+    const PipelineResult pr = parametrize_volume(outer, {});
+    const DeltaProfile cyl = delta_profile(render::to_uvw(pr.param), opt.bins, opt.tau);
+    dp["cylinder_strata"] = profile_json(cyl);
+    series.push_back({nat.w_center, nat.mean, nat.stddev, Rgb{30, 30, 200}});
+    series.push_back({cyl.w_center, cyl.mean, cyl.stddev, Rgb{30, 150, 30}});
+    seconds["cylinder_phantom"] = seconds_since(t0);
+  }
+  double ymax = 0;
+  for (const auto& s : series)
+    for (std::size_t i = 0; i < s.y.size(); ++i) ymax = std::max(ymax, s.y[i] + s.err[i]);
+  dp["plot_y_max"] = ymax;
+  j["delta_profile"] = dp;
+  r.images["delta_profile.png"] = line_plot(series, 0, 1, 0, ymax > 0 ? ymax : 1);
+
+  // Fig. 17: w of the pipeline against harmonic w, histograms and mid slices.
+  report("harmonic w", 0);
+  const std::vector<bool> valid = valid_voxels(uvw);
+  const std::vector<float> w = w_of(uvw);
+  nlohmann::ordered_json wh;
+  wh["bins"] = opt.bins;
+  const auto hs = w_histogram(w, valid, opt.bins);
+  wh["strata"] = hs;
+  std::vector<float> w_shown = w;
+  for (std::size_t n = 0; n < w_shown.size(); ++n)
+    if (!valid[n]) w_shown[n] = std::nanf("");
+  const Index3& d = uvw.geom.dims;
+  auto to_fraction = [](const std::vector<std::size_t>& h) {
+    double total = 0;
+    for (auto c : h) total += double(c);
+    std::vector<double> f;
+    for (auto c : h) f.push_back(total > 0 ? double(c) / total : 0);
+    return f;
+  };
+  std::vector<double> centers;
+  for (int b = 0; b < opt.bins; ++b) centers.push_back((b + 0.5) / opt.bins);
+  std::vector<Series> hist{{centers, to_fraction(hs), {}, Rgb{200, 30, 30}}};
+  r.images["w_strata_z.png"] = slice_image(w_shown, d, 2, d[2] / 2);
+  r.images["w_strata_y.png"] = slice_image(w_shown, d, 1, d[1] / 2);
+  if (opt.harmonic) {
+    const HarmonicW h = harmonic_w(uvw);
+    const auto hh = w_histogram(h.w, valid, opt.bins);
+    wh["harmonic"] = hh;
+    wh["harmonic_solve"] = {{"skeleton_voxels", h.skeleton_voxels},
+                            {"surface_voxels", h.surface_voxels},
+                            {"relative_residual", h.relative_residual}};
+    seconds["harmonic"] = h.seconds;
+    hist.push_back({centers, to_fraction(hh), {}, Rgb{30, 30, 200}});
+    r.images["w_harmonic_z.png"] = slice_image(h.w, d, 2, d[2] / 2);
+    r.images["w_harmonic_y.png"] = slice_image(h.w, d, 1, d[1] / 2);
+  }
+  double hmax = 0;
+  for (const auto& s : hist)
+    for (double y : s.y) hmax = std::max(hmax, y);
+  wh["plot_y_max"] = hmax;
+  j["w_histogram"] = wh;
+  r.images["w_histogram.png"] = line_plot(hist, 0, 1, 0, hmax > 0 ? hmax * 1.05 : 1);
+  j["seconds"] = seconds;
+  report("done", 1);
+  return r;
+}
+
+std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
+  std::ostringstream md;
+  const auto& st = report.at("stretch");
+  md << "| method |";
+  for (const auto& s : st.items()) md << " " << s.key() << " L2 raw | L2 | Linf | flipped |";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < st.size(); ++i) md << "---|---|---|---|";
+  md << "\n";
+  const char* label[][2] = {{"strata", "Strata (read back)"}, {"floater", "Floater (MVC)"},
+                            {"conformal", "conformal"},       {"barycentric", "barycentric"},
+                            {"authalic", "authalic"},         {"lscm", "LSCM"}};
+  md.setf(std::ios::fixed);
+  for (const auto& [key, name] : label) {
+    md << "| " << name << " |";
+    for (const auto& s : st.items()) {
+      if (!s.value().contains(key)) {
+        md << " - | - | - | - |";
+        continue;
+      }
+      const auto& v = s.value()[key];
+      md.precision(3);
+      md << " " << v["l2_raw"].get<double>() << " | " << v["l2"].get<double>() << " | "
+         << v["linf"].get<double>() << " | " << v["flipped"].get<std::size_t>() << " |";
+    }
+    md << "\n";
+  }
+  return md.str();
+}
+
+}  // namespace strata::eval

@@ -1,0 +1,65 @@
+#pragma once
+// `strata eval`: the evaluation of §5.2 as one report.  For each isovalue, the isosurface of the
+// scan with Strata's <u,v> read back at its vertices (readback.h), cut along the seam, Sander's
+// stretch (stretch.h) of Strata and of CGAL's five parametrizations of the same cut surface
+// (baselines.h): Table 1.  For the volume, the delta profile of Fig. 18 (against a capped
+// cylinder phantom, natural and parametrized by the pipeline) and the w distribution against
+// harmonic w of Fig. 17 (volume_metrics.h).
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "strata/eval/plot.h"
+#include "strata/eval/stretch.h"
+#include "strata/render/uvw.h"
+#include "strata/util/progress.h"
+#include "strata/volume/grid.h"
+
+namespace strata::eval {
+
+struct EvalOptions {
+  std::vector<float> isovalues;
+  /// Isosurface resolution: the scan sampled every `step` voxels (Table 1's surfaces are a few
+  /// 10^5 triangles; CGAL's solvers take seconds per 10^5).
+  int step = 1;
+  float tau = 0.25f;      ///< seam jump, as the renderer's seam-aware filter (RenderSettings)
+  bool baselines = true;  ///< run CGAL's five parametrizations
+  int bins = 20;          ///< w bins of the delta profile and the w histogram
+  /// Size of the capped-cylinder phantom of the delta profile's reference (0: none).
+  int phantom_size = 64;
+  bool harmonic = true;  ///< Fig. 17's harmonic w (a Laplace solve over the whole object)
+};
+
+/// One surface of the table: Sander stretch per method on the same triangles.
+struct SurfaceEval {
+  std::string name;  ///< "iso:600"
+  std::map<std::string, Stretch> stretch;
+  nlohmann::ordered_json info;  ///< mesh, seam, disc facts and per-method errors and seconds
+};
+
+SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw, float iso,
+                             const EvalOptions& opt);
+
+/// The whole report: report.json's content and the images it refers to (file name -> image).
+struct EvalReport {
+  nlohmann::ordered_json json;
+  std::map<std::string, render::Image> images;
+};
+
+/// Throws InputError when the scan and the parametrization are not on the same grid.
+EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const EvalOptions& opt,
+                    const ProgressFn& progress = {});
+
+/// The stretch table of Table 1 (methods x surfaces) as Markdown: raw L2 (Table 1's numbers),
+/// normalised L2 and Linf, flipped triangles.
+std::string stretch_table_markdown(const nlohmann::ordered_json& report);
+
+/// REPORT_DIR/report.json, index.md, index.html and the PNGs, written into a temporary folder
+/// beside `dir` and renamed into place, so a failure leaves no partial report.  An existing `dir`
+/// is replaced only when it is empty or holds a previous report (report.json); otherwise
+/// InputError.
+void write_report(const std::filesystem::path& dir, const EvalReport& r);
+
+}  // namespace strata::eval

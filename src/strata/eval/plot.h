@@ -1,0 +1,35 @@
+#pragma once
+// Plots and slices of the evaluation report, drawn into RGBA images (no text: the report's
+// captions give the axes and their ranges).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "strata/render/image.h"
+#include "strata/volume/grid.h"
+
+namespace strata::eval {
+
+using Rgb = std::array<std::uint8_t, 3>;
+
+struct Series {
+  std::vector<double> x, y;
+  std::vector<double> err;  ///< optional half-width of a band around y (e.g. one std deviation)
+  Rgb color{0, 0, 0};
+};
+
+/// Lines (and translucent bands) of every series on [x0, x1] x [y0, y1], white background, a
+/// frame and a light grid of 10 x 10 divisions.
+render::Image line_plot(const std::vector<Series>& series, double x0, double x1, double y0,
+                        double y1, int width = 480, int height = 320);
+
+/// The rainbow map of Fig. 17 ([UBAT] after Li et al.): 0 red, through yellow, green and cyan,
+/// to 1 blue.
+Rgb rainbow(double t);
+
+/// Slice `index` across axis `axis` of a per-voxel field (NaN: black), coloured by rainbow();
+/// each voxel drawn as `scale` x `scale` pixels, the second in-slice axis pointing up.
+render::Image slice_image(const std::vector<float>& field, const Index3& dims, int axis,
+                          std::int64_t index, int scale = 2);
+
+}  // namespace strata::eval

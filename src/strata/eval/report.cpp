@@ -1,0 +1,188 @@
+// REPORT_DIR: report.json, index.md and index.html, and the PNGs they show.
+#include <fstream>
+#include <sstream>
+
+#include "strata/eval/evaluate.h"
+#include "strata/util/error.h"
+
+namespace strata::eval {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string fixed(double x, int digits) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << x;
+  return s.str();
+}
+
+std::string index_markdown(const EvalReport& r) {
+  const auto& j = r.json;
+  std::ostringstream md;
+  md << "# Strata evaluation (§5.2 of the paper)\n\n";
+  if (j.contains("input"))
+    md << "Scan `" << j["input"].get<std::string>() << "`, parametrization `"
+       << j["param"].get<std::string>() << "`.\n\n";
+  md << "## Table 1: Sander et al.'s stretch\n\n"
+     << "Each isosurface (marching tetrahedra, every " << j["options"]["step"].get<int>()
+     << " voxel(s)) is cut along the seam (the triangles whose read-back uv jumps by tau = "
+     << j["options"]["tau"].get<double>()
+     << " or more are removed); its largest component, holes closed by fans that are not "
+        "measured, is parametrized by each method. `L2 raw` is the unnormalised L2 stretch "
+        "(the numbers of the paper's Table 1, uv as each method produces it); `L2` and `Linf` are "
+        "normalised so that 1 means isometric; `flipped` counts triangles with reversed "
+        "orientation in uv.\n\n"
+     << stretch_table_markdown(j) << "\n";
+  for (const auto& s : j["surfaces"].items()) {
+    const auto& v = s.value();
+    md << "* `" << s.key() << "`: " << v.value("triangles", 0) << " triangles";
+    if (v.contains("seam_triangles"))
+      md << ", " << v["seam_triangles"].get<std::size_t>() << " straddle the seam ("
+         << fixed(100 * v["seam_area_fraction"].get<double>(), 2) << " % of the area), "
+         << v["invalid_triangles"].get<std::size_t>()
+         << " without uv; cut surface: " << v["components"].get<int>() << " component(s), "
+         << v["dropped_triangles"].get<std::size_t>() << " triangles dropped ("
+         << fixed(100 * v["dropped_area_fraction"].get<double>(), 2) << " % of the area), "
+         << v["holes_filled"].get<std::size_t>() << " hole(s) closed, "
+         << (v["is_disc"].get<bool>() ? "a disc" : "not a disc");
+    if (v.contains("baselines_error")) md << " (" << v["baselines_error"].get<std::string>() << ")";
+    for (const auto& e : v.items())
+      if (e.key().rfind("error_", 0) == 0)
+        md << "; " << e.key().substr(6) << " failed: " << e.value().get<std::string>();
+    md << ".\n";
+  }
+  md << "\n## Fig. 18: delta profile\n\n"
+     << "![delta profile](delta_profile.png)\n\n"
+     << "Mean of |delta uv| / |delta p| (p in the scan's world units) between face-adjacent "
+        "voxels per w bin, with a band of one standard deviation; x: w from 0 to 1, y: 0 to "
+     << fixed(j["delta_profile"]["plot_y_max"].get<double>(), 4)
+     << ". Red: the input; blue: the capped-cylinder phantom's natural parametrization; green: "
+        "the same phantom parametrized by the pipeline (voxel units).\n\n";
+  md << "## Fig. 17: w against harmonic w\n\n"
+     << "![w histogram](w_histogram.png)\n\n"
+     << "Fraction of the object's voxels per w bin (x: w from 0 to 1, y: 0 to "
+     << fixed(j["w_histogram"]["plot_y_max"].get<double>(), 4)
+     << "). Red: the pipeline's w; blue: harmonic w (Laplace, w = 0 on the skeleton, 1 on the "
+        "outer surface, no layers of interest).\n\n"
+     << "| the pipeline's w | harmonic w |\n|---|---|\n";
+  for (const char* axis : {"z", "y"}) {
+    md << "| ![](w_strata_" << axis << ".png) | ";
+    if (r.images.count(std::string("w_harmonic_") + axis + ".png"))
+      md << "![](w_harmonic_" << axis << ".png)";
+    md << " |\n";
+  }
+  md << "\nMid slices across "
+     << "z and y; rainbow map: w = 0 red, w = 1 blue; black: outside "
+        "the object.\n";
+  return md.str();
+}
+
+// Markdown subset of index_markdown() to HTML: headings, images, tables, bullets, paragraphs.
+std::string to_html(const std::string& md) {
+  std::ostringstream h;
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>Strata evaluation</title>"
+       "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:"
+       "collapse}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}</style></head>"
+       "<body>\n";
+  auto inline_md = [](std::string s) {
+    std::string out;
+    bool code = false;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.compare(i, 2, "![") == 0) {
+        const auto close = s.find("](", i), end = s.find(')', close);
+        if (close != std::string::npos && end != std::string::npos) {
+          out += "<img alt=\"" + s.substr(i + 2, close - i - 2) + "\" src=\"" +
+                 s.substr(close + 2, end - close - 2) + "\">";
+          i = end;
+          continue;
+        }
+      }
+      const char c = s[i];
+      if (c == '`') {
+        out += code ? "</code>" : "<code>";
+        code = !code;
+      } else if (c == '<') {
+        out += "&lt;";
+      } else if (c == '>') {
+        out += "&gt;";
+      } else if (c == '&') {
+        out += "&amp;";
+      } else {
+        out += c;
+      }
+    }
+    return out;
+  };
+  std::istringstream in(md);
+  std::string line;
+  bool list = false, table = false;
+  while (std::getline(in, line)) {
+    const bool is_row = !line.empty() && line[0] == '|';
+    const bool is_item = line.rfind("* ", 0) == 0;
+    if (list && !is_item) h << "</ul>\n", list = false;
+    if (table && !is_row) h << "</table>\n", table = false;
+    if (line.empty()) continue;
+    if (line.rfind("## ", 0) == 0) {
+      h << "<h2>" << inline_md(line.substr(3)) << "</h2>\n";
+    } else if (line.rfind("# ", 0) == 0) {
+      h << "<h1>" << inline_md(line.substr(2)) << "</h1>\n";
+    } else if (is_item) {
+      if (!list) h << "<ul>\n", list = true;
+      h << "<li>" << inline_md(line.substr(2)) << "</li>\n";
+    } else if (is_row) {
+      if (line.find("---") != std::string::npos) continue;
+      if (!table) h << "<table>\n", table = true;
+      h << "<tr>";
+      std::size_t a = 1;
+      for (std::size_t b; (b = line.find('|', a)) != std::string::npos; a = b + 1)
+        h << "<td>" << inline_md(line.substr(a, b - a)) << "</td>";
+      h << "</tr>\n";
+    } else {
+      h << "<p>" << inline_md(line) << "</p>\n";
+    }
+  }
+  if (list) h << "</ul>\n";
+  if (table) h << "</table>\n";
+  h << "</body></html>\n";
+  return h.str();
+}
+
+void write_file(const fs::path& p, const std::string& text) {
+  std::ofstream f(p, std::ios::binary);
+  f << text;
+  if (!f) throw InputError(p.string(), "cannot write");
+}
+
+}  // namespace
+
+void write_report(const fs::path& dir, const EvalReport& r) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "exists and is not a folder");
+    if (!fs::is_empty(dir, ec) && !fs::exists(dir / "report.json", ec))
+      throw InputError(dir.string(), "exists, is not empty and holds no report.json");
+  }
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  const fs::path tmp = parent / (dir.filename().string() + ".tmp-report");
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp, ec);
+  if (ec) throw InputError(tmp.string(), "cannot create the folder: " + ec.message());
+  try {
+    write_file(tmp / "report.json", r.json.dump(2) + "\n");
+    const std::string md = index_markdown(r);
+    write_file(tmp / "index.md", md);
+    write_file(tmp / "index.html", to_html(md));
+    for (const auto& [name, img] : r.images) render::write_png(tmp / name, img);
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+  fs::remove_all(dir, ec);
+  fs::rename(tmp, dir, ec);
+  if (ec) throw InputError(dir.string(), "cannot move the report into place: " + ec.message());
+}
+
+}  // namespace strata::eval

@@ -1,0 +1,69 @@
+#include "strata/eval/stretch.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace strata::eval {
+
+Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
+                       const std::vector<std::array<std::int32_t, 3>>& tris,
+                       const std::vector<bool>* use) {
+  auto signed_uv_area = [&](const std::array<std::int32_t, 3>& f) {
+    const Vec2 &a = uv[f[0]], &b = uv[f[1]], &c = uv[f[2]];
+    return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
+  };
+  Stretch s;
+  double total = 0;
+  for (std::size_t t = 0; t < tris.size(); ++t)
+    if (!use || (*use)[t]) total += signed_uv_area(tris[t]);
+  s.mirrored = total < 0;
+  const double sign = s.mirrored ? -1.0 : 1.0;
+  double sum_l2 = 0;
+  for (std::size_t t = 0; t < tris.size(); ++t) {
+    if (use && !(*use)[t]) continue;
+    const auto& f = tris[t];
+    const Vec3 &q1 = p[f[0]], &q2 = p[f[1]], &q3 = p[f[2]];
+    Vec3 e1, e2;
+    for (int k = 0; k < 3; ++k) {
+      e1[k] = q2[k] - q1[k];
+      e2[k] = q3[k] - q1[k];
+    }
+    const Vec3 n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                 e1[0] * e2[1] - e1[1] * e2[0]};
+    const double area3 = 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (area3 < 1e-12) {
+      ++s.degenerate;
+      continue;
+    }
+    const double A = sign * signed_uv_area(f);
+    if (!(A > 0)) {
+      ++s.flipped;
+      continue;
+    }
+    // Partial derivatives of the texture-to-surface map; the sign of s makes 2A the oriented area.
+    const double s1 = uv[f[0]][0], s2 = uv[f[1]][0], s3 = uv[f[2]][0];
+    const double t1 = uv[f[0]][1], t2 = uv[f[1]][1], t3 = uv[f[2]][1];
+    Vec3 Ss, St;
+    for (int k = 0; k < 3; ++k) {
+      Ss[k] = sign * (q1[k] * (t2 - t3) + q2[k] * (t3 - t1) + q3[k] * (t1 - t2)) / (2 * A);
+      St[k] = sign * (q1[k] * (s3 - s2) + q2[k] * (s1 - s3) + q3[k] * (s2 - s1)) / (2 * A);
+    }
+    const double a = Ss[0] * Ss[0] + Ss[1] * Ss[1] + Ss[2] * Ss[2];
+    const double b = Ss[0] * St[0] + Ss[1] * St[1] + Ss[2] * St[2];
+    const double c = St[0] * St[0] + St[1] * St[1] + St[2] * St[2];
+    const double big = std::sqrt(0.5 * ((a + c) + std::sqrt((a - c) * (a - c) + 4 * b * b)));
+    sum_l2 += 0.5 * (a + c) * area3;
+    s.linf_raw = std::max(s.linf_raw, big);
+    s.surface_area += area3;
+    s.uv_area += A;
+    ++s.triangles;
+  }
+  if (s.triangles == 0) return s;
+  s.l2_raw = std::sqrt(sum_l2 / s.surface_area);
+  const double factor = std::sqrt(s.uv_area / s.surface_area);
+  s.l2 = s.l2_raw * factor;
+  s.linf = s.linf_raw * factor;
+  return s;
+}
+
+}  // namespace strata::eval

@@ -1,0 +1,39 @@
+#pragma once
+// Sander, Snyder, Gortler, Hoppe, "Texture Mapping Progressive Meshes" (SIGGRAPH 2001): the L2 and
+// L-infinity texture stretch of a parametrized triangle mesh (docs/algorithms.md §4), the metric
+// of the paper's Table 1 (§5.2).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "strata/volume/grid.h"
+
+namespace strata::eval {
+
+using Vec2 = std::array<double, 2>;
+
+struct Stretch {
+  /// Normalised so that 1 is the lower bound (reached by a global similarity only): the raw values
+  /// times sqrt(sum |A| / sum A'), the parametric domain rescaled to the surface's area.
+  double l2 = 0, linf = 0;
+  /// As the map comes, with uv as produced (the numbers of the paper's Table 1).
+  double l2_raw = 0, linf_raw = 0;
+  std::size_t flipped = 0;     ///< A <= 0 (after the global orientation, see sander_stretch)
+  std::size_t degenerate = 0;  ///< surface area below 1e-12: skipped
+  std::size_t triangles = 0;   ///< counted in the sums
+  double surface_area = 0, uv_area = 0;  ///< over the counted triangles
+  bool mirrored = false;                 ///< the uv map was reflected (total signed uv area < 0)
+};
+
+/// Stretch of the map uv -> p over the triangles `tris` (those with use[t] false, when `use` is
+/// given, are skipped).  S is the map from texture to surface, so L2 and Linf grow where a texel
+/// covers much surface.  A parametrization may come mirrored (its orientation is a convention of
+/// the method, not a flaw): when the total signed uv area is negative, every A is negated
+/// first.  Triangles with A <= 0 then are flipped: counted, and left out of the sums (Sander et
+/// al. give them infinite stretch).
+Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
+                       const std::vector<std::array<std::int32_t, 3>>& tris,
+                       const std::vector<bool>* use = nullptr);
+
+}  // namespace strata::eval

@@ -1,0 +1,117 @@
+// Sander et al.'s stretch on meshes with known maps (docs/algorithms.md §4).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "strata/eval/stretch.h"
+
+namespace strata::eval {
+namespace {
+
+struct Mapped {
+  std::vector<Vec3> p;
+  std::vector<Vec2> uv;
+  std::vector<std::array<std::int32_t, 3>> tris;
+};
+
+/// An n x n grid over the unit square in uv; the surface point of (u, v) is f(u, v).
+template <class F>
+Mapped grid_patch(int nu, int nv, F f) {
+  Mapped m;
+  for (int j = 0; j <= nv; ++j)
+    for (int i = 0; i <= nu; ++i) {
+      const double u = double(i) / nu, v = double(j) / nv;
+      m.uv.push_back({u, v});
+      m.p.push_back(f(u, v));
+    }
+  auto id = [&](int i, int j) { return std::int32_t(i + (nu + 1) * j); };
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      m.tris.push_back({id(i, j), id(i + 1, j), id(i, j + 1)});
+      m.tris.push_back({id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return m;
+}
+
+TEST(Stretch, IsometricPlaneIsOne) {
+  const Mapped m = grid_patch(7, 5, [](double u, double v) { return Vec3{u, v, 0}; });
+  const Stretch s = sander_stretch(m.p, m.uv, m.tris);
+  EXPECT_NEAR(s.l2, 1.0, 1e-9);
+  EXPECT_NEAR(s.linf, 1.0, 1e-9);
+  EXPECT_NEAR(s.l2_raw, 1.0, 1e-9);
+  EXPECT_EQ(s.flipped, 0u);
+  EXPECT_EQ(s.triangles, m.tris.size());
+}
+
+TEST(Stretch, PlaneScaledByKnownFactors) {
+  for (const auto& [sx, sy] : {std::pair{2.0, 2.0}, std::pair{3.0, 0.5}, std::pair{0.25, 4.0}}) {
+    // A tilted plane so that the 3D coordinates mix: the stretch only depends on the metric.
+    const double c = std::cos(0.3), s = std::sin(0.3);
+    const Mapped m = grid_patch(6, 9, [&](double u, double v) {
+      return Vec3{sx * u * c, sy * v, sx * u * s};
+    });
+    const Stretch st = sander_stretch(m.p, m.uv, m.tris);
+    EXPECT_NEAR(st.l2_raw, std::sqrt((sx * sx + sy * sy) / 2), 1e-9) << sx << " " << sy;
+    EXPECT_NEAR(st.linf_raw, std::max(sx, sy), 1e-9);
+    // Normalised: the uv domain rescaled to the surface's area (sx * sy).
+    EXPECT_NEAR(st.l2, std::sqrt((sx * sx + sy * sy) / (2 * sx * sy)), 1e-9);
+    EXPECT_NEAR(st.linf, std::max(sx, sy) / std::sqrt(sx * sy), 1e-9);
+    EXPECT_NEAR(st.surface_area, sx * sy, 1e-9);
+    EXPECT_EQ(st.flipped, 0u);
+  }
+}
+
+TEST(Stretch, MirroredMapGivesTheSameValues) {
+  const Mapped m = grid_patch(4, 4, [](double u, double v) { return Vec3{2 * u, v, 0}; });
+  Mapped mirrored = m;
+  for (auto& q : mirrored.uv) q[0] = 1 - q[0];
+  const Stretch a = sander_stretch(m.p, m.uv, m.tris), b = sander_stretch(m.p, mirrored.uv, m.tris);
+  EXPECT_FALSE(a.mirrored);
+  EXPECT_TRUE(b.mirrored);
+  EXPECT_NEAR(a.l2_raw, b.l2_raw, 1e-12);
+  EXPECT_NEAR(a.linf_raw, b.linf_raw, 1e-12);
+  EXPECT_EQ(b.flipped, 0u);
+}
+
+TEST(Stretch, CylinderUnrolled) {
+  // u = angle / 2pi, v = z / H over a cylinder of radius R: every triangle is a flat piece of
+  // the chord polygon, so S_s is a chord of length 2 R sin(dtheta / 2) per du = 1 / n and S_t
+  // the axis over dv, orthogonal to it.
+  const double R = 3.0, H = 5.0;
+  const int n = 24, nz = 7;
+  const Mapped m = grid_patch(n, nz, [&](double u, double v) {
+    const double t = 2 * std::numbers::pi * u;
+    return Vec3{R * std::cos(t), R * std::sin(t), H * v};
+  });
+  const double ss = 2 * R * std::sin(std::numbers::pi / n) * n;
+  const Stretch s = sander_stretch(m.p, m.uv, m.tris);
+  EXPECT_NEAR(s.l2_raw, std::sqrt((ss * ss + H * H) / 2), 1e-9);
+  EXPECT_NEAR(s.linf_raw, std::max(ss, H), 1e-9);
+  EXPECT_NEAR(s.l2, std::sqrt((ss * ss + H * H) / (2 * ss * H)), 1e-9);
+  EXPECT_EQ(s.flipped, 0u);
+}
+
+TEST(Stretch, FlippedTrianglesAreCountedAndLeftOut) {
+  Mapped m = grid_patch(4, 4, [](double u, double v) { return Vec3{u, v, 0}; });
+  const std::size_t all = m.tris.size();
+  // Fold one interior vertex over its neighbours: the triangles around it reverse.
+  m.uv[6 + 5] = {0.5, 0.2};  // vertex (1, 2) -> far below its row
+  const Stretch s = sander_stretch(m.p, m.uv, m.tris);
+  EXPECT_GT(s.flipped, 0u);
+  EXPECT_EQ(s.flipped + s.triangles, all);
+  EXPECT_FALSE(s.mirrored);
+}
+
+TEST(Stretch, DegenerateSurfaceTrianglesAreSkipped) {
+  Mapped m = grid_patch(2, 2, [](double u, double v) { return Vec3{u, v, 0}; });
+  m.p.push_back({0, 0, 0});
+  m.uv.push_back({0.5, 0.5});
+  m.tris.push_back({0, 0, std::int32_t(m.p.size() - 1)});
+  const Stretch s = sander_stretch(m.p, m.uv, m.tris);
+  EXPECT_EQ(s.degenerate, 1u);
+  EXPECT_NEAR(s.l2_raw, 1.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace strata::eval

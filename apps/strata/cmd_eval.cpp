@@ -64,6 +64,9 @@ Run add_eval(CLI::App& app, const Globals& g) {
   sub->add_option("--phantom-size", a->opt.phantom_size,
                   "Size of the capped-cylinder reference of the delta profile (0: none)")
       ->check(CLI::Range(0, 256));
+  sub->add_option("--pad", a->opt.pad,
+                  "Grow the parametrization by N voxels (seam-aware) before reading uv back")
+      ->check(CLI::Range(0, 8));
   sub->add_flag("--no-baselines", a->no_baselines, "Skip CGAL's parametrizations");
   sub->add_flag("--no-harmonic", a->no_harmonic, "Skip the harmonic w of Fig. 17");
   return [a, &g] { return run_eval(*a, g); };

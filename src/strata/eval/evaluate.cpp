@@ -61,7 +61,7 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
     info["error"] = "no isosurface at this value";
     return out;
   }
-  const SurfaceUv suv = read_back_uv(mesh, uvw, opt.tau);
+  const SurfaceUv suv = read_back_uv(mesh, uvw, opt.tau, 0);  // uvw is padded by evaluate()
   info["seam_triangles"] = suv.seam_triangles;
   info["seam_area_fraction"] = suv.seam_area_fraction;
   info["invalid_triangles"] = suv.invalid_triangles;
@@ -125,15 +125,20 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   auto report = [&](std::string_view stage, double f) {
     if (progress) progress(stage, f);
   };
-  j["options"] = {
-      {"isovalues", opt.isovalues}, {"step", opt.step}, {"tau", opt.tau},
-      {"baselines", opt.baselines}, {"bins", opt.bins}, {"phantom_size", opt.phantom_size}};
+  j["options"] = {{"isovalues", opt.isovalues},
+                  {"step", opt.step},
+                  {"tau", opt.tau},
+                  {"baselines", opt.baselines},
+                  {"bins", opt.bins},
+                  {"phantom_size", opt.phantom_size},
+                  {"pad", opt.pad}};
   nlohmann::ordered_json stretch = nlohmann::ordered_json::object(),
                          surfaces = nlohmann::ordered_json::object(),
                          seconds = nlohmann::ordered_json::object();
+  const render::UvwVolume padded = pad_uvw(uvw, opt.pad, opt.tau);
   for (std::size_t i = 0; i < opt.isovalues.size(); ++i) {
     report("isosurfaces", double(i) / double(opt.isovalues.size()));
-    const SurfaceEval s = evaluate_surface(scan, uvw, opt.isovalues[i], opt);
+    const SurfaceEval s = evaluate_surface(scan, padded, opt.isovalues[i], opt);
     nlohmann::ordered_json row = nlohmann::ordered_json::object();
     for (const std::string m :
          {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})

@@ -30,6 +30,7 @@ struct EvalOptions {
   /// Size of the capped-cylinder phantom of the delta profile's reference (0: none).
   int phantom_size = 64;
   bool harmonic = true;  ///< Fig. 17's harmonic w (a Laplace solve over the whole object)
+  int pad = 2;           ///< layers of pad_uvw around the parametrized region for the read-back
 };
 
 /// One surface of the table: Sander stretch per method on the same triangles.
@@ -39,6 +40,7 @@ struct SurfaceEval {
   nlohmann::ordered_json info;  ///< mesh, seam, disc facts and per-method errors and seconds
 };
 
+/// `uvw` as read_back_uv samples it (evaluate() pads it by opt.pad layers first, pad_uvw).
 SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw, float iso,
                              const EvalOptions& opt);
 

@@ -123,6 +123,7 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
   std::array<std::array<float, 4>, 8> c{};
   std::array<float, 8> w{};
   std::array<Vec3f, 8> dw{};
+  UvwSample out;
   int ref = -1;
   float best = -1;
   for (int k = 0; k < 8; ++k) {
@@ -137,12 +138,12 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
     c[k] = uvw(idx[0], idx[1], idx[2]);
     w[k] = wa[0] * wa[1] * wa[2];
     dw[k] = {s[0] * wa[1] * wa[2], wa[0] * s[1] * wa[2], wa[0] * wa[1] * s[2]};
+    if (c[k][3] > 0.5f) out.weight_valid += w[k];
     if (c[k][3] > 0.5f && w[k] > best) {
       best = w[k];
       ref = k;
     }
   }
-  UvwSample out;
   if (ref < 0) return out;
   float W = 0;
   Vec3f A{0, 0, 0}, dW{0, 0, 0};
@@ -161,6 +162,7 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
   }
   const Vec3f ext = model_extent(uvw.geom);
   out.valid = true;
+  out.weight_used = W;
   for (int m = 0; m < 3; ++m) {
     out.uvw[m] = A[m] / W;
     for (int a = 0; a < 3; ++a)

@@ -42,6 +42,10 @@ struct UvwSample {
   Vec3f uvw{0, 0, 0};
   /// Gradients of u, v and w in model units (the derivative of the filter's weights).
   std::array<Vec3f, 3> grad{};
+  /// Trilinear weight (of 1) of the valid corners, and of those the filter used (valid and, when
+  /// seam aware, on the reference side).  Below 1: the sample extrapolates from a subset of the
+  /// corners, constant along the missing corners' direction (the evaluation reads this).
+  float weight_valid = 0, weight_used = 0;
 };
 
 /// The uvw lookup of §7.1: the 8 corners with their trilinear weights; only valid corners, and

@@ -1,0 +1,75 @@
+// The isosurface, the uv read back from a parametrization volume, the seam cut and the CGAL
+// baselines, on phantoms with a natural parametrization (render/analytic_uvw.h).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "strata/eval/baselines.h"
+#include "strata/eval/evaluate.h"
+#include "strata/eval/mesh.h"
+#include "strata/eval/readback.h"
+#include "strata/render/analytic_uvw.h"
+#include "strata/volume/phantom.h"
+
+namespace strata::eval {
+namespace {
+
+TEST(Isosurface, SphereIsClosedAndOnTheLevelSet) {
+  const PhantomOptions po{.size = 40};
+  const Phantom ph = make_phantom(PhantomKind::sphere, po);
+  const TriMesh m = isosurface(ph.volume, 500);
+  ASSERT_GT(m.triangles.size(), 1000u);
+  EXPECT_EQ(euler_characteristic(m), 2);  // a closed genus-0 surface
+  EXPECT_TRUE(boundary_loops(m).empty());
+  int comps = 0;
+  triangle_components(m, &comps);
+  EXPECT_EQ(comps, 1);
+  // The phantom's ramp is linear across the boundary, so the vertices lie near the zero set
+  // (within the clamp of the interpolation and the ramp's curvature).
+  double worst = 0;
+  for (const auto& p : m.points)
+    worst = std::max(worst, std::abs(phantom_signed_distance(PhantomKind::sphere, po, 0, p)));
+  EXPECT_LT(worst, 0.5);
+  // Outward orientation: the signed volume (divergence theorem) is positive, about 4/3 pi r^3.
+  double vol = 0;
+  for (const auto& f : m.triangles) {
+    const auto &a = m.points[f[0]], &b = m.points[f[1]], &c = m.points[f[2]];
+    vol += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+            a[2] * (b[0] * c[1] - b[1] * c[0])) /
+           6;
+  }
+  const double r = ph.facts["layers"][0]["radius"].get<double>();
+  EXPECT_NEAR(vol, 4.0 / 3.0 * std::numbers::pi * r * r * r, 0.03 * vol);
+}
+
+TEST(Isosurface, StepCoarsensTheMesh) {
+  const Phantom ph = make_phantom(PhantomKind::sphere, {.size = 40});
+  const TriMesh fine = isosurface(ph.volume, 500, 1), coarse = isosurface(ph.volume, 500, 2);
+  EXPECT_LT(coarse.triangles.size() * 3, fine.triangles.size());
+  EXPECT_EQ(euler_characteristic(coarse), 2);
+}
+
+TEST(Readback, NaturalSphereHasTheLatLongStretch) {
+  // u = azimuth / 2pi, v = polar / pi on a sphere of radius R: S_u = 2 pi R sin(theta),
+  // S_v = pi R, so L2^2 = pi^2 R^2 (4 <sin^2> + 1) / 2 with <sin^2> = 2/3 over the sphere, and
+  // normalised by sqrt(1 / (4 pi R^2)): L2 = sqrt(pi) / 2 * sqrt(11 / 6) = 1.2000.
+  const PhantomOptions po{.size = 48};
+  const Phantom ph = make_phantom(PhantomKind::sphere, po);
+  const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
+  EvalOptions opt;
+  opt.baselines = false;
+  const SurfaceEval s = evaluate_surface(ph.volume, uvw, 500, opt);
+  const Stretch& st = s.stretch.at("strata");
+  const double expected = std::sqrt(std::numbers::pi) / 2 * std::sqrt(11.0 / 6.0);
+  EXPECT_NEAR(st.l2, expected, 0.05 * expected);
+  RecordProperty("l2", std::to_string(st.l2));
+  EXPECT_LT(double(st.flipped), 0.01 * double(st.triangles)) << st.flipped;
+  // The seam (azimuth 0) is cut: its triangles are a thin band.
+  EXPECT_GT(s.info["seam_triangles"].get<std::size_t>(), 0u);
+  EXPECT_LT(s.info["seam_area_fraction"].get<double>(), 0.05);
+  EXPECT_TRUE(s.info["is_disc"].get<bool>());
+}
+
+}  // namespace
+}  // namespace strata::eval

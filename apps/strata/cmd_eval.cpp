@@ -14,11 +14,13 @@ namespace {
 
 struct EvalArgs {
   std::string file, param, output;
+  std::vector<std::string> isos;
   eval::EvalOptions opt;
   bool no_baselines = false, no_harmonic = false;
 };
 
 int run_eval(EvalArgs& a, const Globals& g) {
+  for (const auto& t : a.isos) a.opt.surfaces.push_back(eval::parse_surface_spec(t));
   const Volume v = read_volume(a.file);
   Grid<float> scan;
   scan.geom = v.geom();
@@ -51,7 +53,9 @@ Run add_eval(CLI::App& app, const Globals& g) {
       "eval", "§5.2: stretch of Strata and CGAL's parametrizations (Table 1), Figs. 17 and 18");
   sub->add_option("FILE", a->file, "The scan")->required();
   sub->add_option("PARAM", a->param, "Its parametrization, NAME.uvw.nrrd")->required();
-  sub->add_option("--iso", a->opt.isovalues, "Isovalue of a surface to measure; repeatable")
+  sub->add_option("--iso", a->isos,
+                  "Surface to measure: V (the isosurface of value V) or V:R (sealed: the largest "
+                  "component of value >= V closed by R voxels, cavities filled); repeatable")
       ->required();
   sub->add_option("-o,--output", a->output, "Report folder (report.json, index.md, index.html)")
       ->required();

@@ -59,7 +59,7 @@ TEST(Readback, NaturalSphereHasTheLatLongStretch) {
   const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
   EvalOptions opt;
   opt.baselines = false;
-  const SurfaceEval s = evaluate_surface(ph.volume, uvw, 500, opt);
+  const SurfaceEval s = evaluate_surface(ph.volume, uvw, {.iso = 500}, opt);
   const Stretch& st = s.stretch.at("strata");
   const double expected = std::sqrt(std::numbers::pi) / 2 * std::sqrt(11.0 / 6.0);
   EXPECT_NEAR(st.l2, expected, 0.05 * expected);
@@ -69,6 +69,56 @@ TEST(Readback, NaturalSphereHasTheLatLongStretch) {
   EXPECT_GT(s.info["seam_triangles"].get<std::size_t>(), 0u);
   EXPECT_LT(s.info["seam_area_fraction"].get<double>(), 0.05);
   EXPECT_TRUE(s.info["is_disc"].get<bool>());
+}
+
+}  // namespace
+}  // namespace strata::eval
+
+namespace strata::eval {
+namespace {
+
+SurfaceEval sphere_with_baselines(int size) {
+  const PhantomOptions po{.size = size};
+  const Phantom ph = make_phantom(PhantomKind::sphere, po);
+  const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
+  return evaluate_surface(ph.volume, uvw, {.iso = 500}, EvalOptions{});
+}
+
+TEST(Baselines, NoFlipsOnADiscLikePhantomSurface) {
+  // The lower half of the sphere phantom: its isosurface is a hemisphere, open where the grid
+  // ends, a disc with a round boundary.
+  const Phantom ph = make_phantom(PhantomKind::sphere, {.size = 32});
+  Grid<float> half;
+  half.geom = ph.volume.geom;
+  half.geom.dims[2] = 16;
+  half.data.assign(ph.volume.data.begin(), ph.volume.data.begin() + 32 * 32 * 16);
+  const DiscResult disc = largest_disc(isosurface(half, 500));
+  ASSERT_TRUE(disc.is_disc);
+  EXPECT_EQ(disc.holes_filled, 0u);
+  const auto results = cgal_parametrizations(disc.mesh);
+  ASSERT_EQ(results.size(), baseline_methods().size());
+  for (const BaselineUv& b : results) {
+    ASSERT_TRUE(b.ok) << b.method << ": " << b.error;
+    const Stretch st = sander_stretch(disc.mesh.points, b.uv, disc.mesh.triangles);
+    RecordProperty(b.method + "_l2", std::to_string(st.l2));
+    EXPECT_EQ(st.flipped, 0u) << b.method;
+    EXPECT_EQ(st.triangles + st.degenerate, disc.mesh.triangles.size()) << b.method;
+    EXPECT_GE(st.l2, 1.0 - 1e-9) << b.method;  // the lower bound of the normalised stretch
+    // A hemisphere flattens with modest stretch (a map to the disc of its own area: about 1.1).
+    EXPECT_LT(st.l2, 2.0) << b.method;
+  }
+}
+
+TEST(Baselines, TableIsIdenticalAcrossRuns) {
+  const SurfaceEval a = sphere_with_baselines(24), b = sphere_with_baselines(24);
+  ASSERT_EQ(a.stretch.size(), b.stretch.size());
+  for (const auto& [m, st] : a.stretch) {
+    const Stretch& o = b.stretch.at(m);
+    EXPECT_EQ(st.l2, o.l2) << m;
+    EXPECT_EQ(st.l2_raw, o.l2_raw) << m;
+    EXPECT_EQ(st.linf, o.linf) << m;
+    EXPECT_EQ(st.flipped, o.flipped) << m;
+  }
 }
 
 }  // namespace

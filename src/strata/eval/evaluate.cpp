@@ -28,6 +28,8 @@ nlohmann::ordered_json stretch_json(const Stretch& s) {
           {"linf", s.linf},
           {"l2_raw", s.l2_raw},
           {"flipped", s.flipped},
+          {"l2_trimmed", s.l2_trimmed},
+          {"l2_median", s.l2_median},
           {"linf_raw", s.linf_raw},
           {"triangles", s.triangles},
           {"degenerate", s.degenerate},
@@ -47,13 +49,57 @@ std::string iso_name(float iso) {
 
 }  // namespace
 
-SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw, float iso,
-                             const EvalOptions& opt) {
+SurfaceSpec parse_surface_spec(const std::string& text) {
+  SurfaceSpec s;
+  const auto colon = text.rfind(':');
+  try {
+    std::size_t used = 0;
+    const std::string v = text.substr(0, colon);
+    s.iso = std::stof(v, &used);
+    if (used != v.size() || !std::isfinite(s.iso)) throw std::invalid_argument("value");
+    if (colon != std::string::npos) {
+      const std::string r = text.substr(colon + 1);
+      s.close = std::stoi(r, &used);
+      if (used != r.size() || s.close < 0 || s.close > 64) throw std::invalid_argument("radius");
+    }
+  } catch (const std::exception&) {
+    throw InputError("--iso " + text,
+                     "expected V (an isovalue) or V:R (sealed, closing radius R in 0..64)");
+  }
+  return s;
+}
+
+Grid<float> sealed_field(const Grid<float>& scan, float iso, int close) {
+  Mask region;
+  region.geom = scan.geom;
+  region.data.resize(scan.data.size());
+  for (std::size_t n = 0; n < scan.data.size(); ++n) region.data[n] = scan.data[n] >= iso;
+  region = clean_mask(std::move(region),
+                      {.largest = true, .fill_cavities = true, .close_radius = close});
+  float lo = scan.data.empty() ? 0 : scan.data[0], hi = lo;
+  for (float x : scan.data) lo = std::min(lo, x), hi = std::max(hi, x);
+  const float delta = std::max(1e-3f * (hi - lo), 1e-6f);
+  Grid<float> f = scan;
+  for (std::size_t n = 0; n < f.data.size(); ++n) {
+    if (region.data[n])
+      f.data[n] = std::max(f.data[n], iso + delta);
+    else
+      f.data[n] = std::min(f.data[n], iso - delta);
+  }
+  return f;
+}
+
+SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw,
+                             const SurfaceSpec& surface, const EvalOptions& opt) {
   SurfaceEval out;
+  const float iso = surface.iso;
   out.name = iso_name(iso);
   auto& info = out.info;
   const auto t0 = std::chrono::steady_clock::now();
-  const TriMesh mesh = isosurface(scan, iso, opt.step);
+  const TriMesh mesh = surface.close >= 0
+                           ? isosurface(sealed_field(scan, iso, surface.close), iso, opt.step)
+                           : isosurface(scan, iso, opt.step);
+  info["sealed_close_radius"] = surface.close;
   info["step"] = opt.step;
   info["vertices"] = mesh.points.size();
   info["triangles"] = mesh.triangles.size();
@@ -125,20 +171,24 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   auto report = [&](std::string_view stage, double f) {
     if (progress) progress(stage, f);
   };
-  j["options"] = {{"isovalues", opt.isovalues},
-                  {"step", opt.step},
-                  {"tau", opt.tau},
-                  {"baselines", opt.baselines},
-                  {"bins", opt.bins},
-                  {"phantom_size", opt.phantom_size},
+  std::vector<std::string> specs;
+  for (const auto& sp : opt.surfaces) {
+    std::ostringstream t;
+    t << iso_name(sp.iso);
+    if (sp.close >= 0) t << ":" << sp.close;
+    specs.push_back(t.str());
+  }
+  j["options"] = {{"surfaces", specs}, {"step", opt.step},
+                  {"tau", opt.tau},    {"baselines", opt.baselines},
+                  {"bins", opt.bins},  {"phantom_size", opt.phantom_size},
                   {"pad", opt.pad}};
   nlohmann::ordered_json stretch = nlohmann::ordered_json::object(),
                          surfaces = nlohmann::ordered_json::object(),
                          seconds = nlohmann::ordered_json::object();
   const render::UvwVolume padded = pad_uvw(uvw, opt.pad, opt.tau);
-  for (std::size_t i = 0; i < opt.isovalues.size(); ++i) {
-    report("isosurfaces", double(i) / double(opt.isovalues.size()));
-    const SurfaceEval s = evaluate_surface(scan, padded, opt.isovalues[i], opt);
+  for (std::size_t i = 0; i < opt.surfaces.size(); ++i) {
+    report("isosurfaces", double(i) / double(opt.surfaces.size()));
+    const SurfaceEval s = evaluate_surface(scan, padded, opt.surfaces[i], opt);
     nlohmann::ordered_json row = nlohmann::ordered_json::object();
     for (const std::string m :
          {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})
@@ -239,9 +289,10 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
   std::ostringstream md;
   const auto& st = report.at("stretch");
   md << "| method |";
-  for (const auto& s : st.items()) md << " " << s.key() << " L2 raw | L2 | Linf | flipped |";
+  for (const auto& s : st.items())
+    md << " " << s.key() << " L2 raw | L2 | L2 99.9 % | median | Linf | flipped |";
   md << "\n|---|";
-  for (std::size_t i = 0; i < st.size(); ++i) md << "---|---|---|---|";
+  for (std::size_t i = 0; i < st.size(); ++i) md << "---|---|---|---|---|---|";
   md << "\n";
   const char* label[][2] = {{"strata", "Strata (read back)"}, {"floater", "Floater (MVC)"},
                             {"conformal", "conformal"},       {"barycentric", "barycentric"},
@@ -251,12 +302,13 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
     md << "| " << name << " |";
     for (const auto& s : st.items()) {
       if (!s.value().contains(key)) {
-        md << " - | - | - | - |";
+        md << " - | - | - | - | - | - |";
         continue;
       }
       const auto& v = s.value()[key];
       md.precision(3);
       md << " " << v["l2_raw"].get<double>() << " | " << v["l2"].get<double>() << " | "
+         << v["l2_trimmed"].get<double>() << " | " << v["l2_median"].get<double>() << " | "
          << v["linf"].get<double>() << " | " << v["flipped"].get<std::size_t>() << " |";
     }
     md << "\n";

@@ -19,8 +19,25 @@
 
 namespace strata::eval {
 
+/// One surface of the table: the isosurface value = iso of the scan; with `close` >= 0 it is
+/// sealed like the pipeline's masks: the region value >= iso closed by `close` voxels, its
+/// cavities filled and only its largest component kept (classify.h clean_mask), and the scan
+/// changed just enough that the isosurface bounds that region (see sealed_field).  -1: the raw
+/// isosurface (all components, handles and cavities as the scan has them).
+struct SurfaceSpec {
+  float iso = 0;
+  int close = -1;
+};
+/// "V" or "V:R" (R: the closing radius, sealed); InputError naming the text otherwise.
+SurfaceSpec parse_surface_spec(const std::string& text);
+
+/// The scan with every voxel of the sealed region at least iso + delta and every other voxel
+/// below iso (delta: 1e-3 of the value range), so that the isosurface at iso is the sealed
+/// region's boundary, at the scan's own subvoxel position wherever the scan agrees with it.
+Grid<float> sealed_field(const Grid<float>& scan, float iso, int close);
+
 struct EvalOptions {
-  std::vector<float> isovalues;
+  std::vector<SurfaceSpec> surfaces;
   /// Isosurface resolution: the scan sampled every `step` voxels (Table 1's surfaces are a few
   /// 10^5 triangles; CGAL's solvers take seconds per 10^5).
   int step = 1;
@@ -41,8 +58,8 @@ struct SurfaceEval {
 };
 
 /// `uvw` as read_back_uv samples it (evaluate() pads it by opt.pad layers first, pad_uvw).
-SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw, float iso,
-                             const EvalOptions& opt);
+SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw,
+                             const SurfaceSpec& surface, const EvalOptions& opt);
 
 /// The whole report: report.json's content and the images it refers to (file name -> image).
 struct EvalReport {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace strata::eval {
 
@@ -19,6 +20,7 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
   s.mirrored = total < 0;
   const double sign = s.mirrored ? -1.0 : 1.0;
   double sum_l2 = 0;
+  std::vector<std::pair<double, double>> per_triangle;  // (L2(T)^2, A')
   for (std::size_t t = 0; t < tris.size(); ++t) {
     if (use && !(*use)[t]) continue;
     const auto& f = tris[t];
@@ -53,6 +55,7 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
     const double c = St[0] * St[0] + St[1] * St[1] + St[2] * St[2];
     const double big = std::sqrt(0.5 * ((a + c) + std::sqrt((a - c) * (a - c) + 4 * b * b)));
     sum_l2 += 0.5 * (a + c) * area3;
+    per_triangle.emplace_back(0.5 * (a + c), area3);
     s.linf_raw = std::max(s.linf_raw, big);
     s.surface_area += area3;
     s.uv_area += A;
@@ -63,6 +66,19 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
   const double factor = std::sqrt(s.uv_area / s.surface_area);
   s.l2 = s.l2_raw * factor;
   s.linf = s.linf_raw * factor;
+  std::sort(per_triangle.begin(), per_triangle.end());
+  double area = 0, sum = 0;
+  bool median_set = false;
+  for (const auto& [l2sq, a3] : per_triangle) {
+    if (!median_set && area + a3 >= 0.5 * s.surface_area) {
+      s.l2_median = std::sqrt(l2sq) * factor;
+      median_set = true;
+    }
+    if (area + a3 > 0.999 * s.surface_area) break;
+    area += a3;
+    sum += l2sq * a3;
+  }
+  s.l2_trimmed = area > 0 ? std::sqrt(sum / area) * factor : s.l2;
   return s;
 }
 

@@ -24,6 +24,11 @@ struct Stretch {
   std::size_t triangles = 0;   ///< counted in the sums
   double surface_area = 0, uv_area = 0;  ///< over the counted triangles
   bool mirrored = false;                 ///< the uv map was reflected (total signed uv area < 0)
+  /// Robust companions (normalised like l2): L2(M) without the worst 0.1 % of the surface area
+  /// (by L2(T)), and the area-weighted median of L2(T).  L2(M) is a mean of squares weighted by
+  /// A', and a near-degenerate uv triangle has L2(T)^2 ~ 1 / A^2, so a handful of triangles can
+  /// decide it; these two show whether they do.
+  double l2_trimmed = 0, l2_median = 0;
 };
 
 /// Stretch of the map uv -> p over the triangles `tris` (those with use[t] false, when `use` is

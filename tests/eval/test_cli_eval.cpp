@@ -1,0 +1,102 @@
+// strata eval end to end: report.json with the stretch table, the delta profile and the w
+// histogram; index.md, index.html and the PNGs; the same table on a second run; bad input (one
+// line, exit 2, no report).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "support/support.h"
+
+using strata::test::line_count;
+using strata::test::read_file;
+using strata::test::run_cli;
+using strata::test::ScratchDir;
+
+namespace {
+
+std::string q(const std::filesystem::path& p) { return strata::test::quoted(p); }
+
+/// An onion phantom parametrized with its middle shell as a layer of interest.
+void make_onion(const ScratchDir& dir) {
+  ASSERT_EQ(run_cli("phantom onion --size 32 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const auto r = run_cli("parametrize " + q(dir / "onion.nrrd") +
+                         " --outer iso:500 --layer iso:1500 -o " + q(dir / "onion.uvw.nrrd"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+}
+
+}  // namespace
+
+TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
+  ScratchDir dir;
+  make_onion(dir);
+  const std::string args = "eval " + q(dir / "onion.nrrd") + " " + q(dir / "onion.uvw.nrrd") +
+                           " --iso 500 --iso 1500 --phantom-size 32 -o ";
+  const auto r = run_cli(args + q(dir / "report"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"report.json", "index.md", "index.html", "delta_profile.png",
+                        "w_histogram.png", "w_strata_z.png", "w_harmonic_z.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "report" / f)) << f;
+  const auto j = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
+  for (const char* s : {"iso:500", "iso:1500"}) {
+    ASSERT_TRUE(j["stretch"].contains(s)) << s;
+    for (const char* m : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
+      ASSERT_TRUE(j["stretch"][s].contains(m)) << s << " " << m << ": " << j["surfaces"][s];
+      const auto& v = j["stretch"][s][m];
+      for (const char* k : {"l2", "linf", "l2_raw", "flipped"}) EXPECT_TRUE(v.contains(k)) << k;
+      EXPECT_GE(v["l2"].get<double>(), 1.0 - 1e-9) << s << " " << m;
+      EXPECT_GE(v["linf"].get<double>(), v["l2"].get<double>() - 1e-9) << s << " " << m;
+    }
+  }
+  // Fig. 18 and Fig. 17: one value per bin, the histograms count every parametrized voxel.
+  const auto& dp = j["delta_profile"];
+  for (const char* k : {"input", "cylinder_natural", "cylinder_strata"})
+    EXPECT_EQ(dp[k]["mean"].size(), 20u) << k;
+  const auto& wh = j["w_histogram"];
+  std::size_t a = 0, b = 0;
+  for (const auto& c : wh["strata"]) a += c.get<std::size_t>();
+  for (const auto& c : wh["harmonic"]) b += c.get<std::size_t>();
+  EXPECT_GT(a, 1000u);
+  EXPECT_EQ(a, b);
+  const std::string md = read_file(dir / "report" / "index.md");
+  EXPECT_NE(md.find("| Floater (MVC) |"), std::string::npos);
+  EXPECT_NE(read_file(dir / "report" / "index.html").find("<table>"), std::string::npos);
+  // A second run into the same folder replaces the report; the table is the same.
+  const auto r2 = run_cli(args + q(dir / "report"));
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  const auto j2 = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
+  EXPECT_EQ(j["stretch"], j2["stretch"]);
+  EXPECT_EQ(r.out, r2.out);
+}
+
+TEST(CliEval, BadInputIsOneLineAndExitTwo) {
+  ScratchDir dir;
+  make_onion(dir);
+  const std::string base = "eval " + q(dir / "onion.nrrd") + " " + q(dir / "onion.uvw.nrrd");
+  auto r = run_cli(base + " --iso 5x0 -o " + q(dir / "r1"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("--iso 5x0"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r1"));
+  // A parametrization of another grid.
+  ASSERT_EQ(run_cli("phantom onion --size 24 -o " + q(dir / "small.nrrd")).exit_code, 0);
+  r = run_cli("eval " + q(dir / "small.nrrd") + " " + q(dir / "onion.uvw.nrrd") + " --iso 500 -o " +
+              q(dir / "r2"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("onion.uvw.nrrd"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r2"));
+  // Not a parametrization volume.
+  r = run_cli(base.substr(0, base.rfind(' ')) + " " + q(dir / "onion.nrrd") + " --iso 500 -o " +
+              q(dir / "r3"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r3"));
+  // An output folder that holds something else is not replaced.
+  std::filesystem::create_directories(dir / "other");
+  strata::test::write_file(dir / "other" / "keep.txt", "x");
+  r = run_cli(base + " --iso 500 --no-baselines --phantom-size 0 -o " + q(dir / "other"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(std::filesystem::exists(dir / "other" / "keep.txt"));
+}

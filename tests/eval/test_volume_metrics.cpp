@@ -1,0 +1,111 @@
+// Fig. 18's delta profile and Fig. 17's harmonic w.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "strata/eval/volume_metrics.h"
+#include "strata/render/analytic_uvw.h"
+#include "strata/volume/phantom.h"
+
+namespace strata::eval {
+namespace {
+
+TEST(DeltaProfile, NaturalCylinderFollowsTheAnalyticLaw) {
+  // u = angle / 2pi, v = z / H, w = r / R.  A unit step along x or y at radius r changes u by
+  // |sin| or |cos| of the angle over 2 pi r (mean 2 / pi), a step along z changes v by 1 / H, so
+  // the mean over the three axes is 2 / (3 pi^2 r) + 1 / (3 H); over a bin of w (voxels spread in
+  // proportion to r) the mean of 1 / r is 1 / (R w_centre).  With the axial part taken off, the
+  // profile times w is the same constant 2 / (3 pi^2 R) over the whole range (within 15 %: the
+  // lattice samples the angle of each thin ring unevenly).
+  const PhantomOptions po{.size = 64};
+  const Phantom ph = make_phantom(PhantomKind::cylinder, po);
+  const double R = ph.facts["layers"][0]["radius"].get<double>();
+  const double H = ph.facts["layers"][0]["height"].get<double>();
+  const DeltaProfile d = delta_profile(render::analytic_uvw(PhantomKind::cylinder, po), 10);
+  ASSERT_EQ(d.mean.size(), 10u);
+  EXPECT_GT(d.seam_pairs, 0u);  // the pairs across angle 0 are left out
+  const double constant = 2 / (3 * std::numbers::pi * std::numbers::pi * R);
+  int checked = 0;
+  for (std::size_t b = 0; b < d.mean.size(); ++b) {
+    const double w = d.w_center[b];
+    if (w < 0.2 || w > 0.95) continue;  // the axis (few voxels, finite steps) and the rim
+    ASSERT_GT(d.count[b], 100u);
+    const double rescaled = (d.mean[b] - 1 / (3 * H)) * w;
+    EXPECT_NEAR(rescaled, constant, 0.15 * constant) << "bin " << b << " w " << w;
+    ++checked;
+  }
+  EXPECT_GE(checked, 7);
+  // So the raw profile of this natural parametrization is far from constant over w: the angular
+  // u changes fastest near the axis (bins 2 and 8: w = 0.25 and 0.85).
+  EXPECT_GT(d.mean[2] / d.mean[8], 2.0);
+}
+
+TEST(DeltaProfile, ScalesWithTheSpacing) {
+  const PhantomOptions po{.size = 32};
+  render::UvwVolume uvw = render::analytic_uvw(PhantomKind::cylinder, po);
+  const DeltaProfile a = delta_profile(uvw, 10);
+  uvw.geom.spacing = {2, 2, 2};
+  const DeltaProfile b = delta_profile(uvw, 10);
+  for (std::size_t i = 0; i < a.mean.size(); ++i) EXPECT_NEAR(b.mean[i], a.mean[i] / 2, 1e-12);
+}
+
+/// A ball of radius r, valid inside, w = 0 at its centre voxel only.
+render::UvwVolume ball_uvw(int r) {
+  const Mask m = centred_ball(r);
+  render::UvwVolume u;
+  u.geom = m.geom;
+  u.data.assign(m.data.size(), {0, 0, 1, 0});
+  for (std::size_t n = 0; n < m.data.size(); ++n)
+    if (m.data[n]) u.data[n][3] = 1;
+  const std::int64_t c = m.geom.dims[0] / 2;
+  u.data[m.geom.linear(c, c, c)][2] = 0;
+  return u;
+}
+
+TEST(HarmonicW, PointSkeletonInABall) {
+  const int r = 10;
+  const render::UvwVolume uvw = ball_uvw(r);
+  const HarmonicW h = harmonic_w(uvw);
+  EXPECT_EQ(h.skeleton_voxels, 1u);
+  EXPECT_GT(h.surface_voxels, 100u);
+  EXPECT_LT(h.relative_residual, 1e-6);
+  const Index3& n = uvw.geom.dims;
+  const std::int64_t c = n[0] / 2;
+  EXPECT_EQ(h.w[uvw.geom.linear(c, c, c)], 0.0f);
+  // Maximum principle, and w grows with the distance from the centre (shell means).
+  std::vector<double> sum(r + 2, 0), cnt(r + 2, 0);
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        const float w = h.w[uvw.geom.linear(i, j, k)];
+        if (uvw(i, j, k)[3] < 0.5f) {
+          EXPECT_TRUE(std::isnan(w));
+          continue;
+        }
+        EXPECT_GE(w, 0.0f);
+        EXPECT_LE(w, 1.0f);
+        const double d =
+            std::sqrt(double((i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c)));
+        sum[std::size_t(d)] += w;
+        ++cnt[std::size_t(d)];
+      }
+  for (int s = 2; s < r; ++s) EXPECT_GT(sum[s] / cnt[s], sum[s - 1] / cnt[s - 1]) << s;
+  // Harmonic about a point: w rises steeply near the centre (1 - r0 / d shape), so more than half
+  // the shell of radius r / 2 is above 0.5, unlike the linear w = d / R.
+  EXPECT_GT(sum[r / 2] / cnt[r / 2], 0.6);
+}
+
+TEST(WHistogram, CountsEveryValidVoxelOnce) {
+  const std::vector<float> w{0.0f, 0.05f, 0.5f, 0.999f, 1.0f, 0.3f};
+  const std::vector<bool> valid{true, true, true, true, true, false};
+  const auto h = w_histogram(w, valid, 10);
+  ASSERT_EQ(h.size(), 10u);
+  EXPECT_EQ(h[0], 2u);
+  EXPECT_EQ(h[5], 1u);
+  EXPECT_EQ(h[9], 2u);  // w = 1 in the last bin
+  EXPECT_EQ(h[3], 0u);  // the invalid voxel is not counted
+}
+
+}  // namespace
+}  // namespace strata::eval

@@ -59,6 +59,9 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   for (const auto& c : wh["harmonic"]) b += c.get<std::size_t>();
   EXPECT_GT(a, 1000u);
   EXPECT_EQ(a, b);
+  // Fig. 13: one row per closure; the nearly open torus segment is parametrized.
+  ASSERT_EQ(j["torus_series"].size(), 5u);
+  EXPECT_GT(j["torus_series"][0]["uv_coverage"].get<double>(), 0.5);
   const std::string md = read_file(dir / "report" / "index.md");
   EXPECT_NE(md.find("| Floater (MVC) |"), std::string::npos);
   EXPECT_NE(read_file(dir / "report" / "index.html").find("<table>"), std::string::npos);

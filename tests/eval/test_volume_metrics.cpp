@@ -107,5 +107,21 @@ TEST(WHistogram, CountsEveryValidVoxelOnce) {
   EXPECT_EQ(h[3], 0u);  // the invalid voxel is not counted
 }
 
+TEST(CubeCoverage, CountsTheCellsReached) {
+  render::UvwVolume u;
+  u.geom.dims = {4, 1, 1};
+  u.data = {{0.05f, 0.05f, 0.05f, 1},
+            {0.06f, 0.04f, 0.95f, 1},
+            {0.55f, 0.55f, 1.0f, 1},
+            {0.9f, 0.9f, 0.9f, 0}};
+  const CubeCoverage c = cube_coverage(u, 10);
+  EXPECT_DOUBLE_EQ(c.uvw,
+                   3.0 / 1000);  // w = 1 falls in the last cell; the invalid voxel counts not
+  EXPECT_DOUBLE_EQ(c.uv, 2.0 / 100);
+  // The natural cylinder reaches the whole uv square.
+  EXPECT_DOUBLE_EQ(cube_coverage(render::analytic_uvw(PhantomKind::cylinder, {.size = 32})).uv,
+                   1.0);
+}
+
 }  // namespace
 }  // namespace strata::eval

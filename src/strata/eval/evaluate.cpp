@@ -280,6 +280,38 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   wh["plot_y_max"] = hmax;
   j["w_histogram"] = wh;
   r.images["w_histogram.png"] = line_plot(hist, 0, 1, 0, hmax > 0 ? hmax * 1.05 : 1);
+  // Fig. 13: the torus segment from nearly open to nearly closed, each parametrized by the
+  // pipeline, and the share of the parameter cube it reaches.
+  if (opt.phantom_size > 0 && !opt.torus_closures.empty()) {
+    report("torus series", 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    nlohmann::ordered_json ts = nlohmann::ordered_json::array();
+    std::vector<double> xs, ys_uvw, ys_uv;
+    for (double c : opt.torus_closures) {
+      const PhantomOptions po{.size = opt.phantom_size, .torus_closure = c};
+      const Phantom ph = make_phantom(PhantomKind::torus, po);
+      Mask outer = clean_mask(classify(Volume{ph.volume}, parse_spec("iso:500")),
+                              {.largest = true, .fill_cavities = true});
+      nlohmann::ordered_json row{{"closure", c}};
+      try {
+        const PipelineResult pr = parametrize_volume(outer, {});
+        const CubeCoverage cov = cube_coverage(render::to_uvw(pr.param));
+        row["cube_coverage"] = cov.uvw;
+        row["uv_coverage"] = cov.uv;
+        row["flipped_fraction"] = pr.param.quality.flipped_fraction;
+        xs.push_back(c);
+        ys_uvw.push_back(cov.uvw);
+        ys_uv.push_back(cov.uv);
+      } catch (const InputError& e) {
+        row["error"] = e.what();  // the limit itself: e.g. a segment that closes into genus 1
+      }
+      ts.push_back(row);
+    }
+    j["torus_series"] = ts;
+    seconds["torus_series"] = seconds_since(t0);
+    r.images["torus_series.png"] = line_plot(
+        {{xs, ys_uvw, {}, Rgb{200, 30, 30}}, {xs, ys_uv, {}, Rgb{30, 30, 200}}}, 0, 1, 0, 1);
+  }
   j["seconds"] = seconds;
   report("done", 1);
   return r;

@@ -48,6 +48,8 @@ struct EvalOptions {
   int phantom_size = 64;
   bool harmonic = true;  ///< Fig. 17's harmonic w (a Laplace solve over the whole object)
   int pad = 2;           ///< layers of pad_uvw around the parametrized region for the read-back
+  /// Fig. 13: torus phantoms (phantom_size) with these closures, parametrized by the pipeline.
+  std::vector<double> torus_closures{0.25, 0.5, 0.75, 0.9, 0.97};
 };
 
 /// One surface of the table: Sander stretch per method on the same triangles.

@@ -81,7 +81,7 @@ render::Image line_plot(const std::vector<Series>& series, double x0, double x1,
 
 render::Image slice_image(const std::vector<float>& field, const Index3& dims, int axis,
                           std::int64_t index, int scale) {
-  const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+  const int a = axis == 0 ? 1 : 0, b = axis == 2 ? 1 : 2;
   const int w = int(dims[a]) * scale, h = int(dims[b]) * scale;
   render::Image img{w, h, std::vector<std::uint8_t>(std::size_t(w) * h * 4, 255)};
   for (int y = 0; y < h; ++y)

@@ -28,7 +28,8 @@ render::Image line_plot(const std::vector<Series>& series, double x0, double x1,
 Rgb rainbow(double t);
 
 /// Slice `index` across axis `axis` of a per-voxel field (NaN: black), coloured by rainbow();
-/// each voxel drawn as `scale` x `scale` pixels, the second in-slice axis pointing up.
+/// each voxel drawn as `scale` x `scale` pixels; the lower-numbered in-slice axis to the right,
+/// the other one up.
 render::Image slice_image(const std::vector<float>& field, const Index3& dims, int axis,
                           std::int64_t index, int scale = 2);
 

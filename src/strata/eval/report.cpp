@@ -74,9 +74,25 @@ std::string index_markdown(const EvalReport& r) {
       md << "![](w_harmonic_" << axis << ".png)";
     md << " |\n";
   }
-  md << "\nMid slices across "
-     << "z and y; rainbow map: w = 0 red, w = 1 blue; black: outside "
+  md << "\nMid slices across z and y; rainbow map: w = 0 red, w = 1 blue; black: outside "
         "the object.\n";
+  if (j.contains("torus_series")) {
+    md << "\n## Fig. 13: the torus series\n\n![torus series](torus_series.png)\n\n"
+       << "The torus phantom from nearly open to nearly closed, parametrized by the pipeline. Red: "
+          "the fraction of the parameter cube's 10^3 cells its voxels reach; blue: of the uv "
+          "square's 10^2 cells (x: closure 0 to 1, y: 0 to 1).\n\n"
+       << "| closure | cube coverage | uv coverage | flipped fraction |\n|---|---|---|---|\n";
+    for (const auto& row : j["torus_series"]) {
+      md << "| " << fixed(row["closure"].get<double>(), 2) << " | ";
+      if (row.contains("error")) {
+        md << row["error"].get<std::string>() << " | | |\n";
+        continue;
+      }
+      md << fixed(row["cube_coverage"].get<double>(), 3) << " | "
+         << fixed(row["uv_coverage"].get<double>(), 3) << " | "
+         << fixed(row["flipped_fraction"].get<double>(), 4) << " |\n";
+    }
+  }
   return md.str();
 }
 

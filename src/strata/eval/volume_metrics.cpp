@@ -134,3 +134,25 @@ std::vector<std::size_t> w_histogram(const std::vector<float>& w, const std::vec
 }
 
 }  // namespace strata::eval
+
+namespace strata::eval {
+
+CubeCoverage cube_coverage(const render::UvwVolume& uvw, int cells) {
+  const auto c = std::size_t(std::max(1, cells));
+  std::vector<bool> cube(c * c * c, false), square(c * c, false);
+  auto cell = [&](float x) {
+    return std::min(c - 1, std::size_t(std::clamp(double(x), 0.0, 1.0) * double(c)));
+  };
+  for (const auto& d : uvw.data) {
+    if (d[3] <= 0.5f) continue;
+    const std::size_t a = cell(d[0]), b = cell(d[1]), e = cell(d[2]);
+    cube[a + c * (b + c * e)] = true;
+    square[a + c * b] = true;
+  }
+  CubeCoverage r;
+  r.uvw = double(std::count(cube.begin(), cube.end(), true)) / double(cube.size());
+  r.uv = double(std::count(square.begin(), square.end(), true)) / double(square.size());
+  return r;
+}
+
+}  // namespace strata::eval

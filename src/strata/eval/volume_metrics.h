@@ -38,3 +38,15 @@ std::vector<bool> valid_voxels(const render::UvwVolume& uvw);
 std::vector<float> w_of(const render::UvwVolume& uvw);
 
 }  // namespace strata::eval
+
+namespace strata::eval {
+
+/// The share of the parameter cube [0, 1]^3 that a parametrization reaches: the fraction of its
+/// `cells`^3 cells holding the <u, v, w> of at least one valid voxel, and of the `cells`^2 cells
+/// of the uv square (Fig. 13: the limits of the approach as a torus segment closes).
+struct CubeCoverage {
+  double uvw = 0, uv = 0;
+};
+CubeCoverage cube_coverage(const render::UvwVolume& uvw, int cells = 10);
+
+}  // namespace strata::eval

@@ -8,6 +8,7 @@
 #include "strata/eval/baselines.h"
 #include "strata/eval/evaluate.h"
 #include "strata/eval/mesh.h"
+#include "strata/eval/plot.h"
 #include "strata/eval/readback.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/volume/phantom.h"
@@ -107,6 +108,22 @@ TEST(Baselines, NoFlipsOnADiscLikePhantomSurface) {
     // A hemisphere flattens with modest stretch (a map to the disc of its own area: about 1.1).
     EXPECT_LT(st.l2, 2.0) << b.method;
   }
+  // Fig. 16's render: both colours of the checkerboard show, and hidden triangles are grey.
+  std::vector<bool> draw(disc.mesh.triangles.size(), true);
+  const auto img =
+      checker_render(disc.mesh.points, results[0].uv, disc.mesh.triangles, draw, 30, -60, 128, 8);
+  std::size_t light = 0, dark = 0;
+  for (std::size_t p = 0; p < img.rgba.size(); p += 4) {
+    if (img.rgba[p + 2] > img.rgba[p] + 40) ++dark;                        // the blue squares
+    if (img.rgba[p] > 100 && img.rgba[p] > img.rgba[p + 2] + 10) ++light;  // the cream squares
+  }
+  EXPECT_GT(dark, 500u);
+  EXPECT_GT(light, 500u);
+  draw.assign(draw.size(), false);
+  const auto grey =
+      checker_render(disc.mesh.points, results[0].uv, disc.mesh.triangles, draw, 30, -60, 128, 8);
+  for (std::size_t p = 0; p < grey.rgba.size(); p += 4)
+    ASSERT_TRUE(grey.rgba[p] == grey.rgba[p + 1] && grey.rgba[p + 1] == grey.rgba[p + 2]);
 }
 
 TEST(Baselines, TableIsIdenticalAcrossRuns) {

@@ -41,6 +41,19 @@ nlohmann::ordered_json profile_json(const DeltaProfile& d) {
           {"count", d.count}, {"pairs", d.pairs}, {"seam_pairs", d.seam_pairs}};
 }
 
+/// uv scaled uniformly into the unit square (its bounding box), so that every method's
+/// checkerboard has squares of comparable size whatever the extent of its uv domain.
+std::vector<Vec2> unit_box(const std::vector<Vec2>& uv) {
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (const auto& q : uv)
+    for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], q[a]), hi[a] = std::max(hi[a], q[a]);
+  const double ext = std::max({hi[0] - lo[0], hi[1] - lo[1], 1e-12});
+  std::vector<Vec2> out(uv.size());
+  for (std::size_t i = 0; i < uv.size(); ++i)
+    out[i] = {(uv[i][0] - lo[0]) / ext, (uv[i][1] - lo[1]) / ext};
+  return out;
+}
+
 std::string iso_name(float iso) {
   std::ostringstream s;
   s << "iso:" << iso;
@@ -137,6 +150,12 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
   for (std::size_t v = 0; v < strata_uv.size(); ++v)
     if (disc.vertex_of[v] >= 0) strata_uv[v] = suv.uv[cut_vertex_of[disc.vertex_of[v]]];
   out.stretch["strata"] = sander_stretch(world.points, strata_uv, world.triangles, &use);
+  auto render_checker = [&](const std::string& method, const std::vector<Vec2>& uv) {
+    if (opt.checker_size > 0)
+      out.checker[method] = checker_render(world.points, method == "strata" ? uv : unit_box(uv),
+                                           world.triangles, use, 30, 20, opt.checker_size);
+  };
+  render_checker("strata", strata_uv);
   {
     // Strata on every triangle with uv off the seam (all components): for reference.
     TriMesh all_world = mesh;
@@ -158,6 +177,7 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
       continue;
     }
     out.stretch[b.method] = sander_stretch(world.points, b.uv, world.triangles, &use);
+    render_checker(b.method, b.uv);
   }
   return out;
 }
@@ -204,6 +224,8 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
       }
     }
     surfaces[s.name] = info;
+    for (const auto& [method, img] : s.checker)
+      r.images["checker_" + std::to_string(i) + "_" + method + ".png"] = img;
   }
   j["stretch"] = stretch;
   j["surfaces"] = surfaces;

@@ -50,6 +50,7 @@ struct EvalOptions {
   int pad = 2;           ///< layers of pad_uvw around the parametrized region for the read-back
   /// Fig. 13: torus phantoms (phantom_size) with these closures, parametrized by the pipeline.
   std::vector<double> torus_closures{0.25, 0.5, 0.75, 0.9, 0.97};
+  int checker_size = 320;  ///< pixels of the Fig. 16 checkerboard renders (0: none)
 };
 
 /// One surface of the table: Sander stretch per method on the same triangles.
@@ -57,6 +58,8 @@ struct SurfaceEval {
   std::string name;  ///< "iso:600"
   std::map<std::string, Stretch> stretch;
   nlohmann::ordered_json info;  ///< mesh, seam, disc facts and per-method errors and seconds
+  /// Fig. 16: checkerboard renders of the cut surface per method (uv scaled to its bounding box).
+  std::map<std::string, render::Image> checker;
 };
 
 /// `uvw` as read_back_uv samples it (evaluate() pads it by opt.pad layers first, pad_uvw).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace strata::eval {
 
@@ -95,6 +96,83 @@ render::Image slice_image(const std::vector<float>& field, const Index3& dims, i
       std::uint8_t* p = img.at(x, y);
       p[0] = c[0], p[1] = c[1], p[2] = c[2], p[3] = 255;
     }
+  return img;
+}
+
+}  // namespace strata::eval
+
+namespace strata::eval {
+
+render::Image checker_render(const std::vector<Vec3>& points,
+                             const std::vector<std::array<double, 2>>& uv,
+                             const std::vector<std::array<std::int32_t, 3>>& triangles,
+                             const std::vector<bool>& draw, double azimuth_deg,
+                             double elevation_deg, int size, int checks) {
+  render::Image img{size, size, std::vector<std::uint8_t>(std::size_t(size) * size * 4, 255)};
+  if (points.empty()) return img;
+  const double az = azimuth_deg * std::numbers::pi / 180,
+               el = elevation_deg * std::numbers::pi / 180;
+  // View basis: looking along -eye, z up.
+  const Vec3 eye{std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
+  Vec3 right{-std::sin(az), std::cos(az), 0};
+  const Vec3 up{eye[1] * right[2] - eye[2] * right[1], eye[2] * right[0] - eye[0] * right[2],
+                eye[0] * right[1] - eye[1] * right[0]};
+  std::vector<Vec3> q(points.size());
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3& p = points[i];
+    q[i] = {p[0] * right[0] + p[1] * right[1] + p[2] * right[2],
+            p[0] * up[0] + p[1] * up[1] + p[2] * up[2],
+            p[0] * eye[0] + p[1] * eye[1] + p[2] * eye[2]};
+    for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], q[i][a]), hi[a] = std::max(hi[a], q[i][a]);
+  }
+  const double scale = 0.92 * size / std::max({hi[0] - lo[0], hi[1] - lo[1], 1e-9});
+  for (auto& p : q) {
+    p[0] = 0.5 * size + (p[0] - 0.5 * (lo[0] + hi[0])) * scale;
+    p[1] = 0.5 * size - (p[1] - 0.5 * (lo[1] + hi[1])) * scale;
+  }
+  std::vector<double> depth(std::size_t(size) * size, -1e300);
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    const auto& f = triangles[t];
+    const Vec3 &a = q[f[0]], &b = q[f[1]], &c = q[f[2]];
+    // Facing: the world normal against the view direction.
+    const Vec3 &A = points[f[0]], &B = points[f[1]], &C = points[f[2]];
+    const Vec3 e1{B[0] - A[0], B[1] - A[1], B[2] - A[2]}, e2{C[0] - A[0], C[1] - A[1], C[2] - A[2]};
+    const Vec3 n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                 e1[0] * e2[1] - e1[1] * e2[0]};
+    const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (nn <= 0) continue;
+    const double shade = 0.35 + 0.65 * std::abs(n[0] * eye[0] + n[1] * eye[1] + n[2] * eye[2]) / nn;
+    const double det = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    if (std::abs(det) < 1e-12) continue;
+    const int x0 = std::max(0, int(std::floor(std::min({a[0], b[0], c[0]}))));
+    const int x1 = std::min(size - 1, int(std::ceil(std::max({a[0], b[0], c[0]}))));
+    const int y0 = std::max(0, int(std::floor(std::min({a[1], b[1], c[1]}))));
+    const int y1 = std::min(size - 1, int(std::ceil(std::max({a[1], b[1], c[1]}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const double px = x + 0.5, py = y + 0.5;
+        const double l1 = ((b[0] - px) * (c[1] - py) - (c[0] - px) * (b[1] - py)) / det;
+        const double l2 = ((c[0] - px) * (a[1] - py) - (a[0] - px) * (c[1] - py)) / det;
+        const double l3 = 1 - l1 - l2;
+        if (l1 < 0 || l2 < 0 || l3 < 0) continue;
+        const double z = l1 * a[2] + l2 * b[2] + l3 * c[2];
+        double& d = depth[std::size_t(y) * size + x];
+        if (z <= d) continue;
+        d = z;
+        double g = 0.6;
+        Rgb col{160, 160, 160};
+        if (draw[t]) {
+          const double u = l1 * uv[f[0]][0] + l2 * uv[f[1]][0] + l3 * uv[f[2]][0];
+          const double v = l1 * uv[f[0]][1] + l2 * uv[f[1]][1] + l3 * uv[f[2]][1];
+          const bool odd = (int(std::floor(u * checks)) + int(std::floor(v * checks))) & 1;
+          col = odd ? Rgb{40, 60, 150} : Rgb{240, 230, 200};
+          g = 1.0;
+        }
+        std::uint8_t* p = img.at(x, y);
+        for (int k = 0; k < 3; ++k) p[k] = std::uint8_t(std::lround(col[k] * shade * g));
+      }
+  }
   return img;
 }
 

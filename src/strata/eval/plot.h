@@ -34,3 +34,17 @@ render::Image slice_image(const std::vector<float>& field, const Index3& dims, i
                           std::int64_t index, int scale = 2);
 
 }  // namespace strata::eval
+
+namespace strata::eval {
+
+/// Figs. 15/16: the mesh with a checkerboard of `checks` x `checks` squares over the unit uv
+/// square, seen orthographically from (azimuth, elevation) in degrees, z-buffered, shaded by the
+/// facing of each triangle; triangles with draw[t] false (the seam band, fillers) are grey.  A
+/// software rasterizer, so that it runs wherever the tests run (no GL context).
+render::Image checker_render(const std::vector<Vec3>& points,
+                             const std::vector<std::array<double, 2>>& uv,
+                             const std::vector<std::array<std::int32_t, 3>>& triangles,
+                             const std::vector<bool>& draw, double azimuth_deg,
+                             double elevation_deg, int size = 320, int checks = 16);
+
+}  // namespace strata::eval

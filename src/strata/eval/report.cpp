@@ -1,6 +1,7 @@
 // REPORT_DIR: report.json, index.md and index.html, and the PNGs they show.
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "strata/eval/evaluate.h"
 #include "strata/util/error.h"
@@ -53,6 +54,25 @@ std::string index_markdown(const EvalReport& r) {
       if (e.key().rfind("error_", 0) == 0)
         md << "; " << e.key().substr(6) << " failed: " << e.value().get<std::string>();
     md << ".\n";
+  }
+  // Fig. 16: the checkerboards of every method on each surface.
+  std::size_t index = 0;
+  bool header = false;
+  for (const auto& s : j["surfaces"].items()) {
+    const std::string prefix = "checker_" + std::to_string(index++) + "_";
+    if (!r.images.count(prefix + "strata.png")) continue;
+    if (!std::exchange(header, true))
+      md << "\n## Fig. 16: checkerboards\n\nEach method's uv (scaled to its bounding box; "
+            "Strata's as read back) with 16 x 16 checks; grey: the seam band and the triangles "
+            "not measured.\n\n";
+    md << "`" << s.key() << "`:\n\n| ";
+    std::string sep = "|";
+    for (const char* m : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})
+      if (r.images.count(prefix + m + ".png")) md << m << " | ", sep += "---|";
+    md << "\n" << sep << "\n| ";
+    for (const char* m : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})
+      if (r.images.count(prefix + m + ".png")) md << "![](" << prefix << m << ".png) | ";
+    md << "\n\n";
   }
   md << "\n## Fig. 18: delta profile\n\n"
      << "![delta profile](delta_profile.png)\n\n"

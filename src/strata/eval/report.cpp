@@ -31,11 +31,14 @@ std::string index_markdown(const EvalReport& r) {
      << "Each isosurface (marching tetrahedra, every " << j["options"]["step"].get<int>()
      << " voxel(s)) is cut along the seam (the triangles whose read-back uv jumps by tau = "
      << j["options"]["tau"].get<double>()
-     << " or more are removed); its largest component, holes closed by fans that are not "
-        "measured, is parametrized by each method. `L2 raw` is the unnormalised L2 stretch "
-        "(the numbers of the paper's Table 1, uv as each method produces it); `L2` and `Linf` are "
-        "normalised so that 1 means isometric; `flipped` counts triangles with reversed "
-        "orientation in uv.\n\n"
+     << " or more, or whose cells straddle the seam, are removed); its largest component, "
+        "holes closed by fans that are not measured, is parametrized by each method. `L2 raw` "
+        "is the unnormalised L2 stretch (the numbers of the paper's Table 1, uv as each method "
+        "produces it); `L2` and `Linf` are normalised so that 1 means isometric; `L2 99.9 %` is "
+        "L2 without the worst 0.1 % of the surface area and `median` the area-weighted median of "
+        "the triangles' L2 (both normalised): L2 is a mean of squares that a handful of "
+        "near-degenerate uv triangles can decide; `flipped` counts triangles with reversed "
+        "orientation in uv (left out of the sums).\n\n"
      << stretch_table_markdown(j) << "\n";
   for (const auto& s : j["surfaces"].items()) {
     const auto& v = s.value();

@@ -65,8 +65,9 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   const std::string md = read_file(dir / "report" / "index.md");
   EXPECT_NE(md.find("| Floater (MVC) |"), std::string::npos);
   EXPECT_NE(read_file(dir / "report" / "index.html").find("<table>"), std::string::npos);
-  // A second run into the same folder replaces the report; the table is the same.
-  const auto r2 = run_cli(args + q(dir / "report"));
+  // A second run into the same folder (named with a trailing slash) replaces the report; the
+  // table is the same.
+  const auto r2 = run_cli(args + q(dir / "report") + "/");
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   const auto j2 = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
   EXPECT_EQ(j["stretch"], j2["stretch"]);
@@ -96,6 +97,10 @@ TEST(CliEval, BadInputIsOneLineAndExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(line_count(r.err), 1u) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "r3"));
+  // The current folder is never a report folder.
+  r = run_cli(base + " --iso 500 --no-baselines --phantom-size 0 -o .");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(line_count(r.err), 1u) << r.err;
   // An output folder that holds something else is not replaced.
   std::filesystem::create_directories(dir / "other");
   strata::test::write_file(dir / "other" / "keep.txt", "x");

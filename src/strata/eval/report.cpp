@@ -197,8 +197,12 @@ void write_file(const fs::path& p, const std::string& text) {
 
 }  // namespace
 
-void write_report(const fs::path& dir, const EvalReport& r) {
+void write_report(const fs::path& dir_arg, const EvalReport& r) {
   std::error_code ec;
+  fs::path dir = dir_arg.lexically_normal();
+  if (!dir.empty() && dir.filename().empty()) dir = dir.parent_path();  // "out/" -> "out"
+  if (dir.empty() || dir.filename() == "." || dir.filename() == "..")
+    throw InputError(dir_arg.string(), "name a report folder (it is replaced as a whole)");
   if (fs::exists(dir, ec)) {
     if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "exists and is not a folder");
     if (!fs::is_empty(dir, ec) && !fs::exists(dir / "report.json", ec))

@@ -21,6 +21,7 @@ struct EvalArgs {
 
 int run_eval(EvalArgs& a, const Globals& g) {
   for (const auto& t : a.isos) a.opt.surfaces.push_back(eval::parse_surface_spec(t));
+  const std::filesystem::path out_dir = eval::check_report_dir(a.output);
   const Volume v = read_volume(a.file);
   Grid<float> scan;
   scan.geom = v.geom();
@@ -41,7 +42,7 @@ int run_eval(EvalArgs& a, const Globals& g) {
   r.json = std::move(j);
   eval::write_report(a.output, r);
   std::cout << eval::stretch_table_markdown(r.json);
-  std::cout << a.output << "/index.md written\n";
+  std::cout << (out_dir / "index.md").string() << " written\n";
   return 0;
 }
 

@@ -85,5 +85,8 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report);
 /// is replaced only when it is empty or holds a previous report (report.json); otherwise
 /// InputError.
 void write_report(const std::filesystem::path& dir, const EvalReport& r);
+/// write_report's checks on `dir`, for callers to fail before the work; returns the folder's
+/// normalised name.
+std::filesystem::path check_report_dir(const std::filesystem::path& dir);
 
 }  // namespace strata::eval

@@ -197,7 +197,7 @@ void write_file(const fs::path& p, const std::string& text) {
 
 }  // namespace
 
-void write_report(const fs::path& dir_arg, const EvalReport& r) {
+fs::path check_report_dir(const fs::path& dir_arg) {
   std::error_code ec;
   fs::path dir = dir_arg.lexically_normal();
   if (!dir.empty() && dir.filename().empty()) dir = dir.parent_path();  // "out/" -> "out"
@@ -208,6 +208,12 @@ void write_report(const fs::path& dir_arg, const EvalReport& r) {
     if (!fs::is_empty(dir, ec) && !fs::exists(dir / "report.json", ec))
       throw InputError(dir.string(), "exists, is not empty and holds no report.json");
   }
+  return dir;
+}
+
+void write_report(const fs::path& dir_arg, const EvalReport& r) {
+  std::error_code ec;
+  const fs::path dir = check_report_dir(dir_arg);
   const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
   const fs::path tmp = parent / (dir.filename().string() + ".tmp-report");
   fs::remove_all(tmp, ec);

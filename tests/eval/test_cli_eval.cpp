@@ -32,14 +32,14 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   ScratchDir dir;
   make_onion(dir);
   const std::string args = "eval " + q(dir / "onion.nrrd") + " " + q(dir / "onion.uvw.nrrd") +
-                           " --iso 500 --iso 1500 --phantom-size 32 -o ";
+                           " --iso 500 --iso 1500:0 --phantom-size 32 -o ";
   const auto r = run_cli(args + q(dir / "report"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"report.json", "index.md", "index.html", "delta_profile.png",
                         "w_histogram.png", "w_strata_z.png", "w_harmonic_z.png"})
     EXPECT_TRUE(std::filesystem::exists(dir / "report" / f)) << f;
   const auto j = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
-  for (const char* s : {"iso:500", "iso:1500"}) {
+  for (const char* s : {"iso:500", "iso:1500"}) {  // 1500 sealed (:0)
     ASSERT_TRUE(j["stretch"].contains(s)) << s;
     for (const char* m : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
       ASSERT_TRUE(j["stretch"][s].contains(m)) << s << " " << m << ": " << j["surfaces"][s];

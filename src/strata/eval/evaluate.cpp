@@ -9,6 +9,7 @@
 #include "strata/eval/mesh.h"
 #include "strata/eval/readback.h"
 #include "strata/eval/volume_metrics.h"
+#include "strata/param/parametrize.h"
 #include "strata/param/pipeline.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/util/error.h"
@@ -82,13 +83,14 @@ SurfaceSpec parse_surface_spec(const std::string& text) {
   return s;
 }
 
-Grid<float> sealed_field(const Grid<float>& scan, float iso, int close) {
+Grid<float> sealed_field(const Grid<float>& scan, float iso, int close, const Mask* outer) {
   Mask region;
   region.geom = scan.geom;
   region.data.resize(scan.data.size());
   for (std::size_t n = 0; n < scan.data.size(); ++n) region.data[n] = scan.data[n] >= iso;
   region = clean_mask(std::move(region),
                       {.largest = true, .fill_cavities = true, .close_radius = close});
+  if (outer) region = solid_layer_region(region, *outer);
   float lo = scan.data.empty() ? 0 : scan.data[0], hi = lo;
   for (float x : scan.data) lo = std::min(lo, x), hi = std::max(hi, x);
   const float delta = std::max(1e-3f * (hi - lo), 1e-6f);
@@ -103,15 +105,16 @@ Grid<float> sealed_field(const Grid<float>& scan, float iso, int close) {
 }
 
 SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw,
-                             const SurfaceSpec& surface, const EvalOptions& opt) {
+                             const SurfaceSpec& surface, const EvalOptions& opt,
+                             const Mask* outer) {
   SurfaceEval out;
   const float iso = surface.iso;
   out.name = iso_name(iso);
   auto& info = out.info;
   const auto t0 = std::chrono::steady_clock::now();
-  const TriMesh mesh = surface.close >= 0
-                           ? isosurface(sealed_field(scan, iso, surface.close), iso, opt.step)
-                           : isosurface(scan, iso, opt.step);
+  const TriMesh mesh =
+      surface.close >= 0 ? isosurface(sealed_field(scan, iso, surface.close, outer), iso, opt.step)
+                         : isosurface(scan, iso, opt.step);
   info["sealed_close_radius"] = surface.close;
   info["step"] = opt.step;
   info["vertices"] = mesh.points.size();
@@ -205,10 +208,14 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   nlohmann::ordered_json stretch = nlohmann::ordered_json::object(),
                          surfaces = nlohmann::ordered_json::object(),
                          seconds = nlohmann::ordered_json::object();
+  Mask object;  // the parametrized object, which sealed surfaces are layers of
+  object.geom = uvw.geom;
+  object.data.resize(uvw.data.size());
+  for (std::size_t n = 0; n < object.data.size(); ++n) object.data[n] = uvw.data[n][3] > 0.5f;
   const render::UvwVolume padded = pad_uvw(uvw, opt.pad, opt.tau);
   for (std::size_t i = 0; i < opt.surfaces.size(); ++i) {
     report("isosurfaces", double(i) / double(opt.surfaces.size()));
-    const SurfaceEval s = evaluate_surface(scan, padded, opt.surfaces[i], opt);
+    const SurfaceEval s = evaluate_surface(scan, padded, opt.surfaces[i], opt, &object);
     nlohmann::ordered_json row = nlohmann::ordered_json::object();
     for (const std::string m :
          {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})

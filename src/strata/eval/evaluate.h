@@ -34,7 +34,11 @@ SurfaceSpec parse_surface_spec(const std::string& text);
 /// The scan with every voxel of the sealed region at least iso + delta and every other voxel
 /// below iso (delta: 1e-3 of the value range), so that the isosurface at iso is the sealed
 /// region's boundary, at the scan's own subvoxel position wherever the scan agrees with it.
-Grid<float> sealed_field(const Grid<float>& scan, float iso, int close);
+/// With `outer` (the parametrized object), the region is taken as the pipeline takes a layer of
+/// interest: solid_layer_region(region, outer), everything inside it included (the brain inside
+/// the skull), so that a shell gives its outer surface only.
+Grid<float> sealed_field(const Grid<float>& scan, float iso, int close,
+                         const Mask* outer = nullptr);
 
 struct EvalOptions {
   std::vector<SurfaceSpec> surfaces;
@@ -63,8 +67,10 @@ struct SurfaceEval {
 };
 
 /// `uvw` as read_back_uv samples it (evaluate() pads it by opt.pad layers first, pad_uvw).
+/// `outer`: the parametrized object (sealed surfaces are taken as layers of it, sealed_field).
 SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw,
-                             const SurfaceSpec& surface, const EvalOptions& opt);
+                             const SurfaceSpec& surface, const EvalOptions& opt,
+                             const Mask* outer = nullptr);
 
 /// The whole report: report.json's content and the images it refers to (file name -> image).
 struct EvalReport {

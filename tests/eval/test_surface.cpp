@@ -29,8 +29,8 @@ TEST(Isosurface, SphereIsClosedAndOnTheLevelSet) {
   // The phantom's ramp is linear across the boundary, so the vertices lie near the zero set
   // (within the clamp of the interpolation and the ramp's curvature).
   double worst = 0;
-  for (const auto& p : m.points)
-    worst = std::max(worst, std::abs(phantom_signed_distance(PhantomKind::sphere, po, 0, p)));
+  const PhantomDistance dist = phantom_distance_field(PhantomKind::sphere, po);
+  for (const auto& p : m.points) worst = std::max(worst, std::abs(dist(0, p)));
   EXPECT_LT(worst, 0.5);
   // Outward orientation: the signed volume (divergence theorem) is positive, about 4/3 pi r^3.
   double vol = 0;

@@ -49,3 +49,7 @@ pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 # the glfw and opengl3 backends), see ../shared/docs/dependencies.md §4.
 find_package(glfw3 3.3 REQUIRED)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+# Evaluation baselines: CGAL's Surface_mesh_parameterization (header-only, needs GMP/MPFR and
+# Eigen), see ../shared/docs/dependencies.md §6.
+find_package(CGAL 5.5 REQUIRED)
+include(CGAL_Eigen3_support)

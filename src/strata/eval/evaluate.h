@@ -1,0 +1,98 @@
+#pragma once
+// `strata eval`: the evaluation of §5.2 as one report.  For each isovalue, the isosurface of the
+// scan with Strata's <u,v> read back at its vertices (readback.h), cut along the seam, Sander's
+// stretch (stretch.h) of Strata and of CGAL's five parametrizations of the same cut surface
+// (baselines.h): Table 1.  For the volume, the delta profile of Fig. 18 (against a capped
+// cylinder phantom, natural and parametrized by the pipeline) and the w distribution against
+// harmonic w of Fig. 17 (volume_metrics.h).
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "strata/eval/plot.h"
+#include "strata/eval/stretch.h"
+#include "strata/render/uvw.h"
+#include "strata/util/progress.h"
+#include "strata/volume/grid.h"
+
+namespace strata::eval {
+
+/// One surface of the table: the isosurface value = iso of the scan; with `close` >= 0 it is
+/// sealed like the pipeline's masks: the region value >= iso closed by `close` voxels, its
+/// cavities filled and only its largest component kept (classify.h clean_mask), and the scan
+/// changed just enough that the isosurface bounds that region (see sealed_field).  -1: the raw
+/// isosurface (all components, handles and cavities as the scan has them).
+struct SurfaceSpec {
+  float iso = 0;
+  int close = -1;
+};
+/// "V" or "V:R" (R: the closing radius, sealed); InputError naming the text otherwise.
+SurfaceSpec parse_surface_spec(const std::string& text);
+
+/// The scan with every voxel of the sealed region at least iso + delta and every other voxel
+/// below iso (delta: 1e-3 of the value range), so that the isosurface at iso is the sealed
+/// region's boundary, at the scan's own subvoxel position wherever the scan agrees with it.
+/// With `outer` (the parametrized object), the region is taken as the pipeline takes a layer of
+/// interest: solid_layer_region(region, outer), everything inside it included (the brain inside
+/// the skull), so that a shell gives its outer surface only.
+Grid<float> sealed_field(const Grid<float>& scan, float iso, int close,
+                         const Mask* outer = nullptr);
+
+struct EvalOptions {
+  std::vector<SurfaceSpec> surfaces;
+  /// Isosurface resolution: the scan sampled every `step` voxels (Table 1's surfaces are a few
+  /// 10^5 triangles; CGAL's solvers take seconds per 10^5).
+  int step = 1;
+  float tau = 0.25f;      ///< seam jump, as the renderer's seam-aware filter (RenderSettings)
+  bool baselines = true;  ///< run CGAL's five parametrizations
+  int bins = 20;          ///< w bins of the delta profile and the w histogram
+  /// Size of the capped-cylinder phantom of the delta profile's reference (0: none).
+  int phantom_size = 64;
+  bool harmonic = true;  ///< Fig. 17's harmonic w (a Laplace solve over the whole object)
+  int pad = 2;           ///< layers of pad_uvw around the parametrized region for the read-back
+  /// Fig. 13: torus phantoms (phantom_size) with these closures, parametrized by the pipeline.
+  std::vector<double> torus_closures{0.25, 0.5, 0.75, 0.9, 0.97};
+  int checker_size = 320;  ///< pixels of the Fig. 16 checkerboard renders (0: none)
+};
+
+/// One surface of the table: Sander stretch per method on the same triangles.
+struct SurfaceEval {
+  std::string name;  ///< "iso:600"
+  std::map<std::string, Stretch> stretch;
+  nlohmann::ordered_json info;  ///< mesh, seam, disc facts and per-method errors and seconds
+  /// Fig. 16: checkerboard renders of the cut surface per method (uv scaled to its bounding box).
+  std::map<std::string, render::Image> checker;
+};
+
+/// `uvw` as read_back_uv samples it (evaluate() pads it by opt.pad layers first, pad_uvw).
+/// `outer`: the parametrized object (sealed surfaces are taken as layers of it, sealed_field).
+SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& uvw,
+                             const SurfaceSpec& surface, const EvalOptions& opt,
+                             const Mask* outer = nullptr);
+
+/// The whole report: report.json's content and the images it refers to (file name -> image).
+struct EvalReport {
+  nlohmann::ordered_json json;
+  std::map<std::string, render::Image> images;
+};
+
+/// Throws InputError when the scan and the parametrization are not on the same grid.
+EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const EvalOptions& opt,
+                    const ProgressFn& progress = {});
+
+/// The stretch table of Table 1 (methods x surfaces) as Markdown: raw L2 (Table 1's numbers),
+/// normalised L2 and Linf, flipped triangles.
+std::string stretch_table_markdown(const nlohmann::ordered_json& report);
+
+/// REPORT_DIR/report.json, index.md, index.html and the PNGs, written into a temporary folder
+/// beside `dir` and renamed into place, so a failure leaves no partial report.  An existing `dir`
+/// is replaced only when it is empty or holds a previous report (report.json); otherwise
+/// InputError.
+void write_report(const std::filesystem::path& dir, const EvalReport& r);
+/// write_report's checks on `dir`, for callers to fail before the work; returns the folder's
+/// normalised name.
+std::filesystem::path check_report_dir(const std::filesystem::path& dir);
+
+}  // namespace strata::eval

@@ -1,0 +1,50 @@
+#pragma once
+// Plots and slices of the evaluation report, drawn into RGBA images (no text: the report's
+// captions give the axes and their ranges).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "strata/render/image.h"
+#include "strata/volume/grid.h"
+
+namespace strata::eval {
+
+using Rgb = std::array<std::uint8_t, 3>;
+
+struct Series {
+  std::vector<double> x, y;
+  std::vector<double> err;  ///< optional half-width of a band around y (e.g. one std deviation)
+  Rgb color{0, 0, 0};
+};
+
+/// Lines (and translucent bands) of every series on [x0, x1] x [y0, y1], white background, a
+/// frame and a light grid of 10 x 10 divisions.
+render::Image line_plot(const std::vector<Series>& series, double x0, double x1, double y0,
+                        double y1, int width = 480, int height = 320);
+
+/// The rainbow map of Fig. 17 ([UBAT] after Li et al.): 0 red, through yellow, green and cyan,
+/// to 1 blue.
+Rgb rainbow(double t);
+
+/// Slice `index` across axis `axis` of a per-voxel field (NaN: black), coloured by rainbow();
+/// each voxel drawn as `scale` x `scale` pixels; the lower-numbered in-slice axis to the right,
+/// the other one up.
+render::Image slice_image(const std::vector<float>& field, const Index3& dims, int axis,
+                          std::int64_t index, int scale = 2);
+
+}  // namespace strata::eval
+
+namespace strata::eval {
+
+/// Figs. 15/16: the mesh with a checkerboard of `checks` x `checks` squares over the unit uv
+/// square, seen orthographically from (azimuth, elevation) in degrees, z-buffered, shaded by the
+/// facing of each triangle; triangles with draw[t] false (the seam band, fillers) are grey.  A
+/// software rasterizer, so that it runs wherever the tests run (no GL context).
+render::Image checker_render(const std::vector<Vec3>& points,
+                             const std::vector<std::array<double, 2>>& uv,
+                             const std::vector<std::array<std::int32_t, 3>>& triangles,
+                             const std::vector<bool>& draw, double azimuth_deg,
+                             double elevation_deg, int size = 320, int checks = 16);
+
+}  // namespace strata::eval

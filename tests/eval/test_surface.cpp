@@ -1,0 +1,142 @@
+// The isosurface, the uv read back from a parametrization volume, the seam cut and the CGAL
+// baselines, on phantoms with a natural parametrization (render/analytic_uvw.h).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "strata/eval/baselines.h"
+#include "strata/eval/evaluate.h"
+#include "strata/eval/mesh.h"
+#include "strata/eval/plot.h"
+#include "strata/eval/readback.h"
+#include "strata/render/analytic_uvw.h"
+#include "strata/volume/phantom.h"
+
+namespace strata::eval {
+namespace {
+
+TEST(Isosurface, SphereIsClosedAndOnTheLevelSet) {
+  const PhantomOptions po{.size = 40};
+  const Phantom ph = make_phantom(PhantomKind::sphere, po);
+  const TriMesh m = isosurface(ph.volume, 500);
+  ASSERT_GT(m.triangles.size(), 1000u);
+  EXPECT_EQ(euler_characteristic(m), 2);  // a closed genus-0 surface
+  EXPECT_TRUE(boundary_loops(m).empty());
+  int comps = 0;
+  triangle_components(m, &comps);
+  EXPECT_EQ(comps, 1);
+  // The phantom's ramp is linear across the boundary, so the vertices lie near the zero set
+  // (within the clamp of the interpolation and the ramp's curvature).
+  double worst = 0;
+  const PhantomDistance dist = phantom_distance_field(PhantomKind::sphere, po);
+  for (const auto& p : m.points) worst = std::max(worst, std::abs(dist(0, p)));
+  EXPECT_LT(worst, 0.5);
+  // Outward orientation: the signed volume (divergence theorem) is positive, about 4/3 pi r^3.
+  double vol = 0;
+  for (const auto& f : m.triangles) {
+    const auto &a = m.points[f[0]], &b = m.points[f[1]], &c = m.points[f[2]];
+    vol += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+            a[2] * (b[0] * c[1] - b[1] * c[0])) /
+           6;
+  }
+  const double r = ph.facts["layers"][0]["radius"].get<double>();
+  EXPECT_NEAR(vol, 4.0 / 3.0 * std::numbers::pi * r * r * r, 0.03 * vol);
+}
+
+TEST(Isosurface, StepCoarsensTheMesh) {
+  const Phantom ph = make_phantom(PhantomKind::sphere, {.size = 40});
+  const TriMesh fine = isosurface(ph.volume, 500, 1), coarse = isosurface(ph.volume, 500, 2);
+  EXPECT_LT(coarse.triangles.size() * 3, fine.triangles.size());
+  EXPECT_EQ(euler_characteristic(coarse), 2);
+}
+
+TEST(Readback, NaturalSphereHasTheLatLongStretch) {
+  // u = azimuth / 2pi, v = polar / pi on a sphere of radius R: S_u = 2 pi R sin(theta),
+  // S_v = pi R, so L2^2 = pi^2 R^2 (4 <sin^2> + 1) / 2 with <sin^2> = 2/3 over the sphere, and
+  // normalised by sqrt(1 / (4 pi R^2)): L2 = sqrt(pi) / 2 * sqrt(11 / 6) = 1.2000.
+  const PhantomOptions po{.size = 48};
+  const Phantom ph = make_phantom(PhantomKind::sphere, po);
+  const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
+  EvalOptions opt;
+  opt.baselines = false;
+  const SurfaceEval s = evaluate_surface(ph.volume, uvw, {.iso = 500}, opt);
+  const Stretch& st = s.stretch.at("strata");
+  const double expected = std::sqrt(std::numbers::pi) / 2 * std::sqrt(11.0 / 6.0);
+  EXPECT_NEAR(st.l2, expected, 0.05 * expected);
+  RecordProperty("l2", std::to_string(st.l2));
+  EXPECT_LT(double(st.flipped), 0.01 * double(st.triangles)) << st.flipped;
+  // The seam (azimuth 0) is cut: its triangles are a thin band.
+  EXPECT_GT(s.info["seam_triangles"].get<std::size_t>(), 0u);
+  EXPECT_LT(s.info["seam_area_fraction"].get<double>(), 0.05);
+  EXPECT_TRUE(s.info["is_disc"].get<bool>());
+}
+
+}  // namespace
+}  // namespace strata::eval
+
+namespace strata::eval {
+namespace {
+
+SurfaceEval sphere_with_baselines(int size) {
+  const PhantomOptions po{.size = size};
+  const Phantom ph = make_phantom(PhantomKind::sphere, po);
+  const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
+  return evaluate_surface(ph.volume, uvw, {.iso = 500}, EvalOptions{});
+}
+
+TEST(Baselines, NoFlipsOnADiscLikePhantomSurface) {
+  // The lower half of the sphere phantom: its isosurface is a hemisphere, open where the grid
+  // ends, a disc with a round boundary.
+  const Phantom ph = make_phantom(PhantomKind::sphere, {.size = 32});
+  Grid<float> half;
+  half.geom = ph.volume.geom;
+  half.geom.dims[2] = 16;
+  half.data.assign(ph.volume.data.begin(), ph.volume.data.begin() + 32 * 32 * 16);
+  const DiscResult disc = largest_disc(isosurface(half, 500));
+  ASSERT_TRUE(disc.is_disc);
+  EXPECT_EQ(disc.holes_filled, 0u);
+  const auto results = cgal_parametrizations(disc.mesh);
+  ASSERT_EQ(results.size(), baseline_methods().size());
+  for (const BaselineUv& b : results) {
+    ASSERT_TRUE(b.ok) << b.method << ": " << b.error;
+    const Stretch st = sander_stretch(disc.mesh.points, b.uv, disc.mesh.triangles);
+    RecordProperty(b.method + "_l2", std::to_string(st.l2));
+    EXPECT_EQ(st.flipped, 0u) << b.method;
+    EXPECT_EQ(st.triangles + st.degenerate, disc.mesh.triangles.size()) << b.method;
+    EXPECT_GE(st.l2, 1.0 - 1e-9) << b.method;  // the lower bound of the normalised stretch
+    // A hemisphere flattens with modest stretch (a map to the disc of its own area: about 1.1).
+    EXPECT_LT(st.l2, 2.0) << b.method;
+  }
+  // Fig. 16's render: both colours of the checkerboard show, and hidden triangles are grey.
+  std::vector<bool> draw(disc.mesh.triangles.size(), true);
+  const auto img =
+      checker_render(disc.mesh.points, results[0].uv, disc.mesh.triangles, draw, 30, -60, 128, 8);
+  std::size_t light = 0, dark = 0;
+  for (std::size_t p = 0; p < img.rgba.size(); p += 4) {
+    if (img.rgba[p + 2] > img.rgba[p] + 40) ++dark;                        // the blue squares
+    if (img.rgba[p] > 100 && img.rgba[p] > img.rgba[p + 2] + 10) ++light;  // the cream squares
+  }
+  EXPECT_GT(dark, 500u);
+  EXPECT_GT(light, 500u);
+  draw.assign(draw.size(), false);
+  const auto grey =
+      checker_render(disc.mesh.points, results[0].uv, disc.mesh.triangles, draw, 30, -60, 128, 8);
+  for (std::size_t p = 0; p < grey.rgba.size(); p += 4)
+    ASSERT_TRUE(grey.rgba[p] == grey.rgba[p + 1] && grey.rgba[p + 1] == grey.rgba[p + 2]);
+}
+
+TEST(Baselines, TableIsIdenticalAcrossRuns) {
+  const SurfaceEval a = sphere_with_baselines(24), b = sphere_with_baselines(24);
+  ASSERT_EQ(a.stretch.size(), b.stretch.size());
+  for (const auto& [m, st] : a.stretch) {
+    const Stretch& o = b.stretch.at(m);
+    EXPECT_EQ(st.l2, o.l2) << m;
+    EXPECT_EQ(st.l2_raw, o.l2_raw) << m;
+    EXPECT_EQ(st.linf, o.linf) << m;
+    EXPECT_EQ(st.flipped, o.flipped) << m;
+  }
+}
+
+}  // namespace
+}  // namespace strata::eval

@@ -31,7 +31,10 @@ Uvw sample_uvw(vec3 tc) {
   vec4 c[8];
   float w[8];
   vec3 dw[8];
-  int ref = -1;
+  // The reference corner's value is kept, not its index: c[ref] with a run-time index would
+  // put the arrays in memory (llvmpipe gathers it per lane); with constant indices the unrolled
+  // loops keep them in registers.
+  vec4 r = vec4(0);
   float best = -1.0;
   for (int k = 0; k < 8; ++k) {
     ivec3 o = ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1);
@@ -43,15 +46,14 @@ Uvw sample_uvw(vec3 tc) {
     dw[k] = vec3(s.x * wa.y * wa.z, wa.x * s.y * wa.z, wa.x * wa.y * s.z);
     if (c[k].a > 0.5 && w[k] > best) {
       best = w[k];
-      ref = k;
+      r = c[k];
     }
   }
   Uvw q;
-  q.valid = ref >= 0;
+  q.valid = best >= 0.0;
   q.uvw = vec3(0);
   q.gu = q.gv = q.gw = vec3(0);
   if (!q.valid) return q;
-  vec4 r = c[ref];
   float W = 0.0;
   vec3 A = vec3(0), dW = vec3(0), dAu = vec3(0), dAv = vec3(0), dAw = vec3(0);
   for (int k = 0; k < 8; ++k) {

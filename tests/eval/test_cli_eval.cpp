@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "strata/render/image.h"
 #include "support/support.h"
 
 using strata::test::line_count;
@@ -62,8 +63,28 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   // Fig. 13: one row per closure; the nearly open torus segment is parametrized.
   ASSERT_EQ(j["torus_series"].size(), 5u);
   EXPECT_GT(j["torus_series"][0]["uv_coverage"].get<double>(), 0.5);
+  // Fig. 11: the 3 x 3 grid of skeleton parameters on the hand phantom, each inside the hand.
+  ASSERT_EQ(j["skeleton_sweep"].size(), 9u);
+  for (const auto& c : j["skeleton_sweep"]) {
+    EXPECT_EQ(c["outside_voxels"].get<std::size_t>(), 0u);
+    EXPECT_GE(c["leaves"].get<std::size_t>(), 2u);
+    EXPECT_TRUE(std::filesystem::exists(dir / "report" / c["image"].get<std::string>()));
+  }
+  // Fig. 15: each surface ray cast with the checkerboard: both of its colours show.
+  for (const char* f : {"raycast_0.png", "raycast_1.png"}) {
+    const strata::render::Image img = strata::render::load_image(dir / "report" / f);
+    int light = 0, blue = 0;
+    for (std::size_t p = 0; p + 3 < img.rgba.size(); p += 4) {
+      light += img.rgba[p] > 180 && img.rgba[p + 2] > 180 && img.rgba[p + 1] > 180;
+      blue += img.rgba[p + 2] > img.rgba[p] + 60;
+    }
+    EXPECT_GT(light, 500) << f;
+    EXPECT_GT(blue, 500) << f;
+  }
   const std::string md = read_file(dir / "report" / "index.md");
   EXPECT_NE(md.find("| Floater (MVC) |"), std::string::npos);
+  EXPECT_NE(md.find("## Fig. 11"), std::string::npos);
+  EXPECT_NE(md.find("## Fig. 15"), std::string::npos);
   EXPECT_NE(read_file(dir / "report" / "index.html").find("<table>"), std::string::npos);
   // A second run into the same folder (named with a trailing slash) replaces the report; the
   // table is the same.

@@ -8,10 +8,12 @@
 #include "strata/eval/baselines.h"
 #include "strata/eval/mesh.h"
 #include "strata/eval/readback.h"
+#include "strata/eval/sweep.h"
 #include "strata/eval/volume_metrics.h"
 #include "strata/param/parametrize.h"
 #include "strata/param/pipeline.h"
 #include "strata/render/analytic_uvw.h"
+#include "strata/render/renderer.h"
 #include "strata/util/error.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/phantom.h"
@@ -340,6 +342,54 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     seconds["torus_series"] = seconds_since(t0);
     r.images["torus_series.png"] = line_plot(
         {{xs, ys_uvw, {}, Rgb{200, 30, 30}}, {xs, ys_uv, {}, Rgb{30, 30, 200}}}, 0, 1, 0, 1);
+  }
+  // Fig. 11: the skeleton parameters swept on the hand phantom.
+  if (opt.phantom_size > 0 && !opt.sweep_orders.empty() && !opt.sweep_divergence.empty()) {
+    report("skeleton sweep", 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    const Phantom ph = make_phantom(PhantomKind::hand, {.size = opt.phantom_size});
+    const Mask hand = clean_mask(classify(Volume{ph.volume}, parse_spec("iso:500")),
+                                 {.largest = true, .fill_cavities = true});
+    nlohmann::ordered_json sw = nlohmann::ordered_json::array();
+    for (SweepCell& c : skeleton_sweep(hand, opt.sweep_orders, opt.sweep_divergence)) {
+      const std::string name = "sweep_m" + std::to_string(c.order) + "_d" +
+                               std::to_string(int(std::lround(c.divergence_percent))) + ".png";
+      nlohmann::ordered_json row{{"order", c.order},
+                                 {"divergence_percent", c.divergence_percent},
+                                 {"leaves", c.leaves},
+                                 {"forks", c.forks},
+                                 {"branches", c.branches},
+                                 {"skeleton_voxels", c.skeleton_voxels},
+                                 {"outside_voxels", c.outside_voxels},
+                                 {"cut_triangles", c.cut_triangles},
+                                 {"image", name}};
+      if (!c.error.empty()) row["error"] = c.error;
+      sw.push_back(row);
+      r.images[name] = std::move(c.image);
+    }
+    j["skeleton_sweep"] = sw;
+    seconds["skeleton_sweep"] = seconds_since(t0);
+  }
+  // Fig. 15: each surface ray cast with the checkerboard of <u,v> (no layer of interest needed:
+  // the parametrization is the volume's, so internal isosurfaces have their uv too).
+  if (opt.raycast_size > 0 && !opt.surfaces.empty()) {
+    report("ray-cast checkerboards", 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    render::Renderer ren;
+    ren.set_volume(scan);
+    ren.set_uvw(uvw);
+    const auto [mn, mx] = std::minmax_element(scan.data.begin(), scan.data.end());
+    const float ramp = 1e-3f * std::max(1.0f, *mx - *mn);
+    for (std::size_t i = 0; i < opt.surfaces.size(); ++i) {
+      render::RenderSettings s;
+      s.width = s.height = opt.raycast_size;
+      s.debug = render::DebugView::checker;
+      const float iso = opt.surfaces[i].iso;
+      s.tf.points = {{iso - ramp, {1, 1, 1, 0}}, {iso, {1, 1, 1, 1}}};
+      s.hit_threshold = iso;
+      r.images["raycast_" + std::to_string(i) + ".png"] = ren.render(s).color;
+    }
+    seconds["raycast"] = seconds_since(t0);
   }
   j["seconds"] = seconds;
   report("done", 1);

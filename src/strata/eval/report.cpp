@@ -116,6 +116,36 @@ std::string index_markdown(const EvalReport& r) {
          << fixed(row["flipped_fraction"].get<double>(), 4) << " |\n";
     }
   }
+  if (j.contains("skeleton_sweep")) {
+    md << "\n## Fig. 11: skeleton parameters\n\nThe hand phantom's curve-skeleton (red) and cut "
+          "geometry (blue, translucent) for each field order m and share of low-divergence seeds "
+          "(level 1), projected along the hand's thinnest axis.\n\n"
+       << "| m | divergence % | leaves | forks | branches | cut triangles | image |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    for (const auto& c : j["skeleton_sweep"]) {
+      md << "| " << c["order"].get<int>() << " | "
+         << fixed(c["divergence_percent"].get<double>(), 0) << " | "
+         << c["leaves"].get<std::size_t>() << " | " << c["forks"].get<std::size_t>() << " | "
+         << c["branches"].get<std::size_t>() << " | ";
+      if (c.contains("error"))
+        md << c["error"].get<std::string>();
+      else
+        md << c["cut_triangles"].get<std::size_t>();
+      md << " | ![](" << c["image"].get<std::string>() << ") |\n";
+    }
+  }
+  bool raycasts = false;
+  for (const auto& [name, img] : r.images) raycasts = raycasts || name.rfind("raycast_", 0) == 0;
+  if (raycasts) {
+    md << "\n## Fig. 15: ray-cast checkerboards\n\nEach surface ray cast by the renderer "
+          "(transfer function opaque from its isovalue up) with the checkerboard view of its "
+          "<u,v> (16 x 8 squares), whether or not it was a layer of interest.\n\n";
+    std::size_t i = 0;
+    for (const auto& s : j["stretch"].items()) {
+      const std::string name = "raycast_" + std::to_string(i++) + ".png";
+      if (r.images.count(name)) md << "![" << s.key() << "](" << name << ")\n";
+    }
+  }
   return md.str();
 }
 

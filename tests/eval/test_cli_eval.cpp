@@ -33,7 +33,7 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   ScratchDir dir;
   make_onion(dir);
   const std::string args = "eval " + q(dir / "onion.nrrd") + " " + q(dir / "onion.uvw.nrrd") +
-                           " --iso 500 --iso 1500:0 --phantom-size 32 -o ";
+                           " --iso 500 --iso 1500:0 --iso 2500 --phantom-size 32 -o ";
   const auto r = run_cli(args + q(dir / "report"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"report.json", "index.md", "index.html", "delta_profile.png",
@@ -70,8 +70,9 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
     EXPECT_GE(c["leaves"].get<std::size_t>(), 2u);
     EXPECT_TRUE(std::filesystem::exists(dir / "report" / c["image"].get<std::string>()));
   }
-  // Fig. 15: each surface ray cast with the checkerboard: both of its colours show.
-  for (const char* f : {"raycast_0.png", "raycast_1.png"}) {
+  // Fig. 15: each surface ray cast with the checkerboard, iso:2500 (the core) too, which was no
+  // layer of interest of the parametrization: both of the checkerboard's colours show.
+  for (const char* f : {"raycast_0.png", "raycast_1.png", "raycast_2.png"}) {
     const strata::render::Image img = strata::render::load_image(dir / "report" / f);
     int light = 0, blue = 0;
     for (std::size_t p = 0; p + 3 < img.rgba.size(); p += 4) {

@@ -63,8 +63,8 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   // Fig. 13: one row per closure; the nearly open torus segment is parametrized.
   ASSERT_EQ(j["torus_series"].size(), 5u);
   EXPECT_GT(j["torus_series"][0]["uv_coverage"].get<double>(), 0.5);
-  // Fig. 11: the 3 x 3 grid of skeleton parameters on the hand phantom, each inside the hand.
-  ASSERT_EQ(j["skeleton_sweep"].size(), 9u);
+  // Fig. 11: the paper's 4 skeleton settings on 2 phantoms, each skeleton inside its phantom.
+  ASSERT_EQ(j["skeleton_sweep"].size(), 8u);
   for (const auto& c : j["skeleton_sweep"]) {
     EXPECT_EQ(c["outside_voxels"].get<std::size_t>(), 0u);
     EXPECT_GE(c["leaves"].get<std::size_t>(), 2u);

@@ -25,7 +25,8 @@ int count(const render::Image& img, int r, int g, int b) {
 
 TEST(SkeletonSweep, EachCellIsTheSkeletonOfItsParametersWithItsPicture) {
   const Mask hand = hand_mask(40);
-  const std::vector<SweepCell> cells = skeleton_sweep(hand, {4, 8}, {30, 60}, 2);
+  const std::vector<SweepCell> cells =
+      skeleton_sweep(hand, {{4, 30}, {4, 60}, {8, 30}, {8, 60}}, 2);
   ASSERT_EQ(cells.size(), 4u);
   for (const SweepCell& c : cells) {
     SCOPED_TRACE(testing::Message() << "m " << c.order << ", " << c.divergence_percent << " %");
@@ -50,12 +51,12 @@ TEST(SkeletonSweep, EachCellIsTheSkeletonOfItsParametersWithItsPicture) {
       tinted += c.image.rgba[p + 2] > c.image.rgba[p] + 10;
     EXPECT_GT(tinted, 20);
   }
-  // Orders outermost, as documented.
+  // In the order given.
   EXPECT_EQ(cells[0].order, 4);
   EXPECT_EQ(cells[1].order, 4);
   EXPECT_EQ(cells[1].divergence_percent, 60);
   EXPECT_EQ(cells[2].order, 8);
-  EXPECT_THROW(skeleton_sweep(hand, {4}, {30}, 0), InputError);
+  EXPECT_THROW(skeleton_sweep(hand, {{4, 30}}, 0), InputError);
 }
 
 }  // namespace

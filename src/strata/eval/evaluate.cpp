@@ -343,29 +343,35 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     r.images["torus_series.png"] = line_plot(
         {{xs, ys_uvw, {}, Rgb{200, 30, 30}}, {xs, ys_uv, {}, Rgb{30, 30, 200}}}, 0, 1, 0, 1);
   }
-  // Fig. 11: the skeleton parameters swept on the hand phantom.
-  if (opt.phantom_size > 0 && !opt.sweep_orders.empty() && !opt.sweep_divergence.empty()) {
+  // Fig. 11: the paper's skeleton settings on an elongated and a branching phantom.
+  if (opt.phantom_size > 0 && !opt.sweep_settings.empty()) {
     report("skeleton sweep", 0);
     const auto t0 = std::chrono::steady_clock::now();
-    const Phantom ph = make_phantom(PhantomKind::hand, {.size = opt.phantom_size});
-    const Mask hand = clean_mask(classify(Volume{ph.volume}, parse_spec("iso:500")),
-                                 {.largest = true, .fill_cavities = true});
+    std::vector<SweepSetting> settings;
+    for (const auto& [order, share] : opt.sweep_settings) settings.push_back({order, share});
     nlohmann::ordered_json sw = nlohmann::ordered_json::array();
-    for (SweepCell& c : skeleton_sweep(hand, opt.sweep_orders, opt.sweep_divergence)) {
-      const std::string name = "sweep_m" + std::to_string(c.order) + "_d" +
-                               std::to_string(int(std::lround(c.divergence_percent))) + ".png";
-      nlohmann::ordered_json row{{"order", c.order},
-                                 {"divergence_percent", c.divergence_percent},
-                                 {"leaves", c.leaves},
-                                 {"forks", c.forks},
-                                 {"branches", c.branches},
-                                 {"skeleton_voxels", c.skeleton_voxels},
-                                 {"outside_voxels", c.outside_voxels},
-                                 {"cut_triangles", c.cut_triangles},
-                                 {"image", name}};
-      if (!c.error.empty()) row["error"] = c.error;
-      sw.push_back(row);
-      r.images[name] = std::move(c.image);
+    for (PhantomKind kind : {PhantomKind::cylinder, PhantomKind::hand}) {
+      const Phantom ph = make_phantom(kind, {.size = opt.phantom_size});
+      const Mask mask = clean_mask(classify(Volume{ph.volume}, parse_spec("iso:500")),
+                                   {.largest = true, .fill_cavities = true});
+      for (SweepCell& c : skeleton_sweep(mask, settings)) {
+        const std::string name = "sweep_" + std::string(to_string(kind)) + "_m" +
+                                 std::to_string(c.order) + "_d" +
+                                 std::to_string(int(std::lround(c.divergence_percent))) + ".png";
+        nlohmann::ordered_json row{{"phantom", to_string(kind)},
+                                   {"order", c.order},
+                                   {"divergence_percent", c.divergence_percent},
+                                   {"leaves", c.leaves},
+                                   {"forks", c.forks},
+                                   {"branches", c.branches},
+                                   {"skeleton_voxels", c.skeleton_voxels},
+                                   {"outside_voxels", c.outside_voxels},
+                                   {"cut_triangles", c.cut_triangles},
+                                   {"image", name}};
+        if (!c.error.empty()) row["error"] = c.error;
+        sw.push_back(row);
+        r.images[name] = std::move(c.image);
+      }
     }
     j["skeleton_sweep"] = sw;
     seconds["skeleton_sweep"] = seconds_since(t0);

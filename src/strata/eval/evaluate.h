@@ -9,6 +9,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "strata/eval/plot.h"
@@ -55,10 +56,9 @@ struct EvalOptions {
   /// Fig. 13: torus phantoms (phantom_size) with these closures, parametrized by the pipeline.
   std::vector<double> torus_closures{0.25, 0.5, 0.75, 0.9, 0.97};
   int checker_size = 320;  ///< pixels of the Fig. 16 checkerboard renders (0: none)
-  /// Fig. 11: the skeleton's (order m, divergence %) grid on the hand phantom (phantom_size);
-  /// empty: none.
-  std::vector<int> sweep_orders{4, 6, 8};
-  std::vector<double> sweep_divergence{30, 45, 60};
+  /// Fig. 11: the paper's skeleton settings (order m, divergence %), each on the capped cylinder
+  /// (elongated) and the hand (branching) phantoms of phantom_size; empty: none.
+  std::vector<std::pair<int, double>> sweep_settings{{6, 45}, {6, 55}, {6, 60}, {10, 45}};
   /// Fig. 15: pixels of the ray-cast checkerboard render of each surface (the scan's isosurface
   /// through the renderer's checkerboard view of <u,v>; 0: none).  Needs a GL context (EGL).
   int raycast_size = 320;

@@ -117,13 +117,14 @@ std::string index_markdown(const EvalReport& r) {
     }
   }
   if (j.contains("skeleton_sweep")) {
-    md << "\n## Fig. 11: skeleton parameters\n\nThe hand phantom's curve-skeleton (red) and cut "
-          "geometry (blue, translucent) for each field order m and share of low-divergence seeds "
-          "(level 1), projected along the hand's thinnest axis.\n\n"
-       << "| m | divergence % | leaves | forks | branches | cut triangles | image |\n"
-       << "|---|---|---|---|---|---|---|\n";
+    md << "\n## Fig. 11: skeleton parameters\n\nThe curve-skeleton (red) and cut geometry (blue, "
+          "translucent) of an elongated and a branching phantom for the paper's settings of the "
+          "field order m and the share of low-divergence seeds (level 1), projected along each "
+          "phantom's thinnest axis.\n\n"
+       << "| phantom | m | divergence % | leaves | forks | branches | cut triangles | image |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
     for (const auto& c : j["skeleton_sweep"]) {
-      md << "| " << c["order"].get<int>() << " | "
+      md << "| " << c["phantom"].get<std::string>() << " | " << c["order"].get<int>() << " | "
          << fixed(c["divergence_percent"].get<double>(), 0) << " | "
          << c["leaves"].get<std::size_t>() << " | " << c["forks"].get<std::size_t>() << " | "
          << c["branches"].get<std::size_t>() << " | ";

@@ -111,38 +111,39 @@ render::Image draw(const Mask& mask, const Projection& p, const SkeletonTree& tr
 
 }  // namespace
 
-std::vector<SweepCell> skeleton_sweep(const Mask& mask, const std::vector<int>& orders,
-                                      const std::vector<double>& divergence_percents, int scale) {
+std::vector<SweepCell> skeleton_sweep(const Mask& mask, const std::vector<SweepSetting>& settings,
+                                      int scale) {
   if (scale < 1) throw InputError("sweep", "image scale must be at least 1");
   const Projection p = choose_projection(mask);
   std::vector<SweepCell> cells;
-  for (int m : orders)
-    for (double div : divergence_percents) {
-      const auto t0 = std::chrono::steady_clock::now();
-      SweepCell c;
-      c.order = m;
-      c.divergence_percent = div;
-      SkeletonOptions so;
-      so.order = m;
-      so.divergence_percent = div;
-      const SkeletonResult sk = curve_skeleton(mask, so);
-      c.leaves = sk.tree.leaves();
-      c.forks = sk.tree.forks();
-      c.branches = sk.tree.branches.size();
-      const std::vector<Index3> voxels = sk.tree.all_voxels();
-      c.skeleton_voxels = voxels.size();
-      for (const Index3& v : voxels) c.outside_voxels += mask.at_or(v[0], v[1], v[2], 0) ? 0 : 1;
-      try {
-        const Cut cut = volumetric_cut(mask, sk.tree);
-        c.cut_triangles = cut.geometry.triangles.size();
-        c.image = draw(mask, p, sk.tree, &cut.geometry, scale);
-      } catch (const InputError& e) {
-        c.error = e.what();  // e.g. no seam tree isomorphic to this skeleton tree
-        c.image = draw(mask, p, sk.tree, nullptr, scale);
-      }
-      c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      cells.push_back(std::move(c));
+  for (const SweepSetting& setting : settings) {
+    const int m = setting.order;
+    const double div = setting.divergence_percent;
+    const auto t0 = std::chrono::steady_clock::now();
+    SweepCell c;
+    c.order = m;
+    c.divergence_percent = div;
+    SkeletonOptions so;
+    so.order = m;
+    so.divergence_percent = div;
+    const SkeletonResult sk = curve_skeleton(mask, so);
+    c.leaves = sk.tree.leaves();
+    c.forks = sk.tree.forks();
+    c.branches = sk.tree.branches.size();
+    const std::vector<Index3> voxels = sk.tree.all_voxels();
+    c.skeleton_voxels = voxels.size();
+    for (const Index3& v : voxels) c.outside_voxels += mask.at_or(v[0], v[1], v[2], 0) ? 0 : 1;
+    try {
+      const Cut cut = volumetric_cut(mask, sk.tree);
+      c.cut_triangles = cut.geometry.triangles.size();
+      c.image = draw(mask, p, sk.tree, &cut.geometry, scale);
+    } catch (const InputError& e) {
+      c.error = e.what();  // e.g. no seam tree isomorphic to this skeleton tree
+      c.image = draw(mask, p, sk.tree, nullptr, scale);
     }
+    c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    cells.push_back(std::move(c));
+  }
   return cells;
 }
 

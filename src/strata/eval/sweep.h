@@ -1,7 +1,8 @@
 #pragma once
 // Fig. 11: the curve-skeleton's two parameters, the field order m and the share of
-// low-divergence seeds of level 1, swept over a grid on a phantom, with the skeleton tree and the
-// cut geometry each setting gives (one image per setting) and the tree's size.
+// low-divergence seeds of level 1, on a phantom: the skeleton tree and the cut geometry each
+// setting gives (one image per setting) and the tree's size.  The paper's settings are
+// (m, %) = (6, 45), (6, 55), (6, 60), (10, 45).
 #include <string>
 #include <vector>
 
@@ -22,11 +23,15 @@ struct SweepCell {
   render::Image image;  ///< projection along the mask's thinnest axis (see skeleton_sweep)
 };
 
-/// One cell per (order, divergence) pair, orders outermost.  Each image: the mask's silhouette
-/// (grey) along the axis of its bounding box's smallest extent, the cut geometry's triangles over
-/// it (translucent blue) and the skeleton tree's voxels (red), `scale` pixels per voxel.
-std::vector<SweepCell> skeleton_sweep(const Mask& mask, const std::vector<int>& orders,
-                                      const std::vector<double>& divergence_percents,
+struct SweepSetting {
+  int order = 6;
+  double divergence_percent = 45;
+};
+
+/// One cell per setting, in order.  Each image: the mask's silhouette (grey) along the axis of
+/// its bounding box's smallest extent, the cut geometry's triangles over it (translucent blue)
+/// and the skeleton tree's voxels (red), `scale` pixels per voxel.
+std::vector<SweepCell> skeleton_sweep(const Mask& mask, const std::vector<SweepSetting>& settings,
                                       int scale = 3);
 
 }  // namespace strata::eval

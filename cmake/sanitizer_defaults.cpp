@@ -1,8 +1,12 @@
 // Linked into every executable of a sanitizer build (STRATA_SANITIZE or STRATA_FUZZ), so that the
 // options hold however the program is started (ctest, the CLI tests, by hand).
 // teem leaks small buffers on some of its error paths (inside libteem, unreachable from Strata's
-// code); they are suppressed by module.  Full unwinding makes the libteem frame visible even when
-// the allocation happens in zlib under teem.  Strata's own allocations are still checked.
-extern "C" const char* __lsan_default_suppressions() { return "leak:libteem.so\n"; }
-extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=0"; }
+// code); they are suppressed by module: libteem, and libz, where the allocation happens when teem
+// inflates (the fast unwinder stops in zlib, which has no frame pointers, so libteem's frame may
+// not be on the stack).  Strata's own zlib use (the MetaImage reader) ends its stream before
+// any error is thrown, so the libz suppression hides nothing of ours.
+// Unwinding on malloc stays the fast (frame-pointer) one: the slow one (_Unwind_Backtrace)
+// deadlocks when llvmpipe's JIT registers a shader's EH frames, because libgcc calls malloc while
+// holding the lock that the unwinder then takes again (seen as a hang in a render test).
+extern "C" const char* __lsan_default_suppressions() { return "leak:libteem.so\nleak:libz.so\n"; }
 extern "C" const char* __ubsan_default_options() { return "print_stacktrace=1:halt_on_error=1"; }

@@ -39,6 +39,7 @@
 #include <thread>
 #include <vector>
 
+#include "../bench_util.h"
 #include "strata/render/image.h"
 #include "strata/render/renderer.h"
 #include "strata/volume/io.h"
@@ -208,14 +209,6 @@ double vtk_ms(const Case& c, Mapper which, const fs::path& image) {
   return median(t);
 }
 
-Grid<float> to_float(const Volume& v) {
-  Grid<float> g;
-  g.geom = v.geom();
-  g.data.resize(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) g.data[i] = float(v.value(i));
-  return g;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -240,7 +233,7 @@ int main(int argc, char** argv) {
   if (fs::exists(cranium)) {
     Case c;
     c.label = "cranium 256x256x108";
-    c.volume = to_float(read_volume(cranium));
+    c.volume = bench::read_float_grid(cranium);
     c.s.camera.azimuth_deg = -90;
     c.s.camera.elevation_deg = 10;
     c.s.tf.points = {{-300, {0.9f, 0.75f, 0.65f, 0}}, {-100, {0.9f, 0.75f, 0.65f, 1}}};

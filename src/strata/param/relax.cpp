@@ -371,13 +371,14 @@ LinearStats solve_with(const System& sys, std::vector<double>& x, const RelaxOpt
   return solve_gauss_seidel(sys, x, opt, report);
 }
 
-/// The chosen solver, its time added to *seconds.
+/// The chosen solver, its time added to *seconds (unless null).
 LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions& opt,
                   MultigridCache& cache, const std::function<void(double)>& report,
                   double* seconds) {
   const auto t0 = std::chrono::steady_clock::now();
   const LinearStats st = solve_with(sys, x, opt, cache, report);
-  *seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (seconds)
+    *seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return st;
 }
 
@@ -526,7 +527,6 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
   };
   if (parallel) {
     const auto t_solve = std::chrono::steady_clock::now();
-    std::vector<double> group_seconds(groups.size(), 0.0);
     std::vector<std::exception_ptr> error(groups.size());
     {
       std::vector<std::jthread> pool;
@@ -534,7 +534,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
         pool.emplace_back([&, w] {
           for (std::size_t g = w; g < groups.size(); g += workers) {
             try {
-              solve_group(groups[g], &group_seconds[g]);
+              solve_group(groups[g], nullptr);  // timed as a whole below
             } catch (...) {
               error[g] = std::current_exception();
             }

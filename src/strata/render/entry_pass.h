@@ -38,7 +38,6 @@ class EntryPass {
   /// changed.
   void render(const Camera& camera, const CameraBasis& basis, int width, int height);
   std::uint32_t texture() const { return t_.id(); }
-  std::size_t triangles() const { return vertices_ / 3; }
 
  private:
   gl::Program program_;

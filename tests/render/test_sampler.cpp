@@ -99,6 +99,61 @@ TEST(TransferFunction, TableInterpolatesBetweenKeypoints) {
   EXPECT_NEAR(t[128][1], 0.5 * 128 / 255.0, 1e-5);
 }
 
+namespace {
+
+/// The opacity of the GL linear lookup of a 256-entry table at position f (entries at integer f).
+float lookup_alpha(const std::vector<Rgba>& t, float f) {
+  const int i = std::min(int(f), 255);
+  const float a = f - float(i);
+  return (1 - a) * t[std::size_t(i)][3] + (i < 255 ? a * t[std::size_t(i + 1)][3] : 0.0f);
+}
+
+bool in_intervals(const std::array<std::array<float, 2>, 4>& iv, float f) {
+  for (const auto& [lo, hi] : iv)
+    if (f > lo && f < hi) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST(TransferFunction, VisibleIntervalsCoverExactlyWhereTheLookupHasOpacity) {
+  // The sample loop's test: a ramp from transparent to opaque (the skin's), a band in the middle
+  // (two runs), and six bands that must be merged into four.
+  std::vector<TransferFunction> tfs(3);
+  tfs[0].points = {{-300, {1, 1, 1, 0}}, {-100, {1, 1, 1, 1}}};
+  tfs[1].points = {{0, {1, 1, 1, 0}},  {40, {1, 1, 1, 0}},  {50, {1, 1, 1, 0.5f}},
+                   {60, {1, 1, 1, 0}}, {200, {1, 1, 1, 0}}, {210, {1, 1, 1, 1}},
+                   {255, {1, 1, 1, 1}}};
+  for (int k = 0; k < 6; ++k) {
+    const float c = 20.0f + 40.0f * float(k) + float(k * k);
+    tfs[2].points.push_back({c - 3, {1, 1, 1, 0}});
+    tfs[2].points.push_back({c, {1, 1, 1, 1}});
+    tfs[2].points.push_back({c + 3, {1, 1, 1, 0}});
+  }
+  tfs[2].points.insert(tfs[2].points.begin(), {0, {1, 1, 1, 0}});
+  tfs[2].points.push_back({255, {1, 1, 1, 0}});
+  for (std::size_t n = 0; n < tfs.size(); ++n) {
+    const auto table = tf_table(tfs[n]);
+    const auto iv = visible_intervals(table);
+    int transparent_inside = 0;
+    for (int s = 0; s <= 255 * 64; ++s) {
+      const float f = float(s) / 64.0f;
+      const bool visible = lookup_alpha(table, f) > 0;
+      if (visible) {
+        EXPECT_TRUE(in_intervals(iv, f)) << "tf " << n << " f " << f;
+      }
+      if (!visible && in_intervals(iv, f)) ++transparent_inside;
+    }
+    // Only merging lets transparent positions in (tf 2: the gaps between merged bands).
+    if (n < 2) {
+      EXPECT_EQ(transparent_inside, 0) << "tf " << n;
+    }
+  }
+  // Below the ramp (f = 0: entry 0, transparent) nothing is classified: air is not shaded.
+  EXPECT_FALSE(in_intervals(visible_intervals(tf_table(tfs[0])), 0.0f));
+  EXPECT_TRUE(in_intervals(visible_intervals(tf_table(tfs[0])), 255.0f));
+}
+
 TEST(TransferFunction, HitThresholdIsWhereOpacityStarts) {
   RenderSettings s;
   s.tf.points = {{100, {1, 1, 1, 0}}, {400, {1, 1, 1, 0}}, {600, {1, 1, 1, 1}}};

@@ -40,16 +40,34 @@ std::vector<Rgba> tf_table(const TransferFunction& tf) {
   return table;
 }
 
-namespace {
-
-/// Bit i: table entry i or i + 1 has opacity (the entries the shader's linear lookup at index i
-/// blends; classification.glsl, maybe_visible).
-std::array<std::uint32_t, 8> alpha_mask(const std::vector<Rgba>& table) {
-  std::array<std::uint32_t, 8> m{};
-  for (std::size_t i = 0; i < 256; ++i)
-    if (table[i][3] > 0 || (i + 1 < 256 && table[i + 1][3] > 0)) m[i / 32] |= 1u << (i % 32);
-  return m;
+/// The open intervals of table position where the shader's linear lookup gives opacity
+/// (classification.glsl, maybe_visible): (a - 1, b + 1) for each run [a, b] of visible entries,
+/// the last one closed at 255.  At most 4: beyond that the two runs separated by the smallest
+/// gap are merged (a superset: only more samples are classified).  Unused slots are empty.
+std::array<std::array<float, 2>, 4> visible_intervals(const std::vector<Rgba>& table) {
+  std::vector<std::array<int, 2>> runs;  // [first, last] visible entry
+  for (int i = 0; i < 256; ++i) {
+    if (!(table[std::size_t(i)][3] > 0)) continue;
+    if (!runs.empty() && runs.back()[1] == i - 1)
+      runs.back()[1] = i;
+    else
+      runs.push_back({i, i});
+  }
+  while (runs.size() > 4) {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k + 1 < runs.size(); ++k)
+      if (runs[k + 1][0] - runs[k][1] < runs[best + 1][0] - runs[best][1]) best = k;
+    runs[best][1] = runs[best + 1][1];
+    runs.erase(runs.begin() + std::ptrdiff_t(best) + 1);
+  }
+  std::array<std::array<float, 2>, 4> out;
+  out.fill({-1.0f, -1.0f});
+  for (std::size_t k = 0; k < runs.size(); ++k)
+    out[k] = {float(runs[k][0] - 1), float(runs[k][1] == 255 ? 256 : runs[k][1] + 1)};
+  return out;
 }
+
+namespace {
 
 struct BrickGrid {
   std::array<int, 3> count{0, 0, 0};
@@ -172,6 +190,37 @@ void set_sampling(GLuint tex, GLint filter, GLint wrap) {
   glTextureParameteri(tex, GL_TEXTURE_WRAP_R, wrap);
 }
 
+/// The voxels' central differences of the quantized volume (clamped at the border, as the
+/// volume texture's addressing is), in units of the value span, as a 16-bit signed normalized
+/// RGBA texture filtered trilinearly: the shader's gradient in one fetch instead of six.  The
+/// difference of two 16-bit texels needs 17 bits; the 16-bit store halves its resolution, far
+/// below what shading can show.
+gl::Texture gradient_texture(const std::vector<std::uint16_t>& q, const Index3& n) {
+  const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
+  std::vector<std::int16_t> g(q.size() * 4, 0);
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        const std::int64_t idx[3] = {i, j, k};
+        const std::int64_t at = i + n[0] * (j + n[1] * k);
+        for (int a = 0; a < 3; ++a) {
+          const std::int64_t up = idx[a] + 1 < n[a] ? stride[a] : 0;
+          const std::int64_t down = idx[a] > 0 ? stride[a] : 0;
+          const int d = int(q[std::size_t(at + up)]) - int(q[std::size_t(at - down)]);
+          g[std::size_t(at) * 4 + std::size_t(a)] =
+              std::int16_t(std::lround(double(d) / 65535.0 * 32767.0));
+        }
+      }
+  gl::Texture t = gl::make_texture(GL_TEXTURE_3D);
+  glTextureStorage3D(t.id(), 1, GL_RGBA16_SNORM, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(t.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]), GL_RGBA,
+                      GL_SHORT, g.data());
+  set_sampling(t.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
+  gl::check("gradient volume upload");
+  return t;
+}
+
 gl::Texture make_array(const std::vector<const Image*>& images, int size) {
   gl::Texture t = gl::make_texture(GL_TEXTURE_2D_ARRAY);
   const int levels = 1 + int(std::floor(std::log2(double(size))));
@@ -200,6 +249,7 @@ struct Renderer::Impl {
   float value_min = 0, value_span = 1;   // the R16 volume texture stores (v - min) / span
   std::vector<std::uint16_t> quantized;  // the volume texture's texels
   gl::Texture dilated;                   // max over a (2r+1)^3 cube: displacement's candidates
+  gl::Texture gradient;                  // voxel central differences (sampling.glsl)
   int dilated_radius = -1;
   float tex_size = 1, tam_size = 1;
   BrickGrid grid;
@@ -340,6 +390,7 @@ void Renderer::set_volume(const Grid<float>& v) {
                       GL_RED, GL_UNSIGNED_SHORT, q.data());
   set_sampling(impl_->volume.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
   gl::check("volume upload");
+  impl_->gradient = gradient_texture(q, n);
   impl_->grid = build_bricks(v);
   impl_->dilated_radius = -1;
   impl_->bricks_valid = false;
@@ -466,8 +517,8 @@ Frame Renderer::render(const RenderSettings& s) {
   glUniform1i(loc("u_brick_size"), brick_size);
   glUniform3f(loc("u_brick_scale"), float(n[0]) / brick_size, float(n[1]) / brick_size,
               float(n[2]) / brick_size);
-  const std::array<std::uint32_t, 8> mask = alpha_mask(table);
-  glUniform1uiv(loc("u_alpha_mask"), 8, mask.data());
+  const auto visible = visible_intervals(table);
+  glUniform2fv(loc("u_visible"), 4, visible[0].data());
   const float lo = s.tf.points.empty() ? 0 : s.tf.points.front().value;
   const float hi = s.tf.points.empty() ? 1 : s.tf.points.back().value;
   glUniform2f(loc("u_tf_range"), lo, hi > lo ? hi : lo + 1);
@@ -527,6 +578,7 @@ Frame Renderer::render(const RenderSettings& s) {
     glUseProgram(prog);
   }
   glBindTextureUnit(7, m.paint.id());
+  glBindTextureUnit(8, m.gradient.id());
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo.id());
   glViewport(0, 0, s.width, s.height);
   // The picking pass shades only its pixel; a full frame reads everything back.

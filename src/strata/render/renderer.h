@@ -35,6 +35,11 @@ Pick pick_at(const Frame& f, int x, int y);
 /// The 256-entry table baked from the keypoints, over [first value, last value].
 std::vector<Rgba> tf_table(const TransferFunction& tf);
 
+/// Where the shader's linear lookup of `table` at position f in [0, 255] can give opacity: at most
+/// 4 open intervals (lo, hi), unused ones (-1, -1); the sample loop classifies only samples inside
+/// (classification.glsl, maybe_visible).  Covers every f with opacity; merges runs beyond 4.
+std::array<std::array<float, 2>, 4> visible_intervals(const std::vector<Rgba>& table);
+
 /// Voxels per side of a brick of the min-max grid used for empty-space skipping.
 constexpr int brick_size = 4;
 

@@ -36,7 +36,8 @@ void main() {
   vec4 acc = vec4(0);
   bool hit = false;
   float t_hit = 0.0;
-  vec3 d_safe = mix(rd, vec3(1e-12), lessThan(abs(rd), vec3(1e-12)));
+  vec3 inv_d = 1.0 / mix(rd, vec3(1e-12), lessThan(abs(rd), vec3(1e-12)));
+  float t_brick_exit = -1.0;  // where the ray leaves the brick it last looked up
 #ifdef EFFECT_DISPLACEMENT
   int disp_layer = displacement_layer();
 #endif
@@ -59,15 +60,16 @@ void main() {
       float t = start + float(i) * u_step;
       if (t >= tt.y) break;
       vec3 tc = to_tc(ro + t * rd);
-      if (u_skip != 0) {
+      // The brick is looked up only when the ray leaves the last one it looked up.
+      if (u_skip != 0 && t >= t_brick_exit) {
         // Float, not an integer division: llvmpipe has no SIMD integer divide.
         ivec3 b = clamp(ivec3(tc * u_brick_scale), ivec3(0), u_brick_count - 1);
+        vec3 lo = (vec3(b * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
+        vec3 hi = (vec3((b + 1) * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
+        vec3 tmax = max((lo - ro) * inv_d, (hi - ro) * inv_d);
+        t_brick_exit = min(min(tmax.x, tmax.y), tmax.z);
         if (texelFetch(u_bricks, b, 0).r == 0u) {
-          vec3 lo = (vec3(b * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
-          vec3 hi = (vec3((b + 1) * u_brick_size) / vec3(u_dims) - 0.5) * u_extent;
-          vec3 tmax = max((lo - ro) / d_safe, (hi - ro) / d_safe);
-          float te = min(min(tmax.x, tmax.y), tmax.z);
-          i = max(i, int(ceil((te - start) / u_step)) - 1);  // next sample on the lattice
+          i = max(i, int(ceil((t_brick_exit - start) / u_step)) - 1);  // next sample on the lattice
           continue;
         }
       }

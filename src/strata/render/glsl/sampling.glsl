@@ -5,13 +5,13 @@
 // The volume texture is 16-bit normalized: value = min + span * texel.
 float sample_value(vec3 tc) { return u_value_map.x + u_value_map.y * texture(u_volume, tc).r; }
 
-// Gradient of the intensity in model units, central differences one voxel apart.
+// Gradient of the intensity in model units: central differences one voxel apart.  The central
+// difference of the trilinear interpolant one voxel apart is the trilinear interpolant of the
+// voxels' central differences, so one filtered fetch of those (precomputed by set_volume, in
+// units of the value span) gives the same gradient as six fetches of the volume.
 vec3 value_gradient(vec3 tc) {
-  vec3 h = 1.0 / vec3(u_dims);
-  vec3 g = vec3(sample_value(tc + vec3(h.x, 0, 0)) - sample_value(tc - vec3(h.x, 0, 0)),
-                sample_value(tc + vec3(0, h.y, 0)) - sample_value(tc - vec3(0, h.y, 0)),
-                sample_value(tc + vec3(0, 0, h.z)) - sample_value(tc - vec3(0, 0, h.z)));
-  return g / (2.0 * h * u_extent);
+  vec3 d = texture(u_gradient, tc).xyz;
+  return d * u_value_map.y * vec3(u_dims) / (2.0 * u_extent);
 }
 
 struct Uvw {

@@ -2,10 +2,14 @@
 // effect (ratio textured / plain; the design's goal is <= 1.3), on a 128^3 sphere phantom with
 // its analytic uvw and, when present, on the cranium CT with its own parametrization (computed
 // first by the whole pipeline, about 20 s).  Prints a markdown table for
-// docs/benchmarks.md.  Run:  build/release/bench/strata_bench_render [SHARED_DATA_DIR]
+// docs/benchmarks.md.  Run:  build/release/bench/strata_bench_render [SHARED_DATA_DIR [FILTER]]
+// FILTER keeps only the variants whose name contains it (plain DVR always runs); with
+// $STRATA_BENCH_UVW set, the cranium's parametrization is read from that file when it exists
+// and written there otherwise (to time renderer changes without rerunning the pipeline).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <numbers>
 #include <string>
@@ -17,6 +21,7 @@
 #include "strata/render/gl/context.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
+#include "strata/render/uvw.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/io.h"
 
@@ -41,6 +46,8 @@ double median_ms(Renderer& r, const RenderSettings& s) {
 /// the outer surface, the skull as a layer of interest; about 20 s), so that the textured layers
 /// cover what they cover in a real scene.
 UvwVolume cranium_uvw(const fs::path& file) {
+  const char* cache = std::getenv("STRATA_BENCH_UVW");
+  if (cache && fs::exists(cache)) return read_uvw(cache);
   const Volume v = read_volume(file);
   const Mask outer = clean_mask(classify(v, parse_spec("iso:-142")),
                                 {.largest = true, .fill_cavities = true, .close_radius = 6});
@@ -51,7 +58,9 @@ UvwVolume cranium_uvw(const fs::path& file) {
   PipelineOptions opt;
   opt.skeleton.open_radius = 6;
   const PipelineResult r = parametrize_volume(outer, {bone}, opt);
-  return to_uvw(r.param);
+  UvwVolume uvw = to_uvw(r.param);
+  if (cache) write_uvw(cache, uvw);
+  return uvw;
 }
 
 struct Variant {
@@ -59,6 +68,8 @@ struct Variant {
   unsigned effects;
   SolidKind solid = SolidKind::none;
 };
+
+std::string g_filter;  // variants whose name contains it
 
 void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uvw, RenderSettings s,
                float layer_lo) {
@@ -79,6 +90,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
       {"color + 3D brick solid", effect_bit(Effect::color), SolidKind::brick},
   };
   for (const auto& v : variants) {
+    if (std::string(v.name).find(g_filter) == std::string::npos) continue;
     RenderSettings t = s;
     TextureLayer L;
     L.value_lo = layer_lo;
@@ -91,6 +103,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
     const double ms = median_ms(r, t);
     std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, ms, ms / plain);
   }
+  if (std::string("no empty-space skipping").find(g_filter) == std::string::npos) return;
   RenderSettings nos = s;
   nos.empty_space_skipping = false;
   const double ms = median_ms(r, nos);
@@ -101,6 +114,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
 
 int main(int argc, char** argv) {
   const fs::path shared = argc > 1 ? fs::path(argv[1]) : fs::path(STRATA_SHARED_DATA);
+  if (argc > 2) g_filter = argv[2];
   std::printf("renderer: %s; 512x512, sample distance 0.5 voxel, median of %d frames\n\n",
               gl::Context::shared().renderer().c_str(), kFrames);
   std::printf("| volume | variant | ms/frame | ratio to plain |\n|---|---|---|---|\n");

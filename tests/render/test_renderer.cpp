@@ -409,6 +409,25 @@ TEST_P(EffectLocality, ChangesOnlyWhereItsLayerIsVisible) {
   EXPECT_GT(compare(a, b, &inside).changed, n_inside / 10) << e.name << " changed too little";
 }
 
+TEST(RendererDisplacement, CandidatePruningChangesNoPixel) {
+  // The sample loop shades displaced candidates only where the neighbourhood maximum reaches the
+  // layer and some uvw corner is valid (update_dilated); without empty-space skipping every sample
+  // is a candidate.  Pushed out (+) and pulled in (-), by up to 3 voxels.
+  CylinderScene& c = cylinder();
+  for (const float d : {3.0f, -2.0f}) {
+    RenderSettings s = c.s;
+    s.layers = {layer(1500, 1e9f, 0, effect_bit(Effect::color) | effect_bit(Effect::displacement))};
+    s.layers[0].displacement = d;
+    const Frame on = c.f.renderer.render(s);
+    s.empty_space_skipping = false;
+    const Frame off = c.f.renderer.render(s);
+    EXPECT_LE(compare(on.color, off.color).max, 1) << "displacement " << d;
+    s.layers[0].effects = effect_bit(Effect::color);
+    EXPECT_GT(compare(off.color, c.f.renderer.render(s).color).changed, 100)
+        << "displacement " << d << " moved nothing";
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Effects, EffectLocality,
                          ::testing::Values(EffectCase{"color", effect_bit(Effect::color), 0, 0},
                                            EffectCase{"bump", effect_bit(Effect::bump), 0, 0},

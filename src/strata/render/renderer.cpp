@@ -251,6 +251,7 @@ struct Renderer::Impl {
   gl::Texture dilated;                   // max over a (2r+1)^3 cube: displacement's candidates
   gl::Texture gradient;                  // voxel central differences (sampling.glsl)
   int dilated_radius = -1;
+  std::vector<std::uint16_t> uvw_valid;  // 1 where the uvw volume is valid (update_dilated)
   float tex_size = 1, tam_size = 1;
   BrickGrid grid;
   TransferFunction bricks_tf;  // the transfer function the occupancy was built for
@@ -296,14 +297,23 @@ struct Renderer::Impl {
 
   /// The volume's maximum within the largest displacement (+1 voxel for the trilinear footprint):
   /// a transparent sample whose neighbourhood maximum is below the displaced layer's range cannot
-  /// be displaced into it, so the sample loop need not shade it.
+  /// be displaced into it, so the sample loop need not shade it.  Zero where no voxel of the
+  /// 3x3x3 neighbourhood has a valid uvw: a sample there has no valid corner, so displace()
+  /// leaves it alone (the cells with a valid corner keep all 8 corners' maxima).  Without this,
+  /// the air around the outer surface was shaded to no effect (3.4x the displaced frame's time
+  /// on the cranium).
   void update_dilated(const RenderSettings& s) {
     float d = 0;
     for (const auto& L : s.layers)
       if (L.effects & effect_bit(Effect::displacement)) d = std::max(d, std::abs(L.displacement));
     const int r = int(std::ceil(d)) + 1;
     if (r == dilated_radius) return;
-    const std::vector<std::uint16_t> mx = max_filter(quantized, dims, r);
+    std::vector<std::uint16_t> mx = max_filter(quantized, dims, r);
+    if (!uvw_valid.empty()) {
+      const std::vector<std::uint16_t> near = max_filter(uvw_valid, dims, 1);
+      for (std::size_t i = 0; i < mx.size(); ++i)
+        if (near[i] == 0) mx[i] = 0;
+    }
     dilated = gl::make_texture(GL_TEXTURE_3D);
     glTextureStorage3D(dilated.id(), 1, GL_R16, GLsizei(dims[0]), GLsizei(dims[1]),
                        GLsizei(dims[2]));
@@ -411,6 +421,10 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
   set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
   gl::check("uvw upload");
   impl_->has_uvw = true;
+  impl_->uvw_valid.assign(uvw.data.size(), 0);
+  for (std::size_t i = 0; i < uvw.data.size(); ++i)
+    impl_->uvw_valid[i] = uvw.data[i][3] > 0.5f ? 1 : 0;
+  impl_->dilated_radius = -1;
 }
 
 void Renderer::set_textures(const std::vector<Image>& images, int texture_size) {

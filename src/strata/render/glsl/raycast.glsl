@@ -84,8 +84,9 @@ void main() {
       }
 #ifdef EFFECT_DISPLACEMENT
       // Candidates also where displacement could move the layer's data in: the neighbourhood
-      // maximum reaches the layer's range (see displacement_layer()).
-      if (maybe_visible(s.value) || (disp_layer >= 0 && (in_value_range(disp_layer, s.value) ||
+      // maximum reaches the layer's range (see displacement_layer(), update_dilated).  Without
+      // empty-space skipping every sample is one (the reference the tests compare with).
+      if (maybe_visible(s.value) || (disp_layer >= 0 && (u_skip == 0 || in_value_range(disp_layer, s.value) ||
                                             u_value_map.x + u_value_map.y * texture(u_dilated, tc).r >=
                                                 u_layer_range[disp_layer].x))) {
         found = true;
@@ -100,8 +101,12 @@ void main() {
     }
     if (!found) break;
     ++i;
-    // A candidate the mask let through with zero opacity composites nothing (a = 0 below).
     c = classify(s.value);
+    // A sample without opacity composites nothing, whatever its texture: every effect only
+    // scales the opacity.  (llvmpipe then skips the rest when no lane of the group needs it.)
+#ifndef EFFECT_DISPLACEMENT
+    if (c.a <= 0.0) continue;
+#endif
 #ifdef TEXTURING
     // One 8-tap uvw lookup per sample, shared by displacement and the texture layers.
     Uvw q = sample_uvw(s.tc);
@@ -109,6 +114,7 @@ void main() {
 #ifdef EFFECT_DISPLACEMENT
     displace(q, s);
     c = classify(s.value);
+    if (c.a <= 0.0) continue;
 #endif
     Surface m;
     m.diffuse = c.rgb;

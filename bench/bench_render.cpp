@@ -31,15 +31,23 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFrames = 5;
+constexpr int kFrames = 7;
 
-/// Median ms per frame (after one frame that JIT-compiles the shader).
-double median_ms(Renderer& r, const RenderSettings& s) {
+/// Median ms per frame of `s` and of `base`, their frames interleaved (after one frame each that
+/// JIT-compiles the shaders), so that a ratio compares frames of the same seconds: this VM's
+/// speed drifts by 10-20 % over a minute.
+std::pair<double, double> median_ms(Renderer& r, const RenderSettings& s,
+                                    const RenderSettings& base) {
   r.render(s);
-  std::vector<double> t;
-  for (int i = 0; i < kFrames; ++i) t.push_back(r.render(s).render_ms);
+  r.render(base);
+  std::vector<double> t, b;
+  for (int i = 0; i < kFrames; ++i) {
+    t.push_back(r.render(s).render_ms);
+    b.push_back(r.render(base).render_ms);
+  }
   std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
+  std::sort(b.begin(), b.end());
+  return {t[t.size() / 2], b[b.size() / 2]};
 }
 
 /// The cranium's own parametrization, by the whole pipeline with the README's options (skin as
@@ -79,7 +87,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
   r.set_textures({*procedural_texture("brick", 256), *procedural_texture("grass", 256)});
   r.set_tam(hatching_tam(256));
   s.width = s.height = 512;
-  const double plain = median_ms(r, s);
+  const double plain = median_ms(r, s, s).first;
   std::printf("| %s | plain DVR | %.0f | 1.00 |\n", label, plain);
   const Variant variants[] = {
       {"color", effect_bit(Effect::color)},
@@ -100,14 +108,14 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
     L.scale_u = 4;
     L.scale_v = 2;
     t.layers = {L};
-    const double ms = median_ms(r, t);
-    std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, ms, ms / plain);
+    const auto [ms, base] = median_ms(r, t, s);
+    std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, ms, ms / base);
   }
   if (std::string("no empty-space skipping").find(g_filter) == std::string::npos) return;
   RenderSettings nos = s;
   nos.empty_space_skipping = false;
-  const double ms = median_ms(r, nos);
-  std::printf("| %s | plain DVR, no empty-space skipping | %.0f | %.2f |\n", label, ms, ms / plain);
+  const auto [ms, base] = median_ms(r, nos, s);
+  std::printf("| %s | plain DVR, no empty-space skipping | %.0f | %.2f |\n", label, ms, ms / base);
 }
 
 }  // namespace
@@ -115,8 +123,10 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
 int main(int argc, char** argv) {
   const fs::path shared = argc > 1 ? fs::path(argv[1]) : fs::path(STRATA_SHARED_DATA);
   if (argc > 2) g_filter = argv[2];
-  std::printf("renderer: %s; 512x512, sample distance 0.5 voxel, median of %d frames\n\n",
-              gl::Context::shared().renderer().c_str(), kFrames);
+  std::printf(
+      "renderer: %s; 512x512, sample distance 0.5 voxel, median of %d frames, each variant's "
+      "interleaved with plain frames (ratio)\n\n",
+      gl::Context::shared().renderer().c_str(), kFrames);
   std::printf("| volume | variant | ms/frame | ratio to plain |\n|---|---|---|---|\n");
   {
     const PhantomOptions opt{.size = 128};

@@ -236,6 +236,42 @@ gl::Texture make_array(const std::vector<const Image*>& images, int size) {
   return t;
 }
 
+/// The bump effect's height gradient (effect_bump.glsl): per texel the central differences of the
+/// texture's luminance along x and y (wrapping, as the layers repeat), times 2 so that they fill
+/// the 16-bit signed normalized range, mipmapped like the colour array.  One filtered fetch then
+/// gives what four height fetches gave: the central difference of the bilinear height one texel
+/// apart is the bilinear interpolation of the texels' central differences.
+gl::Texture make_height_gradients(const std::vector<const Image*>& images, int size) {
+  gl::Texture t = gl::make_texture(GL_TEXTURE_2D_ARRAY);
+  const int levels = 1 + int(std::floor(std::log2(double(size))));
+  glTextureStorage3D(t.id(), levels, GL_RG16_SNORM, size, size, GLsizei(images.size()));
+  std::vector<float> lum(std::size_t(size) * std::size_t(size));
+  std::vector<std::int16_t> g(lum.size() * 2);
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const Image img = resize(*images[i], size, size);
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        const std::uint8_t* p = img.at(x, y);
+        lum[std::size_t(y * size + x)] = (0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2]) / 255.0f;
+      }
+    auto h = [&](int x, int y) {
+      return lum[std::size_t(((y + size) % size) * size + (x + size) % size)];
+    };
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        const std::size_t at = std::size_t(y * size + x) * 2;
+        g[at] = std::int16_t(std::lround((h(x + 1, y) - h(x - 1, y)) * 32767.0f));
+        g[at + 1] = std::int16_t(std::lround((h(x, y + 1) - h(x, y - 1)) * 32767.0f));
+      }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage3D(t.id(), 0, 0, 0, GLint(i), size, size, 1, GL_RG, GL_SHORT, g.data());
+  }
+  glGenerateTextureMipmap(t.id());
+  set_sampling(t.id(), GL_LINEAR_MIPMAP_LINEAR, GL_REPEAT);
+  gl::check("height gradient upload");
+  return t;
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -243,7 +279,8 @@ struct Renderer::Impl {
   Index3 dims{0, 0, 0};
   Vec3f extent{1, 1, 1};
   gl::Texture volume, tf, bricks, uvw, textures, tam;
-  gl::Texture paint;  // paint overlays (paint.h), a 1-texel stand-in until set_paint
+  gl::Texture height_gradients;  // the bump effect's (make_height_gradients)
+  gl::Texture paint;             // paint overlays (paint.h), a 1-texel stand-in until set_paint
   std::array<int, 4> region{0, 0, 0, 0};  // x, y (GL rows), w, h of the picking pass; w 0: all
   bool has_uvw = false;
   float value_min = 0, value_span = 1;   // the R16 volume texture stores (v - min) / span
@@ -361,6 +398,7 @@ Renderer::Renderer() : impl_(std::make_unique<Impl>()) {
   // 1-texel stand-ins, so that every sampler of the program is complete before uploads.
   const Image white{1, 1, {255, 255, 255, 255}};
   impl_->textures = make_array({&white}, 1);
+  impl_->height_gradients = make_height_gradients({&white}, 1);
   impl_->tam = make_array({&white, &white, &white, &white, &white, &white}, 1);
   impl_->paint = make_array({&white}, 1);
   impl_->uvw = gl::make_texture(GL_TEXTURE_3D);
@@ -414,10 +452,17 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
                                 std::to_string(uvw.geom.dims[2]) + " differ from the volume's");
   impl_->ctx->make_current();
   const Index3& n = uvw.geom.dims;
+  // 16-bit normalized like the volume (u, v, w are in [0, 1]): half the bytes of RGBA32F per
+  // corner fetch, and 1/65535 of the texture's period is far below a texel.
+  std::vector<std::uint16_t> q(uvw.data.size() * 4);
+  for (std::size_t i = 0; i < uvw.data.size(); ++i)
+    for (std::size_t c = 0; c < 4; ++c)
+      q[i * 4 + c] = std::uint16_t(std::lround(std::clamp(uvw.data[i][c], 0.0f, 1.0f) * 65535.0f));
   impl_->uvw = gl::make_texture(GL_TEXTURE_3D);
-  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA32F, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA16, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
-                      GL_RGBA, GL_FLOAT, uvw.data.data());
+                      GL_RGBA, GL_UNSIGNED_SHORT, q.data());
   set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
   gl::check("uvw upload");
   impl_->has_uvw = true;
@@ -433,6 +478,7 @@ void Renderer::set_textures(const std::vector<Image>& images, int texture_size) 
   std::vector<const Image*> p;
   for (const auto& i : images) p.push_back(&i);
   impl_->textures = make_array(p, texture_size);
+  impl_->height_gradients = make_height_gradients(p, texture_size);
   impl_->tex_size = float(texture_size);
 }
 
@@ -593,6 +639,7 @@ Frame Renderer::render(const RenderSettings& s) {
   }
   glBindTextureUnit(7, m.paint.id());
   glBindTextureUnit(8, m.gradient.id());
+  glBindTextureUnit(9, m.height_gradients.id());
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo.id());
   glViewport(0, 0, s.width, s.height);
   // The picking pass shades only its pixel; a full frame reads everything back.

@@ -96,6 +96,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
       {"tonal art map", effect_bit(Effect::tam)},
       {"color + alpha", effect_bit(Effect::color) | effect_bit(Effect::alpha)},
       {"color + 3D brick solid", effect_bit(Effect::color), SolidKind::brick},
+      {"color + 3D marble solid", effect_bit(Effect::color), SolidKind::marble},
   };
   for (const auto& v : variants) {
     if (std::string(v.name).find(g_filter) == std::string::npos) continue;

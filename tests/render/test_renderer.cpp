@@ -456,5 +456,45 @@ TEST(RendererSolid, SolidTextureFillsTheInteriorAndBlendsToTheSurface) {
   EXPECT_LE(compare(surface, solid, &none_mask).max, 2);
 }
 
+TEST(RendererSolid, EachKindIsCompiledInAndLooksDifferent) {
+  // Only the kinds a scene uses are compiled in (ShaderFeatures::solid_kinds): each one alone,
+  // and two kinds in two layers of one scene, must render their own pattern.
+  CylinderScene& c = cylinder();
+  RenderSettings s = c.s;
+  s.tf.points = {{1500, {1, 1, 1, 0}}, {1700, {1, 1, 1, 1}}};
+  std::vector<Image> images;
+  for (const SolidKind k : {SolidKind::brick, SolidKind::wood, SolidKind::marble}) {
+    s.layers = {layer(1500, 1e9f, 3, effect_bit(Effect::color))};
+    s.layers[0].solid = k;
+    s.layers[0].solid_w0 = 0.0f;
+    s.layers[0].solid_w1 = 1.0f;
+    images.push_back(c.f.renderer.render(s).color);
+  }
+  for (std::size_t a = 0; a < images.size(); ++a)
+    for (std::size_t b = a + 1; b < images.size(); ++b)
+      EXPECT_GT(compare(images[a], images[b], &c.inner_visible).changed, 300) << a << " vs " << b;
+  // Brick in one layer and marble in another (split at w 0.45, across the visible samples): the
+  // marble layer's pixels are those of marble alone, the brick layer's those of brick alone.
+  s.layers = {layer(1500, 1e9f, 3, effect_bit(Effect::color)),
+              layer(1500, 1e9f, 3, effect_bit(Effect::color))};
+  s.layers[0].w_hi = 0.45f;
+  s.layers[1].w_lo = 0.45f;
+  for (int i = 0; i < 2; ++i) {
+    s.layers[std::size_t(i)].solid = i == 0 ? SolidKind::brick : SolidKind::marble;
+    s.layers[std::size_t(i)].solid_w0 = 0.0f;
+    s.layers[std::size_t(i)].solid_w1 = 1.0f;
+  }
+  const Image both = c.f.renderer.render(s).color;
+  int like_brick = 0, like_marble = 0;
+  for (int y = 0; y < kPx; ++y)
+    for (int x = 0; x < kPx; ++x) {
+      if (!c.inner_visible[std::size_t(y * kPx + x)]) continue;
+      like_brick += std::equal(both.at(x, y), both.at(x, y) + 4, images[0].at(x, y)) ? 1 : 0;
+      like_marble += std::equal(both.at(x, y), both.at(x, y) + 4, images[2].at(x, y)) ? 1 : 0;
+    }
+  EXPECT_GT(like_brick, 50) << like_marble;
+  EXPECT_GT(like_marble, 50) << like_brick;
+}
+
 }  // namespace
 }  // namespace strata::render

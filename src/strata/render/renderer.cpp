@@ -175,6 +175,7 @@ ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
     f.tam = f.tam || (L.effects & effect_bit(Effect::tam));
     f.alpha = f.alpha || (L.effects & effect_bit(Effect::alpha));
     f.solid = f.solid || L.solid != SolidKind::none;
+    if (L.solid != SolidKind::none) f.solid_kinds |= 1u << unsigned(L.solid);
     f.detail = f.detail || L.detail_texture >= 0;
     f.paint = f.paint || L.paint >= 0;
   }

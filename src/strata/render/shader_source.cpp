@@ -35,6 +35,9 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
   if (f.illumination) frag += "#define ILLUMINATION 1\n";
   for (const auto& e : effects)
     if (e.on) frag += std::string("#define ") + e.define + " 1\n";
+  const char* kinds[] = {nullptr, "SOLID_BRICK", "SOLID_WOOD", "SOLID_MARBLE"};
+  for (unsigned k = 1; k < 4; ++k)
+    if (f.solid && (f.solid_kinds >> k & 1u)) frag += std::string("#define ") + kinds[k] + " 1\n";
   for (const char* name : {"common", "sampling", "classification", "texture_coords"})
     frag += std::string(glsl_snippet(name)) + "\n";
   for (const auto& e : effects)

@@ -22,6 +22,9 @@ std::string_view glsl_snippet(std::string_view name);
 struct ShaderFeatures {
   bool color = false, bump = false, displacement = false, tam = false, alpha = false;
   bool solid = false, detail = false;
+  /// The solid kinds a layer uses, bit 1 << SolidKind: only those are compiled in (the unused
+  /// kinds' code made llvmpipe's sample loop 15 % slower, taken or not).
+  unsigned solid_kinds = 0;
   bool paint = false;  ///< a layer has a paint overlay (TextureLayer::paint)
   /// Texture layers or a debug view (needs a uvw volume): compiles the uvw lookup in at all.
   bool texturing = false;

@@ -19,7 +19,10 @@ float fbm3(vec3 p) {
          0.0625 * noise3(8.0 * p);
 }
 
+// Only the kinds the scene's layers use are compiled in (SOLID_BRICK, SOLID_WOOD, SOLID_MARBLE):
+// the others' code, taken or not, made llvmpipe's whole sample loop slower.
 vec3 solid_color(int kind, vec3 x) {
+#ifdef SOLID_BRICK
   if (kind == 1) {  // brick: running bond in xz, mortar lines
     vec3 b = x * vec3(1.0, 2.0, 2.0);
     b.x += 0.5 * floor(b.z);
@@ -27,13 +30,21 @@ vec3 solid_color(int kind, vec3 x) {
     bool mortar = f.x < 0.06 || f.z < 0.1;
     return mortar ? vec3(0.8, 0.78, 0.72) : vec3(0.62, 0.22, 0.14) * (0.8 + 0.4 * noise3(8.0 * x));
   }
+#endif
+#ifdef SOLID_WOOD
   if (kind == 2) {  // wood: rings around the z axis, perturbed
     float r = length(x.xy) * 3.0 + 0.8 * fbm3(x * 2.0);
     float ring = fract(r);
     return mix(vec3(0.72, 0.5, 0.28), vec3(0.45, 0.27, 0.12), smoothstep(0.3, 0.7, ring));
   }
-  float v = 0.5 + 0.5 * sin(6.0 * x.x + 8.0 * fbm3(x * 1.5));  // marble veins
-  return mix(vec3(0.35, 0.36, 0.4), vec3(0.93, 0.92, 0.9), pow(v, 0.6));
+#endif
+#ifdef SOLID_MARBLE
+  if (kind == 3) {  // marble veins
+    float v = 0.5 + 0.5 * sin(6.0 * x.x + 8.0 * fbm3(x * 1.5));
+    return mix(vec3(0.35, 0.36, 0.4), vec3(0.93, 0.92, 0.9), pow(v, 0.6));
+  }
+#endif
+  return vec3(0.5);
 }
 
 void effect_solid(int L, Uvw q, Sample s, inout Surface m) {

@@ -103,9 +103,8 @@ BrickGrid build_bricks(const Grid<float>& v) {
 }
 
 /// 1 where the transfer function gives some opacity within the brick's [min, max] (the table
-/// entries covering it, conservatively), dilated by one brick when displacement moves data.
-std::vector<std::uint8_t> brick_occupancy(const BrickGrid& g, const TransferFunction& tf,
-                                          bool dilate) {
+/// entries covering it, conservatively).
+std::vector<std::uint8_t> brick_occupancy(const BrickGrid& g, const TransferFunction& tf) {
   const std::vector<Rgba> table = tf_table(tf);
   std::vector<int> prefix(257, 0);
   for (int i = 0; i < 256; ++i)
@@ -121,23 +120,34 @@ std::vector<std::uint8_t> brick_occupancy(const BrickGrid& g, const TransferFunc
     const int i0 = int(std::floor(index(g.min[b]))), i1 = int(std::ceil(index(g.max[b])));
     occ[b] = prefix[std::size_t(i1 + 1)] - prefix[std::size_t(i0)] > 0 ? 1 : 0;
   }
-  if (!dilate) return occ;
-  std::vector<std::uint8_t> out(occ.size(), 0);
-  const auto& c = g.count;
-  for (int z = 0; z < c[2]; ++z)
-    for (int y = 0; y < c[1]; ++y)
-      for (int x = 0; x < c[0]; ++x) {
-        bool any = false;
-        for (int dz = -1; dz <= 1; ++dz)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int X = x + dx, Y = y + dy, Z = z + dz;
-              if (X < 0 || Y < 0 || Z < 0 || X >= c[0] || Y >= c[1] || Z >= c[2]) continue;
-              any = any || occ[std::size_t(X + c[0] * (Y + c[1] * Z))];
+  return occ;
+}
+
+/// The maximum of `v` over each brick's voxels plus one voxel around (as build_bricks).
+std::vector<std::uint16_t> brick_maxima(const std::vector<std::uint16_t>& v, const Index3& n,
+                                        const std::array<int, 3>& count) {
+  const std::size_t total = std::size_t(count[0]) * std::size_t(count[1]) * std::size_t(count[2]);
+  std::vector<std::uint16_t> m(total, 0);
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        const std::uint16_t x = v[std::size_t(i + n[0] * (j + n[1] * k))];
+        if (x == 0) continue;
+        // The bricks whose box grown by a voxel contains voxel (i, j, k).
+        const std::int64_t idx[3] = {i, j, k};
+        std::int64_t lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::max<std::int64_t>(0, (idx[a] - 1) / brick_size);
+          hi[a] = std::min<std::int64_t>(count[std::size_t(a)] - 1, (idx[a] + 1) / brick_size);
+        }
+        for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+          for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+            for (std::int64_t b = lo[0]; b <= hi[0]; ++b) {
+              std::uint16_t& t = m[std::size_t(b + count[0] * (y + count[1] * z))];
+              t = std::max(t, x);
             }
-        out[std::size_t(x + c[0] * (y + c[1] * z))] = any ? 1 : 0;
       }
-  return out;
+  return m;
 }
 
 /// Maximum over the (2r + 1)^3 cube around each voxel (separable, clamped at the border).
@@ -168,6 +178,7 @@ ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
   if (!has_uvw) return f;  // without a parametrization the layers cannot apply
   f.uvw = true;
   f.texturing = !s.layers.empty() || s.debug != DebugView::none;
+  f.debug = s.debug != DebugView::none;
   for (const auto& L : s.layers) {
     f.color = f.color || (L.effects & effect_bit(Effect::color));
     f.bump = f.bump || (L.effects & effect_bit(Effect::bump));
@@ -294,6 +305,9 @@ struct Renderer::Impl {
   BrickGrid grid;
   TransferFunction bricks_tf;  // the transfer function the occupancy was built for
   bool bricks_dilated = false, bricks_valid = false;
+  float bricks_displaced_lo = 0;  // the displaced layer's lower value the occupancy was built for
+  int bricks_radius = -1;
+  std::vector<std::uint16_t> dilated_brick_max;  // brick_maxima of the dilated volume
   std::vector<std::pair<ShaderFeatures, gl::Program>> programs;
   gl::Framebuffer fbo;
   gl::Texture color_rt, hit_rt, layer_rt;
@@ -352,19 +366,32 @@ struct Renderer::Impl {
       for (std::size_t i = 0; i < mx.size(); ++i)
         if (near[i] == 0) mx[i] = 0;
     }
+    // Interleaved with the volume itself, so that the sample loop fetches both at once.
+    std::vector<std::uint16_t> rg(mx.size() * 2);
+    for (std::size_t i = 0; i < mx.size(); ++i) {
+      rg[2 * i] = quantized[i];
+      rg[2 * i + 1] = mx[i];
+    }
     dilated = gl::make_texture(GL_TEXTURE_3D);
-    glTextureStorage3D(dilated.id(), 1, GL_R16, GLsizei(dims[0]), GLsizei(dims[1]),
+    glTextureStorage3D(dilated.id(), 1, GL_RG16, GLsizei(dims[0]), GLsizei(dims[1]),
                        GLsizei(dims[2]));
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTextureSubImage3D(dilated.id(), 0, 0, 0, 0, GLsizei(dims[0]), GLsizei(dims[1]),
-                        GLsizei(dims[2]), GL_RED, GL_UNSIGNED_SHORT, mx.data());
+                        GLsizei(dims[2]), GL_RG, GL_UNSIGNED_SHORT, rg.data());
     set_sampling(dilated.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
     gl::check("dilated volume upload");
+    dilated_brick_max = brick_maxima(mx, dims, grid.count);
     dilated_radius = r;
   }
 
+  /// With displacement, a brick is also occupied where the dilated volume (update_dilated, run
+  /// first) reaches the displaced layer's range: exactly the bricks that can hold the sample
+  /// loop's displacement candidates (before: every brick next to a visible one).
   void update_bricks(const RenderSettings& s) {
     const bool dilate = features_of(s, has_uvw).displacement;
+    float displaced_lo = 0;
+    for (auto L = s.layers.rbegin(); L != s.layers.rend(); ++L)  // the first, as the shader's
+      if (L->effects & effect_bit(Effect::displacement)) displaced_lo = L->value_lo;
     auto same_tf = [&] {
       if (bricks_tf.points.size() != s.tf.points.size()) return false;
       for (std::size_t i = 0; i < s.tf.points.size(); ++i)
@@ -373,8 +400,17 @@ struct Renderer::Impl {
           return false;
       return true;
     };
-    if (bricks_valid && dilate == bricks_dilated && same_tf()) return;
-    const std::vector<std::uint8_t> occ = brick_occupancy(grid, s.tf, dilate);
+    if (bricks_valid && dilate == bricks_dilated && same_tf() &&
+        (!dilate || (displaced_lo == bricks_displaced_lo && dilated_radius == bricks_radius)))
+      return;
+    std::vector<std::uint8_t> occ = brick_occupancy(grid, s.tf);
+    if (dilate) {
+      // The shader compares min + span * texel / 65535 with the layer's lower value; a little
+      // slack against rounding only adds bricks.
+      const double q = (double(displaced_lo) - value_min) / value_span * 65535.0 - 1.0;
+      for (std::size_t b = 0; b < occ.size(); ++b)
+        if (double(dilated_brick_max[b]) >= q) occ[b] = 1;
+    }
     bricks = gl::make_texture(GL_TEXTURE_3D);
     glTextureStorage3D(bricks.id(), 1, GL_R8UI, grid.count[0], grid.count[1], grid.count[2]);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -386,6 +422,8 @@ struct Renderer::Impl {
     entry->set_faces(brick_boundary_faces(occ, grid.count, brick_size, dims, extent));
     bricks_tf = s.tf;
     bricks_dilated = dilate;
+    bricks_displaced_lo = displaced_lo;
+    bricks_radius = dilated_radius;
     bricks_valid = true;
   }
 };
@@ -544,8 +582,8 @@ Frame Renderer::render(const RenderSettings& s) {
   m.ctx->make_current();
   const GLuint prog = m.program_for(features_of(s, m.has_uvw));
   m.ensure_targets(s.width, s.height);
-  m.update_bricks(s);
   if (features_of(s, m.has_uvw).displacement) m.update_dilated(s);
+  m.update_bricks(s);
   double light_ms = 0;
   if (s.illumination.mode == IlluminationMode::volumetric)
     light_ms = m.light.update({m.quantized, m.dims, m.extent, m.value_min, m.value_span}, s.tf,

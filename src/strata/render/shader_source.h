@@ -28,6 +28,8 @@ struct ShaderFeatures {
   bool paint = false;  ///< a layer has a paint overlay (TextureLayer::paint)
   /// Texture layers or a debug view (needs a uvw volume): compiles the uvw lookup in at all.
   bool texturing = false;
+  /// A debug view of uvw (Fig. 12) or the checkerboard replaces the layers' textures.
+  bool debug = false;
   /// A uvw volume is bound: the first-hit attachment gets its uvw (else the hit's position).
   bool uvw = false;
   /// Volumetric illumination: shading reads the light volume (illumination.h).

@@ -10,7 +10,7 @@ layout(binding = 2) uniform usampler3D u_bricks;
 layout(binding = 3) uniform sampler3D u_uvw;
 layout(binding = 4) uniform sampler2DArray u_textures;
 layout(binding = 5) uniform sampler2DArray u_tam;
-layout(binding = 6) uniform sampler3D u_dilated;  // max of the volume around (displacement)
+layout(binding = 6) uniform sampler3D u_dilated;  // value, max around it (displacement)
 layout(binding = 8) uniform sampler3D u_gradient;  // voxel central differences (set_volume)
 layout(binding = 15) uniform sampler2D u_entry;   // first visible brick's t (entry_pass.h)
 uniform int u_entry_on;

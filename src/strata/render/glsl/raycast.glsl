@@ -76,7 +76,13 @@ void main() {
       s.p = ro + t * rd;
       s.tc = tc;
       s.t = t;
+#ifdef EFFECT_DISPLACEMENT
+      // The value and its neighbourhood maximum in one fetch (update_dilated).
+      vec2 vd = u_value_map.x + u_value_map.y * texture(u_dilated, tc).rg;
+      s.value = vd.x;
+#else
       s.value = sample_value(tc);
+#endif
       s.have_uvw = false;
       if (!hit && s.value >= u_hit_threshold) {
         hit = true;
@@ -86,9 +92,9 @@ void main() {
       // Candidates also where displacement could move the layer's data in: the neighbourhood
       // maximum reaches the layer's range (see displacement_layer(), update_dilated).  Without
       // empty-space skipping every sample is one (the reference the tests compare with).
-      if (maybe_visible(s.value) || (disp_layer >= 0 && (u_skip == 0 || in_value_range(disp_layer, s.value) ||
-                                            u_value_map.x + u_value_map.y * texture(u_dilated, tc).r >=
-                                                u_layer_range[disp_layer].x))) {
+      if (maybe_visible(s.value) ||
+          (disp_layer >= 0 && (u_skip == 0 || in_value_range(disp_layer, s.value) ||
+                               vd.y >= u_layer_range[disp_layer].x))) {
         found = true;
         break;
       }

@@ -2,11 +2,7 @@
 // the 2D texture array; the layer's effects (one snippet each, compiled in only when a layer of
 // the scene uses them) modify the surface fed to the shading snippet.
 void texture_layers(Sample s, Uvw q, inout Surface m) {
-  if (u_debug == 0) {
-    bool any = false;  // no layer's intensity range applies: nothing to do (a GPU branches)
-    for (int L = 0; L < u_layer_count; ++L) any = any || in_value_range(L, s.value);
-    if (!any) return;
-  }
+#ifdef DEBUG_VIEW
   if (!q.valid) return;
   if (u_debug == 1) {  // Fig. 12: <u,v,w> as <r,g,b>
     m.diffuse = q.uvw;
@@ -18,6 +14,11 @@ void texture_layers(Sample s, Uvw q, inout Surface m) {
     m.diffuse = ((k.x + k.y) & 1) == 0 ? vec3(0.95) : vec3(0.2, 0.3, 0.8);
     return;
   }
+#else
+  bool any = false;  // no layer's intensity range applies: nothing to do (a GPU branches)
+  for (int L = 0; L < u_layer_count; ++L) any = any || in_value_range(L, s.value);
+  if (!any || !q.valid) return;
+#endif
   int L = select_layer(s.value, q.uvw.z);
   if (L < 0) return;
   LayerCoords c = layer_coords(L, q, s);

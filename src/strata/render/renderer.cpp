@@ -300,6 +300,7 @@ struct Renderer::Impl {
   gl::Texture dilated;                   // max over a (2r+1)^3 cube: displacement's candidates
   gl::Texture gradient;                  // voxel central differences (sampling.glsl)
   int dilated_radius = -1;
+  std::vector<float> texture_relief;     // per texture, max |2 luminance - 1| (update_dilated)
   std::vector<std::uint16_t> uvw_valid;  // 1 where the uvw volume is valid (update_dilated)
   float tex_size = 1, tam_size = 1;
   BrickGrid grid;
@@ -355,9 +356,18 @@ struct Renderer::Impl {
   /// the air around the outer surface was shaded to no effect (3.4x the displaced frame's time
   /// on the cranium).
   void update_dilated(const RenderSettings& s) {
+    // The largest shift: the displacement times the largest |2 luminance - 1| of the textures
+    // the layer can show (mip levels average, so they stay within it).
     float d = 0;
-    for (const auto& L : s.layers)
-      if (L.effects & effect_bit(Effect::displacement)) d = std::max(d, std::abs(L.displacement));
+    for (const auto& L : s.layers) {
+      if (!(L.effects & effect_bit(Effect::displacement))) continue;
+      float h = 0;
+      for (int t = L.texture; t < L.texture + std::max(L.w_layers, 1); ++t)
+        h = std::max(h, t >= 0 && std::size_t(t) < texture_relief.size()
+                            ? texture_relief[std::size_t(t)]
+                            : 1.0f);
+      d = std::max(d, std::abs(L.displacement) * h);
+    }
     const int r = int(std::ceil(d)) + 1;
     if (r == dilated_radius) return;
     std::vector<std::uint16_t> mx = max_filter(quantized, dims, r);
@@ -517,6 +527,17 @@ void Renderer::set_textures(const std::vector<Image>& images, int texture_size) 
   std::vector<const Image*> p;
   for (const auto& i : images) p.push_back(&i);
   impl_->textures = make_array(p, texture_size);
+  impl_->texture_relief.clear();
+  for (const Image* i : p) {
+    float h = 0;
+    for (std::size_t k = 0; k + 3 < i->rgba.size(); k += 4) {
+      const float l =
+          (0.299f * i->rgba[k] + 0.587f * i->rgba[k + 1] + 0.114f * i->rgba[k + 2]) / 255.0f;
+      h = std::max(h, std::abs(2.0f * l - 1.0f));
+    }
+    impl_->texture_relief.push_back(h);
+  }
+  impl_->dilated_radius = -1;
   impl_->height_gradients = make_height_gradients(p, texture_size);
   impl_->tex_size = float(texture_size);
 }

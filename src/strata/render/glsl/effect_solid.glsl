@@ -49,6 +49,7 @@ vec3 solid_color(int kind, vec3 x) {
 
 void effect_solid(int L, Uvw q, Sample s, inout Surface m) {
   vec4 S = u_layer_solid[L];
-  vec3 solid = solid_color(int(S.x + 0.5), s.tc * S.y);
-  m.diffuse = mix(solid, m.diffuse, smoothstep(S.z, S.w, q.uvw.z));
+  float t = smoothstep(S.z, S.w, q.uvw.z);
+  // Near the boundary (t = 1) the 2D texture alone shows: the solid is not evaluated there.
+  if (t < 1.0) m.diffuse = mix(solid_color(int(S.x + 0.5), s.tc * S.y), m.diffuse, t);
 }

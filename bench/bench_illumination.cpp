@@ -216,14 +216,14 @@ void bench_one(const char* label, const Grid<float>& g, RenderSettings s) {
   r.set_volume(g);
   s.width = s.height = 512;
   s.illumination.mode = IlluminationMode::volumetric;
-  r.render(s);  // JIT-compiles the program
+  r.render(s, false);  // JIT-compiles the program
   // The renderer's whole update (classification, propagation, upload): alternate the light
   // between two directions so that every frame recomputes.
   std::vector<double> update;
   for (int i = 0; i < kRuns; ++i) {
     RenderSettings t = s;
     t.illumination.direction[0] += i % 2 == 0 ? 0.2f : -0.2f;
-    update.push_back(r.render(t).light_ms);
+    update.push_back(r.render(t, false).light_ms);
   }
   std::printf("| %s | renderer light volume update (0.5x, incl. upload) | %.1f | |\n", label,
               median(update));
@@ -231,14 +231,14 @@ void bench_one(const char* label, const Grid<float>& g, RenderSettings s) {
   // cached), so that a change of the machine's load hits both alike.
   RenderSettings ph = s, vo = s;
   ph.illumination.mode = IlluminationMode::phong;
-  r.render(ph);
-  r.render(vo);
+  r.render(ph, false);
+  r.render(vo, false);
   std::vector<double> phong_ms, vol_ms;
   const int before = r.light_volume_updates();
   for (int i = 0; i < kRuns; ++i) {
     ph.camera.azimuth_deg = vo.camera.azimuth_deg = s.camera.azimuth_deg + 5.0f * float(i);
-    phong_ms.push_back(r.render(ph).render_ms);
-    vol_ms.push_back(r.render(vo).render_ms);
+    phong_ms.push_back(r.render(ph, false).render_ms);
+    vol_ms.push_back(r.render(vo, false).render_ms);
   }
   if (r.light_volume_updates() != before) std::printf("(the camera orbit recomputed!)\n");
   const double phong = median(phong_ms), vol = median(vol_ms);

@@ -31,23 +31,28 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFrames = 7;
+constexpr int kFrames = 11;
 
-/// Median ms per frame of `s` and of `base`, their frames interleaved (after one frame each that
-/// JIT-compiles the shaders), so that a ratio compares frames of the same seconds: this VM's
-/// speed drifts by 10-20 % over a minute.
-std::pair<double, double> median_ms(Renderer& r, const RenderSettings& s,
-                                    const RenderSettings& base) {
-  r.render(s);
-  r.render(base);
-  std::vector<double> t, b;
+struct Timing {
+  double ms;     ///< median ms per frame of the variant
+  double ratio;  ///< median over the pairs of the variant's frame / the plain frame next to it
+};
+
+/// The variant `s` against `base`, their frames interleaved (after one frame each that
+/// JIT-compiles the shaders): each frame's ratio is to the plain frame right after it, and the
+/// median of those is robust to this VM's speed, which drifts by 10-20 % within a minute.
+Timing time_against(Renderer& r, const RenderSettings& s, const RenderSettings& base) {
+  r.render(s, false);
+  r.render(base, false);
+  std::vector<double> t, q;
   for (int i = 0; i < kFrames; ++i) {
-    t.push_back(r.render(s).render_ms);
-    b.push_back(r.render(base).render_ms);
+    const double a = r.render(s, false).render_ms, b = r.render(base, false).render_ms;
+    t.push_back(a);
+    q.push_back(a / b);
   }
   std::sort(t.begin(), t.end());
-  std::sort(b.begin(), b.end());
-  return {t[t.size() / 2], b[b.size() / 2]};
+  std::sort(q.begin(), q.end());
+  return {t[t.size() / 2], q[q.size() / 2]};
 }
 
 /// The cranium's own parametrization, by the whole pipeline with the README's options (skin as
@@ -87,7 +92,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
   r.set_textures({*procedural_texture("brick", 256), *procedural_texture("grass", 256)});
   r.set_tam(hatching_tam(256));
   s.width = s.height = 512;
-  const double plain = median_ms(r, s, s).first;
+  const double plain = time_against(r, s, s).ms;
   std::printf("| %s | plain DVR | %.0f | 1.00 |\n", label, plain);
   const Variant variants[] = {
       {"color", effect_bit(Effect::color)},
@@ -109,14 +114,14 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
     L.scale_u = 4;
     L.scale_v = 2;
     t.layers = {L};
-    const auto [ms, base] = median_ms(r, t, s);
-    std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, ms, ms / base);
+    const Timing m = time_against(r, t, s);
+    std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, m.ms, m.ratio);
   }
   if (std::string("no empty-space skipping").find(g_filter) == std::string::npos) return;
   RenderSettings nos = s;
   nos.empty_space_skipping = false;
-  const auto [ms, base] = median_ms(r, nos, s);
-  std::printf("| %s | plain DVR, no empty-space skipping | %.0f | %.2f |\n", label, ms, ms / base);
+  const Timing m = time_against(r, nos, s);
+  std::printf("| %s | plain DVR, no empty-space skipping | %.0f | %.2f |\n", label, m.ms, m.ratio);
 }
 
 }  // namespace

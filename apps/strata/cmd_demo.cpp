@@ -219,7 +219,7 @@ class Gallery {
 
   void add(const std::string& file, const RenderSettings& s, std::string title,
            std::string caption) {
-    const render::Frame f = r_.render(s);
+    const render::Frame f = r_.render(s, /*picking=*/false);
     render::write_png(dir_ / file, f.color);
     panels_.push_back({file, std::move(title), std::move(caption)});
     std::cout << "  " << (dir_ / file).string() << "\n";

@@ -79,7 +79,7 @@ int run_render(const RenderArgs& a, const Globals& g) {
     render::RenderSettings s = scene.settings;
     s.camera.azimuth_deg += 360.0f * float(i) / float(frames);
     bar.update("render", double(i) / frames);
-    const render::Frame f = r.render(s);
+    const render::Frame f = r.render(s, /*picking=*/false);
     total_ms += f.render_ms;
     render::write_png(a.turntable > 0 ? frame_path(a.output, i) : std::filesystem::path(a.output),
                       f.color);

@@ -71,11 +71,11 @@ double strata_ms_here(const Case& c, const fs::path& image) {
   RenderSettings s = c.s;
   s.width = s.height = kSize;
   s.sample_distance = kSampleVoxels;
-  r.render(s);  // compiles the shader
+  r.render(s, false);  // compiles the shader
   std::vector<double> t;
   Frame f;
   for (int i = 0; i < kFrames; ++i) {
-    f = r.render(s);
+    f = r.render(s, false);
     t.push_back(f.render_ms);
   }
   if (!image.empty()) write_png(image, f.color);

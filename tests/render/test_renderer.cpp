@@ -234,6 +234,22 @@ TEST_F(RendererTest, EmptySpaceSkippingChangesNoPixel) {
   EXPECT_EQ(on.first_hit.rgba, off.first_hit.rgba);
 }
 
+TEST_F(RendererTest, FramesWithoutPickingShowTheSamePicture) {
+  // render(s, false) leaves out the first-hit and layer attachments (and their work in the
+  // shader): the colour is the same, byte for byte, with and without textures.
+  RenderSettings s = base_settings();
+  for (const unsigned fx : {0u, effect_bit(Effect::color) | effect_bit(Effect::bump)}) {
+    s.layers = {layer(400, 1e9f, 0, fx)};
+    const Frame with = sphere().renderer.render(s);
+    const Frame without = sphere().renderer.render(s, false);
+    EXPECT_EQ(with.color.rgba, without.color.rgba) << "effects " << fx;
+    EXPECT_TRUE(without.first_hit.rgba.empty());
+    EXPECT_TRUE(without.hit_layer.empty());
+    EXPECT_FALSE(pick_at(without, kPx / 2, kPx / 2).hit);
+    EXPECT_TRUE(pick_at(with, kPx / 2, kPx / 2).hit);
+  }
+}
+
 TEST_F(RendererTest, EntryPassChangesNoPixelFromAnyCamera) {
   // The proxy-geometry start (entry_pass.h) leaves out only samples in invisible bricks: every
   // camera gives the image of no skipping at all, including orthographic views, grazing views

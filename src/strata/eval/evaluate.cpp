@@ -393,7 +393,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
       const float iso = opt.surfaces[i].iso;
       s.tf.points = {{iso - ramp, {1, 1, 1, 0}}, {iso, {1, 1, 1, 1}}};
       s.hit_threshold = iso;
-      r.images["raycast_" + std::to_string(i) + ".png"] = ren.render(s).color;
+      r.images["raycast_" + std::to_string(i) + ".png"] = ren.render(s, /*picking=*/false).color;
     }
     seconds["raycast"] = seconds_since(t0);
   }

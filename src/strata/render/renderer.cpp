@@ -592,7 +592,7 @@ Pick Renderer::pick(const RenderSettings& s, int x, int y) {
   return pick_at(f, x, y);
 }
 
-Frame Renderer::render(const RenderSettings& s) {
+Frame Renderer::render(const RenderSettings& s, bool picking) {
   Impl& m = *impl_;
   if (!m.volume) throw std::logic_error("Renderer::render before set_volume");
   if (s.width < 1 || s.height < 1 || s.width > 8192 || s.height > 8192)
@@ -601,7 +601,9 @@ Frame Renderer::render(const RenderSettings& s) {
   if (s.layers.size() > std::size_t(max_layers))
     throw InputError("texture_layers", "at most " + std::to_string(max_layers) + " layers");
   m.ctx->make_current();
-  const GLuint prog = m.program_for(features_of(s, m.has_uvw));
+  ShaderFeatures features = features_of(s, m.has_uvw);
+  features.picking = picking;
+  const GLuint prog = m.program_for(features);
   m.ensure_targets(s.width, s.height);
   if (features_of(s, m.has_uvw).displacement) m.update_dilated(s);
   m.update_bricks(s);
@@ -722,18 +724,22 @@ Frame Renderer::render(const RenderSettings& s) {
   f.light_ms = light_ms;
   f.color = Image{s.width, s.height,
                   std::vector<std::uint8_t>(std::size_t(s.width) * std::size_t(s.height) * 4)};
-  f.first_hit = FloatImage{s.width, s.height, std::vector<float>(f.color.rgba.size())};
-  f.hit_layer.assign(std::size_t(s.width) * std::size_t(s.height), -1);
+  if (picking) {
+    f.first_hit = FloatImage{s.width, s.height, std::vector<float>(f.color.rgba.size())};
+    f.hit_layer.assign(std::size_t(s.width) * std::size_t(s.height), -1);
+  }
   const std::size_t pixels = std::size_t(rw) * std::size_t(rh);
   std::vector<std::uint8_t> c(pixels * 4);
-  std::vector<float> h(pixels * 4), lay(pixels);
+  std::vector<float> h(picking ? pixels * 4 : 0), lay(picking ? pixels : 0);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
   glReadPixels(rx, ry, rw, rh, GL_RGBA, GL_UNSIGNED_BYTE, c.data());
-  glReadBuffer(GL_COLOR_ATTACHMENT1);
-  glReadPixels(rx, ry, rw, rh, GL_RGBA, GL_FLOAT, h.data());
-  glReadBuffer(GL_COLOR_ATTACHMENT2);
-  glReadPixels(rx, ry, rw, rh, GL_RED, GL_FLOAT, lay.data());
+  if (picking) {
+    glReadBuffer(GL_COLOR_ATTACHMENT1);
+    glReadPixels(rx, ry, rw, rh, GL_RGBA, GL_FLOAT, h.data());
+    glReadBuffer(GL_COLOR_ATTACHMENT2);
+    glReadPixels(rx, ry, rw, rh, GL_RED, GL_FLOAT, lay.data());
+  }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   gl::check("readback");
   const std::size_t row = std::size_t(rw) * 4;
@@ -742,6 +748,7 @@ Frame Renderer::render(const RenderSettings& s) {
     const std::size_t src = std::size_t(r) * row;
     const std::size_t dst = (std::size_t(y) * std::size_t(s.width) + std::size_t(rx)) * 4;
     std::copy_n(c.begin() + std::ptrdiff_t(src), row, f.color.rgba.begin() + std::ptrdiff_t(dst));
+    if (!picking) continue;
     std::copy_n(h.begin() + std::ptrdiff_t(src), row,
                 f.first_hit.rgba.begin() + std::ptrdiff_t(dst));
     for (int x = 0; x < rw; ++x)

@@ -60,7 +60,10 @@ class Renderer {
   /// The 6 tones of the tonal art map.
   void set_tam(const std::array<Image, 6>& tones);
 
-  Frame render(const RenderSettings& s);
+  /// One frame.  With `picking` false, Frame::first_hit and hit_layer are left empty and the
+  /// shader does not compute them (the first hit's refinement and uvw cost about a sixth of a
+  /// plain frame on llvmpipe): for frames that are only looked at.
+  Frame render(const RenderSettings& s, bool picking = true);
 
   /// How many times the volumetric illumination's light volume was computed: only when the
   /// volume, the transfer function, the light direction or the cone parameters change.

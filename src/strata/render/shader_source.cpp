@@ -33,6 +33,7 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
   if (f.texturing) frag += "#define TEXTURING 1\n";
   if (f.uvw) frag += "#define HAS_UVW 1\n";
   if (f.debug) frag += "#define DEBUG_VIEW 1\n";
+  if (f.picking) frag += "#define PICKING 1\n";
   if (f.illumination) frag += "#define ILLUMINATION 1\n";
   for (const auto& e : effects)
     if (e.on) frag += std::string("#define ") + e.define + " 1\n";

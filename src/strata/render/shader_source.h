@@ -32,6 +32,8 @@ struct ShaderFeatures {
   bool debug = false;
   /// A uvw volume is bound: the first-hit attachment gets its uvw (else the hit's position).
   bool uvw = false;
+  /// The first-hit and layer attachments are computed (Renderer::render's `picking`).
+  bool picking = true;
   /// Volumetric illumination: shading reads the light volume (illumination.h).
   bool illumination = false;
   bool operator==(const ShaderFeatures&) const = default;

@@ -84,10 +84,12 @@ void main() {
       s.value = sample_value(tc);
 #endif
       s.have_uvw = false;
+#ifdef PICKING
       if (!hit && s.value >= u_hit_threshold) {
         hit = true;
         t_hit = t;
       }
+#endif
 #ifdef EFFECT_DISPLACEMENT
       // Candidates also where displacement could move the layer's data in: the neighbourhood
       // maximum reaches the layer's range (see displacement_layer(), update_dilated).  Without
@@ -144,8 +146,10 @@ void main() {
     acc.a += (1.0 - acc.a) * a;
     if (u_early != 0 && acc.a > 0.99) break;
   }
-  // The first hit, refined by bisection after the loop: on llvmpipe both sides of a branch
-  // run (masked) for every sample, so work inside the loop costs on every step.
+  // The first hit, refined by bisection after the loop (inside, it would cost on every step),
+  // only for frames that are picked from: on llvmpipe a branch runs masked for all lanes, so
+  // this block costs every pixel its fetches, hit or not (18 % of a plain cranium frame).
+#ifdef PICKING
   if (hit) {
     float lo = max(t_hit - u_step, t0), hi = t_hit;
     for (int k = 0; k < 6; ++k) {
@@ -161,6 +165,7 @@ void main() {
     out_first_hit = vec4(to_tc(ro + hi * rd), 0.0);
 #endif
   }
+#endif
   out_color = vec4(acc.rgb + (1.0 - acc.a) * u_background.rgb * u_background.a,
                    acc.a + (1.0 - acc.a) * u_background.a);
 }

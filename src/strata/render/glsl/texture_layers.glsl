@@ -15,9 +15,7 @@ void texture_layers(Sample s, Uvw q, inout Surface m) {
     return;
   }
 #else
-  bool any = false;  // no layer's intensity range applies: nothing to do (a GPU branches)
-  for (int L = 0; L < u_layer_count; ++L) any = any || in_value_range(L, s.value);
-  if (!any || !q.valid) return;
+  if (!q.valid) return;
 #endif
   int L = select_layer(s.value, q.uvw.z);
   if (L < 0) return;

@@ -176,7 +176,9 @@ class Viewer {
     glfwMakeContextCurrent(nullptr);
     if (paint_changed_) upload_paint();
     paint_changed_ = false;
-    frame_ = r_.render(s_);
+    // The picking attachments only while a paint tool is active: orbiting frames are only looked
+    // at (render(s, false) saves about a sixth of a frame on llvmpipe).
+    frame_ = r_.render(s_, tool_ != Tool::orbit);
     release_egl();
     glfwMakeContextCurrent(win_);
     glBindTexture(GL_TEXTURE_2D, tex_);
@@ -255,6 +257,7 @@ class Viewer {
     op.depth = op_.depth;
     op.bevel = op_.bevel;
     op.text_size = op_.text_size;
+    if (frame_.first_hit.rgba.empty()) render_frame();  // the tool was just chosen: pickable frame
     render::apply_paint(paint_, s_, frame_, op);
     paint_changed_ = true;
     changed();

@@ -397,8 +397,7 @@ struct Renderer::Impl {
   /// With displacement, a brick is also occupied where the dilated volume (update_dilated, run
   /// first) reaches the displaced layer's range: exactly the bricks that can hold the sample
   /// loop's displacement candidates (before: every brick next to a visible one).
-  void update_bricks(const RenderSettings& s) {
-    const bool dilate = features_of(s, has_uvw).displacement;
+  void update_bricks(const RenderSettings& s, bool dilate) {
     float displaced_lo = 0;
     for (auto L = s.layers.rbegin(); L != s.layers.rend(); ++L)  // the first, as the shader's
       if (L->effects & effect_bit(Effect::displacement)) displaced_lo = L->value_lo;
@@ -605,8 +604,8 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   features.picking = picking;
   const GLuint prog = m.program_for(features);
   m.ensure_targets(s.width, s.height);
-  if (features_of(s, m.has_uvw).displacement) m.update_dilated(s);
-  m.update_bricks(s);
+  if (features.displacement) m.update_dilated(s);
+  m.update_bricks(s, features.displacement);
   double light_ms = 0;
   if (s.illumination.mode == IlluminationMode::volumetric)
     light_ms = m.light.update({m.quantized, m.dims, m.extent, m.value_min, m.value_span}, s.tf,

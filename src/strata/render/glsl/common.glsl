@@ -71,7 +71,6 @@ vec3 to_tc(vec3 p) { return p / u_extent + 0.5; }
 struct Sample {
   vec3 p, tc;
   float t, value;
-  bool have_uvw;
 };
 
 // The surface description fed to the shading snippet.

@@ -83,7 +83,6 @@ void main() {
 #else
       s.value = sample_value(tc);
 #endif
-      s.have_uvw = false;
 #ifdef PICKING
       if (!hit && s.value >= u_hit_threshold) {
         hit = true;

@@ -56,6 +56,17 @@ void main() {
     bool found = false;
     Sample s;
     vec4 c;
+#ifdef TEXTURING
+    Uvw q;
+#endif
+#ifdef EFFECT_DISPLACEMENT
+    // A third loop level for displacement: most candidates lie in the band in front of the
+    // displaced layer and stay transparent after the shift, so they only pay for the uvw
+    // lookup, the height and the second volume fetch; the shading below runs once per visible
+    // sample (llvmpipe runs a loop's body for all lanes until every lane has left it).
+    for (int cand = 0; cand < 1 << 20; ++cand) {
+      found = false;
+#endif
     for (; i < 1 << 20; ++i) {
       float t = start + float(i) * u_step;
       if (t >= tt.y) break;
@@ -106,22 +117,28 @@ void main() {
       }
 #endif
     }
+#ifdef EFFECT_DISPLACEMENT
+      if (!found) break;
+      ++i;
+      // One 8-tap uvw lookup per sample, shared by displacement and the texture layers.
+      q = sample_uvw(s.tc);
+      displace(q, s);
+      c = classify(s.value);
+      if (c.a > 0.0) break;
+      found = false;
+    }
+    if (!found) break;
+#else
     if (!found) break;
     ++i;
     c = classify(s.value);
     // A sample without opacity composites nothing, whatever its texture: every effect only
     // scales the opacity.  (llvmpipe then skips the rest when no lane of the group needs it.)
-#ifndef EFFECT_DISPLACEMENT
     if (c.a <= 0.0) continue;
-#endif
 #ifdef TEXTURING
-    // One 8-tap uvw lookup per sample, shared by displacement and the texture layers.
-    Uvw q = sample_uvw(s.tc);
+    // One 8-tap uvw lookup per sample, shared by the texture layers.
+    q = sample_uvw(s.tc);
 #endif
-#ifdef EFFECT_DISPLACEMENT
-    displace(q, s);
-    c = classify(s.value);
-    if (c.a <= 0.0) continue;
 #endif
     Surface m;
     m.diffuse = c.rgb;

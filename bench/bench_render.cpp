@@ -6,6 +6,9 @@
 // FILTER keeps only the variants whose name contains it (plain DVR always runs); with
 // $STRATA_BENCH_UVW set, the cranium's parametrization is read from that file when it exists
 // and written there otherwise (to time renderer changes without rerunning the pipeline).
+// For a GPU machine (the 1024^2 and 512^3): $STRATA_BENCH_FRAME sets the frame's side
+// (default 512) and $STRATA_BENCH_VOXELS=N renders an N^3 sphere phantom and the cranium
+// resampled to N^3 (intensities trilinear, uvw through the seam-aware filter, bench_resample.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_resample.h"
 #include "bench_util.h"
 #include "strata/param/pipeline.h"
 #include "strata/render/analytic_uvw.h"
@@ -83,6 +87,19 @@ struct Variant {
 };
 
 std::string g_filter;  // variants whose name contains it
+int g_frame = 512;     // frame side ($STRATA_BENCH_FRAME)
+int g_voxels = 0;      // resample to this^3 ($STRATA_BENCH_VOXELS), 0: as read
+
+int env_int(const char* name, int fallback, int lo, int hi) {
+  const char* e = std::getenv(name);
+  if (!e || !*e) return fallback;
+  const int v = std::atoi(e);
+  if (v < lo || v > hi) {
+    std::fprintf(stderr, "strata_bench_render: %s=%s is not in [%d, %d]\n", name, e, lo, hi);
+    std::exit(2);
+  }
+  return v;
+}
 
 void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uvw, RenderSettings s,
                float layer_lo) {
@@ -91,7 +108,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
   r.set_uvw(uvw);
   r.set_textures({*procedural_texture("brick", 256), *procedural_texture("grass", 256)});
   r.set_tam(hatching_tam(256));
-  s.width = s.height = 512;
+  s.width = s.height = g_frame;
   const double plain = time_against(r, s, s).ms;
   std::printf("| %s | plain DVR | %.0f | 1.00 |\n", label, plain);
   const Variant variants[] = {
@@ -129,26 +146,37 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
 int main(int argc, char** argv) {
   const fs::path shared = argc > 1 ? fs::path(argv[1]) : fs::path(STRATA_SHARED_DATA);
   if (argc > 2) g_filter = argv[2];
+  g_frame = env_int("STRATA_BENCH_FRAME", 512, 16, 8192);
+  g_voxels = env_int("STRATA_BENCH_VOXELS", 0, 0, 1024);
   std::printf(
-      "renderer: %s; 512x512, sample distance 0.5 voxel, median of %d frames, each variant's "
+      "renderer: %s; %dx%d, sample distance 0.5 voxel, median of %d frames, each variant's "
       "interleaved with plain frames (ratio)\n\n",
-      gl::Context::shared().renderer().c_str(), kFrames);
+      gl::Context::shared().renderer().c_str(), g_frame, g_frame, kFrames);
   std::printf("| volume | variant | ms/frame | ratio to plain |\n|---|---|---|---|\n");
   {
-    const PhantomOptions opt{.size = 128};
+    const PhantomOptions opt{.size = g_voxels > 0 ? g_voxels : 128};
     RenderSettings s;
     s.tf.points = {{400, {0.9f, 0.85f, 0.8f, 0}}, {600, {0.9f, 0.85f, 0.8f, 1}}};
-    bench_one("sphere 128^3", make_phantom(PhantomKind::sphere, opt).volume,
+    const std::string label = "sphere " + std::to_string(opt.size) + "^3";
+    bench_one(label.c_str(), make_phantom(PhantomKind::sphere, opt).volume,
               analytic_uvw(PhantomKind::sphere, opt), s, 400);
   }
   const fs::path cranium = shared / "cranium-ct/cranium.nhdr";
   if (fs::exists(cranium)) {
-    const Grid<float> g = bench::read_float_grid(cranium);
+    Grid<float> g = bench::read_float_grid(cranium);
+    UvwVolume uvw = cranium_uvw(cranium);
+    std::string label = "cranium 256x256x108";
+    if (g_voxels > 0) {
+      const Index3 dims{g_voxels, g_voxels, g_voxels};
+      g = bench::resample_volume(g, dims);
+      uvw = bench::resample_uvw(uvw, dims);
+      label = "cranium resampled to " + std::to_string(g_voxels) + "^3";
+    }
     RenderSettings s;
     s.camera.azimuth_deg = -90;
     s.camera.elevation_deg = 10;
     s.tf.points = {{-300, {0.9f, 0.75f, 0.65f, 0}}, {-100, {0.9f, 0.75f, 0.65f, 1}}};
-    bench_one("cranium 256x256x108", g, cranium_uvw(cranium), s, -300);
+    bench_one(label.c_str(), g, uvw, s, -300);
   } else {
     std::printf("\n(%s not found: cranium rows skipped)\n", cranium.c_str());
   }

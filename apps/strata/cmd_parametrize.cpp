@@ -57,6 +57,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
                   {"solver", a.solver},
                   {"w_adaption", a.no_adapt ? "none" : "sqrt"},
                   {"w_stiffness_exponent", a.opt.param.w_stiffness_exponent},
+                  {"stretch_rounds", a.opt.param.boundary.stretch_rounds},
                   {"order", a.opt.skeleton.order},
                   {"divergence_percent", a.opt.skeleton.divergence_percent},
                   {"skeleton_open", a.opt.skeleton.open_radius},
@@ -119,6 +120,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_option("--w-stiffness", a->opt.param.w_stiffness_exponent,
                   "alpha: w springs of stiffness 1/d^alpha (d: skeleton distance); 0: uniform")
       ->check(CLI::Range(0.0, 4.0));
+  sub->add_option("--stretch-rounds", a->opt.param.boundary.stretch_rounds,
+                  "Rounds of stretch-minimizing reweighting of the outer surface's <u,v> "
+                  "(0: the uniform-weight map)")
+      ->check(CLI::Range(0, 20));
   sub->add_flag("--skeleton-from-layer", a->opt.skeleton_from_layer,
                 "Compute the skeleton from the innermost layer of interest (paper §5.1)");
   sub->add_option("--order", a->opt.skeleton.order, "Potential field order m (1..10)")

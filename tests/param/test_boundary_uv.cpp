@@ -68,11 +68,8 @@ Frame frame_of(const Cut& cut) {
   return f;
 }
 
-/// The invariants every single-path boundary map must satisfy.
-void expect_valid_uv(const Case& c, const BoundaryUv& r) {
-  const std::size_t N = r.voxels.size();
-  ASSERT_EQ(r.uv.size(), N);
-  ASSERT_EQ(r.seam_copy.size(), N);
+/// Solved to the callers' tolerance, no island, every uv in the unit square.
+void expect_solved_in_square(const BoundaryUv& r) {
   EXPECT_LT(r.relative_residual, 1e-8);
   EXPECT_EQ(r.islands, 0u);
   for (const auto& x : r.uv)
@@ -80,6 +77,14 @@ void expect_valid_uv(const Case& c, const BoundaryUv& r) {
       EXPECT_GE(t, -1e-9);
       EXPECT_LE(t, 1 + 1e-9);
     }
+}
+
+/// The invariants every single-path boundary map must satisfy.
+void expect_valid_uv(const Case& c, const BoundaryUv& r) {
+  const std::size_t N = r.voxels.size();
+  ASSERT_EQ(r.uv.size(), N);
+  ASSERT_EQ(r.seam_copy.size(), N);
+  expect_solved_in_square(r);
   // Seam consistency: equal v, u = 0 on the A copy and u = 1 on the B copy.
   std::size_t seams = 0;
   for (std::size_t i = 0; i < N; ++i) {
@@ -240,6 +245,8 @@ TEST(BoundaryUv, Deterministic) {
 TEST(BoundaryUv, RejectsBadOptions) {
   EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.virtual_layers = -1}), InputError);
   EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.virtual_weight = 0}), InputError);
+  EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.stretch_rounds = -1}), InputError);
+  EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.stretch_exponent = 0}), InputError);
 }
 
 namespace {
@@ -357,4 +364,66 @@ TEST(BoundaryUv, ForkedSeamTreeOfTheHand) {
       sphere().mask, boundary_uv(sphere().mask, sphere().cut), sphere().cut, &counted_sphere);
   std::printf("sphere: orientation agreement %.4f of %zu\n", agree_sphere, counted_sphere);
   EXPECT_GT(agree_sphere, 0.95);
+}
+
+namespace {
+
+/// Spread of the surface map's local stretch: the standard deviation of log sigma over the
+/// surface voxels away from the seam, sigma being the rms ratio of 3D to uv length over a voxel's
+/// 26-neighbour surface edges (edges across the seam, |du| >= 0.5, left out).  0 for a map that
+/// scales every neighbourhood alike; the uniform map's squeezed protrusions raise it.
+double log_stretch_spread(const Mask& mask, const BoundaryUv& r) {
+  const Geometry& g = mask.geom;
+  std::vector<std::int32_t> idx(g.voxel_count(), -1);
+  for (std::size_t i = 0; i < r.voxels.size(); ++i) {
+    const auto& v = r.voxels[i];
+    idx[g.linear(v[0], v[1], v[2])] = static_cast<std::int32_t>(i);
+  }
+  std::vector<double> logs;
+  for (std::size_t i = 0; i < r.voxels.size(); ++i) {
+    if (r.seam_copy[i] >= 0) continue;
+    double num = 0, den = 0;
+    const Index3& p = r.voxels[i];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Index3 q{p[0] + dx, p[1] + dy, p[2] + dz};
+          if ((dx == 0 && dy == 0 && dz == 0) || !g.contains(q[0], q[1], q[2])) continue;
+          const std::int32_t j = idx[g.linear(q[0], q[1], q[2])];
+          if (j < 0 || r.seam_copy[static_cast<std::size_t>(j)] >= 0) continue;
+          const double du = r.uv[i][0] - r.uv[static_cast<std::size_t>(j)][0];
+          const double dv = r.uv[i][1] - r.uv[static_cast<std::size_t>(j)][1];
+          if (std::abs(du) >= 0.5) continue;
+          num += dx * dx + dy * dy + dz * dz;
+          den += du * du + dv * dv;
+        }
+    if (num > 0 && den > 0) logs.push_back(0.5 * std::log(num / den));
+  }
+  double mean = 0;
+  for (double x : logs) mean += x;
+  mean /= static_cast<double>(logs.size());
+  double var = 0;
+  for (double x : logs) var += (x - mean) * (x - mean);
+  return std::sqrt(var / static_cast<double>(logs.size()));
+}
+
+}  // namespace
+
+// Step 3's reweighting (boundary_uv.h, 6.) evens out the local stretch of the uniform map, more
+// with more rounds.  Measured spread (uniform, 1 round, 3 rounds): sphere 0.41 0.25 0.21,
+// cylinder 0.44 0.30 0.25, tooth phantom (crown and roots) 0.96 0.66 0.58.  The invariants of the
+// single-path map hold for the default (1 round): SphereInvariants, CylinderInvariants.
+TEST(BoundaryUv, StretchReweightingEvensOutTheStretch) {
+  const Case tooth = make_case(PhantomKind::tooth, 64);
+  for (const Case* c : {&sphere(), &cylinder(), &tooth}) {
+    const BoundaryUv uniform = boundary_uv(c->mask, c->cut, {.stretch_rounds = 0});
+    const BoundaryUv one = boundary_uv(c->mask, c->cut, {.stretch_rounds = 1});
+    const BoundaryUv three = boundary_uv(c->mask, c->cut, {.stretch_rounds = 3});
+    const double s0 = log_stretch_spread(c->mask, uniform), s1 = log_stretch_spread(c->mask, one),
+                 s3 = log_stretch_spread(c->mask, three);
+    EXPECT_LT(s1, 0.8 * s0);
+    EXPECT_LT(s3, s1);
+    expect_solved_in_square(one);
+    expect_solved_in_square(three);
+  }
 }

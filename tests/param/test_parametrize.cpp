@@ -206,7 +206,11 @@ TEST(Parametrize, OnionLayersSitAtTheirWAndAreSynchronized) {
     std::printf(
         "layer %s: w %.3f, uv vs outer on the same ray: median %.4f p90 %.4f, coverage %.2f\n",
         layers[li].name.c_str(), p.layers[li].w, med, p90, p.layers[li].uv_coverage);
-    EXPECT_LT(med, 0.05);
+    // Measured (median, p90): the middle shell 0.018 0.046 with the uniform surface map, 0.023
+    // 0.065 with step 3's stretch reweighting (the default); the core 0.048 0.097 and 0.050 0.107:
+    // the reweighted surface map is less harmonic, so the interior's harmonic relaxation follows
+    // the radial projection a little less closely.
+    EXPECT_LT(med, 0.06);
     EXPECT_LT(p90, 0.12);
   }
   // w grows outward: the core's shell below the middle shell below the surface.

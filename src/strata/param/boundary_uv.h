@@ -33,6 +33,17 @@
 //       so that its range over the surface is exactly [0, 1] (equal v of the copies survives).
 //     Free vertices in a component of the graph without any Dirichlet vertex (none on the
 //     phantoms) are pinned at 0.5 and counted in `islands`.
+//  6. Reweighting (stretch_rounds, default 1; the paper's uniform map is 0).  A uniform-weight
+//     map squeezes protrusions exponentially: on the cranium's ears and nose uv triangles of
+//     area 1e-13, on the tooth's crown large checkerboard squares.  Each round divides the
+//     weight of every real edge (a, b) by (sigma_a sigma_b)^eta and solves both coordinates
+//     again (warm-started), sigma being the rms ratio of 3D to uv edge length at a voxel over
+//     its edges, relative to the geometric mean: the stretch-minimizing parametrization of
+//     Yoshizawa, Belyaev and Seidel (2004) in a symmetric form.  Measured by `strata eval`
+//     (Sander's L2 of the read-back isosurface, trimmed by the worst 0.1 % of area / median):
+//     cranium skin 4.42 / 1.457 -> 2.29 / 1.241, tooth 10.0 / 4.29 -> 3.41 / 2.42, dentin
+//     13.4 / 4.86 -> 4.88 / 2.71, for 13-15 % more flipped triangles on the skin surfaces
+//     (docs/param.md); more rounds or eta = 1 lower the median further and fold more.
 //
 // Seam trees with forks (two or more paths), boundary_uv_tree.cpp:
 //  1. Euler tour.  The disc's boundary walks around the tree with the tree on its right (seen
@@ -70,6 +81,11 @@ namespace strata {
 struct BoundaryUvOptions {
   int virtual_layers = 1;       ///< rings of virtual vertices (v only); 0: fixed loop in v too
   double virtual_weight = 1.0;  ///< weight of the virtual edges (> 0); real edges weigh 1
+  /// Rounds of stretch-minimizing reweighting after the uniform map (single seam path; 0: the
+  /// uniform-weight map alone, as the paper), and the exponent eta of each round's factor; see
+  /// "6. Reweighting" above.
+  int stretch_rounds = 1;
+  double stretch_exponent = 0.5;
 };
 
 /// The <u, v> of both sides of one seam path, per path voxel (nodes[a] first).  Side 0 (A) is

@@ -370,8 +370,9 @@ namespace {
 
 /// Spread of the surface map's local stretch: the standard deviation of log sigma over the
 /// surface voxels away from the seam, sigma being the rms ratio of 3D to uv length over a voxel's
-/// 26-neighbour surface edges (edges across the seam, |du| >= 0.5, left out).  0 for a map that
-/// scales every neighbourhood alike; the uniform map's squeezed protrusions raise it.
+/// 26-neighbour surface edges (edges across the seam, a jump of u or v of 0.25 or more, left
+/// out).  0 for a map that scales every neighbourhood alike; the uniform map's squeezed
+/// protrusions raise it.  Seam voxels are left out where the map says which (single path).
 double log_stretch_spread(const Mask& mask, const BoundaryUv& r) {
   const Geometry& g = mask.geom;
   std::vector<std::int32_t> idx(g.voxel_count(), -1);
@@ -381,7 +382,8 @@ double log_stretch_spread(const Mask& mask, const BoundaryUv& r) {
   }
   std::vector<double> logs;
   for (std::size_t i = 0; i < r.voxels.size(); ++i) {
-    if (r.seam_copy[i] >= 0) continue;
+    auto on_seam = [&](std::size_t k) { return !r.seam_copy.empty() && r.seam_copy[k] >= 0; };
+    if (on_seam(i)) continue;
     double num = 0, den = 0;
     const Index3& p = r.voxels[i];
     for (int dz = -1; dz <= 1; ++dz)
@@ -390,10 +392,10 @@ double log_stretch_spread(const Mask& mask, const BoundaryUv& r) {
           const Index3 q{p[0] + dx, p[1] + dy, p[2] + dz};
           if ((dx == 0 && dy == 0 && dz == 0) || !g.contains(q[0], q[1], q[2])) continue;
           const std::int32_t j = idx[g.linear(q[0], q[1], q[2])];
-          if (j < 0 || r.seam_copy[static_cast<std::size_t>(j)] >= 0) continue;
+          if (j < 0 || on_seam(static_cast<std::size_t>(j))) continue;
           const double du = r.uv[i][0] - r.uv[static_cast<std::size_t>(j)][0];
           const double dv = r.uv[i][1] - r.uv[static_cast<std::size_t>(j)][1];
-          if (std::abs(du) >= 0.5) continue;
+          if (std::abs(du) >= 0.25 || std::abs(dv) >= 0.25) continue;
           num += dx * dx + dy * dy + dz * dz;
           den += du * du + dv * dv;
         }
@@ -410,18 +412,21 @@ double log_stretch_spread(const Mask& mask, const BoundaryUv& r) {
 }  // namespace
 
 // Step 3's reweighting (boundary_uv.h, 6.) evens out the local stretch of the uniform map, more
-// with more rounds.  Measured spread (uniform, 1 round, 3 rounds): sphere 0.41 0.25 0.21,
-// cylinder 0.44 0.30 0.25, tooth phantom (crown and roots) 0.96 0.66 0.58.  The invariants of the
-// single-path map hold for the default (1 round): SphereInvariants, CylinderInvariants.
+// with more rounds.  Measured spread (uniform, 1 round, 3 rounds): sphere 0.41 0.25 0.20,
+// cylinder 0.43 0.29 0.24, tooth phantom (crown and roots) 0.95 0.66 0.57, hand (forked seam
+// tree) 0.79 0.70 0.63.  The invariants of the maps hold for the default (1 round):
+// SphereInvariants, CylinderInvariants, ForkedSeamTreeOfTheHand.
 TEST(BoundaryUv, StretchReweightingEvensOutTheStretch) {
-  const Case tooth = make_case(PhantomKind::tooth, 64);
-  for (const Case* c : {&sphere(), &cylinder(), &tooth}) {
+  const Case tooth = make_case(PhantomKind::tooth, 64), hand = make_case(PhantomKind::hand, 64);
+  for (const Case* c : {&sphere(), &cylinder(), &tooth, &hand}) {
     const BoundaryUv uniform = boundary_uv(c->mask, c->cut, {.stretch_rounds = 0});
     const BoundaryUv one = boundary_uv(c->mask, c->cut, {.stretch_rounds = 1});
     const BoundaryUv three = boundary_uv(c->mask, c->cut, {.stretch_rounds = 3});
     const double s0 = log_stretch_spread(c->mask, uniform), s1 = log_stretch_spread(c->mask, one),
                  s3 = log_stretch_spread(c->mask, three);
-    EXPECT_LT(s1, 0.8 * s0);
+    // The forked tree's map has its whole boundary fixed on the square's perimeter in u and v,
+    // so reweighting moves it less.
+    EXPECT_LT(s1, (c == &hand ? 0.95 : 0.8) * s0);
     EXPECT_LT(s3, s1);
     expect_solved_in_square(one);
     expect_solved_in_square(three);

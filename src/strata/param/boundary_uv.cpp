@@ -5,7 +5,9 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <string>
 
 #include "strata/param/boundary_uv_detail.h"
@@ -96,6 +98,44 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
     if (free_index[i] >= 0) x[i] = xf[free_index[i]];
   out.x = std::move(x);
   return out;
+}
+
+std::vector<double> stretch_factors(
+    const std::vector<Index3>& voxels, const Vec3& spacing, const std::vector<Edge>& edges,
+    const std::function<std::int32_t(std::int32_t)>& voxel_of, double eta,
+    const std::function<std::array<double, 2>(std::int32_t)>& uv_of) {
+  const std::size_t N = voxels.size();
+  std::vector<double> num(N, 0.0), den(N, 0.0);
+  for (const Edge& e : edges) {
+    const std::int32_t a = voxel_of(e.a), b = voxel_of(e.b);
+    double d3 = 0;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(voxels[std::size_t(a)][c] - voxels[std::size_t(b)][c]) * spacing[c];
+      d3 += d * d;
+    }
+    const std::array<double, 2> ua = uv_of(e.a), ub = uv_of(e.b);
+    const double duv = (ua[0] - ub[0]) * (ua[0] - ub[0]) + (ua[1] - ub[1]) * (ua[1] - ub[1]);
+    for (const std::int32_t x : {a, b}) {
+      num[std::size_t(x)] += d3;
+      den[std::size_t(x)] += duv;
+    }
+  }
+  std::vector<double> sigma(N, 1.0);
+  double log_sum = 0;
+  std::size_t counted = 0;
+  for (std::size_t i = 0; i < N; ++i)
+    if (num[i] > 0) {
+      sigma[i] = std::sqrt(num[i] / std::max(den[i], 1e-300));
+      log_sum += std::log(sigma[i]);
+      ++counted;
+    }
+  // Relative to the geometric mean, so that edges with factor 1 (the virtual boundary) keep
+  // their weight relative to a typical real edge; clamped to [0.1, 10], so that a round changes
+  // no weight by more than 10^eta per end (an isolated near-degenerate voxel cannot cut its
+  // edges off).
+  const double mean = counted ? std::exp(log_sum / double(counted)) : 1.0;
+  for (auto& x : sigma) x = std::pow(std::clamp(x / mean, 0.1, 10.0), eta);
+  return sigma;
 }
 
 SurfaceIndex index_surface(const Mask& outer) {
@@ -268,50 +308,19 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
   // a spring of a voxel to itself never occurs).
   Solved sv = solve_dirichlet(nv, edges_v, fixed_v, x_v);
 
-  // Stretch-minimizing reweighting (Yoshizawa, Belyaev, Seidel 2004): a uniform-weight map
-  // squeezes protrusions (the ears of a head) exponentially, to uv triangles of area 1e-13 that
-  // no texture can show.  Each round divides the weight of every real edge by the local stretch
-  // at both ends, (sigma_a sigma_b)^eta, where sigma is the rms ratio of 3D to uv edge length
-  // at a voxel: in row a this is Yoshizawa's w_ab / sigma_b (the row's own factor cancels in the
-  // convex combination), and it keeps the system symmetric for CG.
+  // Stretch-minimizing reweighting (boundary_uv.h, 6.): the u graph's edges measure sigma
+  // (across the seam through the B copies); a virtual vertex's factor is 1.
   const auto n_real = static_cast<std::int32_t>(N);
   auto voxel_of = [&](std::int32_t i) {  // B copy N + k -> its seam voxel
     return i < n_real ? i : seam_surf[static_cast<std::size_t>(i - n_real)];
   };
   for (int round = 0; round < opt.stretch_rounds; ++round) {
-    std::vector<double> num(N, 0.0), den(N, 0.0);
-    for (const Edge& e : edges_u) {  // real edges only; u of the B copies across the seam
-      const std::int32_t a = voxel_of(e.a), b = voxel_of(e.b);
-      double d3 = 0;
-      for (int c = 0; c < 3; ++c) {
-        const double d =
-            double(r.voxels[std::size_t(a)][c] - r.voxels[std::size_t(b)][c]) * g.spacing[c];
-        d3 += d * d;
-      }
-      const double du = su.x[std::size_t(e.a)] - su.x[std::size_t(e.b)];
-      const double dv = sv.x[std::size_t(a)] - sv.x[std::size_t(b)];
-      for (const std::int32_t x : {a, b}) {
-        num[std::size_t(x)] += d3;
-        den[std::size_t(x)] += du * du + dv * dv;
-      }
-    }
-    std::vector<double> sigma(N, 1.0);
-    double log_sum = 0;
-    std::size_t counted = 0;
-    for (std::size_t i = 0; i < N; ++i)
-      if (num[i] > 0) {
-        sigma[i] = std::sqrt(num[i] / std::max(den[i], 1e-300));
-        log_sum += std::log(sigma[i]);
-        ++counted;
-      }
-    // Relative to the geometric mean, so that the virtual edges (factor 1) keep their weight
-    // relative to a typical real edge; clamped to [0.1, 10], so that a round changes no weight
-    // by more than 10^eta per end (an isolated near-degenerate voxel cannot cut its edges off).
-    const double mean = counted ? std::exp(log_sum / double(counted)) : 1.0;
-    for (auto& x : sigma) x = std::clamp(x / mean, 0.1, 10.0);
-    auto factor = [&](std::int32_t i) {
-      return i < n_real ? std::pow(sigma[std::size_t(i)], opt.stretch_exponent) : 1.0;
-    };
+    const std::vector<double> f =
+        stretch_factors(r.voxels, g.spacing, edges_u, voxel_of, opt.stretch_exponent,
+                        [&](std::int32_t i) -> std::array<double, 2> {
+                          return {su.x[std::size_t(i)], sv.x[std::size_t(voxel_of(i))]};
+                        });
+    auto factor = [&](std::int32_t i) { return i < n_real ? f[std::size_t(i)] : 1.0; };
     for (Edge& e : edges_u) e.w /= factor(voxel_of(e.a)) * factor(voxel_of(e.b));
     for (Edge& e : edges_v) e.w /= factor(e.a) * factor(e.b);
     su = solve_dirichlet(N + K, edges_u, fixed_u, su.x);
@@ -357,7 +366,7 @@ BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOption
     throw InputError("boundary uv", "stretch_exponent must be in (0, 4]");
   if (cut.seam.paths.empty()) throw InputError("boundary uv", "the seam tree has no path");
   if (cut.seam.paths.size() == 1) return single_path_uv(outer, cut, opt);
-  return tree_uv(outer, cut);
+  return tree_uv(outer, cut, opt);
 }
 
 }  // namespace strata

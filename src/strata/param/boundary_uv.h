@@ -61,7 +61,8 @@
 //     (between the arriving and the leaving path, clockwise) contains the neighbour's angle.
 //  4. Solve.  The tour is fixed in both u and v (a Tutte/Floater map of the disc; the virtual
 //     boundary is not used here, since a floating tour cannot keep the visits of a seam voxel on
-//     corresponding points of the square's edges).
+//     corresponding points of the square's edges), then reweighted as the single path's (6.),
+//     a visit standing for its seam voxel.
 // Throws InputError when the tour does not close (a seam tree that is not a tree on the surface).
 //
 // Limitations: the map is not guaranteed one-to-one (the voxel surface graph is not a planar
@@ -81,9 +82,9 @@ namespace strata {
 struct BoundaryUvOptions {
   int virtual_layers = 1;       ///< rings of virtual vertices (v only); 0: fixed loop in v too
   double virtual_weight = 1.0;  ///< weight of the virtual edges (> 0); real edges weigh 1
-  /// Rounds of stretch-minimizing reweighting after the uniform map (single seam path; 0: the
-  /// uniform-weight map alone, as the paper), and the exponent eta of each round's factor; see
-  /// "6. Reweighting" above.
+  /// Rounds of stretch-minimizing reweighting after the uniform map (single paths and forked
+  /// trees; 0: the uniform-weight map alone, as the paper), and the exponent eta of each round's
+  /// factor; see "6. Reweighting" above.
   int stretch_rounds = 1;
   double stretch_exponent = 0.5;
 };
@@ -110,7 +111,8 @@ struct BoundaryUv {
 
 /// Throws InputError("boundary uv", ...) when the seam tree has no path, a seam voxel is not on
 /// the outer surface, the Euler tour of a forked tree does not close, or an option is out of
-/// range.  The options apply to the single seam path.  Deterministic.
+/// range.  The virtual boundary options apply to the single seam path, the reweighting to both.
+/// Deterministic.
 BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt = {});
 
 }  // namespace strata

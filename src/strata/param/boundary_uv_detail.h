@@ -1,7 +1,9 @@
 #pragma once
 // Internals shared by the two halves of step 3 (boundary_uv.cpp: the single seam path;
 // boundary_uv_tree.cpp: seam trees with forks).  Not part of the library's interface.
+#include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "strata/param/boundary_uv.h"
@@ -25,6 +27,17 @@ struct Solved {
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
                        std::vector<double> x);
 
+/// Step 3's stretch reweighting (boundary_uv.h, 6.): per surface voxel the factor
+/// (sigma / geometric mean, clamped to [0.1, 10])^eta, sigma the rms ratio of 3D to uv length
+/// over the voxel's edges.  A graph vertex i stands for voxel voxel_of(i) (copies and visits of
+/// seam voxels for theirs) and has the coordinates uv_of(i).  Dividing every edge's weight by
+/// the factors of both ends is, in row a, Yoshizawa, Belyaev and Seidel's (2004) w_ab / sigma_b
+/// (the row's own factor cancels in the convex combination) and keeps the system symmetric.
+std::vector<double> stretch_factors(
+    const std::vector<Index3>& voxels, const Vec3& spacing, const std::vector<Edge>& edges,
+    const std::function<std::int32_t(std::int32_t)>& voxel_of, double eta,
+    const std::function<std::array<double, 2>(std::int32_t)>& uv_of);
+
 /// The outer-surface voxels (outer_surface(), scan order) and the inverse map voxel -> index.
 struct SurfaceIndex {
   Geometry geom;
@@ -42,6 +55,6 @@ std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,
                                         const std::vector<std::int32_t>& surf_of_voxel);
 
 /// Step 3 for a seam tree with forks (two or more paths): see boundary_uv.h.
-BoundaryUv tree_uv(const Mask& outer, const Cut& cut);
+BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt);
 
 }  // namespace strata::uv_detail

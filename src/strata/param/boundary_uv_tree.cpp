@@ -60,7 +60,7 @@ struct Traversal {
 
 }  // namespace
 
-BoundaryUv tree_uv(const Mask& outer, const Cut& cut) {
+BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
   const SeamTree& seam = cut.seam;
   const SpringLattice& lat = cut.lattice;
   const Geometry& g = outer.geom;
@@ -285,8 +285,23 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut) {
       xu[s] = visits[i].uv[0];
       xv[s] = visits[i].uv[1];
     }
-  const Solved su = solve_dirichlet(N + V, edges, fixed, xu);
-  const Solved sv = solve_dirichlet(N + V, edges, fixed, xv);
+  Solved su = solve_dirichlet(N + V, edges, fixed, xu);
+  Solved sv = solve_dirichlet(N + V, edges, fixed, xv);
+  // Stretch-minimizing reweighting (boundary_uv.h, 6.); visit N + i stands for its seam voxel.
+  const auto n_real = static_cast<std::int32_t>(N);
+  auto voxel_of = [&](std::int32_t i) {
+    return i < n_real ? i : visits[static_cast<std::size_t>(i - n_real)].surf;
+  };
+  for (int round = 0; round < opt.stretch_rounds; ++round) {
+    const std::vector<double> f =
+        stretch_factors(r.voxels, outer.geom.spacing, edges, voxel_of, opt.stretch_exponent,
+                        [&](std::int32_t i) -> std::array<double, 2> {
+                          return {su.x[std::size_t(i)], sv.x[std::size_t(i)]};
+                        });
+    for (Edge& e : edges) e.w /= f[std::size_t(voxel_of(e.a))] * f[std::size_t(voxel_of(e.b))];
+    su = solve_dirichlet(N + V, edges, fixed, su.x);
+    sv = solve_dirichlet(N + V, edges, fixed, sv.x);
+  }
   r.uv.resize(N);
   for (std::size_t i = 0; i < N; ++i) r.uv[i] = {su.x[i], sv.x[i]};
   r.seam_copy.clear();

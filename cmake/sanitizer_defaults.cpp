@@ -8,5 +8,11 @@
 // Unwinding on malloc stays the fast (frame-pointer) one: the slow one (_Unwind_Backtrace)
 // deadlocks when llvmpipe's JIT registers a shader's EH frames, because libgcc calls malloc while
 // holding the lock that the unwinder then takes again (seen as a hang in a render test).
+// ASan's __tls_get_addr interception is off: LeakSanitizer's guess of a dynamic TLS block's bounds
+// (its glibc-2.19 header test, google/sanitizers#1322) misfires on glibc 2.36 for some memory
+// layouts, and its tracer then reads a bogus range and crashes at exit ("Tracer caught signal
+// 11", seen in `strata render` of a scene with files and texture layers).  Static TLS and every
+// stack and heap are still scanned.
+extern "C" const char* __asan_default_options() { return "intercept_tls_get_addr=0"; }
 extern "C" const char* __lsan_default_suppressions() { return "leak:libteem.so\nleak:libz.so\n"; }
 extern "C" const char* __ubsan_default_options() { return "print_stacktrace=1:halt_on_error=1"; }

@@ -2,6 +2,7 @@
 // baselines, on phantoms with a natural parametrization (render/analytic_uvw.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -119,6 +120,24 @@ TEST(Baselines, NoFlipsOnADiscLikePhantomSurface) {
   }
   EXPECT_GT(dark, 500u);
   EXPECT_GT(light, 500u);
+  auto red_pixels = [](const render::Image& im) {
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < im.rgba.size(); p += 4)
+      if (im.rgba[p] > 90 && im.rgba[p + 1] < im.rgba[p] / 4 && im.rgba[p + 2] < im.rgba[p] / 4)
+        ++n;
+    return n;
+  };
+  EXPECT_EQ(red_pixels(img), 0u);  // no flipped triangle
+  // A fold: the uv beyond u = 0.6 reflected back over it flips the triangles there, drawn red.
+  std::vector<Vec2> folded = results[0].uv;
+  double lo = 1e300, hi = -1e300;
+  for (const auto& x : folded) lo = std::min(lo, x[0]), hi = std::max(hi, x[0]);
+  const double c = lo + 0.6 * (hi - lo);
+  for (auto& x : folded)
+    if (x[0] > c) x[0] = 2 * c - x[0];
+  const auto fold =
+      checker_render(disc.mesh.points, folded, disc.mesh.triangles, draw, 30, -60, 128, 8);
+  EXPECT_GT(red_pixels(fold), 200u);
   draw.assign(draw.size(), false);
   const auto grey =
       checker_render(disc.mesh.points, results[0].uv, disc.mesh.triangles, draw, 30, -60, 128, 8);

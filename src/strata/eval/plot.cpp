@@ -131,9 +131,20 @@ render::Image checker_render(const std::vector<Vec3>& points,
     p[0] = 0.5 * size + (p[0] - 0.5 * (lo[0] + hi[0])) * scale;
     p[1] = 0.5 * size - (p[1] - 0.5 * (lo[1] + hi[1])) * scale;
   }
+  // Flipped triangles (signed uv area against the map's overall orientation, as sander_stretch
+  // counts them) are drawn red, so that the folds show where they are.
+  auto uv_area = [&](const std::array<std::int32_t, 3>& f) {
+    const auto &a = uv[f[0]], &b = uv[f[1]], &c = uv[f[2]];
+    return (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+  };
+  double total = 0;
+  for (std::size_t t = 0; t < triangles.size(); ++t)
+    if (draw[t]) total += uv_area(triangles[t]);
+  const double orientation = total < 0 ? -1.0 : 1.0;
   std::vector<double> depth(std::size_t(size) * size, -1e300);
   for (std::size_t t = 0; t < triangles.size(); ++t) {
     const auto& f = triangles[t];
+    const bool flipped = draw[t] && orientation * uv_area(f) <= 0;
     const Vec3 &a = q[f[0]], &b = q[f[1]], &c = q[f[2]];
     // Facing: the world normal against the view direction.
     const Vec3 &A = points[f[0]], &B = points[f[1]], &C = points[f[2]];
@@ -162,7 +173,10 @@ render::Image checker_render(const std::vector<Vec3>& points,
         d = z;
         double g = 0.6;
         Rgb col{160, 160, 160};
-        if (draw[t]) {
+        if (flipped) {
+          col = Rgb{210, 30, 30};
+          g = 1.0;
+        } else if (draw[t]) {
           const double u = l1 * uv[f[0]][0] + l2 * uv[f[1]][0] + l3 * uv[f[2]][0];
           const double v = l1 * uv[f[0]][1] + l2 * uv[f[1]][1] + l3 * uv[f[2]][1];
           const bool odd = (int(std::floor(u * checks)) + int(std::floor(v * checks))) & 1;

@@ -39,7 +39,8 @@ namespace strata::eval {
 
 /// Figs. 15/16: the mesh with a checkerboard of `checks` x `checks` squares over the unit uv
 /// square, seen orthographically from (azimuth, elevation) in degrees, z-buffered, shaded by the
-/// facing of each triangle; triangles with draw[t] false (the seam band, fillers) are grey.  A
+/// facing of each triangle; triangles with draw[t] false (the seam band, fillers) are grey, drawn
+/// triangles whose uv winding is against the map's overall orientation (flipped) red.  A
 /// software rasterizer, so that it runs wherever the tests run (no GL context).
 render::Image checker_render(const std::vector<Vec3>& points,
                              const std::vector<std::array<double, 2>>& uv,

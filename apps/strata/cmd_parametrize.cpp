@@ -33,6 +33,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   if (a.solver == "gauss-seidel") a.opt.param.relax.solver = RelaxSolver::gauss_seidel;
   a.opt.param.adapt_w = !a.no_adapt;
   a.opt.param.relax.threads = a.opt.skeleton.threads;  // one --threads for every stage
+  a.opt.param.boundary.threads = a.opt.skeleton.threads;
   std::error_code ec;
   if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) &&
       !fs::is_directory(a.keep_stages, ec))

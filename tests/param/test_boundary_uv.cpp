@@ -235,7 +235,8 @@ TEST(BoundaryUv, NoFlippedTrianglesOnTheSphereEquator) {
 
 TEST(BoundaryUv, Deterministic) {
   const BoundaryUv a = boundary_uv(sphere().mask, sphere().cut);
-  const BoundaryUv b = boundary_uv(sphere().mask, sphere().cut);
+  // One thread or two (the u and v systems at once): the same bits.
+  const BoundaryUv b = boundary_uv(sphere().mask, sphere().cut, {.threads = 1});
   EXPECT_EQ(a.voxels, b.voxels);
   EXPECT_EQ(a.uv, b.uv);
   EXPECT_EQ(a.seam_copy, b.seam_copy);
@@ -247,6 +248,7 @@ TEST(BoundaryUv, RejectsBadOptions) {
   EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.virtual_weight = 0}), InputError);
   EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.stretch_rounds = -1}), InputError);
   EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.stretch_exponent = 0}), InputError);
+  EXPECT_THROW(boundary_uv(sphere().mask, sphere().cut, {.threads = -1}), InputError);
 }
 
 namespace {

@@ -16,7 +16,7 @@
 namespace strata::uv_detail {
 
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
-                       std::vector<double> x) {
+                       std::vector<double> x, double tolerance) {
   Solved out;
   std::vector<std::vector<std::pair<std::int32_t, double>>> adj(n);
   for (const auto& e : edges) {
@@ -83,7 +83,7 @@ Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vecto
     xf = ldlt.solve(b);
   } else {
     Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(A);
-    cg.setTolerance(1e-10);
+    cg.setTolerance(tolerance);
     cg.setMaxIterations(100000);
     Eigen::VectorXd guess(nf);
     for (std::size_t i = 0; i < n; ++i)
@@ -264,7 +264,6 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
     fixed_u[N + k] = 1;
     x_u[N + k] = 1.0;
   }
-  Solved su = solve_dirichlet(N + K, edges_u, fixed_u, x_u);
 
   // v: the loop (A copies forward, B copies back) in the merged graph.
   std::vector<std::int32_t> loop;
@@ -306,7 +305,13 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
   }
   // Self-loops (the loop's turn at the end nodes joins a virtual vertex to one voxel twice: fine;
   // a spring of a voxel to itself never occurs).
-  Solved sv = solve_dirichlet(nv, edges_v, fixed_v, x_v);
+  // The u and v systems are independent: solved at once.  Before a reweighting round they only
+  // need to give sigma, so CG stops at 1e-6 there (the final solves go to 1e-10).
+  auto tolerance = [&](int round) { return round < opt.stretch_rounds ? 1e-6 : 1e-10; };
+  Solved su, sv;
+  solve_both(
+      opt.threads, [&] { su = solve_dirichlet(N + K, edges_u, fixed_u, x_u, tolerance(0)); },
+      [&] { sv = solve_dirichlet(nv, edges_v, fixed_v, x_v, tolerance(0)); });
 
   // Stretch-minimizing reweighting (boundary_uv.h, 6.): the u graph's edges measure sigma
   // (across the seam through the B copies); a virtual vertex's factor is 1.
@@ -323,8 +328,10 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
     auto factor = [&](std::int32_t i) { return i < n_real ? f[std::size_t(i)] : 1.0; };
     for (Edge& e : edges_u) e.w /= factor(voxel_of(e.a)) * factor(voxel_of(e.b));
     for (Edge& e : edges_v) e.w /= factor(e.a) * factor(e.b);
-    su = solve_dirichlet(N + K, edges_u, fixed_u, su.x);
-    sv = solve_dirichlet(nv, edges_v, fixed_v, sv.x);
+    solve_both(
+        opt.threads,
+        [&] { su = solve_dirichlet(N + K, edges_u, fixed_u, su.x, tolerance(round + 1)); },
+        [&] { sv = solve_dirichlet(nv, edges_v, fixed_v, sv.x, tolerance(round + 1)); });
   }
   if (layers > 0) {
     double lo = sv.x[0], hi = sv.x[0];
@@ -360,6 +367,7 @@ BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOption
     throw InputError("boundary uv", "virtual_layers must be in [0, 64]");
   if (!(opt.virtual_weight > 0) || !std::isfinite(opt.virtual_weight))
     throw InputError("boundary uv", "virtual_weight must be positive");
+  if (opt.threads < 0) throw InputError("boundary uv", "threads must be >= 0");
   if (opt.stretch_rounds < 0 || opt.stretch_rounds > 20)
     throw InputError("boundary uv", "stretch_rounds must be in [0, 20]");
   if (!(opt.stretch_exponent > 0 && opt.stretch_exponent <= 4))

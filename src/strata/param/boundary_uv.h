@@ -87,6 +87,9 @@ struct BoundaryUvOptions {
   /// factor; see "6. Reweighting" above.
   int stretch_rounds = 1;
   double stretch_exponent = 0.5;
+  /// The u and v systems are solved at once on two threads unless this is 1 (0: all cores, at
+  /// most 2 used); the result is the same.
+  int threads = 0;
 };
 
 /// The <u, v> of both sides of one seam path, per path voxel (nodes[a] first).  Side 0 (A) is

@@ -3,7 +3,9 @@
 // boundary_uv_tree.cpp: seam trees with forks).  Not part of the library's interface.
 #include <array>
 #include <cstdint>
+#include <exception>
 #include <functional>
+#include <thread>
 #include <vector>
 
 #include "strata/param/boundary_uv.h"
@@ -22,10 +24,39 @@ struct Solved {
 };
 
 /// Weighted graph Laplacian with Dirichlet vertices: every free vertex at the weighted mean of its
-/// neighbours (Eigen SimplicialLDLT).  Free vertices not connected to any fixed vertex are pinned
-/// at 0.5 and counted in `islands`.
+/// neighbours (Eigen SimplicialLDLT for small systems, CG from x above).  Free vertices not
+/// connected to any fixed vertex are pinned at 0.5 and counted in `islands`.  `tolerance`: CG's
+/// relative residual (the reweighting's first solve only needs sigma, not 1e-10).
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
-                       std::vector<double> x);
+                       std::vector<double> x, double tolerance = 1e-10);
+
+/// Two independent solves at once (the u and the v system), one on a second thread when
+/// `threads` (BoundaryUvOptions::threads; 0: all cores) and the machine allow two; the results
+/// do not depend on it.
+template <class F, class G>
+void solve_both(int threads, F&& f, G&& g) {
+  if (threads == 1 || std::thread::hardware_concurrency() < 2) {
+    f();
+    g();
+    return;
+  }
+  std::exception_ptr err_f, err_g;
+  std::thread t([&] {
+    try {
+      g();
+    } catch (...) {
+      err_g = std::current_exception();
+    }
+  });
+  try {
+    f();
+  } catch (...) {
+    err_f = std::current_exception();
+  }
+  t.join();
+  if (err_f) std::rethrow_exception(err_f);
+  if (err_g) std::rethrow_exception(err_g);
+}
 
 /// Step 3's stretch reweighting (boundary_uv.h, 6.): per surface voxel the factor
 /// (sigma / geometric mean, clamped to [0.1, 10])^eta, sigma the rms ratio of 3D to uv length

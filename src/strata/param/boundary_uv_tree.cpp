@@ -285,8 +285,12 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
       xu[s] = visits[i].uv[0];
       xv[s] = visits[i].uv[1];
     }
-  Solved su = solve_dirichlet(N + V, edges, fixed, xu);
-  Solved sv = solve_dirichlet(N + V, edges, fixed, xv);
+  // u and v at once; before a reweighting round only sigma is needed (CG to 1e-6).
+  auto tolerance = [&](int round) { return round < opt.stretch_rounds ? 1e-6 : 1e-10; };
+  Solved su, sv;
+  solve_both(
+      opt.threads, [&] { su = solve_dirichlet(N + V, edges, fixed, xu, tolerance(0)); },
+      [&] { sv = solve_dirichlet(N + V, edges, fixed, xv, tolerance(0)); });
   // Stretch-minimizing reweighting (boundary_uv.h, 6.); visit N + i stands for its seam voxel.
   const auto n_real = static_cast<std::int32_t>(N);
   auto voxel_of = [&](std::int32_t i) {
@@ -299,8 +303,9 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
                           return {su.x[std::size_t(i)], sv.x[std::size_t(i)]};
                         });
     for (Edge& e : edges) e.w /= f[std::size_t(voxel_of(e.a))] * f[std::size_t(voxel_of(e.b))];
-    su = solve_dirichlet(N + V, edges, fixed, su.x);
-    sv = solve_dirichlet(N + V, edges, fixed, sv.x);
+    solve_both(
+        opt.threads, [&] { su = solve_dirichlet(N + V, edges, fixed, su.x, tolerance(round + 1)); },
+        [&] { sv = solve_dirichlet(N + V, edges, fixed, sv.x, tolerance(round + 1)); });
   }
   r.uv.resize(N);
   for (std::size_t i = 0; i < N; ++i) r.uv[i] = {su.x[i], sv.x[i]};

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "strata/param/boundary_uv.h"
+#include "strata/param/boundary_uv_detail.h"
 #include "strata/skeleton/curve_skeleton.h"
 #include "strata/util/error.h"
 #include "support/support.h"
@@ -433,4 +434,32 @@ TEST(BoundaryUv, StretchReweightingEvensOutTheStretch) {
     expect_solved_in_square(one);
     expect_solved_in_square(three);
   }
+}
+
+// The reweighting's factors: relative to the geometric mean of the voxels that have edges (so the
+// spacing's units do not matter), 1 without edges, the largest where the edges have no uv extent.
+TEST(BoundaryUv, StretchFactorsAreRelativeAndBounded) {
+  using uv_detail::Edge;
+  // A chain 0-4 whose uv steps grow (0.1, 0.1, 0.2, 0.4: sigma 10, 10, 6.3, 3.2, 2.5), voxel 5
+  // alone, voxels 6 and 7 joined but at the same uv.
+  std::vector<Index3> voxels;
+  for (std::int64_t i = 0; i < 8; ++i) voxels.push_back({i, 0, 0});
+  const std::vector<Edge> edges{{0, 1, 1}, {1, 2, 1}, {2, 3, 1}, {3, 4, 1}, {6, 7, 1}};
+  const std::vector<double> u{0, 0.1, 0.2, 0.4, 0.8, 0.5, 0.3, 0.3};
+  auto id = [](std::int32_t i) { return i; };
+  auto uv = [&](std::int32_t i) -> std::array<double, 2> { return {u[std::size_t(i)], 0.0}; };
+  const double eta = 0.5;
+  const std::vector<double> f = uv_detail::stretch_factors(voxels, {1, 1, 1}, edges, id, eta, uv);
+  const std::vector<double> g =
+      uv_detail::stretch_factors(voxels, {1000, 1000, 1000}, edges, id, eta, uv);
+  ASSERT_EQ(f.size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) EXPECT_NEAR(f[i], g[i], 1e-12 * f[i]) << i;
+  EXPECT_EQ(f[5], 1.0);
+  EXPECT_NEAR(f[6], std::pow(10.0, eta), 1e-12);
+  EXPECT_NEAR(f[7], std::pow(10.0, eta), 1e-12);
+  double log_sum = 0;  // the chain's factors (none clamped) have geometric mean 1
+  for (std::size_t i = 0; i < 5; ++i) log_sum += std::log(f[i]);
+  EXPECT_NEAR(log_sum, 0.0, 1e-12);
+  EXPECT_GT(f[0], f[2]);  // squeezed uv (small steps): larger factor, weaker edges
+  EXPECT_GT(f[2], f[4]);
 }

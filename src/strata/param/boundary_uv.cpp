@@ -120,22 +120,35 @@ std::vector<double> stretch_factors(
       den[std::size_t(x)] += duv;
     }
   }
-  std::vector<double> sigma(N, 1.0);
+  // sigma relative to the geometric mean over the voxels that have edges and uv extent, so that
+  // the factors do not depend on the units of the spacing, and edges with factor 1 (the virtual
+  // boundary) keep their weight relative to a typical real edge.  A voxel without edges here (a
+  // single path's end nodes have none in u) gets factor 1; one whose neighbours all have its
+  // uv (a pinned island, or a region squeezed to a point) the largest.  Clamped to [0.1, 10], so
+  // that a round changes no weight by more than 10^eta per end.
+  constexpr double lo = 0.1, hi = 10.0;
   double log_sum = 0;
   std::size_t counted = 0;
   for (std::size_t i = 0; i < N; ++i)
-    if (num[i] > 0) {
-      sigma[i] = std::sqrt(num[i] / std::max(den[i], 1e-300));
-      log_sum += std::log(sigma[i]);
-      ++counted;
+    if (num[i] > 0 && den[i] > 0) {
+      const double l = 0.5 * (std::log(num[i]) - std::log(den[i]));
+      if (std::isfinite(l)) {
+        log_sum += l;
+        ++counted;
+      }
     }
-  // Relative to the geometric mean, so that edges with factor 1 (the virtual boundary) keep
-  // their weight relative to a typical real edge; clamped to [0.1, 10], so that a round changes
-  // no weight by more than 10^eta per end (an isolated near-degenerate voxel cannot cut its
-  // edges off).
-  const double mean = counted ? std::exp(log_sum / double(counted)) : 1.0;
-  for (auto& x : sigma) x = std::pow(std::clamp(x / mean, 0.1, 10.0), eta);
-  return sigma;
+  const double log_mean = counted ? log_sum / double(counted) : 0.0;
+  std::vector<double> factor(N, 1.0);
+  for (std::size_t i = 0; i < N; ++i) {
+    if (num[i] <= 0) continue;
+    double rel = hi;
+    if (den[i] > 0) {
+      const double l = 0.5 * (std::log(num[i]) - std::log(den[i])) - log_mean;
+      rel = std::isfinite(l) ? std::clamp(std::exp(std::clamp(l, -50.0, 50.0)), lo, hi) : hi;
+    }
+    factor[i] = std::pow(rel, eta);
+  }
+  return factor;
 }
 
 SurfaceIndex index_surface(const Mask& outer) {

@@ -60,10 +60,12 @@ void solve_both(int threads, F&& f, G&& g) {
 
 /// Step 3's stretch reweighting (boundary_uv.h, 6.): per surface voxel the factor
 /// (sigma / geometric mean, clamped to [0.1, 10])^eta, sigma the rms ratio of 3D to uv length
-/// over the voxel's edges.  A graph vertex i stands for voxel voxel_of(i) (copies and visits of
-/// seam voxels for theirs) and has the coordinates uv_of(i).  Dividing every edge's weight by
-/// the factors of both ends is, in row a, Yoshizawa, Belyaev and Seidel's (2004) w_ab / sigma_b
-/// (the row's own factor cancels in the convex combination) and keeps the system symmetric.
+/// over the voxel's edges; 1 for a voxel without edges, 10^eta for one whose edges have no uv
+/// extent (neither counts in the mean).  Independent of the spacing's units.  A graph vertex i
+/// stands for voxel voxel_of(i) (copies and visits of seam voxels for theirs) and has the
+/// coordinates uv_of(i).  Dividing every edge's weight by the factors of both ends is, in row a,
+/// Yoshizawa, Belyaev and Seidel's (2004) w_ab / sigma_b (the row's own factor cancels in the
+/// convex combination) and keeps the system symmetric.
 std::vector<double> stretch_factors(
     const std::vector<Index3>& voxels, const Vec3& spacing, const std::vector<Edge>& edges,
     const std::function<std::int32_t(std::int32_t)>& voxel_of, double eta,

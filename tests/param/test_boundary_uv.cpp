@@ -235,9 +235,12 @@ TEST(BoundaryUv, NoFlippedTrianglesOnTheSphereEquator) {
 }
 
 TEST(BoundaryUv, Deterministic) {
-  const BoundaryUv a = boundary_uv(sphere().mask, sphere().cut);
-  // One thread or two (the u and v systems at once): the same bits.
-  const BoundaryUv b = boundary_uv(sphere().mask, sphere().cut, {.threads = 1});
+  // One thread or two (the u and v systems at once): the same bits.  A sphere large enough for
+  // the CG path (over 20,000 free surface voxels; smaller systems are factorized directly).
+  const Case big = make_case(PhantomKind::sphere, 128);
+  const BoundaryUv a = boundary_uv(big.mask, big.cut);
+  ASSERT_GT(a.voxels.size(), 20000u);
+  const BoundaryUv b = boundary_uv(big.mask, big.cut, {.threads = 1});
   EXPECT_EQ(a.voxels, b.voxels);
   EXPECT_EQ(a.uv, b.uv);
   EXPECT_EQ(a.seam_copy, b.seam_copy);

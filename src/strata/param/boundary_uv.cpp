@@ -127,13 +127,16 @@ std::vector<double> stretch_factors(
   // uv (a pinned island, or a region squeezed to a point) the largest.  Clamped to [0.1, 10], so
   // that a round changes no weight by more than 10^eta per end.
   constexpr double lo = 0.1, hi = 10.0;
+  std::vector<double> log_sigma(N, 0.0);  // finite where the voxel counts in the mean
+  std::vector<char> counts(N, 0);
   double log_sum = 0;
   std::size_t counted = 0;
   for (std::size_t i = 0; i < N; ++i)
     if (num[i] > 0 && den[i] > 0) {
-      const double l = 0.5 * (std::log(num[i]) - std::log(den[i]));
-      if (std::isfinite(l)) {
-        log_sum += l;
+      log_sigma[i] = 0.5 * (std::log(num[i]) - std::log(den[i]));
+      if (std::isfinite(log_sigma[i])) {
+        counts[i] = 1;
+        log_sum += log_sigma[i];
         ++counted;
       }
     }
@@ -141,11 +144,9 @@ std::vector<double> stretch_factors(
   std::vector<double> factor(N, 1.0);
   for (std::size_t i = 0; i < N; ++i) {
     if (num[i] <= 0) continue;
-    double rel = hi;
-    if (den[i] > 0) {
-      const double l = 0.5 * (std::log(num[i]) - std::log(den[i])) - log_mean;
-      rel = std::isfinite(l) ? std::clamp(std::exp(std::clamp(l, -50.0, 50.0)), lo, hi) : hi;
-    }
+    const double rel =
+        counts[i] ? std::clamp(std::exp(std::clamp(log_sigma[i] - log_mean, -50.0, 50.0)), lo, hi)
+                  : hi;
     factor[i] = std::pow(rel, eta);
   }
   return factor;
@@ -320,7 +321,7 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
   // a spring of a voxel to itself never occurs).
   // The u and v systems are independent: solved at once.  Before a reweighting round they only
   // need to give sigma, so CG stops at 1e-6 there (the final solves go to 1e-10).
-  auto tolerance = [&](int round) { return round < opt.stretch_rounds ? 1e-6 : 1e-10; };
+  auto tolerance = [&](int round) { return reweighting_tolerance(round, opt.stretch_rounds); };
   Solved su, sv;
   solve_both(
       opt.threads, [&] { su = solve_dirichlet(N + K, edges_u, fixed_u, x_u, tolerance(0)); },

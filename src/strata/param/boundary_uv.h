@@ -41,8 +41,8 @@
 //     its edges, relative to the geometric mean: the stretch-minimizing parametrization of
 //     Yoshizawa, Belyaev and Seidel (2004) in a symmetric form.  Measured by `strata eval`
 //     (Sander's L2 of the read-back isosurface, trimmed by the worst 0.1 % of area / median):
-//     cranium skin 4.42 / 1.457 -> 2.29 / 1.241, tooth 10.0 / 4.29 -> 3.40 / 2.42, dentin
-//     13.4 / 4.86 -> 5.01 / 2.71, for 12-15 % more flipped triangles on the skin surfaces
+//     cranium skin 4.42 / 1.457 -> 2.30 / 1.241, tooth 10.0 / 4.29 -> 3.37 / 2.39, dentin
+//     13.4 / 4.86 -> 4.95 / 2.69, for 12-15 % more flipped triangles on the skin surfaces
 //     (docs/param.md); more rounds or eta = 1 lower the median further and fold more.
 //
 // Seam trees with forks (two or more paths), boundary_uv_tree.cpp:

@@ -30,6 +30,10 @@ struct Solved {
 Solved solve_dirichlet(std::size_t n, const std::vector<Edge>& edges, std::vector<char> fixed,
                        std::vector<double> x, double tolerance = 1e-10);
 
+/// CG's tolerance for the solve before reweighting round `round` (0: the uniform map): 1e-6
+/// while a round follows (the solution only gives sigma), 1e-10 for the final solve.
+inline double reweighting_tolerance(int round, int rounds) { return round < rounds ? 1e-6 : 1e-10; }
+
 /// Two independent solves at once (the u and the v system), one on a second thread when
 /// `threads` (BoundaryUvOptions::threads; 0: all cores) and the machine allow two; the results
 /// do not depend on it.

@@ -286,7 +286,7 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
       xv[s] = visits[i].uv[1];
     }
   // u and v at once; before a reweighting round only sigma is needed (CG to 1e-6).
-  auto tolerance = [&](int round) { return round < opt.stretch_rounds ? 1e-6 : 1e-10; };
+  auto tolerance = [&](int round) { return reweighting_tolerance(round, opt.stretch_rounds); };
   Solved su, sv;
   solve_both(
       opt.threads, [&] { su = solve_dirichlet(N + V, edges, fixed, xu, tolerance(0)); },

@@ -10,8 +10,8 @@ int displacement_layer() {
   return L;
 }
 
-void displace(Uvw q, inout Sample s) {
-  int L = displacement_layer();
+// L: displacement_layer(), computed once per ray by the caller (raycast.glsl).
+void displace(Uvw q, int L, inout Sample s) {
   if (L < 0) return;
   if (!q.valid || q.uvw.z < u_layer_range[L].z || q.uvw.z > u_layer_range[L].w) return;
   if (dot(q.gw, q.gw) == 0.0) return;

@@ -122,7 +122,7 @@ void main() {
       ++i;
       // One 8-tap uvw lookup per sample, shared by displacement and the texture layers.
       q = sample_uvw(s.tc);
-      displace(q, s);
+      displace(q, disp_layer, s);
       c = classify(s.value);
       if (c.a > 0.0) break;
       found = false;

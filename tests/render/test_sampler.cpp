@@ -186,6 +186,65 @@ TEST(Textures, TonalArtMapTonesDarkenAndNest) {
   EXPECT_LT(mean_darkness(tam[0]), 0.2);
 }
 
+// The baked fbm (effect_solid.glsl's fbm3) is the octave sum it claims, at texels chosen by a
+// hash, and it wraps: the step from the last texel to the first is no larger than the steps
+// inside.  Its range and spread are those of four octaves of value noise.
+TEST(Textures, BakedFbmIsTheOctaveSumAndWraps) {
+  constexpr int n = fbm_texture_size;
+  const std::vector<std::uint16_t> t = fbm_texels();
+  ASSERT_EQ(t.size(), std::size_t(n) * n * n);
+  std::vector<std::vector<double>> lattice;
+  for (int k = 0; k < 4; ++k) lattice.push_back(lattice_values(16 << k, std::uint32_t(k + 1)));
+  auto fbm = [&](double x, double y, double z) {
+    double f = 0;
+    for (int k = 0; k < 4; ++k) {
+      const int m = 16 << k;
+      const double q[3] = {x / 8 * (1 << k), y / 8 * (1 << k), z / 8 * (1 << k)};
+      double noise = 0;
+      for (int c = 0; c < 8; ++c) {
+        double w = 1;
+        std::size_t at = 0, stride = 1;
+        for (int a = 0; a < 3; ++a) {
+          const double i = std::floor(q[a]), r = q[a] - i, s = r * r * (3 - 2 * r);
+          const int o = (c >> a) & 1;
+          w *= o ? s : 1 - s;
+          at += std::size_t((int(i) + o) % m) * stride;
+          stride *= std::size_t(m);
+        }
+        noise += w * lattice[std::size_t(k)][at];
+      }
+      f += std::ldexp(noise, -(k + 1));
+    }
+    return f;
+  };
+  for (std::uint32_t k = 0; k < 500; ++k) {
+    const int x = int(hash32(3 * k) % n), y = int(hash32(3 * k + 1) % n),
+              z = int(hash32(3 * k + 2) % n);
+    ASSERT_NEAR(t[std::size_t(x + n * (y + n * z))] / 65535.0, fbm(x, y, z), 1.0 / 65535)
+        << x << " " << y << " " << z;
+  }
+  auto at = [&](int x, int y, int z) { return double(t[std::size_t(x + n * (y + n * z))]); };
+  double inside = 0, across = 0, sum = 0, sq = 0;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y) {
+      for (int x = 0; x + 1 < n; ++x)
+        inside = std::max(inside, std::abs(at(x + 1, y, z) - at(x, y, z)));
+      across = std::max(across, std::abs(at(0, y, z) - at(n - 1, y, z)));
+      across = std::max(across, std::abs(at(y, z, 0) - at(y, z, n - 1)));
+      for (int x = 0; x < n; ++x) {
+        sum += at(x, y, z) / 65535.0;
+        sq += at(x, y, z) * at(x, y, z) / (65535.0 * 65535.0);
+      }
+    }
+  EXPECT_LE(across, inside);
+  EXPECT_GT(inside, 0);
+  const double cells = double(n) * n * n, mean = sum / cells;
+  EXPECT_NEAR(mean, 0.5 * 0.9375, 0.05);  // each octave's mean is about a half of its amplitude
+  EXPECT_GT(std::sqrt(sq / cells - mean * mean), 0.05);
+  const std::uint16_t hi = *std::max_element(t.begin(), t.end());
+  EXPECT_LT(hi, std::uint16_t(0.9375 * 65535 + 1));
+}
+
 TEST(UvwFile, RoundTripsAndRejectsOtherFiles) {
   test::ScratchDir dir;
   const UvwVolume u = analytic_uvw(PhantomKind::cylinder, {.size = 24});

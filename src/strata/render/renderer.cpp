@@ -14,6 +14,7 @@
 #include "strata/render/gl/context.h"
 #include "strata/render/illumination.h"
 #include "strata/render/shader_source.h"
+#include "strata/render/textures.h"
 #include "strata/util/error.h"
 
 namespace strata::render {
@@ -284,6 +285,17 @@ gl::Texture make_height_gradients(const std::vector<const Image*>& images, int s
   return t;
 }
 
+/// A wrapping n^3 16-bit R texture, filtered trilinearly (the solid textures' noise).
+gl::Texture noise_texture(const std::vector<std::uint16_t>& v, int n, const char* what) {
+  gl::Texture t = gl::make_texture(GL_TEXTURE_3D);
+  glTextureStorage3D(t.id(), 1, GL_R16, n, n, n);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(t.id(), 0, 0, 0, 0, n, n, n, GL_RED, GL_UNSIGNED_SHORT, v.data());
+  set_sampling(t.id(), GL_LINEAR, GL_REPEAT);
+  gl::check(what);
+  return t;
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -299,6 +311,7 @@ struct Renderer::Impl {
   std::vector<std::uint16_t> quantized;  // the volume texture's texels
   gl::Texture dilated;                   // max over a (2r+1)^3 cube: displacement's candidates
   gl::Texture gradient;                  // voxel central differences (sampling.glsl)
+  gl::Texture noise, fbm;  // the solid textures' noise lattice and baked fbm, made when first used
   int dilated_radius = -1;
   std::vector<float> texture_relief;     // per texture, max |2 luminance - 1| (update_dilated)
   std::vector<std::uint16_t> uvw_valid;  // 1 where the uvw volume is valid (update_dilated)
@@ -701,6 +714,13 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   glBindTextureUnit(7, m.paint.id());
   glBindTextureUnit(8, m.gradient.id());
   glBindTextureUnit(9, m.height_gradients.id());
+  if (features.solid) {
+    if (!m.noise)
+      m.noise = noise_texture(noise_lattice_texels(), noise_lattice_size, "noise lattice upload");
+    if (!m.fbm) m.fbm = noise_texture(fbm_texels(), fbm_texture_size, "fbm texture upload");
+    glBindTextureUnit(10, m.noise.id());
+    glBindTextureUnit(11, m.fbm.id());
+  }
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo.id());
   glViewport(0, 0, s.width, s.height);
   // The picking pass shades only its pixel; a full frame reads everything back.

@@ -162,4 +162,59 @@ std::array<Image, 6> hatching_tam(int size) {
   return tam;
 }
 
+std::vector<double> lattice_values(int n, std::uint32_t octave) {
+  std::vector<double> v(std::size_t(n) * std::size_t(n) * std::size_t(n));
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        v[std::size_t(x + n * (y + n * z))] =
+            double(hash32(std::uint32_t(x) +
+                          hash32(std::uint32_t(y) + hash32(std::uint32_t(z) + hash32(octave)))) >>
+                   16) /
+            65536.0;
+  return v;
+}
+
+std::vector<std::uint16_t> noise_lattice_texels() {
+  const std::vector<double> lattice = lattice_values(noise_lattice_size, 0);
+  std::vector<std::uint16_t> v(lattice.size());
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::uint16_t(lattice[i] * 65536.0);
+  return v;
+}
+
+std::vector<std::uint16_t> fbm_texels() {
+  constexpr int n = fbm_texture_size;
+  std::vector<double> f(std::size_t(n) * n * n, 0.0);
+  double amp = 0.5;
+  for (int k = 0, cell = 8; k < 4; ++k, cell /= 2, amp *= 0.5) {
+    const int m = n / cell;  // octave k's lattice: m^3 points, `cell` texels apart
+    const std::vector<double> lattice = lattice_values(m, std::uint32_t(k + 1));
+    std::vector<double> fade(std::size_t(cell), 0.0);
+    for (int r = 0; r < cell; ++r) {
+      const double t = double(r) / cell;
+      fade[std::size_t(r)] = t * t * (3.0 - 2.0 * t);
+    }
+    auto at = [&](int x, int y, int z) {
+      return lattice[std::size_t(x % m + m * (y % m + m * (z % m)))];
+    };
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          const int i = x / cell, j = y / cell, l = z / cell;
+          const double fx = fade[std::size_t(x % cell)], fy = fade[std::size_t(y % cell)],
+                       fz = fade[std::size_t(z % cell)];
+          double c[2][2];
+          for (int b = 0; b < 2; ++b)
+            for (int a = 0; a < 2; ++a)
+              c[b][a] = at(i, j + a, l + b) * (1 - fx) + at(i + 1, j + a, l + b) * fx;
+          f[std::size_t(x + n * (y + n * z))] +=
+              amp * ((c[0][0] * (1 - fy) + c[0][1] * fy) * (1 - fz) +
+                     (c[1][0] * (1 - fy) + c[1][1] * fy) * fz);
+        }
+  }
+  std::vector<std::uint16_t> v(f.size());
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::uint16_t(std::lround(f[i] * 65535.0));
+  return v;
+}
+
 }  // namespace strata::render

@@ -1,23 +1,22 @@
 // 3D solid textures filling regions (Fig. 1b, 8b): procedural brick, wood or marble at the
 // sample's position, blended into the 2D texture near the boundary: 2D weight smoothstep(w0,w1,w).
+layout(binding = 10) uniform sampler3D u_noise;  // value-noise lattice, 64^3, wraps (renderer.cpp)
+layout(binding = 11) uniform sampler3D u_fbm;    // fbm3 baked, 128^3, 8 texels per cell, wraps
+
+// Value noise with smoothstep fades in one hardware trilinear fetch: shifting the sample point
+// within its lattice cell to i + smoothstep(f) makes the filter's linear weights the fades.
+// Eight hashes of the lattice corners per octave made marble (four octaves) cost 0.12 of a plain
+// frame on llvmpipe; so does a fetch per octave, so the four octaves are baked into one texture
+// (renderer.cpp, fbm_texture: 8 texels per noise cell, repeating every 16 cells, beyond a
+// default scene's extent; texel x holds fbm3(x / 8)).
 float noise3(vec3 p) {
   vec3 i = floor(p), f = fract(p);
   f = f * f * (3.0 - 2.0 * f);
-  float n = 0.0;
-  for (int k = 0; k < 8; ++k) {
-    vec3 o = vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-    uvec3 g = uvec3(ivec3(i + o) + 1024);
-    float r = float(hash32(g.x + hash32(g.y + hash32(g.z))) >> 8) / 16777216.0;
-    vec3 w = mix(1.0 - f, f, o);
-    n += r * w.x * w.y * w.z;
-  }
-  return n;
+  return texture(u_noise, (i + f + 0.5) / 64.0).r;
 }
 
-float fbm3(vec3 p) {
-  return 0.5 * noise3(p) + 0.25 * noise3(2.0 * p) + 0.125 * noise3(4.0 * p) +
-         0.0625 * noise3(8.0 * p);
-}
+// 0.5 noise(p) + 0.25 noise(2p) + 0.125 noise(4p) + 0.0625 noise(8p), in [0, 0.9375).
+float fbm3(vec3 p) { return texture(u_fbm, (p * 8.0 + 0.5) / 128.0).r; }
 
 // Only the kinds the scene's layers use are compiled in (SOLID_BRICK, SOLID_WOOD, SOLID_MARBLE):
 // the others' code, taken or not, made llvmpipe's whole sample loop slower.

@@ -444,6 +444,22 @@ TEST(RendererDisplacement, CandidatePruningChangesNoPixel) {
   }
 }
 
+TEST(RendererDisplacement, OneLayerReusesTheHeightTexelExactly) {
+  // With one texture layer the colour takes the texel displace() fetched (DISPLACED_ONLY); a
+  // second layer that no sample selects compiles the shader without that reuse, and must give
+  // the same bytes.
+  CylinderScene& c = cylinder();
+  RenderSettings s = c.s;
+  s.layers = {layer(1500, 1e9f, 0, effect_bit(Effect::color) | effect_bit(Effect::displacement))};
+  s.layers[0].displacement = 3;
+  const Image one = c.f.renderer.render(s).color;
+  s.layers.push_back(layer(2e9f, 3e9f, 1, effect_bit(Effect::color)));
+  const Image two = c.f.renderer.render(s).color;
+  EXPECT_EQ(compare(one, two).max, 0);
+  s.layers[0].effects = effect_bit(Effect::color);
+  EXPECT_GT(compare(one, c.f.renderer.render(s).color).changed, 100) << "nothing displaced";
+}
+
 INSTANTIATE_TEST_SUITE_P(Effects, EffectLocality,
                          ::testing::Values(EffectCase{"color", effect_bit(Effect::color), 0, 0},
                                            EffectCase{"bump", effect_bit(Effect::bump), 0, 0},

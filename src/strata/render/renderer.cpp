@@ -191,6 +191,7 @@ ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
     f.detail = f.detail || L.detail_texture >= 0;
     f.paint = f.paint || L.paint >= 0;
   }
+  f.displaced_only = f.displacement && s.layers.size() == 1;
   return f;
 }
 

@@ -35,6 +35,7 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
   if (f.debug) frag += "#define DEBUG_VIEW 1\n";
   if (f.picking) frag += "#define PICKING 1\n";
   if (f.illumination) frag += "#define ILLUMINATION 1\n";
+  if (f.displaced_only) frag += "#define DISPLACED_ONLY 1\n";
   for (const auto& e : effects)
     if (e.on) frag += std::string("#define ") + e.define + " 1\n";
   const char* kinds[] = {nullptr, "SOLID_BRICK", "SOLID_WOOD", "SOLID_MARBLE"};

@@ -36,6 +36,8 @@ struct ShaderFeatures {
   bool picking = true;
   /// Volumetric illumination: shading reads the light volume (illumination.h).
   bool illumination = false;
+  /// Displacement in a scene's only texture layer: the colour reuses the height's texel.
+  bool displaced_only = false;
   bool operator==(const ShaderFeatures&) const = default;
 };
 

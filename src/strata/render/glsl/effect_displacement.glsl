@@ -10,13 +10,18 @@ int displacement_layer() {
   return L;
 }
 
+// The height texel of the last displace() call: with a single texture layer (DISPLACED_ONLY)
+// it is the texel texture_layers() would fetch for the same sample, at the same uvw.
+vec4 g_height_texel = vec4(0);
+
 // L: displacement_layer(), computed once per ray by the caller (raycast.glsl).
 void displace(Uvw q, int L, inout Sample s) {
   if (L < 0) return;
   if (!q.valid || q.uvw.z < u_layer_range[L].z || q.uvw.z > u_layer_range[L].w) return;
-  if (dot(q.gw, q.gw) == 0.0) return;
   LayerCoords c = layer_coords(L, q, s);
-  float h = luminance(layer_texel(c, c.uv).rgb) * 2.0 - 1.0;
+  g_height_texel = layer_texel(c, c.uv);
+  if (dot(q.gw, q.gw) == 0.0) return;
+  float h = luminance(g_height_texel.rgb) * 2.0 - 1.0;
   vec3 d = u_layer_fx[L].y * q.uvw.z * h * normalize(q.gw);
   float vd = sample_value(to_tc(s.p - d));
   // Only where the layer is, before or after the shift: other layers keep their data.

@@ -20,7 +20,14 @@ void texture_layers(Sample s, Uvw q, inout Surface m) {
   int L = select_layer(s.value, q.uvw.z);
   if (L < 0) return;
   LayerCoords c = layer_coords(L, q, s);
+#if defined(EFFECT_DISPLACEMENT) && defined(DISPLACED_ONLY)
+  // The one layer is the displaced one, and displace() fetched this texel for this sample
+  // (same layer, uvw and t; it runs wherever select_layer can return the layer): one fetch less
+  // per visible sample.  Not decided at run time: llvmpipe would run both sides of the branch.
+  vec4 tex = g_height_texel;
+#else
   vec4 tex = layer_texel(c, c.uv);
+#endif
   int fx = u_layer_tex[L].y;
 #ifdef EFFECT_COLOR
   if ((fx & FX_COLOR) != 0) effect_color(L, c, tex, q, s, m);

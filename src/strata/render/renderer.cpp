@@ -464,9 +464,9 @@ Renderer::Renderer() : impl_(std::make_unique<Impl>()) {
   impl_->tam = make_array({&white, &white, &white, &white, &white, &white}, 1);
   impl_->paint = make_array({&white}, 1);
   impl_->uvw = gl::make_texture(GL_TEXTURE_3D);
-  const float zero[4] = {0, 0, 0, 0};
-  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA32F, 1, 1, 1);
-  glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, 1, 1, 1, GL_RGBA, GL_FLOAT, zero);
+  const std::uint32_t zero[4] = {0, 0, 0, 0};
+  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA32UI, 1, 1, 1);
+  glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, 1, 1, 1, GL_RGBA_INTEGER, GL_UNSIGNED_INT, zero);
   set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
   impl_->tf = gl::make_texture(GL_TEXTURE_1D);
   glTextureStorage1D(impl_->tf.id(), 1, GL_RGBA16, 256);
@@ -514,17 +514,34 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
                                 std::to_string(uvw.geom.dims[2]) + " differ from the volume's");
   impl_->ctx->make_current();
   const Index3& n = uvw.geom.dims;
-  // 16-bit normalized like the volume (u, v, w are in [0, 1]): half the bytes of RGBA32F per
-  // corner fetch, and 1/65535 of the texture's period is far below a texel.
-  std::vector<std::uint16_t> q(uvw.data.size() * 4);
-  for (std::size_t i = 0; i < uvw.data.size(); ++i)
-    for (std::size_t c = 0; c < 4; ++c)
-      q[i * 4 + c] = std::uint16_t(std::lround(std::clamp(uvw.data[i][c], 0.0f, 1.0f) * 65535.0f));
+  // 16-bit normalized like the volume (u, v, w are in [0, 1]; 1/65535 of the texture's period
+  // is far below a texel), and in x-neighbour pairs: texel (x, y, z) of an (n0 + 1) x n1 x n2
+  // RGBA32UI texture holds voxels clamp(x - 1) and clamp(x) of row (y, z), (u | v << 16,
+  // w | valid << 16) each, so that the seam-aware lookup (sampling.glsl) gets its 8 corners in
+  // 4 fetches.  Twice the bytes of one RGBA16 copy; on llvmpipe the fetches, not the bytes, cost
+  // (7 of its 8 fetches were 0.12 of a plain cranium frame, 4 fetches 0.08).
+  auto unorm = [](float x) {
+    return std::uint32_t(std::lround(std::clamp(x, 0.0f, 1.0f) * 65535.0f));
+  };
+  const std::size_t row = std::size_t(n[0]) + 1;
+  std::vector<std::uint32_t> q(row * std::size_t(n[1]) * std::size_t(n[2]) * 4);
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::size_t x = 0; x < row; ++x) {
+        std::uint32_t* t =
+            &q[((std::size_t(k) * std::size_t(n[1]) + std::size_t(j)) * row + x) * 4];
+        for (int side = 0; side < 2; ++side) {
+          const std::int64_t i = std::clamp<std::int64_t>(std::int64_t(x) - 1 + side, 0, n[0] - 1);
+          const auto& c = uvw.data[std::size_t(i + n[0] * (j + n[1] * k))];
+          t[2 * side] = unorm(c[0]) | unorm(c[1]) << 16;
+          t[2 * side + 1] = unorm(c[2]) | unorm(c[3]) << 16;
+        }
+      }
   impl_->uvw = gl::make_texture(GL_TEXTURE_3D);
-  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA16, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+  glTextureStorage3D(impl_->uvw.id(), 1, GL_RGBA32UI, GLsizei(row), GLsizei(n[1]), GLsizei(n[2]));
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
-                      GL_RGBA, GL_UNSIGNED_SHORT, q.data());
+  glTextureSubImage3D(impl_->uvw.id(), 0, 0, 0, 0, GLsizei(row), GLsizei(n[1]), GLsizei(n[2]),
+                      GL_RGBA_INTEGER, GL_UNSIGNED_INT, q.data());
   set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
   gl::check("uvw upload");
   impl_->has_uvw = true;

@@ -36,12 +36,19 @@ Uvw sample_uvw(vec3 tc) {
   // loops keep them in registers.
   vec4 r = vec4(0);
   float best = -1.0;
+  // A texel of u_uvw holds the x-neighbours clamp(x - 1) and clamp(x) (Renderer::set_uvw):
+  // four fetches give the 8 corners, which is what the lookup's cost on llvmpipe scales with.
+  for (int m = 0; m < 4; ++m) {
+    ivec3 at = clamp(i0 + ivec3(1, m & 1, m >> 1), ivec3(0), u_dims - ivec3(0, 1, 1));
+    uvec4 t = texelFetch(u_uvw, at, 0);
+    c[2 * m] = vec4(unpackUnorm2x16(t.x), unpackUnorm2x16(t.y));
+    c[2 * m + 1] = vec4(unpackUnorm2x16(t.z), unpackUnorm2x16(t.w));
+  }
   for (int k = 0; k < 8; ++k) {
     ivec3 o = ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1);
     vec3 of = vec3(o);
     vec3 wa = mix(1.0 - f, f, of);
     vec3 s = of * 2.0 - 1.0;
-    c[k] = texelFetch(u_uvw, clamp(i0 + o, ivec3(0), u_dims - 1), 0);
     w[k] = wa.x * wa.y * wa.z;
     dw[k] = vec3(s.x * wa.y * wa.z, wa.x * s.y * wa.z, wa.x * wa.y * s.z);
     if (c[k].a > 0.5 && w[k] > best) {

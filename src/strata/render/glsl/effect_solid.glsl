@@ -1,14 +1,14 @@
 // 3D solid textures filling regions (Fig. 1b, 8b): procedural brick, wood or marble at the
 // sample's position, blended into the 2D texture near the boundary: 2D weight smoothstep(w0,w1,w).
-layout(binding = 10) uniform sampler3D u_noise;  // value-noise lattice, 64^3, wraps (renderer.cpp)
+layout(binding = 10) uniform sampler3D u_noise;  // value noise, 64^3, wraps (textures.h)
 layout(binding = 11) uniform sampler3D u_fbm;    // fbm3 baked, 128^3, 8 texels per cell, wraps
 
 // Value noise with smoothstep fades in one hardware trilinear fetch: shifting the sample point
 // within its lattice cell to i + smoothstep(f) makes the filter's linear weights the fades.
 // Eight hashes of the lattice corners per octave made marble (four octaves) cost 0.12 of a plain
 // frame on llvmpipe; so does a fetch per octave, so the four octaves are baked into one texture
-// (renderer.cpp, fbm_texture: 8 texels per noise cell, repeating every 16 cells, beyond a
-// default scene's extent; texel x holds fbm3(x / 8)).
+// (textures.h, fbm_texels: 8 texels per noise cell, repeating every 16 cells, beyond a default
+// scene's extent; texel x holds fbm3(x / 8)).
 float noise3(vec3 p) {
   vec3 i = floor(p), f = fract(p);
   f = f * f * (3.0 - 2.0 * f);

@@ -59,6 +59,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
                   {"w_adaption", a.no_adapt ? "none" : "sqrt"},
                   {"w_stiffness_exponent", a.opt.param.w_stiffness_exponent},
                   {"stretch_rounds", a.opt.param.boundary.stretch_rounds},
+                  {"separate_sides", a.opt.param.boundary.separate_sides},
                   {"order", a.opt.skeleton.order},
                   {"divergence_percent", a.opt.skeleton.divergence_percent},
                   {"skeleton_open", a.opt.skeleton.open_radius},
@@ -125,6 +126,9 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
                   "Rounds of stretch-minimizing reweighting of the outer surface's <u,v> "
                   "(0: the uniform-weight map)")
       ->check(CLI::Range(0, 20));
+  sub->add_flag("--separate-sides,!--no-separate-sides", a->opt.param.boundary.separate_sides,
+                "Step 3: no surface-graph edges between the two sides of structures a few "
+                "voxels thin (default on)");
   sub->add_flag("--skeleton-from-layer", a->opt.skeleton_from_layer,
                 "Compute the skeleton from the innermost layer of interest (paper §5.1)");
   sub->add_option("--order", a->opt.skeleton.order, "Potential field order m (1..10)")

@@ -466,3 +466,68 @@ TEST(BoundaryUv, StretchFactorsAreRelativeAndBounded) {
   EXPECT_GT(f[0], f[2]);  // squeezed uv (small steps): larger factor, weaker edges
   EXPECT_GT(f[2], f[4]);
 }
+
+TEST(BoundaryUv, OppositeSidesOfAThinPlate) {
+  // A plate two voxels thick (z = 10, 11) inside a 24^3 grid: the outside directions of its
+  // face voxels point down and up, so the springs through the plate join opposite sides, and the
+  // springs along either face do not.  A one-voxel plate's voxels see both sides: their
+  // directions cancel, and nothing is opposite to them.
+  for (const int thick : {2, 1}) {
+    Mask plate(Geometry{{24, 24, 24}}, 0);
+    for (std::int64_t k = 10; k < 10 + thick; ++k)
+      for (std::int64_t j = 2; j < 22; ++j)
+        for (std::int64_t i = 2; i < 22; ++i) plate(i, j, k) = 1;
+    const std::vector<Index3> voxels{
+        {12, 12, 10}, {12, 12, 10 + thick - 1}, {13, 12, 10}, {13, 13, 10 + thick - 1}};
+    const std::vector<Vec3> n = uv_detail::outside_directions(plate, voxels);
+    if (thick == 2) {
+      EXPECT_LT(n[0][2], 0);
+      EXPECT_GT(n[1][2], 0);
+      EXPECT_NEAR(n[0][0], 0, 1e-12);
+      EXPECT_TRUE(uv_detail::opposite_sides(n[0], n[1]));
+      EXPECT_TRUE(uv_detail::opposite_sides(n[2], n[3]));   // the diagonal spring through it
+      EXPECT_FALSE(uv_detail::opposite_sides(n[0], n[2]));  // along the bottom face
+    } else {
+      EXPECT_NEAR(n[0][2], 0, 1e-12);
+      EXPECT_FALSE(uv_detail::opposite_sides(n[0], n[2]));
+    }
+  }
+  // A voxel at a right-angled edge and its neighbour on one face: 45 degrees apart, same side.
+  Mask box(Geometry{{16, 16, 16}}, 0);
+  for (std::int64_t k = 4; k < 12; ++k)
+    for (std::int64_t j = 4; j < 12; ++j)
+      for (std::int64_t i = 4; i < 12; ++i) box(i, j, k) = 1;
+  const std::vector<Vec3> e = uv_detail::outside_directions(box, {{11, 8, 11}, {10, 8, 11}});
+  EXPECT_FALSE(uv_detail::opposite_sides(e[0], e[1]));
+}
+
+TEST(BoundaryUv, ThinFinsSidesAreNotJoined) {
+  // A sphere with a fin two voxels thick: the springs through the fin join its two faces, which
+  // step 3 leaves out (separate_sides, the default), and only those: the sphere alone loses none.
+  const Mask sphere = phantom_mask(PhantomKind::sphere, 64);
+  Mask m = sphere;
+  for (std::int64_t j = 28; j < 37; ++j)
+    for (std::int64_t i = 40; i < 63; ++i) m(i, j, 31) = m(i, j, 32) = 1;
+  // Springs (0, 0, 1) and (0, +-1, 1) from the fin's bottom face to its top, away from the
+  // sphere and the fin's rim (whose voxels also face sideways).
+  std::size_t through = 0;
+  for (std::int64_t j = 29; j < 36; ++j)
+    for (std::int64_t i = 40; i < 62; ++i)
+      for (std::int64_t dj = -1; dj <= 1; ++dj)
+        if (!sphere(i - 1, j, 31) && !sphere(i - 1, j + dj, 32) && j + dj > 28 && j + dj < 36)
+          ++through;
+  ASSERT_GT(through, 60u);
+  const SkeletonResult s = curve_skeleton(m);
+  const Cut cut = volumetric_cut(m, s.tree);
+  BoundaryUvOptions joined;
+  joined.separate_sides = false;
+  const BoundaryUv a = boundary_uv(m, cut), b = boundary_uv(m, cut, joined);
+  expect_solved_in_square(a);
+  EXPECT_EQ(b.separated_springs, 0u);
+  // All of them but those the cut removed (the seam may run along the fin), and no more than
+  // all springs between the fin's two layers.
+  EXPECT_GE(a.separated_springs, through * 3 / 4) << through;
+  EXPECT_LE(a.separated_springs, 3u * 23 * 9);
+  Case c = make_case(PhantomKind::sphere, 64);
+  EXPECT_EQ(boundary_uv(c.mask, c.cut).separated_springs, 0u);
+}

@@ -165,6 +165,31 @@ SurfaceIndex index_surface(const Mask& outer) {
   return s;
 }
 
+std::vector<Vec3> outside_directions(const Mask& outer, const std::vector<Index3>& voxels) {
+  const Geometry& g = outer.geom;
+  std::vector<Vec3> dir(voxels.size(), Vec3{0, 0, 0});
+  for (std::size_t p = 0; p < voxels.size(); ++p) {
+    const Index3& v = voxels[p];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::int64_t i = v[0] + dx, j = v[1] + dy, k = v[2] + dz;
+          if (g.contains(i, j, k) && outer(i, j, k)) continue;  // the centre is inside
+          dir[p][0] += dx * g.spacing[0];
+          dir[p][1] += dy * g.spacing[1];
+          dir[p][2] += dz * g.spacing[2];
+        }
+  }
+  return dir;
+}
+
+bool opposite_sides(const Vec3& na, const Vec3& nb) {
+  const double d = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+  const double la = na[0] * na[0] + na[1] * na[1] + na[2] * na[2];
+  const double lb = nb[0] * nb[0] + nb[1] * nb[1] + nb[2] * nb[2];
+  return d < 0 && d * d > 0.25 * la * lb;  // cos < -0.5
+}
+
 std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,
                                         const std::vector<std::int32_t>& surf_of_voxel) {
   const Geometry& g = lat.geom;
@@ -238,6 +263,8 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
   auto is_end = [&](std::int32_t s) { return s == seam_surf.front() || s == seam_surf.back(); };
   // Surface springs: kept ones, and removed ones touching a seam voxel.
   const std::vector<std::uint16_t> kept = kept_offsets(lat, surf_of_voxel);
+  std::vector<Vec3> outside;
+  if (opt.separate_sides) outside = outside_directions(outer, r.voxels);
   std::vector<Edge> edges_u, edges_v;  // u: cut open with B copies at N + k; v: merged copies
   for (std::size_t p = 0; p < N; ++p) {
     const Index3& vp = r.voxels[p];
@@ -253,6 +280,13 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
       // they are no u-neighbours (their neighbours' u is free there, as with a Neumann end).
       const bool end_node = is_end(pi) || is_end(q);
       if (kept[p] >> oi & 1u) {
+        // Across a thin structure (not touching the seam, whose copies must stay joined).
+        if (opt.separate_sides && r.seam_copy[p] < 0 &&
+            r.seam_copy[static_cast<std::size_t>(q)] < 0 &&
+            opposite_sides(outside[p], outside[static_cast<std::size_t>(q)])) {
+          ++r.separated_springs;
+          continue;
+        }
         if (!end_node) edges_u.push_back({pi, q, 1.0});
         edges_v.push_back({pi, q, 1.0});
         continue;

@@ -5,7 +5,15 @@
 // Method, as implemented:
 //  1. Surface graph.  The vertices are the outer-surface voxels (outer_surface()).  The edges are
 //     the cut lattice's kept springs whose both ends are surface voxels.  Springs between surface
-//     voxels that the cut removed are not edges, except as in 2.
+//     voxels that the cut removed are not edges, except as in 2.  Nor are (separate_sides, the
+//     default) springs between non-seam surface voxels on opposite sides of a structure two or
+//     three voxels thin (an ear's flap): their directions to the outside make an angle above
+//     120 degrees.  Such a spring runs through the object, not along its surface, and joined the
+//     two faces of the flap as neighbours.  Cranium skin (257 springs left out; uv moved by more
+//     than 0.02 at 16 surface voxels, all at the left ear), strata eval: Sander L2 without the
+//     worst 0.1 % of area 2.29 -> 1.81, median 1.237 -> 1.238, flipped triangles 12246 -> 11886;
+//     the tooth has no such springs (unchanged).  A flap one voxel thick has a single uv per voxel
+//     and stays folded in the read-back.
 //  2. Seam sides.  Every seam voxel s (every voxel of the seam path, end nodes included) is split
 //     into copy A, which keeps the kept springs of s (by the crossing rule of spring_lattice.h a
 //     voxel on the cut sheet counts as on its positive side: A is the positive side), and copy B,
@@ -87,6 +95,9 @@ struct BoundaryUvOptions {
   /// factor; see "6. Reweighting" above.
   int stretch_rounds = 1;
   double stretch_exponent = 0.5;
+  /// Leave out the springs between surface voxels on opposite sides of a structure a few
+  /// voxels thin (ears, roots): see "1. Surface graph" above.
+  bool separate_sides = true;
   /// The u and v systems are solved at once on two threads unless this is 1 (0: all cores, at
   /// most 2 used); the result is the same.
   int threads = 0;
@@ -110,6 +121,7 @@ struct BoundaryUv {
   std::vector<SeamSideUv> seam_sides;          ///< per seam path
   double relative_residual = 0;                ///< worst |b - A x| / |b| over the two solves
   std::size_t islands = 0;                     ///< free vertices pinned (see above)
+  std::size_t separated_springs = 0;           ///< left out across thin structures (separate_sides)
 };
 
 /// Throws InputError("boundary uv", ...) when the seam tree has no path, a seam voxel is not on

@@ -86,6 +86,18 @@ struct SurfaceIndex {
 };
 SurfaceIndex index_surface(const Mask& outer);
 
+/// Per surface voxel (index_surface's order) the direction to the outside: the sum of the
+/// offsets (in world units) to its 26-neighbours outside the object or the grid.  On a structure
+/// two or more voxels thick the two sides' directions point apart; on a one-voxel flap they
+/// cancel to about the flap's rim direction.
+std::vector<Vec3> outside_directions(const Mask& outer, const std::vector<Index3>& voxels);
+
+/// True when surface voxels a and b lie on opposite sides of a thin structure: their outside
+/// directions (outside_directions) make an angle above 120 degrees.  Their spring joins the
+/// two sides through the object, not along the surface, so it is no edge of the surface graph
+/// (BoundaryUvOptions::separate_sides).
+bool opposite_sides(const Vec3& na, const Vec3& nb);
+
 /// Per surface voxel (surf_of_voxel's numbering), bit o set when its spring to the voxel at
 /// +spring_offsets()[o] is kept (both ends on the surface).
 std::vector<std::uint16_t> kept_offsets(const SpringLattice& lat,

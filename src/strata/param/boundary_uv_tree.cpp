@@ -242,6 +242,8 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
     const auto p = static_cast<std::size_t>(path_of_surf[s]);
     return inner_visit(path_walk[p][spring_kept ? 0 : 1], static_cast<std::size_t>(pos_of_surf[s]));
   };
+  std::vector<Vec3> outside;
+  if (opt.separate_sides) outside = outside_directions(outer, r.voxels);
   std::vector<Edge> edges;
   for (std::size_t p = 0; p < N; ++p) {
     const Index3& vp = r.voxels[p];
@@ -257,7 +259,10 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
       const bool sp = is_seam(p), sq = is_seam(qs);
       if (sp && sq) continue;  // both fixed
       if (!sp && !sq) {
-        if (k) edges.push_back({static_cast<std::int32_t>(p), q, 1.0});
+        if (k && opt.separate_sides && opposite_sides(outside[p], outside[qs]))
+          ++r.separated_springs;
+        else if (k)
+          edges.push_back({static_cast<std::int32_t>(p), q, 1.0});
         continue;
       }
       if (sp)

@@ -110,6 +110,7 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
               {"quality",
                {{"relative_residual", q.relative_residual},
                 {"boundary_relative_residual", q.boundary_residual},
+                {"separated_springs", q.separated_springs},
                 {"flipped_fraction", q.flipped_fraction},
                 {"jacobian_voxels", q.jacobian_voxels},
                 {"w_monotone_fraction", q.w_monotone_fraction},

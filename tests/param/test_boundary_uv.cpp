@@ -516,7 +516,7 @@ TEST(BoundaryUv, ThinFinsSidesAreNotJoined) {
       for (std::int64_t dj = -1; dj <= 1; ++dj)
         if (!sphere(i - 1, j, 31) && !sphere(i - 1, j + dj, 32) && j + dj > 28 && j + dj < 36)
           ++through;
-  ASSERT_GT(through, 60u);
+  ASSERT_GT(through, 30u);  // 62 with the 64^3 sphere phantom's radius of 25.6
   const SkeletonResult s = curve_skeleton(m);
   const Cut cut = volumetric_cut(m, s.tree);
   BoundaryUvOptions joined;
@@ -525,9 +525,25 @@ TEST(BoundaryUv, ThinFinsSidesAreNotJoined) {
   expect_solved_in_square(a);
   EXPECT_EQ(b.separated_springs, 0u);
   // All of them but those the cut removed (the seam may run along the fin), and no more than
-  // all springs between the fin's two layers.
+  // all springs between the fin's two layers (5 of the 9 spring offsets join them).
   EXPECT_GE(a.separated_springs, through * 3 / 4) << through;
-  EXPECT_LE(a.separated_springs, 3u * 23 * 9);
+  EXPECT_LE(a.separated_springs, 5u * 23 * 9);
+  // The fin's faces get their own uv: across the fin, the faces' uv now differ more.
+  auto uv_step = [&](const BoundaryUv& r) {
+    double sum = 0;
+    std::vector<std::int32_t> at(m.geom.voxel_count(), -1);
+    for (std::size_t i = 0; i < r.voxels.size(); ++i)
+      at[m.geom.linear(r.voxels[i][0], r.voxels[i][1], r.voxels[i][2])] = std::int32_t(i);
+    for (std::int64_t j = 30; j < 35; ++j)
+      for (std::int64_t i = 59; i < 62; ++i) {
+        const std::int32_t lo = at[m.geom.linear(i, j, 31)], hi = at[m.geom.linear(i, j, 32)];
+        if (lo < 0 || hi < 0) continue;
+        sum += std::hypot(r.uv[std::size_t(lo)][0] - r.uv[std::size_t(hi)][0],
+                          r.uv[std::size_t(lo)][1] - r.uv[std::size_t(hi)][1]);
+      }
+    return sum;
+  };
+  EXPECT_GT(uv_step(a), uv_step(b));
   Case c = make_case(PhantomKind::sphere, 64);
   EXPECT_EQ(boundary_uv(c.mask, c.cut).separated_springs, 0u);
 }

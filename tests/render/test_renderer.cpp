@@ -13,6 +13,7 @@
 #include "strata/render/entry_pass.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
+#include "strata/util/error.h"
 #include "support/support.h"
 
 namespace strata::render {
@@ -352,6 +353,24 @@ TEST_F(RendererTest, TextureCoordinateTransforms) {
     if (k == 3) t.layers[0].detail_texture = 3;
     EXPECT_GT(compare(sphere().renderer.render(t).color, plain).changed, 300) << "variant " << k;
   }
+}
+
+TEST(Renderer, AVolumeOfOtherDimsDropsTheUvw) {
+  // The uvw belongs to the old volume's voxels: after set_volume with other dims the layers
+  // have no parametrization to apply (the frame is the plain one), until a matching set_uvw.
+  Renderer r;
+  r.set_textures(test_textures(), 128);
+  r.set_volume(make_phantom(PhantomKind::sphere, {.size = kSize}).volume);
+  r.set_uvw(analytic_uvw(PhantomKind::sphere, {.size = kSize}));
+  RenderSettings textured = base_settings(), plain = base_settings();
+  textured.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color))};
+  EXPECT_GT(compare(r.render(textured).color, r.render(plain).color).changed, 300);
+  const int other = kSize + 8;
+  r.set_volume(make_phantom(PhantomKind::sphere, {.size = other}).volume);
+  EXPECT_EQ(compare(r.render(textured).color, r.render(plain).color).max, 0);
+  EXPECT_THROW(r.set_uvw(analytic_uvw(PhantomKind::sphere, {.size = kSize})), InputError);
+  r.set_uvw(analytic_uvw(PhantomKind::sphere, {.size = other}));
+  EXPECT_GT(compare(r.render(textured).color, r.render(plain).color).changed, 300);
 }
 
 // --- each effect changes the image where its layer is visible and nowhere else ---------------

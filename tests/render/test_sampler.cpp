@@ -2,6 +2,7 @@
 // transfer function table, the procedural textures and the tonal art map, uvw files, images.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "strata/render/analytic_uvw.h"
@@ -224,12 +225,16 @@ TEST(Textures, BakedFbmIsTheOctaveSumAndWraps) {
         << x << " " << y << " " << z;
   }
   auto at = [&](int x, int y, int z) { return double(t[std::size_t(x + n * (y + n * z))]); };
-  double inside = 0, across = 0, sum = 0, sq = 0;
+  double inside = 0, across = 0, sum = 0, sq = 0;  // largest steps inside and across the wrap
   for (int z = 0; z < n; ++z)
     for (int y = 0; y < n; ++y) {
-      for (int x = 0; x + 1 < n; ++x)
+      for (int x = 0; x + 1 < n; ++x) {
         inside = std::max(inside, std::abs(at(x + 1, y, z) - at(x, y, z)));
+        inside = std::max(inside, std::abs(at(y, x + 1, z) - at(y, x, z)));
+        inside = std::max(inside, std::abs(at(y, z, x + 1) - at(y, z, x)));
+      }
       across = std::max(across, std::abs(at(0, y, z) - at(n - 1, y, z)));
+      across = std::max(across, std::abs(at(y, 0, z) - at(y, n - 1, z)));
       across = std::max(across, std::abs(at(y, z, 0) - at(y, z, n - 1)));
       for (int x = 0; x < n; ++x) {
         sum += at(x, y, z) / 65535.0;

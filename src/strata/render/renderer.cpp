@@ -478,9 +478,27 @@ Renderer::~Renderer() = default;
 
 int Renderer::light_volume_updates() const { return impl_->light.updates(); }
 
+namespace {
+
+/// A 3D texture of x * y * z texels must fit this GL's limit (GL_MAX_3D_TEXTURE_SIZE: 2048 and
+/// more on current GPUs and llvmpipe); `what` names the input in the error.
+void check_3d_texture_size(const char* what, std::int64_t x, std::int64_t y, std::int64_t z) {
+  GLint max = 0;
+  glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max);
+  if (x > max || y > max || z > max)
+    throw InputError(what, std::to_string(x) + "x" + std::to_string(y) + "x" + std::to_string(z) +
+                               " texels exceed this OpenGL's 3D texture limit of " +
+                               std::to_string(max));
+}
+
+}  // namespace
+
 void Renderer::set_volume(const Grid<float>& v) {
   impl_->ctx->make_current();
   const Index3& n = v.dims();
+  check_3d_texture_size("volume", n[0], n[1], n[2]);
+  // A uvw volume of other dims no longer matches (set_uvw checks the dims against this one).
+  if (n != impl_->dims) impl_->has_uvw = false;
   impl_->dims = n;
   impl_->extent = model_extent(v.geom);
   // 16-bit normalized, not R32F: llvmpipe filters 32-bit float textures on a slow path (about
@@ -524,6 +542,7 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
     return std::uint32_t(std::lround(std::clamp(x, 0.0f, 1.0f) * 65535.0f));
   };
   const std::size_t row = std::size_t(n[0]) + 1;
+  check_3d_texture_size("uvw", std::int64_t(row), n[1], n[2]);
   std::vector<std::uint32_t> q(row * std::size_t(n[1]) * std::size_t(n[2]) * 4);
   for (std::int64_t k = 0; k < n[2]; ++k)
     for (std::int64_t j = 0; j < n[1]; ++j)

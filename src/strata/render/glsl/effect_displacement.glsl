@@ -10,8 +10,10 @@ int displacement_layer() {
   return L;
 }
 
-// The height texel of the last displace() call: with a single texture layer (DISPLACED_ONLY)
-// it is the texel texture_layers() would fetch for the same sample, at the same uvw.
+// The texture coordinates and height texel of the last displace() call: with a single texture
+// layer (DISPLACED_ONLY) they are what texture_layers() would compute and fetch for the same
+// sample (the same layer, uvw and t).
+LayerCoords g_height_coords;
 vec4 g_height_texel = vec4(0);
 
 // L: displacement_layer(), computed once per ray by the caller (raycast.glsl).
@@ -19,6 +21,7 @@ void displace(Uvw q, int L, inout Sample s) {
   if (L < 0) return;
   if (!q.valid || q.uvw.z < u_layer_range[L].z || q.uvw.z > u_layer_range[L].w) return;
   LayerCoords c = layer_coords(L, q, s);
+  g_height_coords = c;
   g_height_texel = layer_texel(c, c.uv);
   if (dot(q.gw, q.gw) == 0.0) return;
   float h = luminance(g_height_texel.rgb) * 2.0 - 1.0;

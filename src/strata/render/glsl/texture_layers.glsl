@@ -19,13 +19,15 @@ void texture_layers(Sample s, Uvw q, inout Surface m) {
 #endif
   int L = select_layer(s.value, q.uvw.z);
   if (L < 0) return;
-  LayerCoords c = layer_coords(L, q, s);
 #if defined(EFFECT_DISPLACEMENT) && defined(DISPLACED_ONLY)
-  // The one layer is the displaced one, and displace() fetched this texel for this sample
-  // (same layer, uvw and t; it runs wherever select_layer can return the layer): one fetch less
-  // per visible sample.  Not decided at run time: llvmpipe would run both sides of the branch.
+  // The one layer is the displaced one, and displace() computed these coordinates and fetched
+  // this texel for this sample (same layer, uvw and t; it runs wherever select_layer can return
+  // the layer): one lookup less per visible sample.  Not decided at run time: llvmpipe would
+  // run both sides of the branch.
+  LayerCoords c = g_height_coords;
   vec4 tex = g_height_texel;
 #else
+  LayerCoords c = layer_coords(L, q, s);
   vec4 tex = layer_texel(c, c.uv);
 #endif
   int fx = u_layer_tex[L].y;

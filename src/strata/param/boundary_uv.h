@@ -9,11 +9,11 @@
 //     default) springs between non-seam surface voxels on opposite sides of a structure two
 //     voxels thin (up to three where oblique; an ear's flap): their directions to the outside make
 //     an angle above 120 degrees.  Such a spring runs through the object, not along its surface,
-//     and joined the two faces of the flap as neighbours.  Cranium skin (257 springs left out; uv
-//     moved by more than 0.02 at 16 surface voxels, all at the left ear), strata eval: Sander L2
-//     without the worst 0.1 % of area 2.29 -> 1.81, median 1.237 -> 1.238, flipped triangles 12246
-//     -> 11886; the tooth has no such springs (unchanged).  A flap one voxel thick has a single uv
-//     per voxel and stays folded in the read-back.
+//     and joined the two faces of the flap as neighbours.  Cranium skin: 257 springs left out (uv
+//     moved by more than 0.02 at 16 surface voxels, all at the left ear); `strata eval`'s Sander
+//     L2 without the worst 0.1 % of area 2.30 -> 1.805, median 1.241 -> 1.238, flipped triangles
+//     12169 -> 11823 (docs/eval.md); the tooth has no such springs (unchanged).  A flap one
+//     voxel thick has a single uv per voxel and stays folded in the read-back.
 //  2. Seam sides.  Every seam voxel s (every voxel of the seam path, end nodes included) is split
 //     into copy A, which keeps the kept springs of s (by the crossing rule of spring_lattice.h a
 //     voxel on the cut sheet counts as on its positive side: A is the positive side), and copy B,

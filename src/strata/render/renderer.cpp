@@ -307,15 +307,15 @@ struct Renderer::Impl {
   gl::Texture height_gradients;  // the bump effect's (make_height_gradients)
   gl::Texture paint;             // paint overlays (paint.h), a 1-texel stand-in until set_paint
   std::array<int, 4> region{0, 0, 0, 0};  // x, y (GL rows), w, h of the picking pass; w 0: all
-  bool has_uvw = false;
-  float value_min = 0, value_span = 1;   // the R16 volume texture stores (v - min) / span
-  std::vector<std::uint16_t> quantized;  // the volume texture's texels
-  gl::Texture dilated;                   // max over a (2r+1)^3 cube: displacement's candidates
-  gl::Texture gradient;                  // voxel central differences (sampling.glsl)
+  float value_min = 0, value_span = 1;    // the R16 volume texture stores (v - min) / span
+  std::vector<std::uint16_t> quantized;   // the volume texture's texels
+  gl::Texture dilated;                    // max over a (2r+1)^3 cube: displacement's candidates
+  gl::Texture gradient;                   // voxel central differences (sampling.glsl)
   gl::Texture noise, fbm;  // the solid textures' noise lattice and baked fbm, made when first used
   int dilated_radius = -1;
   std::vector<float> texture_relief;     // per texture, max |2 luminance - 1| (update_dilated)
   std::vector<std::uint16_t> uvw_valid;  // 1 where the uvw volume is valid (update_dilated)
+  bool has_uvw() const { return !uvw_valid.empty(); }  // set_uvw for the current volume
   float tex_size = 1, tam_size = 1;
   BrickGrid grid;
   TransferFunction bricks_tf;  // the transfer function the occupancy was built for
@@ -498,7 +498,7 @@ void Renderer::set_volume(const Grid<float>& v) {
   const Index3& n = v.dims();
   check_3d_texture_size("volume", n[0], n[1], n[2]);
   // A uvw volume of other dims no longer matches (set_uvw checks the dims against this one).
-  if (n != impl_->dims) impl_->has_uvw = false;
+  if (n != impl_->dims) impl_->uvw_valid.clear();
   impl_->dims = n;
   impl_->extent = model_extent(v.geom);
   // 16-bit normalized, not R32F: llvmpipe filters 32-bit float textures on a slow path (about
@@ -563,7 +563,6 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
                       GL_RGBA_INTEGER, GL_UNSIGNED_INT, q.data());
   set_sampling(impl_->uvw.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
   gl::check("uvw upload");
-  impl_->has_uvw = true;
   impl_->uvw_valid.assign(uvw.data.size(), 0);
   for (std::size_t i = 0; i < uvw.data.size(); ++i)
     impl_->uvw_valid[i] = uvw.data[i][3] > 0.5f ? 1 : 0;
@@ -650,7 +649,7 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   if (s.layers.size() > std::size_t(max_layers))
     throw InputError("texture_layers", "at most " + std::to_string(max_layers) + " layers");
   m.ctx->make_current();
-  ShaderFeatures features = features_of(s, m.has_uvw);
+  ShaderFeatures features = features_of(s, m.has_uvw());
   features.picking = picking;
   const GLuint prog = m.program_for(features);
   m.ensure_targets(s.width, s.height);

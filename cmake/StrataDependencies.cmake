@@ -20,6 +20,12 @@ add_library(strata_nifti INTERFACE)
 target_link_libraries(strata_nifti INTERFACE ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB m)
 target_include_directories(strata_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
 
+# DICOM through GDCM: its CMake config gives imported targets (gdcmMSFF: images and scanning).
+find_package(GDCM 3.0 REQUIRED)
+add_library(strata_gdcm INTERFACE)
+target_link_libraries(strata_gdcm INTERFACE gdcmMSFF gdcmDSED gdcmCommon)
+target_include_directories(strata_gdcm SYSTEM INTERFACE ${GDCM_INCLUDE_DIRS})
+
 # Step 1: FFT convolution of the potential field (double precision, threads) and 3x3 eigen-analysis.
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_library(FFTW3_THREADS_LIBRARY fftw3_threads REQUIRED)

@@ -1,6 +1,7 @@
 // libFuzzer target for one reader: the input bytes become a file with the reader's extension, and
 // read_volume must either return a volume or throw strata::InputError, never crash or leak.
-// STRATA_FUZZ_EXT selects the reader (".nrrd", ".mha", ".nii" or ".nii.gz").
+// STRATA_FUZZ_EXT selects the reader (".nrrd", ".mha", ".nii" or ".nii.gz"; DICOM has its own
+// target, fuzz_dicom_series.cpp).
 #include <unistd.h>
 
 #include <cstddef>

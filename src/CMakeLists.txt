@@ -7,7 +7,7 @@ add_library(strata STATIC ${STRATA_SOURCES})
 target_include_directories(strata PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(strata PRIVATE ${STRATA_WARNINGS})
 target_link_libraries(strata PUBLIC nlohmann_json::nlohmann_json Threads::Threads
-                      PRIVATE strata_teem strata_nifti ZLIB::ZLIB PkgConfig::FFTW3 ${FFTW3_THREADS_LIBRARY} Eigen3::Eigen)
+                      PRIVATE strata_teem strata_nifti strata_gdcm ZLIB::ZLIB PkgConfig::FFTW3 ${FFTW3_THREADS_LIBRARY} Eigen3::Eigen)
 
 # Renderer: the GLSL snippets are embedded at build time as string constants.
 file(GLOB STRATA_GLSL CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/strata/render/glsl/*.glsl)

@@ -9,11 +9,25 @@
 #include <fstream>
 #include <sstream>
 
+#include "strata/util/error.h"
 #include "strata/volume/classify.h"
 
 namespace strata::test {
 
 std::filesystem::path shared_data() { return STRATA_SHARED_DATA; }
+
+void expect_read_error(const std::filesystem::path& p, const std::string& names,
+                       const std::string& reason, const ReadOptions& opt) {
+  try {
+    read_volume(p, opt);
+    ADD_FAILURE() << p << " was read without error";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    EXPECT_NE(what.find(names), std::string::npos) << "expected " << names << " in: " << what;
+    EXPECT_NE(what.find(reason), std::string::npos) << "expected \"" << reason << "\" in: " << what;
+  }
+}
 
 bool shared_data_present() { return std::filesystem::is_directory(shared_data()); }
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "strata/volume/grid.h"
+#include "strata/volume/io.h"
 #include "strata/volume/phantom.h"
 
 namespace strata::test {
@@ -55,6 +56,11 @@ CliResult run_cli(const std::string& args);
 
 /// The outer mask (isovalue 500) of a phantom of `size`^3; its facts JSON into `facts` if given.
 Mask phantom_mask(PhantomKind kind, int size, nlohmann::json* facts = nullptr);
+
+/// read_volume(p, opt) throws an InputError whose message is one line and contains both `names`
+/// (the file or folder it blames) and `reason`; a gtest failure otherwise.
+void expect_read_error(const std::filesystem::path& p, const std::string& names,
+                       const std::string& reason, const ReadOptions& opt = {});
 
 /// Writes bytes to a file.
 void write_file(const std::filesystem::path& p, const std::string& bytes);

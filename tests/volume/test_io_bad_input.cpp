@@ -17,15 +17,7 @@ namespace {
 /// Reading `p` throws an InputError whose one-line message names the file and contains `reason`.
 void expect_input_error(const std::filesystem::path& p, const std::string& reason,
                         const ReadOptions& opt = {}) {
-  try {
-    read_volume(p, opt);
-    ADD_FAILURE() << p << " was read without error";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
-    EXPECT_NE(what.find(p.string()), std::string::npos) << what;
-    EXPECT_NE(what.find(reason), std::string::npos) << "expected \"" << reason << "\" in: " << what;
-  }
+  test::expect_read_error(p, p.string(), reason, opt);
 }
 
 std::string nrrd_header(const std::string& fields) {

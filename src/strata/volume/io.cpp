@@ -45,6 +45,8 @@ std::string_view to_string(FileFormat f) {
       return "MetaImage";
     case FileFormat::nifti:
       return "NIfTI-1";
+    case FileFormat::dicom:
+      return "DICOM";
   }
   return "unknown";
 }
@@ -67,10 +69,15 @@ void check_fits_in_memory(const fs::path& path, std::size_t bytes, const ReadOpt
 }
 
 FileFormat detect_format(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return FileFormat::dicom;
   const std::string n = name_of(path);
   if (ends_with(n, ".nrrd") || ends_with(n, ".nhdr")) return FileFormat::nrrd;
   if (ends_with(n, ".mha") || ends_with(n, ".mhd")) return FileFormat::metaimage;
   if (ends_with(n, ".nii") || ends_with(n, ".nii.gz")) return FileFormat::nifti;
+  if (ends_with(n, ".dcm") || ends_with(n, ".dicom") || ends_with(n, ".ima") ||
+      detail::looks_like_dicom(path))
+    return FileFormat::dicom;
   // No known extension: look at the first bytes.
   std::ifstream in(path, std::ios::binary);
   char head[352] = {};
@@ -82,14 +89,14 @@ FileFormat detect_format(const fs::path& path) {
     return FileFormat::metaimage;
   if (got >= 348 && std::memcmp(head + 344, "n+1", 4) == 0) return FileFormat::nifti;
   throw InputError(path.string(),
-                   "unknown file format (expected .nrrd, .nhdr, .mha, .mhd, .nii or .nii.gz)");
+                   "unknown file format (expected .nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, DICOM)");
 }
 
 Volume read_volume(const fs::path& path, const ReadOptions& opt) {
   std::error_code ec;
   const auto st = fs::status(path, ec);
   if (ec || !fs::exists(st)) throw InputError(path.string(), "no such file");
-  if (fs::is_directory(st)) throw InputError(path.string(), "is a directory, not a volume file");
+  if (fs::is_directory(st)) return detail::read_dicom(path, opt);  // a DICOM series' folder
   if (!fs::is_regular_file(st)) throw InputError(path.string(), "is not a regular file");
   if (fs::file_size(path, ec) == 0) throw InputError(path.string(), "file is empty");
   {
@@ -103,6 +110,8 @@ Volume read_volume(const fs::path& path, const ReadOptions& opt) {
       return detail::read_metaimage(path, opt);
     case FileFormat::nifti:
       return detail::read_nifti(path, opt);
+    case FileFormat::dicom:
+      return detail::read_dicom(path, opt);
   }
   throw InputError(path.string(), "unknown file format");
 }

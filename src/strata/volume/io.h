@@ -19,7 +19,7 @@
 
 namespace strata {
 
-enum class FileFormat { nrrd, metaimage, nifti };
+enum class FileFormat { nrrd, metaimage, nifti, dicom };
 
 struct ReadOptions {
   /// Refuse volumes whose voxels need more bytes than this; 0 means the memory available now
@@ -31,7 +31,8 @@ struct WriteOptions {
   bool compress = true;  ///< gzip (NRRD) or zlib CompressedData (MetaImage)
 };
 
-/// Reads any supported file; the format comes from the extension, or from the first bytes.
+/// Reads any supported file; the format comes from the extension, or from the first bytes.  A
+/// folder, or a file of a DICOM series, reads the series as one volume.
 Volume read_volume(const std::filesystem::path& path, const ReadOptions& opt = {});
 
 /// Writes by extension (.nrrd/.nhdr, .mha/.mhd) to a temporary name, then renames into place.
@@ -56,6 +57,10 @@ namespace detail {
 Volume read_nrrd(const std::filesystem::path& path, const ReadOptions& opt);
 Volume read_metaimage(const std::filesystem::path& path, const ReadOptions& opt);
 Volume read_nifti(const std::filesystem::path& path, const ReadOptions& opt);
+/// A DICOM series: `path` is its folder (searched with subfolders) or one of its files.
+Volume read_dicom(const std::filesystem::path& path, const ReadOptions& opt);
+/// Whether the file has DICOM's preamble and "DICM" magic.
+bool looks_like_dicom(const std::filesystem::path& path);
 void write_nrrd(const std::filesystem::path& final_path, const std::filesystem::path& tmp,
                 const Volume& v, const WriteOptions& opt);
 void write_metaimage(const std::filesystem::path& final_path, const std::filesystem::path& tmp,

@@ -1,0 +1,275 @@
+#include "strata/volume/dicom_series.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "strata/util/error.h"
+
+namespace strata::dicom {
+
+namespace {
+
+using V3 = std::array<double, 3>;
+double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+V3 cross(const V3& a, const V3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double norm(const V3& a) { return std::sqrt(dot(a, a)); }
+
+std::string trim(std::string s) {
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.pop_back();
+  std::size_t b = 0;
+  while (b < s.size() && s[b] == ' ') ++b;
+  return s.substr(b);
+}
+
+/// A multi-valued decimal string ("a\b\c") as numbers; empty when absent or malformed.  Values
+/// beyond 1e9 (no scanner's millimetres) count as malformed, so that no sum overflows later.
+std::vector<double> numbers(const char* value) {
+  std::vector<double> out;
+  if (!value) return out;
+  std::stringstream in{std::string(value)};
+  std::string item;
+  while (std::getline(in, item, '\\')) {
+    item = trim(item);
+    if (item.empty()) return {};
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (end == item.c_str() || !std::isfinite(x) || std::abs(x) > 1e9) return {};
+    out.push_back(x);
+  }
+  return out;
+}
+
+double number_or(const char* value, double fallback) {
+  const std::vector<double> v = numbers(value);
+  return v.size() == 1 ? v[0] : fallback;
+}
+
+/// Rows, Columns: a positive count that fits DICOM's US (16 bits), or 0.
+std::int64_t count_of(const char* value) {
+  const double x = number_or(value, 0);
+  return x >= 1 && x <= 65535 && x == std::floor(x) ? static_cast<std::int64_t>(x) : 0;
+}
+
+std::string series_label(const Headers& h, const std::string& file, std::size_t count) {
+  const char* d = h.value(file, kSeriesDescription);
+  const char* n = h.value(file, kSeriesNumber);
+  // Appended piece by piece: GCC 12's -Wrestrict misfires on `" " + trim(n)` here.
+  std::string label = "series";
+  if (n && !trim(n).empty()) label.append(" ").append(trim(n));
+  if (d && !trim(d).empty()) label.append(" \"").append(trim(d)).append("\"");
+  label.append(" (").append(std::to_string(count)).append(count == 1 ? " file)" : " files)");
+  return label;
+}
+
+struct Slice {
+  std::string file;
+  V3 position{};
+  std::vector<double> orientation;  // row direction, column direction (6 numbers)
+  double along = 0;                 // position along the slice normal
+};
+
+}  // namespace
+
+const std::vector<std::uint32_t>& scanned_tags() {
+  static const std::vector<std::uint32_t> tags = {
+      kSeriesUid,   kSeriesDescription,   kSeriesNumber,   kRows,     kColumns, kPosition,
+      kOrientation, kPixelSpacing,        kSliceThickness, kFrames,   kSamples, kBitsAllocated,
+      kBitsStored,  kPixelRepresentation, kSlope,          kIntercept};
+  return tags;
+}
+
+const char* Headers::value(const std::string& file, std::uint32_t t) const {
+  const auto f = files.find(file);
+  if (f == files.end()) return nullptr;
+  const auto v = f->second.find(t);
+  return v == f->second.end() ? nullptr : v->second.c_str();
+}
+
+VoxelType output_type(const std::string& subject, int bits_stored, bool is_signed,
+                      const std::vector<double>& slopes, const std::vector<double>& intercepts) {
+  bool integral = true, identity = true;
+  double lo = 0, hi = 0;
+  const double smin = is_signed ? -std::ldexp(1.0, bits_stored - 1) : 0.0;
+  const double smax =
+      is_signed ? std::ldexp(1.0, bits_stored - 1) - 1 : std::ldexp(1.0, bits_stored) - 1;
+  for (std::size_t i = 0; i < slopes.size(); ++i) {
+    if (slopes[i] == 0 || !std::isfinite(slopes[i]) || !std::isfinite(intercepts[i]))
+      throw InputError(subject, "rescale slope " + std::to_string(slopes[i]) + " / intercept " +
+                                    std::to_string(intercepts[i]) + " is not usable");
+    if (slopes[i] != 1 || intercepts[i] != 0) identity = false;
+    if (slopes[i] != std::round(slopes[i]) || intercepts[i] != std::round(intercepts[i]))
+      integral = false;
+    const double a = smin * slopes[i] + intercepts[i], b = smax * slopes[i] + intercepts[i];
+    lo = i == 0 ? std::min(a, b) : std::min(lo, std::min(a, b));
+    hi = i == 0 ? std::max(a, b) : std::max(hi, std::max(a, b));
+  }
+  if (!integral) return VoxelType::f32;
+  if (identity && bits_stored <= 8) return is_signed ? VoxelType::i8 : VoxelType::u8;
+  if (lo >= -32768 && hi <= 32767) return VoxelType::i16;
+  if (lo >= 0 && hi <= 65535) return VoxelType::u16;
+  if (lo >= -2147483648.0 && hi <= 2147483647.0) return VoxelType::i32;
+  if (lo >= 0 && hi <= 4294967295.0) return VoxelType::u32;
+  return VoxelType::f64;
+}
+
+SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std::string& self,
+                       std::size_t looked_at, const Headers& h) {
+  // Image files only (a DICOMDIR, reports and presentation states have no rows), by series.
+  std::map<std::string, std::vector<std::string>> series;
+  for (const auto& [file, values] : h.files)
+    if (values.count(kRows)) {
+      const char* uid = h.value(file, kSeriesUid);
+      series[uid ? trim(uid) : std::string()].push_back(file);
+    }
+  std::string chosen;
+  if (!folder) {
+    if (!h.value(self, kRows)) throw InputError(path.string(), "is not a DICOM image file");
+    const char* uid = h.value(self, kSeriesUid);
+    chosen = uid ? trim(uid) : std::string();
+  } else if (series.empty()) {
+    throw InputError(path.string(), "is a directory without DICOM images (" +
+                                        std::to_string(looked_at) + " files looked at)");
+  } else if (series.size() > 1) {
+    std::string list;
+    for (const auto& [uid, members] : series)
+      list += (list.empty() ? "" : ", ") + series_label(h, members.front(), members.size());
+    throw InputError(path.string(), "holds " + std::to_string(series.size()) + " DICOM series (" +
+                                        list + "); pass one file of the series to read");
+  } else {
+    chosen = series.begin()->first;
+  }
+  const std::vector<std::string>& members = series[chosen];
+  SeriesPlan plan;
+  plan.subject = folder ? path.string() : path.string() + " (its series)";
+  const std::string& first = members.front();
+  plan.bits_allocated = static_cast<int>(number_or(h.value(first, kBitsAllocated), 16));
+  plan.bits_stored = static_cast<int>(number_or(h.value(first, kBitsStored), plan.bits_allocated));
+  plan.is_signed = number_or(h.value(first, kPixelRepresentation), 0) == 1;
+  if (plan.bits_allocated != 8 && plan.bits_allocated != 16 && plan.bits_allocated != 32)
+    throw InputError(
+        first, std::to_string(plan.bits_allocated) + " bits allocated per pixel is not supported");
+  if (plan.bits_stored < 1 || plan.bits_stored > plan.bits_allocated)
+    throw InputError(first, "bits stored " + std::to_string(plan.bits_stored) + " of " +
+                                std::to_string(plan.bits_allocated) + " allocated is not valid");
+  const double samples = number_or(h.value(first, kSamples), 1);
+  if (samples != 1)
+    throw InputError(first, "has " + std::to_string(static_cast<long long>(samples)) +
+                                " samples per pixel (colour); Strata reads grayscale scans");
+
+  if (members.size() == 1 && number_or(h.value(first, kFrames), 1) > 1) {
+    plan.multiframe = first;
+    return plan;
+  }
+  for (const std::string& f : members)
+    if (number_or(h.value(f, kFrames), 1) > 1)
+      throw InputError(f, "a multi-frame file inside a series of several files is not supported");
+
+  // The slice geometry, from the headers alone.
+  const std::int64_t rows = count_of(h.value(first, kRows)),
+                     cols = count_of(h.value(first, kColumns));
+  if (rows == 0 || cols == 0)
+    throw InputError(first, "has no usable Rows (0028,0010) and Columns (0028,0011)");
+  std::vector<Slice> slices;
+  for (const std::string& f : members) {
+    Slice sl;
+    sl.file = f;
+    const std::vector<double> p = numbers(h.value(f, kPosition));
+    sl.orientation = numbers(h.value(f, kOrientation));
+    if (p.size() != 3)
+      throw InputError(f, "has no usable ImagePositionPatient (0020,0032): cannot place the slice");
+    if (sl.orientation.size() != 6)
+      throw InputError(f, "has no usable ImageOrientationPatient (0020,0037)");
+    sl.position = {p[0], p[1], p[2]};
+    const std::int64_t r = count_of(h.value(f, kRows)), c = count_of(h.value(f, kColumns));
+    if (r != rows || c != cols)
+      throw InputError(f, "is " + std::to_string(c) + " x " + std::to_string(r) +
+                              " pixels, the series' first slice " + std::to_string(cols) + " x " +
+                              std::to_string(rows));
+    slices.push_back(std::move(sl));
+  }
+  const std::vector<double>& o = slices.front().orientation;
+  const V3 row{o[0], o[1], o[2]}, col{o[3], o[4], o[5]};
+  V3 n = cross(row, col);
+  if (std::abs(norm(row) - 1) > 1e-2 || std::abs(norm(col) - 1) > 1e-2 || norm(n) < 0.99)
+    throw InputError(first, "ImageOrientationPatient is not two orthogonal unit vectors");
+  const double nn = norm(n);
+  for (double& x : n) x /= nn;
+  for (Slice& sl : slices) {
+    for (std::size_t i = 0; i < 6; ++i)
+      if (std::abs(sl.orientation[i] - o[i]) > 1e-3)
+        throw InputError(plan.subject, "slices of different orientations (" + sl.file + " and " +
+                                           first + "; a localizer in the series?)");
+    sl.along = dot(sl.position, n);
+  }
+  std::sort(slices.begin(), slices.end(), [](const Slice& a, const Slice& b) {
+    return a.along < b.along || (a.along == b.along && a.file < b.file);
+  });
+
+  Geometry& g = plan.geom;
+  const std::vector<double> ps = numbers(h.value(first, kPixelSpacing));
+  const bool has_spacing = ps.size() == 2 && ps[0] > 0 && ps[1] > 0;
+  g.dims = {cols, rows, static_cast<std::int64_t>(slices.size())};
+  // PixelSpacing is (between rows, between columns): the second number is along x.
+  g.spacing = {has_spacing ? ps[1] : 1.0, has_spacing ? ps[0] : 1.0, 1.0};
+  g.origin = slices.front().position;
+  V3 step = n;
+  if (slices.size() > 1) {
+    std::vector<double> gaps;
+    for (std::size_t i = 1; i < slices.size(); ++i) {
+      const double d = slices[i].along - slices[i - 1].along;
+      if (d < 1e-4)
+        throw InputError(plan.subject, "two slices at the same position (" + slices[i - 1].file +
+                                           ", " + slices[i].file +
+                                           "): several time points or echoes in one series?");
+      gaps.push_back(d);
+    }
+    std::vector<double> sorted = gaps;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                     sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    for (std::size_t i = 0; i < gaps.size(); ++i)
+      if (std::abs(gaps[i] - median) > 0.01 * median + 1e-3) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "slices %.4g mm apart where the others are %.4g mm (",
+                      gaps[i], median);
+        throw InputError(plan.subject, std::string("irregular slice spacing: ") + buf +
+                                           slices[i].file + ", " + slices[i + 1].file +
+                                           "; a missing slice?)");
+      }
+    // The slice step as the third axis: with a gantry tilt the slices are sheared, not stacked
+    // along the normal, and the grid's third direction says so.
+    const V3& a = slices.front().position;
+    const V3& b = slices.back().position;
+    const double k = static_cast<double>(slices.size() - 1);
+    step = {(b[0] - a[0]) / k, (b[1] - a[1]) / k, (b[2] - a[2]) / k};
+    g.spacing[2] = norm(step);
+    // The step's part along the normal is the median gap; a tilt of more than 60 degrees is
+    // no scanner's, but a file's error.
+    if (!(dot(step, n) > 0.5 * g.spacing[2]))
+      throw InputError(plan.subject, "the slices' positions do not advance along their normal");
+    for (double& x : step) x /= g.spacing[2];
+  } else {
+    const double t = number_or(h.value(first, kSliceThickness), 1.0);
+    g.spacing[2] = t > 0 ? t : 1.0;
+  }
+  for (std::size_t a = 0; a < 3; ++a) {
+    g.direction[3 * a + 0] = row[a];
+    g.direction[3 * a + 1] = col[a];
+    g.direction[3 * a + 2] = step[a];
+  }
+  for (const Slice& sl : slices) {
+    plan.slices.push_back(sl.file);
+    plan.slopes.push_back(number_or(h.value(sl.file, kSlope), 1.0));
+    plan.intercepts.push_back(number_or(h.value(sl.file, kIntercept), 0.0));
+  }
+  plan.type =
+      output_type(plan.subject, plan.bits_stored, plan.is_signed, plan.slopes, plan.intercepts);
+  return plan;
+}
+
+}  // namespace strata::dicom

@@ -1,0 +1,66 @@
+#pragma once
+// A DICOM series as one volume, from its files' header values: which files belong together, in
+// which order, on which grid, in which voxel type.  No GDCM here: io_dicom.cpp scans the headers
+// and decodes the pixels, this part decides whether the slices form one regular grid at all (a
+// missing slice, duplicates, a localizer of another orientation each get a one-line reason), so
+// it is tested and fuzzed on its own.
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "strata/volume/grid.h"
+
+namespace strata::dicom {
+
+/// A DICOM tag as (group << 16) | element.
+constexpr std::uint32_t tag(std::uint16_t group, std::uint16_t element) {
+  return (static_cast<std::uint32_t>(group) << 16) | element;
+}
+inline constexpr std::uint32_t kSeriesUid = tag(0x0020, 0x000e),
+                               kSeriesDescription = tag(0x0008, 0x103e),
+                               kSeriesNumber = tag(0x0020, 0x0011), kRows = tag(0x0028, 0x0010),
+                               kColumns = tag(0x0028, 0x0011), kPosition = tag(0x0020, 0x0032),
+                               kOrientation = tag(0x0020, 0x0037),
+                               kPixelSpacing = tag(0x0028, 0x0030),
+                               kSliceThickness = tag(0x0018, 0x0050), kFrames = tag(0x0028, 0x0008),
+                               kSamples = tag(0x0028, 0x0002), kBitsAllocated = tag(0x0028, 0x0100),
+                               kBitsStored = tag(0x0028, 0x0101),
+                               kPixelRepresentation = tag(0x0028, 0x0103),
+                               kSlope = tag(0x0028, 0x1053), kIntercept = tag(0x0028, 0x1052);
+
+/// The tags plan_series reads, in a fixed order.
+const std::vector<std::uint32_t>& scanned_tags();
+
+/// The header values (DICOM strings as stored) of every file that parsed as DICOM, by file.
+struct Headers {
+  std::map<std::string, std::map<std::uint32_t, std::string>> files;
+  /// The value, or nullptr when the file or the tag is absent.
+  const char* value(const std::string& file, std::uint32_t t) const;
+};
+
+/// How to read the series: the files in order and what their pixels become.
+struct SeriesPlan {
+  std::string subject;     ///< what errors about the whole series name
+  std::string multiframe;  ///< one multi-frame file holding the whole volume (then geom unset)
+  std::vector<std::string> slices;  ///< single-frame files, by position along the slice normal
+  Geometry geom;
+  VoxelType type = VoxelType::i16;
+  std::vector<double> slopes, intercepts;  ///< the rescale of each slice
+  int bits_allocated = 16, bits_stored = 16;
+  bool is_signed = false;
+};
+
+/// `path` is what the user named: a folder (`folder`; more than one series there is an error
+/// listing them) or one file (`self`, as spelled in `h`: its series is read).  `looked_at`: how
+/// many files were examined, for the message when none is an image.
+SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std::string& self,
+                       std::size_t looked_at, const Headers& h);
+
+/// The voxel type for stored values of `bits_stored` bits under each slope and intercept: the
+/// smallest integer type holding every possible value when the rescale is integral, else f32.
+VoxelType output_type(const std::string& subject, int bits_stored, bool is_signed,
+                      const std::vector<double>& slopes, const std::vector<double>& intercepts);
+
+}  // namespace strata::dicom

@@ -105,6 +105,15 @@ TEST(Scene, ErrorsNameTheKey) {
   }
 }
 
+// A folder as the volume is a DICOM series' (read_volume reads it); the path is kept as given.
+TEST(Scene, AFolderIsAVolume) {
+  const std::filesystem::path dir = std::filesystem::path(STRATA_SOURCE_DIR) / "examples";
+  json j = minimal();
+  j["volume"] = dir.string();
+  const Scene s = parse_scene(j, "scene.json", ".");
+  EXPECT_EQ(s.volume.path, dir);
+}
+
 TEST(Scene, ExampleCylinderSceneParses) {
   const Scene s =
       load_scene(std::filesystem::path(STRATA_SOURCE_DIR) / "examples/render-cylinder.json");

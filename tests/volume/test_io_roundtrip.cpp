@@ -40,19 +40,20 @@ Grid<T> random_grid(std::uint64_t seed) {
   return g;
 }
 
-void expect_same_geometry(const Geometry& a, const Geometry& b) {
+/// `tol`: NIfTI's header holds the affine in 32-bit floats.
+void expect_same_geometry(const Geometry& a, const Geometry& b, double tol = 1e-12) {
   EXPECT_EQ(a.dims, b.dims);
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(a.spacing[i], b.spacing[i], 1e-12);
-    EXPECT_NEAR(a.origin[i], b.origin[i], 1e-12);
+    EXPECT_NEAR(a.spacing[i], b.spacing[i], tol * std::max(1.0, std::abs(b.spacing[i])));
+    EXPECT_NEAR(a.origin[i], b.origin[i], tol * std::max(1.0, std::abs(b.origin[i])));
   }
-  for (int i = 0; i < 9; ++i) EXPECT_NEAR(a.direction[i], b.direction[i], 1e-12);
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(a.direction[i], b.direction[i], tol);
 }
 
 template <class T>
 void roundtrip_all_formats() {
   const Grid<T> g = random_grid<T>(sizeof(T) * 7 + std::is_signed_v<T>);
-  for (const char* ext : {".nrrd", ".nhdr", ".mha", ".mhd"}) {
+  for (const char* ext : {".nrrd", ".nhdr", ".mha", ".mhd", ".nii", ".nii.gz"}) {
     for (bool compress : {true, false}) {
       SCOPED_TRACE(std::string(ext) + (compress ? " compressed" : " raw"));
       ScratchDir dir;
@@ -60,7 +61,7 @@ void roundtrip_all_formats() {
       write_volume(p, g, {.compress = compress});
       const Volume back = read_volume(p);
       ASSERT_EQ(back.type(), voxel_type_of<T>());
-      expect_same_geometry(back.geom(), g.geom);
+      expect_same_geometry(back.geom(), g.geom, std::string(ext).find(".nii") == 0 ? 1e-6 : 1e-12);
       EXPECT_EQ(std::get<Grid<T>>(back.grid).data, g.data);
       // Nothing but the outputs is left in the folder (no temporaries).
       for (const auto& e : std::filesystem::directory_iterator(dir.path()))
@@ -79,6 +80,36 @@ TEST(RoundTrip, U32) { roundtrip_all_formats<std::uint32_t>(); }
 TEST(RoundTrip, I32) { roundtrip_all_formats<std::int32_t>(); }
 TEST(RoundTrip, F32) { roundtrip_all_formats<float>(); }
 TEST(RoundTrip, F64) { roundtrip_all_formats<double>(); }
+
+// What Strata writes, niftilib reads (an oracle independent of Strata's reader): dims, type,
+// voxels, and both transforms in RAS (LPS with x and y negated).
+TEST(Nifti, WrittenFilesReadInNiftilib) {
+  const Grid<std::int16_t> g = random_grid<std::int16_t>(5);
+  ScratchDir dir;
+  const auto p = dir / "v.nii.gz";
+  write_volume(p, g);
+  nifti_image* nim = nifti_image_read(p.c_str(), 1);
+  ASSERT_NE(nim, nullptr);
+  EXPECT_EQ(nim->nx, 7);
+  EXPECT_EQ(nim->ny, 5);
+  EXPECT_EQ(nim->nz, 3);
+  EXPECT_EQ(nim->datatype, DT_INT16);
+  EXPECT_EQ(std::memcmp(nim->data, g.data.data(), g.data.size() * 2), 0);
+  const Geometry& geo = g.geom;
+  for (int i = 0; i < 7; i += 3)
+    for (int j = 0; j < 5; j += 2)
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 lps = geo.index_to_world({double(i), double(j), double(k)});
+        const double ras[3] = {-lps[0], -lps[1], lps[2]};
+        for (const mat44* m : {&nim->sto_xyz, &nim->qto_xyz})
+          for (int r = 0; r < 3; ++r) {
+            const double x = double(m->m[r][0]) * i + double(m->m[r][1]) * j +
+                             double(m->m[r][2]) * k + double(m->m[r][3]);
+            EXPECT_NEAR(x, ras[r], 1e-4) << "voxel " << i << " " << j << " " << k;
+          }
+      }
+  nifti_image_free(nim);
+}
 
 TEST(Nrrd, BigEndianAttachedRaw) {
   ScratchDir dir;

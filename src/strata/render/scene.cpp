@@ -113,7 +113,11 @@ PhantomKind phantom_kind(const Node& n) {
 VolumeSource parse_volume(const Node& n, const std::filesystem::path& base) {
   VolumeSource v;
   if (n.raw().is_string()) {
-    v.path = existing_file(n, base);
+    // A folder is a DICOM series (read_volume's), any other path must be a file.
+    std::filesystem::path p = n.string();
+    if (p.is_relative()) p = base / p;
+    std::error_code ec;
+    v.path = std::filesystem::is_directory(p, ec) ? p : existing_file(n, base);
     return v;
   }
   n.require_object({"phantom", "size"});

@@ -20,7 +20,7 @@
 namespace strata::render {
 
 struct VolumeSource {
-  std::filesystem::path path;          ///< a volume file, or empty for a phantom
+  std::filesystem::path path;          ///< a volume file or a DICOM folder; empty: a phantom
   std::optional<PhantomKind> phantom;  ///< generated in memory
   int size = 64;                       ///< phantom size
 };

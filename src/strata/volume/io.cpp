@@ -120,13 +120,17 @@ void write_volume(const fs::path& path, const Volume& v, const WriteOptions& opt
   const std::string n = name_of(path);
   const bool nrrd = ends_with(n, ".nrrd") || ends_with(n, ".nhdr");
   const bool meta = ends_with(n, ".mha") || ends_with(n, ".mhd");
-  if (!nrrd && !meta)
-    throw InputError(path.string(), "cannot write this format (use .nrrd, .nhdr, .mha or .mhd)");
+  const bool nifti = ends_with(n, ".nii") || ends_with(n, ".nii.gz");
+  if (!nrrd && !meta && !nifti)
+    throw InputError(path.string(),
+                     "cannot write this format (use .nrrd, .nhdr, .mha, .mhd, .nii or .nii.gz)");
   write_atomically(path, [&](const fs::path& tmp) {
     if (nrrd)
       detail::write_nrrd(path, tmp, v, opt);
-    else
+    else if (meta)
       detail::write_metaimage(path, tmp, v, opt);
+    else
+      detail::write_nifti(path, tmp, v, opt);
   });
 }
 

@@ -35,7 +35,8 @@ struct WriteOptions {
 /// folder, or a file of a DICOM series, reads the series as one volume.
 Volume read_volume(const std::filesystem::path& path, const ReadOptions& opt = {});
 
-/// Writes by extension (.nrrd/.nhdr, .mha/.mhd) to a temporary name, then renames into place.
+/// Writes by extension (.nrrd/.nhdr, .mha/.mhd, .nii/.nii.gz) to a temporary name, then renames
+/// into place.
 void write_volume(const std::filesystem::path& path, const Volume& v, const WriteOptions& opt = {});
 template <class T>
 void write_volume(const std::filesystem::path& path, const Grid<T>& g,
@@ -65,6 +66,8 @@ void write_nrrd(const std::filesystem::path& final_path, const std::filesystem::
                 const Volume& v, const WriteOptions& opt);
 void write_metaimage(const std::filesystem::path& final_path, const std::filesystem::path& tmp,
                      const Volume& v, const WriteOptions& opt);
+void write_nifti(const std::filesystem::path& final_path, const std::filesystem::path& tmp,
+                 const Volume& v, const WriteOptions& opt);
 /// Swaps bytes of n elements of size `width` in place.
 void swap_bytes(void* data, std::size_t n, std::size_t width);
 bool host_is_big_endian();

@@ -1,10 +1,11 @@
-// NIfTI-1 (.nii, .nii.gz).  The header layout, byte swapping and the quaternion (qform) transform
-// come from niftilib; Strata reads the bytes itself through zlib's gz* calls (which read plain and
-// gzip files alike) so that every failure becomes a one-line message instead of niftilib's
-// multi-line stderr reports, and so the size is checked before allocating.
+// NIfTI-1 (.nii, .nii.gz), read and written.  The header layout, byte swapping and the quaternion
+// (qform) transform come from niftilib; Strata reads the bytes itself through zlib's gz* calls
+// (which read plain and gzip files alike) so that every failure becomes a one-line message instead
+// of niftilib's multi-line stderr reports, and so the size is checked before allocating.
 #include <nifti1_io.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -159,6 +160,104 @@ Volume read_nifti(const fs::path& path, const ReadOptions& opt) {
       },
       v.grid);
   return v;
+}
+
+namespace {
+
+short nifti_datatype(VoxelType t) {
+  switch (t) {
+    case VoxelType::u8:
+      return DT_UINT8;
+    case VoxelType::i8:
+      return DT_INT8;
+    case VoxelType::u16:
+      return DT_UINT16;
+    case VoxelType::i16:
+      return DT_INT16;
+    case VoxelType::u32:
+      return DT_UINT32;
+    case VoxelType::i32:
+      return DT_INT32;
+    case VoxelType::f32:
+      return DT_FLOAT32;
+    case VoxelType::f64:
+      return DT_FLOAT64;
+  }
+  return DT_UNKNOWN;
+}
+
+}  // namespace
+
+// The header carries the grid both ways readers look for it: the sform (the exact affine, also
+// for sheared grids such as a tilted CT's) and the qform (niftilib's nearest rotation and
+// qfac), both "scanner anatomical", in RAS: x and y of Strata's LPS negated.  Units mm.
+void write_nifti(const fs::path& final_path, const fs::path& tmp, const Volume& v,
+                 const WriteOptions& opt) {
+  const Geometry& g = v.geom();
+  nifti_1_header h{};
+  h.sizeof_hdr = 348;
+  h.dim[0] = 3;
+  for (int a = 0; a < 3; ++a) {
+    if (g.dims[a] > 32767)
+      throw InputError(final_path.string(), "NIfTI-1 holds at most 32767 voxels per axis, not " +
+                                                std::to_string(g.dims[a]));
+    h.dim[a + 1] = static_cast<short>(g.dims[a]);
+    h.pixdim[a + 1] = static_cast<float>(g.spacing[a]);
+  }
+  for (int a = 4; a < 8; ++a) h.dim[a] = 1;
+  h.datatype = nifti_datatype(v.type());
+  h.bitpix = static_cast<short>(8 * bytes_of(v.type()));
+  h.vox_offset = 352;
+  h.scl_slope = 1;
+  h.xyzt_units = NIFTI_UNITS_MM;
+  mat44 m{};
+  for (int c = 0; c < 3; ++c) {
+    const double sign[3] = {-1, -1, 1};
+    for (int r = 0; r < 3; ++r)
+      m.m[r][c] = static_cast<float>(sign[r] * g.direction[3 * r + c] * g.spacing[c]);
+  }
+  m.m[0][3] = static_cast<float>(-g.origin[0]);
+  m.m[1][3] = static_cast<float>(-g.origin[1]);
+  m.m[2][3] = static_cast<float>(g.origin[2]);
+  m.m[3][3] = 1;
+  for (int c = 0; c < 4; ++c) {
+    h.srow_x[c] = m.m[0][c];
+    h.srow_y[c] = m.m[1][c];
+    h.srow_z[c] = m.m[2][c];
+  }
+  h.sform_code = NIFTI_XFORM_SCANNER_ANAT;
+  float qb, qc, qd, qx, qy, qz, dx, dy, dz, qfac;
+  nifti_mat44_to_quatern(m, &qb, &qc, &qd, &qx, &qy, &qz, &dx, &dy, &dz, &qfac);
+  h.qform_code = NIFTI_XFORM_SCANNER_ANAT;
+  h.quatern_b = qb;
+  h.quatern_c = qc;
+  h.quatern_d = qd;
+  h.qoffset_x = qx;
+  h.qoffset_y = qy;
+  h.qoffset_z = qz;
+  h.pixdim[0] = qfac;
+  std::memcpy(h.magic, "n+1", 4);
+  std::strncpy(h.descrip, "Strata", sizeof h.descrip - 1);
+
+  // gzip for .nii.gz; "T" (transparent) writes a plain .nii through the same calls.
+  const std::string name = final_path.filename().string();
+  const bool gz = name.size() > 3 && name.compare(name.size() - 3, 3, ".gz") == 0;
+  std::unique_ptr<gzFile_s, GzCloser> f(
+      gzopen(tmp.c_str(), gz ? (opt.compress ? "wb6" : "wb0") : "wbT"));
+  if (!f) throw InputError(final_path.string(), "cannot open for writing");
+  const char extension[4] = {0, 0, 0, 0};
+  const auto* data = std::visit(
+      [](const auto& grid) { return reinterpret_cast<const char*>(grid.data.data()); }, v.grid);
+  bool ok = gzwrite(f.get(), &h, sizeof h) == static_cast<int>(sizeof h) &&
+            gzwrite(f.get(), extension, 4) == 4;
+  const std::size_t bytes = v.size() * bytes_of(v.type());
+  for (std::size_t done = 0; ok && done < bytes;) {
+    const unsigned chunk = static_cast<unsigned>(std::min<std::size_t>(bytes - done, 1u << 30));
+    ok = gzwrite(f.get(), data + done, chunk) == static_cast<int>(chunk);
+    done += chunk;
+  }
+  if (gzclose(f.release()) != Z_OK) ok = false;
+  if (!ok) throw InputError(final_path.string(), "cannot write (disk full?)");
 }
 
 }  // namespace strata::detail

@@ -226,16 +226,10 @@ void write_nifti(const fs::path& final_path, const fs::path& tmp, const Volume& 
     h.srow_z[c] = m.m[2][c];
   }
   h.sform_code = NIFTI_XFORM_SCANNER_ANAT;
-  float qb, qc, qd, qx, qy, qz, dx, dy, dz, qfac;
-  nifti_mat44_to_quatern(m, &qb, &qc, &qd, &qx, &qy, &qz, &dx, &dy, &dz, &qfac);
+  float dx, dy, dz;  // the column lengths: pixdim[1..3] already holds the spacing
+  nifti_mat44_to_quatern(m, &h.quatern_b, &h.quatern_c, &h.quatern_d, &h.qoffset_x, &h.qoffset_y,
+                         &h.qoffset_z, &dx, &dy, &dz, &h.pixdim[0]);
   h.qform_code = NIFTI_XFORM_SCANNER_ANAT;
-  h.quatern_b = qb;
-  h.quatern_c = qc;
-  h.quatern_d = qd;
-  h.qoffset_x = qx;
-  h.qoffset_y = qy;
-  h.qoffset_z = qz;
-  h.pixdim[0] = qfac;
   std::memcpy(h.magic, "n+1", 4);
   std::strncpy(h.descrip, "Strata", sizeof h.descrip - 1);
 

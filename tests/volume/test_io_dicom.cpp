@@ -379,3 +379,49 @@ TEST(Dicom, TheToolReadsAFolderAndRefusesABadOneInOneLine) {
   EXPECT_EQ(test::line_count(bad.err), 1u) << bad.err;
   EXPECT_NE(bad.err.find("irregular slice spacing"), std::string::npos) << bad.err;
 }
+
+// One multi-frame file (an enhanced CT): GDCM's geometry of the frames, the rescale applied.
+TEST(Dicom, AMultiFrameFileIsOneVolume) {
+  gdcm::Trace::SetWarning(false);
+  ScratchDir dir;
+  gdcm::ImageWriter w;
+  gdcm::Image& im = w.GetImage();
+  im.SetNumberOfDimensions(3);
+  im.SetDimension(0, 4);
+  im.SetDimension(1, 3);
+  im.SetDimension(2, 5);
+  im.SetPixelFormat(gdcm::PixelFormat::INT16);
+  im.SetPhotometricInterpretation(gdcm::PhotometricInterpretation::MONOCHROME2);
+  std::vector<std::int16_t> px(60);
+  for (int i = 0; i < 60; ++i)
+    px[static_cast<std::size_t>(i)] = static_cast<std::int16_t>(i * 10 - 100);
+  gdcm::DataElement pd(gdcm::Tag(0x7fe0, 0x0010));
+  pd.SetByteValue(reinterpret_cast<const char*>(px.data()), 120);
+  im.SetDataElement(pd);
+  const double origin[3] = {10, 20, 30}, dc[6] = {0, 1, 0, 0, 0, -1}, sp[3] = {0.5, 0.7, 2.5};
+  im.SetOrigin(origin);
+  im.SetDirectionCosines(dc);
+  im.SetSpacing(sp);
+  im.SetIntercept(5);
+  im.SetSlope(2);
+  const gdcm::MediaStorage ms(gdcm::MediaStorage::EnhancedCTImageStorage);
+  gdcm::DataElement sop(gdcm::Tag(0x0008, 0x0016));
+  sop.SetByteValue(ms.GetString(), static_cast<std::uint32_t>(std::strlen(ms.GetString())));
+  sop.SetVR(gdcm::VR::UI);
+  w.GetFile().GetDataSet().Insert(sop);
+  const fs::path f = dir / "enhanced.dcm";
+  w.SetFileName(f.c_str());
+  ASSERT_TRUE(w.Write());
+  const Volume v = read_volume(f);
+  const Geometry& g = v.geom();
+  EXPECT_EQ(g.dims, (Index3{4, 3, 5}));
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(g.spacing[a], sp[a], 1e-9);
+    EXPECT_NEAR(g.origin[a], origin[a], 1e-9);
+  }
+  // Columns: the row direction, the column direction, their cross product (-1, 0, 0).
+  const double expected[9] = {0, 0, -1, 1, 0, 0, 0, -1, 0};
+  for (int e = 0; e < 9; ++e) EXPECT_NEAR(g.direction[e], expected[e], 1e-9) << e;
+  for (std::size_t n = 0; n < v.size(); ++n)
+    ASSERT_EQ(v.value(n), 2.0 * (static_cast<double>(n) * 10 - 100) + 5) << n;
+}

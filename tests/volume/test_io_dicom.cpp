@@ -309,8 +309,9 @@ TEST(Dicom, BadFoldersAndFilesGetOneLineReasons) {
 
   // The memory limit is checked before any pixel is read.
   write_series(dir / "big", spec);
+  // 8 x 6 x 5 voxels of 16 bits are 480 bytes (the limit counts bytes, not voxels).
   test::expect_read_error(dir / "big", (dir / "big").string(), "of memory is available",
-                          {.max_bytes = 100});
+                          {.max_bytes = 400});
 }
 
 // The header alone asks for 32 bits when signed 16-bit pixels have an intercept (GE's CT: -1024);
@@ -345,21 +346,16 @@ TEST(Dicom, AFileThatAbortsGdcmIsAnErrorNotACrash) {
   EXPECT_EQ(read_volume(dir / "good").geom().dims, spec.dims);
 }
 
-// The same file beside a good series: a folder, or one of the series' files, reads the series
-// (the broken file is left out); the broken file named itself is the error.
-TEST(Dicom, AFileThatAbortsGdcmBesideASeriesIsLeftOut) {
+// The same file beside a good series is not skipped (it may be one of its slices): reading the
+// folder, or one of the series' files, names it.
+TEST(Dicom, AFileThatAbortsGdcmBesideASeriesIsNamed) {
   ScratchDir dir;
   SeriesSpec spec;
   const std::vector<fs::path> files = write_series(dir / "s", spec);
-  const fs::path bad = dir / "s" / "AAA.dcm";  // scanned first
+  const fs::path bad = dir / "s" / "AAA.dcm";
   fs::copy_file(fs::path(STRATA_SOURCE_DIR) / "tests/data/gdcm-assertion.dcm", bad);
-  EXPECT_EQ(read_volume(dir / "s").geom().dims, spec.dims);
-  EXPECT_EQ(read_volume(files[2]).geom().dims, spec.dims);
-  test::expect_read_error(bad, bad.string(), "GDCM stopped while parsing it");
-  // Where the series is not whole either, the error says what was left out.
-  fs::remove(files[2]);
-  test::expect_read_error(dir / "s", "irregular slice spacing",
-                          "1 file skipped that GDCM could not parse, the first " + bad.string());
+  for (const fs::path& p : {dir / "s", files[2]})
+    test::expect_read_error(p, bad.string(), "GDCM stopped while parsing it");
 }
 
 // The tool takes a series' folder wherever it takes a volume file.

@@ -38,7 +38,8 @@ std::vector<double> numbers(const char* value) {
     if (item.empty()) return {};
     char* end = nullptr;
     const double x = std::strtod(item.c_str(), &end);
-    if (end == item.c_str() || !std::isfinite(x) || std::abs(x) > 1e9) return {};
+    // The whole item or nothing: "1,5" (a decimal comma) is not 1.
+    if (end != item.c_str() + item.size() || !std::isfinite(x) || std::abs(x) > 1e9) return {};
     out.push_back(x);
   }
   return out;
@@ -47,6 +48,18 @@ std::vector<double> numbers(const char* value) {
 double number_or(const char* value, double fallback) {
   const std::vector<double> v = numbers(value);
   return v.size() == 1 ? v[0] : fallback;
+}
+
+/// RescaleSlope or RescaleIntercept: `fallback` when absent, an error when present but not one
+/// number (a wrong rescale would change every value silently).
+double rescale(const Headers& h, const std::string& file, std::uint32_t t, double fallback) {
+  const char* v = h.value(file, t);
+  if (!v || trim(v).empty()) return fallback;
+  const std::vector<double> x = numbers(v);
+  if (x.size() != 1)
+    throw InputError(file, std::string(t == kSlope ? "RescaleSlope" : "RescaleIntercept") + " \"" +
+                               trim(v) + "\" is not a number");
+  return x[0];
 }
 
 /// Rows, Columns: a positive count that fits DICOM's US (16 bits), or 0.
@@ -77,9 +90,9 @@ struct Slice {
 
 const std::vector<std::uint32_t>& scanned_tags() {
   static const std::vector<std::uint32_t> tags = {
-      kSeriesUid,   kSeriesDescription,   kSeriesNumber,   kRows,     kColumns, kPosition,
-      kOrientation, kPixelSpacing,        kSliceThickness, kFrames,   kSamples, kBitsAllocated,
-      kBitsStored,  kPixelRepresentation, kSlope,          kIntercept};
+      kSeriesUid,   kSeriesDescription,   kSeriesNumber,   kRows,      kColumns, kPosition,
+      kOrientation, kPixelSpacing,        kSliceThickness, kFrames,    kSamples, kBitsAllocated,
+      kBitsStored,  kPixelRepresentation, kSlope,          kIntercept, kHighBit};
   return tags;
 }
 
@@ -115,6 +128,57 @@ VoxelType output_type(const std::string& subject, int bits_stored, bool is_signe
   if (lo >= -2147483648.0 && hi <= 2147483647.0) return VoxelType::i32;
   if (lo >= 0 && hi <= 4294967295.0) return VoxelType::u32;
   return VoxelType::f64;
+}
+
+Stack regular_stack(const std::vector<Vec3>& positions, const Vec3& normal,
+                    const std::vector<std::string>& names, const std::string& subject) {
+  const std::size_t m = positions.size();
+  std::vector<double> gaps;
+  for (std::size_t i = 1; i < m; ++i)
+    gaps.push_back(dot(positions[i], normal) - dot(positions[i - 1], normal));
+  // One direction along the normal (a series is sorted; a multi-frame file may run either way).
+  const double sign = gaps.front() < 0 ? -1.0 : 1.0;
+  for (std::size_t i = 0; i < gaps.size(); ++i)
+    if (!(sign * gaps[i] >= 1e-4))
+      throw InputError(subject, "two slices at the same position (" + names[i] + ", " +
+                                    names[i + 1] +
+                                    "): several time points or echoes in one series?");
+  std::vector<double> sorted = gaps;
+  for (double& d : sorted) d = std::abs(d);
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                   sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  for (std::size_t i = 0; i < gaps.size(); ++i)
+    if (std::abs(std::abs(gaps[i]) - median) > 0.01 * median + 1e-3) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "slices %.4g mm apart where the others are %.4g mm (",
+                    std::abs(gaps[i]), median);
+      throw InputError(subject, std::string("irregular slice spacing: ") + buf + names[i] + ", " +
+                                    names[i + 1] + "; a missing slice?)");
+    }
+  // The step from first to last as the third axis: with a gantry tilt the slices are sheared,
+  // not stacked along the normal, and the grid's third direction says so.  Every slice must lie
+  // on that line (no jitter, no interleaved stacks of other offsets).
+  const Vec3& a = positions.front();
+  const Vec3& b = positions.back();
+  const double k = static_cast<double>(m - 1);
+  const V3 step = {(b[0] - a[0]) / k, (b[1] - a[1]) / k, (b[2] - a[2]) / k};
+  const double length = norm(step);
+  for (std::size_t i = 0; i < m; ++i) {
+    const double t = static_cast<double>(i);
+    const V3 d = {positions[i][0] - a[0] - t * step[0], positions[i][1] - a[1] - t * step[1],
+                  positions[i][2] - a[2] - t * step[2]};
+    if (norm(d) > 0.01 * length + 1e-3)
+      throw InputError(subject, "slice positions do not lie on one line (" + names[i] +
+                                    " is off it by " + std::to_string(norm(d)) + " mm)");
+  }
+  // The step's part along the normal is the median gap; a tilt of more than 60 degrees is no
+  // scanner's, but a file's error.
+  if (!(std::abs(dot(step, normal)) > 0.5 * length))
+    throw InputError(subject, "the slices' positions do not advance along their normal");
+  if (!(length >= 1e-4 && length <= 1e4))
+    throw InputError(subject, "slice spacing " + std::to_string(length) + " mm is not usable");
+  return {{step[0] / length, step[1] / length, step[2] / length}, length};
 }
 
 SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std::string& self,
@@ -156,6 +220,11 @@ SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std
   if (plan.bits_stored < 1 || plan.bits_stored > plan.bits_allocated)
     throw InputError(first, "bits stored " + std::to_string(plan.bits_stored) + " of " +
                                 std::to_string(plan.bits_allocated) + " allocated is not valid");
+  const double high_bit = number_or(h.value(first, kHighBit), plan.bits_stored - 1);
+  if (high_bit != plan.bits_stored - 1)
+    throw InputError(first, "HighBit " + std::to_string(static_cast<long long>(high_bit)) +
+                                " with BitsStored " + std::to_string(plan.bits_stored) +
+                                " is not supported (pixels not in the low bits)");
   const double samples = number_or(h.value(first, kSamples), 1);
   if (samples != 1)
     throw InputError(first, "has " + std::to_string(static_cast<long long>(samples)) +
@@ -213,49 +282,30 @@ SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std
   Geometry& g = plan.geom;
   const std::vector<double> ps = numbers(h.value(first, kPixelSpacing));
   const bool has_spacing = ps.size() == 2 && ps[0] > 0 && ps[1] > 0;
+  if (!has_spacing && h.value(first, kPixelSpacing) && !trim(h.value(first, kPixelSpacing)).empty())
+    throw InputError(first, "PixelSpacing \"" + trim(h.value(first, kPixelSpacing)) +
+                                "\" is not two positive numbers");
+  if (has_spacing && (std::min(ps[0], ps[1]) < 1e-4 || std::max(ps[0], ps[1]) > 1e4))
+    throw InputError(first, "PixelSpacing " + std::to_string(ps[0]) + " \\ " +
+                                std::to_string(ps[1]) + " mm is not usable");
   g.dims = {cols, rows, static_cast<std::int64_t>(slices.size())};
   // PixelSpacing is (between rows, between columns): the second number is along x.
   g.spacing = {has_spacing ? ps[1] : 1.0, has_spacing ? ps[0] : 1.0, 1.0};
   g.origin = slices.front().position;
   V3 step = n;
   if (slices.size() > 1) {
-    std::vector<double> gaps;
-    for (std::size_t i = 1; i < slices.size(); ++i) {
-      const double d = slices[i].along - slices[i - 1].along;
-      if (d < 1e-4)
-        throw InputError(plan.subject, "two slices at the same position (" + slices[i - 1].file +
-                                           ", " + slices[i].file +
-                                           "): several time points or echoes in one series?");
-      gaps.push_back(d);
+    std::vector<Vec3> positions;
+    std::vector<std::string> names;
+    for (const Slice& sl : slices) {
+      positions.push_back(sl.position);
+      names.push_back(sl.file);
     }
-    std::vector<double> sorted = gaps;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
-                     sorted.end());
-    const double median = sorted[sorted.size() / 2];
-    for (std::size_t i = 0; i < gaps.size(); ++i)
-      if (std::abs(gaps[i] - median) > 0.01 * median + 1e-3) {
-        char buf[160];
-        std::snprintf(buf, sizeof buf, "slices %.4g mm apart where the others are %.4g mm (",
-                      gaps[i], median);
-        throw InputError(plan.subject, std::string("irregular slice spacing: ") + buf +
-                                           slices[i].file + ", " + slices[i + 1].file +
-                                           "; a missing slice?)");
-      }
-    // The slice step as the third axis: with a gantry tilt the slices are sheared, not stacked
-    // along the normal, and the grid's third direction says so.
-    const V3& a = slices.front().position;
-    const V3& b = slices.back().position;
-    const double k = static_cast<double>(slices.size() - 1);
-    step = {(b[0] - a[0]) / k, (b[1] - a[1]) / k, (b[2] - a[2]) / k};
-    g.spacing[2] = norm(step);
-    // The step's part along the normal is the median gap; a tilt of more than 60 degrees is
-    // no scanner's, but a file's error.
-    if (!(dot(step, n) > 0.5 * g.spacing[2]))
-      throw InputError(plan.subject, "the slices' positions do not advance along their normal");
-    for (double& x : step) x /= g.spacing[2];
+    const Stack st = regular_stack(positions, n, names, plan.subject);
+    step = st.direction;
+    g.spacing[2] = st.spacing;
   } else {
     const double t = number_or(h.value(first, kSliceThickness), 1.0);
-    g.spacing[2] = t > 0 ? t : 1.0;
+    g.spacing[2] = t >= 1e-4 && t <= 1e4 ? t : 1.0;
   }
   for (std::size_t a = 0; a < 3; ++a) {
     g.direction[3 * a + 0] = row[a];
@@ -264,8 +314,11 @@ SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std
   }
   for (const Slice& sl : slices) {
     plan.slices.push_back(sl.file);
-    plan.slopes.push_back(number_or(h.value(sl.file, kSlope), 1.0));
-    plan.intercepts.push_back(number_or(h.value(sl.file, kIntercept), 0.0));
+    plan.slopes.push_back(rescale(h, sl.file, kSlope, 1.0));
+    plan.intercepts.push_back(rescale(h, sl.file, kIntercept, 0.0));
+    if (numbers(h.value(sl.file, kPixelSpacing)) != ps)
+      throw InputError(sl.file,
+                       "PixelSpacing differs from the series' first slice (" + first + ")");
   }
   plan.type =
       output_type(plan.subject, plan.bits_stored, plan.is_signed, plan.slopes, plan.intercepts);

@@ -28,7 +28,8 @@ inline constexpr std::uint32_t kSeriesUid = tag(0x0020, 0x000e),
                                kSamples = tag(0x0028, 0x0002), kBitsAllocated = tag(0x0028, 0x0100),
                                kBitsStored = tag(0x0028, 0x0101),
                                kPixelRepresentation = tag(0x0028, 0x0103),
-                               kSlope = tag(0x0028, 0x1053), kIntercept = tag(0x0028, 0x1052);
+                               kSlope = tag(0x0028, 0x1053), kIntercept = tag(0x0028, 0x1052),
+                               kHighBit = tag(0x0028, 0x0102);
 
 /// The tags plan_series reads, in a fixed order.
 const std::vector<std::uint32_t>& scanned_tags();
@@ -57,6 +58,17 @@ struct SeriesPlan {
 /// many files were examined, for the message when none is an image.
 SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std::string& self,
                        std::size_t looked_at, const Headers& h);
+
+/// The third axis of a stack of slices at `positions` (in stack order: a series' sorted, a
+/// multi-frame file's frame order) whose planes have `normal`: the unit step from one slice to
+/// the next and its length.  Refused unless the slices advance one way along the normal, by
+/// equal gaps (1 %), on one straight line; `names` name each slice in the messages.
+struct Stack {
+  Vec3 direction;
+  double spacing = 0;
+};
+Stack regular_stack(const std::vector<Vec3>& positions, const Vec3& normal,
+                    const std::vector<std::string>& names, const std::string& subject);
 
 /// The voxel type for stored values of `bits_stored` bits under each slope and intercept: the
 /// smallest integer type holding every possible value when the rescale is integral, else f32.

@@ -5,6 +5,7 @@
 // DICOM's patient coordinates are LPS, Strata's world, so no axis is flipped.  GDCM's own
 // diagnostics are silenced: they are multi-line reports on stderr.
 #include <fcntl.h>
+#include <gdcmAttribute.h>
 #include <gdcmDataSet.h>
 #include <gdcmExplicitDataElement.h>
 #include <gdcmFileMetaInformation.h>
@@ -13,6 +14,7 @@
 #include <gdcmImplicitDataElement.h>
 #include <gdcmPixelFormat.h>
 #include <gdcmScanner.h>
+#include <gdcmSequenceOfItems.h>
 #include <gdcmTag.h>
 #include <gdcmTrace.h>
 #include <gdcmTransferSyntax.h>
@@ -29,7 +31,6 @@
 #include <functional>
 #include <mutex>
 #include <optional>
-#include <set>
 #include <vector>
 
 #include "strata/util/error.h"
@@ -99,15 +100,45 @@ std::vector<std::string> files_in(const fs::path& dir, bool recursive) {
   return out;
 }
 
-gdcm::Image read_image(const std::string& file, const Parsing& parsing) {
+/// The ImagePositionPatient of every frame of a multi-frame file (per-frame functional groups,
+/// plane position), or fewer when some frame has none.
+std::vector<Vec3> frame_positions(const gdcm::DataSet& ds) {
+  std::vector<Vec3> out;
+  const gdcm::Tag per_frame(0x5200, 0x9230), plane(0x0020, 0x9113), ipp(0x0020, 0x0032);
+  if (!ds.FindDataElement(per_frame)) return out;
+  const gdcm::SmartPointer<gdcm::SequenceOfItems> frames =
+      ds.GetDataElement(per_frame).GetValueAsSQ();
+  if (!frames) return out;
+  for (gdcm::SequenceOfItems::SizeType i = 1; i <= frames->GetNumberOfItems(); ++i) {
+    const gdcm::DataSet& item = frames->GetItem(i).GetNestedDataSet();
+    if (!item.FindDataElement(plane)) return out;
+    const gdcm::SmartPointer<gdcm::SequenceOfItems> pp = item.GetDataElement(plane).GetValueAsSQ();
+    if (!pp || pp->GetNumberOfItems() < 1) return out;
+    const gdcm::DataSet& p = pp->GetItem(1).GetNestedDataSet();
+    if (!p.FindDataElement(ipp) || p.GetDataElement(ipp).IsEmpty()) return out;
+    gdcm::Attribute<0x0020, 0x0032> a;
+    a.SetFromDataElement(p.GetDataElement(ipp));
+    out.push_back({a.GetValue(0), a.GetValue(1), a.GetValue(2)});
+  }
+  return out;
+}
+
+gdcm::Image read_image(const std::string& file, const Parsing& parsing,
+                       std::vector<Vec3>* positions = nullptr) {
   parsing(file, 'P');
   gdcm::ImageReader r;
   r.SetFileName(file.c_str());
   if (!r.Read()) throw InputError(file, "cannot read as a DICOM image (corrupt or truncated?)");
-  // GDCM reads a file cut short inside its last element (the pixel data) without complaint, the
-  // missing bytes zero: compare the file with the length of what was parsed.
   const gdcm::File& f = r.GetFile();
+  if (positions) *positions = frame_positions(f.GetDataSet());
+  // GDCM reads a file cut short inside its last element (the pixel data) without complaint, the
+  // missing bytes zero: compare the file with the length of what was parsed.  Only for files
+  // with the preamble (GDCM counts its 132 bytes in any case) and not deflated (the parsed
+  // length is the inflated one).
   const gdcm::TransferSyntax ts = f.GetHeader().GetDataSetTransferSyntax();
+  if (f.GetHeader().GetPreamble().IsEmpty() ||
+      ts == gdcm::TransferSyntax::DeflatedExplicitVRLittleEndian)
+    return r.GetImage();
   const std::uint64_t parsed =
       std::uint64_t(f.GetHeader().GetFullLength()) +
       std::uint64_t(ts.IsExplicit() ? f.GetDataSet().GetLength<gdcm::ExplicitDataElement>()
@@ -192,7 +223,8 @@ Volume narrowed(Volume v) {
 /// One multi-frame file (enhanced CT/MR, or any file with NumberOfFrames > 1): GDCM gives the
 /// frames' common geometry.
 Volume read_multiframe(const std::string& file, const ReadOptions& opt, const Parsing& parsing) {
-  const gdcm::Image im = read_image(file, parsing);
+  std::vector<Vec3> positions;
+  const gdcm::Image im = read_image(file, parsing, &positions);
   if (im.GetNumberOfDimensions() != 3)
     throw InputError(file, "multi-frame file without a 3D geometry");
   Geometry g;
@@ -205,20 +237,38 @@ Volume read_multiframe(const std::string& file, const ReadOptions& opt, const Pa
   const VoxelType t =
       dicom::output_type(file, bits, is_signed, {im.GetSlope()}, {im.GetIntercept()});
   const std::size_t count = checked_voxel_count(g.dims, 1, file);
-  check_fits_in_memory(file, count * (pf.GetBitsAllocated() / 8 + bytes_of(t)), opt);
+  // The volume, GDCM's decoded buffer and the parent's copy (read_dicom).
+  check_fits_in_memory(file, count * (pf.GetBitsAllocated() / 8 + 2 * bytes_of(t)), opt);
   const double* dc = im.GetDirectionCosines();
   const double row[3] = {dc[0], dc[1], dc[2]}, col[3] = {dc[3], dc[4], dc[5]};
   double n[3] = {row[1] * col[2] - row[2] * col[1], row[2] * col[0] - row[0] * col[2],
                  row[0] * col[1] - row[1] * col[0]};
   const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-  if (!(nn > 0.5)) throw InputError(file, "image orientation is degenerate");
+  if (!(nn > 0.99 && nn < 1.01)) throw InputError(file, "image orientation is degenerate");
+  // The frames' stacking from their own positions, checked as a series' slices are (GDCM's
+  // spacing is a signed mean that hides gaps, and 1 where it finds none).
+  if (positions.size() != static_cast<std::size_t>(g.dims[2]))
+    throw InputError(file, "multi-frame file without a position for every frame (" +
+                               std::to_string(positions.size()) + " of " +
+                               std::to_string(g.dims[2]) + "): a cine or legacy multi-frame?");
+  const Vec3 normal{n[0] / nn, n[1] / nn, n[2] / nn};
+  Vec3 step = normal;
+  double step_length = im.GetSpacing(2);
+  if (positions.size() > 1) {
+    std::vector<std::string> names;
+    for (std::size_t k = 0; k < positions.size(); ++k)
+      names.push_back("frame " + std::to_string(k + 1));
+    const dicom::Stack st = dicom::regular_stack(positions, normal, names, file);
+    step = st.direction;
+    step_length = st.spacing;
+  }
   for (unsigned a = 0; a < 3; ++a) {
-    g.spacing[a] = im.GetSpacing(a);
-    if (!(g.spacing[a] > 0) || !std::isfinite(g.spacing[a])) g.spacing[a] = 1;
-    g.origin[a] = im.GetOrigin(a);
+    g.spacing[a] = a < 2 ? im.GetSpacing(a) : step_length;
+    if (!(g.spacing[a] >= 1e-4 && g.spacing[a] <= 1e4)) g.spacing[a] = 1;
+    g.origin[a] = positions[0][a];
     g.direction[3 * a + 0] = row[a];
     g.direction[3 * a + 1] = col[a];
-    g.direction[3 * a + 2] = n[a] / nn;
+    g.direction[3 * a + 2] = step[a];
   }
   Volume v = make_volume(t, g);
   decode(file, im, count, bits, is_signed, im.GetSlope(), im.GetIntercept(), v, 0);
@@ -226,28 +276,28 @@ Volume read_multiframe(const std::string& file, const ReadOptions& opt, const Pa
 }
 
 /// The reading itself, in the child process of read_dicom.
-/// `skip`: files not to look at (GDCM died parsing them in an earlier attempt).
-Volume read_dicom_here(const fs::path& path, const ReadOptions& opt, const Parsing& parsing,
-                       const std::set<std::string>& skip) {
+Volume read_dicom_here(const fs::path& path, const ReadOptions& opt, const Parsing& parsing) {
   silence_gdcm();
   std::error_code ec;
   const bool folder = fs::is_directory(path, ec);
   const fs::path dir = folder ? path : (path.has_parent_path() ? path.parent_path() : ".");
   // A folder is searched with its subfolders (exports nest series in folders); a file stands
   // for its own series, looked for beside it.
-  std::vector<std::string> files = files_in(dir, folder);
-  std::erase_if(files, [&](const std::string& f) { return skip.count(f) > 0; });
+  const std::vector<std::string> files = files_in(dir, folder);
   const dicom::Headers headers = scan_headers(files, parsing);
+  parsing("", 'A');  // assembling: a death from here on is not a header's
   const std::string self = (dir / path.filename()).string();  // as files_in spells it
   const dicom::SeriesPlan plan = dicom::plan_series(path, folder, self, files.size(), headers);
   if (!plan.multiframe.empty()) return read_multiframe(plan.multiframe, opt, parsing);
 
   const Geometry& g = plan.geom;
   const std::size_t per_slice = static_cast<std::size_t>(g.dims[0] * g.dims[1]);
-  check_fits_in_memory(plan.subject,
-                       checked_voxel_count(g.dims, bytes_of(plan.type), plan.subject) +
-                           per_slice * static_cast<std::size_t>(plan.bits_allocated / 8),
-                       opt);
+  // The volume twice (the child's and the parent's copy, read_dicom) and a slice's buffers.
+  check_fits_in_memory(
+      plan.subject,
+      2 * checked_voxel_count(g.dims, bytes_of(plan.type), plan.subject) * bytes_of(plan.type) +
+          2 * per_slice * static_cast<std::size_t>(plan.bits_allocated / 8),
+      opt);
   Volume v = make_volume(plan.type, g);
   for (std::size_t k = 0; k < plan.slices.size(); ++k) {
     const gdcm::Image im = read_image(plan.slices[k], parsing);
@@ -299,15 +349,13 @@ bool send(int fd, char type, const void* data, std::size_t n, const void* more =
          (more_n == 0 || write_all(fd, more, more_n));
 }
 
-[[noreturn]] void child(int fd, const fs::path& path, const ReadOptions& opt,
-                        const std::set<std::string>& skip) {
+[[noreturn]] void child(int fd, const fs::path& path, const ReadOptions& opt) {
+  std::string parsing = path.string();  // what an unexpected exception is blamed on
   try {
-    const Volume v = read_dicom_here(
-        path, opt,
-        [fd](const std::string& f, char phase) {
-          if (!send(fd, phase, f.data(), f.size())) ::_exit(3);
-        },
-        skip);
+    const Volume v = read_dicom_here(path, opt, [fd, &parsing](const std::string& f, char phase) {
+      if (!f.empty()) parsing = f;
+      if (!send(fd, phase, f.data(), f.size())) ::_exit(3);
+    });
     const Geometry& g = v.geom();
     VolumeHead h{};
     for (int a = 0; a < 3; ++a) {
@@ -324,7 +372,7 @@ bool send(int fd, char type, const void* data, std::size_t n, const void* more =
     const std::string m = e.subject() + std::string(1, '\0') + e.reason();
     send(fd, 'E', m.data(), m.size());
   } catch (const std::exception& e) {
-    const std::string m = path.string() + std::string(1, '\0') + "cannot read: " + e.what();
+    const std::string m = parsing + std::string(1, '\0') + "cannot read: " + e.what();
     send(fd, 'E', m.data(), m.size());
   }
   ::_exit(0);  // no atexit handlers, no stdio flush: the parent owns those
@@ -335,42 +383,67 @@ std::string describe_exit(int status) {
     const int sig = WTERMSIG(status);
     const char* name = sig == SIGABRT   ? "SIGABRT"
                        : sig == SIGSEGV ? "SIGSEGV"
-                       : sig == SIGKILL ? "SIGKILL (out of memory?)"
+                       : sig == SIGKILL ? "SIGKILL: out of memory?"
                                         : nullptr;
     return "signal " + std::to_string(sig) + (name ? std::string(" ") + name : std::string());
   }
   return "exit code " + std::to_string(WEXITSTATUS(status));
 }
 
-/// What one child process came back with.
-struct Attempt {
-  std::optional<Volume> volume;
-  bool error = false;  // an InputError: subject, reason
-  std::string subject, reason;
-  std::string parsing;  // the last file it started parsing, and how ('F' or 'P')
-  char phase = 0;
-  int status = 0;  // from waitpid
+/// Closes the parent's end of the pipe and reaps the child, however the parent leaves (an
+/// allocation failing while the child still writes included: closing first makes the child's
+/// write fail, so it exits).
+struct ChildGuard {
+  int fd;
+  pid_t pid;
+  int status = 0;
+  bool reaped = false;
+  void reap() {
+    if (reaped) return;
+    reaped = true;
+    ::close(fd);
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  ~ChildGuard() { reap(); }
 };
 
-Attempt attempt(const fs::path& path, const ReadOptions& opt, const std::set<std::string>& skip) {
+}  // namespace
+
+// GDCM as Debian builds it keeps its assertions, and a malformed file can trip one (found by
+// fuzzing: an abort inside its data element parser), which would take the whole program down.
+// So the reading runs in a child process that sends the volume back through a pipe, and if
+// GDCM dies, the error names the file it was parsing (a broken file beside a series is not
+// skipped: it may be one of its slices).  The volume briefly exists twice (the child's copy and
+// the parent's).  Reading from a process with other threads is safe as far as glibc's malloc
+// goes (its fork handlers), but a lock another thread holds elsewhere would hang the child.
+Volume read_dicom(const fs::path& path, const ReadOptions& opt) {
   int fds[2];
-  if (::pipe(fds) != 0)
-    throw std::runtime_error("cannot create a pipe: " + std::string(std::strerror(errno)));
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    throw std::runtime_error(path.string() + ": cannot create a pipe: " + std::strerror(errno));
   const pid_t pid = ::fork();
   if (pid < 0) {
+    const int err = errno;
     ::close(fds[0]);
     ::close(fds[1]);
-    throw std::runtime_error("cannot fork: " + std::string(std::strerror(errno)));
+    throw std::runtime_error(path.string() + ": cannot fork to read DICOM: " + std::strerror(err));
   }
   if (pid == 0) {
     ::close(fds[0]);
     // GDCM's failed assertions print multi-line reports: the parent's one line says it.
     const int null = ::open("/dev/null", O_WRONLY);
-    if (null >= 0) ::dup2(null, 2);
-    child(fds[1], path, opt, skip);
+    if (null >= 0) {
+      ::dup2(null, 1);
+      ::dup2(null, 2);
+    }
+    child(fds[1], path, opt);
   }
   ::close(fds[1]);
-  Attempt r;
+  ChildGuard guard{fds[0], pid};
+  std::string parsing, subject, reason;
+  char phase = 0;
+  bool error = false;
+  std::optional<Volume> volume;
   for (;;) {
     char type = 0;
     std::uint64_t len = 0;
@@ -390,57 +463,29 @@ Attempt attempt(const fs::path& path, const ReadOptions& opt, const std::set<std
       if (len - sizeof h != v.size() * bytes_of(v.type()) ||
           !read_all(fds[0], bytes, v.size() * bytes_of(v.type())))
         break;
-      r.volume = std::move(v);
+      volume = std::move(v);
     } else {
       std::string m(len, '\0');
       if (!read_all(fds[0], m.data(), m.size())) break;
-      if (type == 'F' || type == 'P') {
-        r.parsing = m;
-        r.phase = type;
+      if (type == 'F' || type == 'P' || type == 'A') {
+        phase = type;
+        if (!m.empty()) parsing = m;
       } else if (type == 'E') {
         const std::size_t nul = m.find('\0');
-        r.subject = m.substr(0, nul);
-        r.reason = nul == std::string::npos ? std::string() : m.substr(nul + 1);
-        r.error = true;
+        subject = m.substr(0, nul);
+        reason = nul == std::string::npos ? std::string() : m.substr(nul + 1);
+        error = true;
       }
     }
   }
-  ::close(fds[0]);
-  while (::waitpid(pid, &r.status, 0) < 0 && errno == EINTR) {
-  }
-  return r;
-}
-
-}  // namespace
-
-// GDCM as Debian builds it keeps its assertions, and a malformed file can trip one (found by
-// fuzzing: an abort inside its data element parser), which would take the whole program down.
-// So the reading runs in a child process that sends the volume back through a pipe.  If GDCM
-// dies on a file while the child looks for the series (a stray broken file beside the slices),
-// the reading starts again without that file; if it dies on the file the user named or on a
-// slice of the series, the error names that file.  The volume briefly exists twice (the child's
-// copy and the parent's).
-Volume read_dicom(const fs::path& path, const ReadOptions& opt) {
-  std::error_code ec;
-  const bool folder = fs::is_directory(path, ec);
-  const fs::path dir = folder ? path : (path.has_parent_path() ? path.parent_path() : ".");
-  const std::string self = (dir / path.filename()).string();
-  std::set<std::string> skipped;
-  for (;;) {
-    Attempt r = attempt(path, opt, skipped);
-    if (r.volume) return std::move(*r.volume);
-    std::string also;
-    if (!skipped.empty())
-      also = " (" + std::to_string(skipped.size()) + " file" + (skipped.size() > 1 ? "s" : "") +
-             " skipped that GDCM could not parse, the first " + *skipped.begin() + ")";
-    if (r.error) throw InputError(r.subject, r.reason + also);
-    const bool stray = r.phase == 'F' && (folder || r.parsing != self);
-    if (!stray || skipped.size() >= 16)
-      throw InputError(r.parsing.empty() ? path.string() : r.parsing,
-                       "malformed DICOM data: GDCM stopped while parsing it (" +
-                           describe_exit(r.status) + ")" + also);
-    skipped.insert(r.parsing);
-  }
+  guard.reap();
+  if (volume) return std::move(*volume);
+  if (error) throw InputError(subject, reason);
+  const bool killed = WIFSIGNALED(guard.status) && WTERMSIG(guard.status) == SIGKILL;
+  if (killed || phase == 'A' || parsing.empty())
+    throw InputError(path.string(), "reading stopped (" + describe_exit(guard.status) + ")");
+  throw InputError(parsing, "malformed DICOM data: GDCM stopped while parsing it (" +
+                                describe_exit(guard.status) + ")");
 }
 
 bool looks_like_dicom(const fs::path& path) {

@@ -82,33 +82,51 @@ TEST(RoundTrip, F32) { roundtrip_all_formats<float>(); }
 TEST(RoundTrip, F64) { roundtrip_all_formats<double>(); }
 
 // What Strata writes, niftilib reads (an oracle independent of Strata's reader): dims, type,
-// voxels, and both transforms in RAS (LPS with x and y negated).
+// voxels, and the transforms in RAS (LPS with x and y negated), for a rotation, a left-handed
+// grid (qfac -1) and a sheared one (a tilted CT's; only the sform can hold it, and Strata's
+// reader, which prefers the sform, must get it back).
 TEST(Nifti, WrittenFilesReadInNiftilib) {
-  const Grid<std::int16_t> g = random_grid<std::int16_t>(5);
-  ScratchDir dir;
-  const auto p = dir / "v.nii.gz";
-  write_volume(p, g);
-  nifti_image* nim = nifti_image_read(p.c_str(), 1);
-  ASSERT_NE(nim, nullptr);
-  EXPECT_EQ(nim->nx, 7);
-  EXPECT_EQ(nim->ny, 5);
-  EXPECT_EQ(nim->nz, 3);
-  EXPECT_EQ(nim->datatype, DT_INT16);
-  EXPECT_EQ(std::memcmp(nim->data, g.data.data(), g.data.size() * 2), 0);
-  const Geometry& geo = g.geom;
-  for (int i = 0; i < 7; i += 3)
-    for (int j = 0; j < 5; j += 2)
-      for (int k = 0; k < 3; ++k) {
-        const Vec3 lps = geo.index_to_world({double(i), double(j), double(k)});
-        const double ras[3] = {-lps[0], -lps[1], lps[2]};
-        for (const mat44* m : {&nim->sto_xyz, &nim->qto_xyz})
-          for (int r = 0; r < 3; ++r) {
-            const double x = double(m->m[r][0]) * i + double(m->m[r][1]) * j +
-                             double(m->m[r][2]) * k + double(m->m[r][3]);
-            EXPECT_NEAR(x, ras[r], 1e-4) << "voxel " << i << " " << j << " " << k;
-          }
-      }
-  nifti_image_free(nim);
+  Grid<std::int16_t> g = random_grid<std::int16_t>(5);
+  Geometry left = g.geom;
+  for (int r = 0; r < 3; ++r) left.direction[3 * r + 2] *= -1;
+  Geometry sheared = g.geom;
+  sheared.direction = {1, 0, 0.2 / std::sqrt(1.04), 0, 1, 0, 0, 0, 1 / std::sqrt(1.04)};
+  const struct {
+    const char* name;
+    Geometry geom;
+    bool qform_exact;
+  } cases[] = {
+      {"rotation", g.geom, true}, {"left-handed", left, true}, {"sheared", sheared, false}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    g.geom = c.geom;
+    ScratchDir dir;
+    const auto p = dir / "v.nii.gz";
+    write_volume(p, g);
+    nifti_image* nim = nifti_image_read(p.c_str(), 1);
+    ASSERT_NE(nim, nullptr);
+    EXPECT_EQ(nim->nx, 7);
+    EXPECT_EQ(nim->ny, 5);
+    EXPECT_EQ(nim->nz, 3);
+    EXPECT_EQ(nim->datatype, DT_INT16);
+    EXPECT_EQ(std::memcmp(nim->data, g.data.data(), g.data.size() * 2), 0);
+    for (int i = 0; i < 7; i += 3)
+      for (int j = 0; j < 5; j += 2)
+        for (int k = 0; k < 3; ++k) {
+          const Vec3 lps = c.geom.index_to_world({double(i), double(j), double(k)});
+          const double ras[3] = {-lps[0], -lps[1], lps[2]};
+          std::vector<const mat44*> transforms = {&nim->sto_xyz};
+          if (c.qform_exact) transforms.push_back(&nim->qto_xyz);
+          for (const mat44* m : transforms)
+            for (int r = 0; r < 3; ++r) {
+              const double x = double(m->m[r][0]) * i + double(m->m[r][1]) * j +
+                               double(m->m[r][2]) * k + double(m->m[r][3]);
+              EXPECT_NEAR(x, ras[r], 1e-4) << "voxel " << i << " " << j << " " << k;
+            }
+        }
+    nifti_image_free(nim);
+    expect_same_geometry(read_volume(p).geom(), c.geom, 1e-6);
+  }
 }
 
 TEST(Nrrd, BigEndianAttachedRaw) {

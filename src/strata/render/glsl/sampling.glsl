@@ -29,8 +29,6 @@ Uvw sample_uvw(vec3 tc) {
   vec3 f = x - b;
   ivec3 i0 = ivec3(b);
   vec4 c[8];
-  float w[8];
-  vec3 dw[8];
   // The reference corner's value is kept, not its index: c[ref] with a run-time index would
   // put the arrays in memory (llvmpipe gathers it per lane); with constant indices the unrolled
   // loops keep them in registers.
@@ -44,15 +42,11 @@ Uvw sample_uvw(vec3 tc) {
     c[2 * m] = vec4(unpackUnorm2x16(t.x), unpackUnorm2x16(t.y));
     c[2 * m + 1] = vec4(unpackUnorm2x16(t.z), unpackUnorm2x16(t.w));
   }
+  vec3 g = 1.0 - f;
   for (int k = 0; k < 8; ++k) {
-    ivec3 o = ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-    vec3 of = vec3(o);
-    vec3 wa = mix(1.0 - f, f, of);
-    vec3 s = of * 2.0 - 1.0;
-    w[k] = wa.x * wa.y * wa.z;
-    dw[k] = vec3(s.x * wa.y * wa.z, wa.x * s.y * wa.z, wa.x * wa.y * s.z);
-    if (c[k].a > 0.5 && w[k] > best) {
-      best = w[k];
+    float wk = ((k & 1) != 0 ? f.x : g.x) * ((k & 2) != 0 ? f.y : g.y) * ((k & 4) != 0 ? f.z : g.z);
+    if (c[k].a > 0.5 && wk > best) {
+      best = wk;
       r = c[k];
     }
   }
@@ -61,23 +55,29 @@ Uvw sample_uvw(vec3 tc) {
   q.uvw = vec3(0);
   q.gu = q.gv = q.gw = vec3(0);
   if (!q.valid) return q;
-  float W = 0.0;
-  vec3 A = vec3(0), dW = vec3(0), dAu = vec3(0), dAv = vec3(0), dAw = vec3(0);
+  // The used corners as (u, v, w, 1), the others 0: the trilinear interpolant of these is
+  // (A, W), the weighted sum and the weight of the used corners, and its derivatives come from
+  // the same lerps (seven for the value, nine more for the three partial derivatives) instead
+  // of eight weights and their gradients accumulated corner by corner.
+  vec4 m[8];
   for (int k = 0; k < 8; ++k) {
     bool use = c[k].a > 0.5;
     if (u_filter == 0) use = use && abs(c[k].x - r.x) < u_tau && abs(c[k].y - r.y) < u_tau;
-    if (!use) continue;
-    W += w[k];
-    A += w[k] * c[k].xyz;
-    dW += dw[k];
-    dAu += dw[k] * c[k].x;
-    dAv += dw[k] * c[k].y;
-    dAw += dw[k] * c[k].z;
+    m[k] = use ? vec4(c[k].xyz, 1.0) : vec4(0);
   }
-  q.uvw = A / W;
-  vec3 to_model = vec3(u_dims) / u_extent;
-  q.gu = (dAu - q.uvw.x * dW) / W * to_model;
-  q.gv = (dAv - q.uvw.y * dW) / W * to_model;
-  q.gw = (dAw - q.uvw.z * dW) / W * to_model;
+  vec4 x00 = mix(m[0], m[1], f.x), x10 = mix(m[2], m[3], f.x);
+  vec4 x01 = mix(m[4], m[5], f.x), x11 = mix(m[6], m[7], f.x);
+  vec4 y0 = mix(x00, x10, f.y), y1 = mix(x01, x11, f.y);
+  vec4 T = mix(y0, y1, f.z);
+  vec4 dx = mix(mix(m[1] - m[0], m[3] - m[2], f.y), mix(m[5] - m[4], m[7] - m[6], f.y), f.z);
+  vec4 dy = mix(x10 - x00, x11 - x01, f.z);
+  vec4 dz = y1 - y0;
+  float W = T.w;  // at least the reference's weight, so never 0
+  q.uvw = T.xyz / W;
+  vec3 to_model = vec3(u_dims) / (u_extent * W);
+  vec3 dW = vec3(dx.w, dy.w, dz.w);
+  q.gu = (vec3(dx.x, dy.x, dz.x) - q.uvw.x * dW) * to_model;
+  q.gv = (vec3(dx.y, dy.y, dz.y) - q.uvw.y * dW) * to_model;
+  q.gw = (vec3(dx.z, dy.z, dz.z) - q.uvw.z * dW) * to_model;
   return q;
 }

@@ -12,15 +12,13 @@
 #include "strata/render/cpu_sampler.h"
 #include "strata/render/uvw.h"
 #include "strata/volume/grid.h"
+#include "strata/volume/resample.h"
 
 namespace strata::bench {
 
-/// The geometry of `dims` voxels over the box of `g` (same origin corner and direction).
+/// The geometry of `dims` voxels over the box of `g` (resample.h).
 inline Geometry resampled_geometry(const Geometry& g, const Index3& dims) {
-  Geometry r = g;
-  r.dims = dims;
-  for (int a = 0; a < 3; ++a) r.spacing[a] = g.spacing[a] * double(g.dims[a]) / double(dims[a]);
-  return r;
+  return regridded(g, dims);
 }
 
 /// Calls f(i, j, k, tc) for every voxel of `dims`, tc its centre in texture coordinates.

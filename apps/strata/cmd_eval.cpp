@@ -7,6 +7,7 @@
 #include "strata/util/error.h"
 #include "strata/util/progress.h"
 #include "strata/volume/io.h"
+#include "strata/volume/resample.h"
 
 namespace strata::cli {
 
@@ -28,8 +29,15 @@ int run_eval(EvalArgs& a, const Globals& g) {
   scan.data.resize(v.size());
   for (std::size_t n = 0; n < scan.data.size(); ++n) scan.data[n] = float(v.value(n));
   const render::UvwVolume uvw = render::read_uvw(a.param);
-  if (!scan.geom.same_grid(uvw.geom))
-    throw InputError(a.param, "not on the grid of " + a.file + " (dims, spacing or origin differ)");
+  // A parametrization of a coarsened copy (strata parametrize --downsample) is measured on its
+  // own grid: the scan resampled onto it, which is the object the parametrization saw.
+  const bool resampled = !scan.geom.same_grid(uvw.geom) && same_box(scan.geom, uvw.geom);
+  if (resampled)
+    scan = resample_trilinear(scan, uvw.geom);
+  else if (!scan.geom.same_grid(uvw.geom))
+    throw InputError(a.param, "not on the grid of " + a.file +
+                                  " nor on a coarser grid over its box (dims, spacing or origin "
+                                  "differ)");
   a.opt.baselines = !a.no_baselines;
   a.opt.harmonic = !a.no_harmonic;
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
@@ -38,6 +46,7 @@ int run_eval(EvalArgs& a, const Globals& g) {
   nlohmann::ordered_json j;
   j["input"] = a.file;
   j["param"] = a.param;
+  if (resampled) j["scan_resampled_to"] = dims_text(uvw.geom.dims);
   for (const auto& item : r.json.items()) j[item.key()] = item.value();
   r.json = std::move(j);
   eval::write_report(a.output, r);

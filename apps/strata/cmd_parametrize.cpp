@@ -25,6 +25,7 @@ struct ParamArgs {
   std::string springs = "hooke", solver = "pcg";
   bool no_adapt = false, json = false;
   int layer_close = 0;
+  int downsample = 1;
 };
 
 int run_parametrize(ParamArgs& a, const Globals& g) {
@@ -40,10 +41,18 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     throw InputError(a.keep_stages, "exists and is not a directory");
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   const Volume v = read_volume(a.file);
-  const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
+  // With --downsample the object is classified and cleaned at the scan's resolution, then
+  // parametrized on the coarse grid, whose topology is what the pipeline needs.
+  OuterArgs outer = a.outer;
+  if (a.downsample > 1) outer.any_topology = true;
+  OuterMask om = make_outer_mask(v, a.file, outer, bar.callback());
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.file, t, a.layer_close));
+  if (a.downsample > 1)
+    downsample_inputs(
+        om, layers, a.downsample, a.outer,
+        a.file + " (" + a.outer.spec + ", --downsample " + std::to_string(a.downsample) + ")");
   const PipelineResult r = parametrize_volume(om.mask, layers, a.opt, bar.callback());
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
@@ -53,6 +62,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   j["input"] = a.file;
   j["output"] = fs::path(a.output).filename().string();
   j["options"] = {{"outer", a.outer.spec},
+                  {"downsample", a.downsample},
                   {"layers", a.layers},
                   {"springs", a.springs},
                   {"solver", a.solver},
@@ -83,7 +93,11 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   }
   const auto& q = r.param.quality;
   std::cout << a.output << ": " << r.cut.lattice.masses.size() << " voxels parametrized in "
-            << j["seconds"]["total"].get<double>() << " s\n";
+            << j["seconds"]["total"].get<double>() << " s";
+  if (a.downsample > 1)
+    std::cout << " on a " << dims_text(om.mask.dims()) << " grid (the scan's "
+              << dims_text(v.geom().dims) << " / " << a.downsample << ")";
+  std::cout << "\n";
   for (const auto& l : j["layers"])
     std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
               << ", uv coverage " << l["uv_coverage"].get<double>() << "\n";
@@ -110,6 +124,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
                   "Close the layers' regions by this radius (voxels) before filling their "
                   "cavities: a layer of interest must be a closed genus-0 surface")
       ->check(CLI::Range(0, 64));
+  sub->add_option("--downsample", a->downsample,
+                  "Parametrize on a grid N times coarser over the same box (a clinical CT); the "
+                  "renderer textures the full scan with it")
+      ->check(CLI::Range(1, 16));
   sub->add_option("--keep-stages", a->keep_stages,
                   "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
   sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")

@@ -4,6 +4,7 @@
 
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
+#include "strata/volume/resample.h"
 
 namespace strata::cli {
 
@@ -75,6 +76,18 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
   l.region = clean_mask(std::move(l.region),
                         {.largest = true, .fill_cavities = true, .close_radius = close_radius});
   return l;
+}
+
+void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, int factor,
+                       const OuterArgs& a, const std::string& what) {
+  const Geometry coarse = coarsened(outer.mask.geom, factor);
+  outer.mask = clean_mask(downsample_mask(outer.mask, coarse),
+                          {.largest = a.clean.largest, .fill_cavities = a.clean.fill_cavities});
+  outer.topology = analyze_topology(outer.mask);
+  if (!a.any_topology) require_genus0(outer.topology, what);
+  for (auto& l : layers)
+    l.region =
+        clean_mask(downsample_mask(l.region, coarse), {.largest = true, .fill_cavities = true});
 }
 
 }  // namespace strata::cli

@@ -38,4 +38,11 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
 LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
                                        const std::string& text, int close_radius);
 
+/// The outer mask and the layers' regions on the grid `factor` times coarser over the same box
+/// (resample.h: a majority vote), cleaned again as before (the outer mask's --largest and
+/// --fill-cavities; a layer's largest component, cavities filled), and the outer mask checked
+/// to be genus 0 unless --any-topology (`what` names it in the error).
+void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, int factor,
+                       const OuterArgs& a, const std::string& what);
+
 }  // namespace strata::cli

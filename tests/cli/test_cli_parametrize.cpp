@@ -10,6 +10,7 @@
 #include "strata/param/param_io.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/io.h"
+#include "strata/volume/resample.h"
 #include "support/support.h"
 
 using strata::test::read_file;
@@ -98,4 +99,67 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
     EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd")) << c.args;
     EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.json")) << c.args;
   }
+}
+
+TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
+  // --downsample 2: the object classified on the scan's grid, parametrized on the grid half as
+  // fine over the same box; `strata render` textures the full-resolution scan with it.
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom onion --size 48 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const auto r = run_cli("parametrize " + q(dir / "onion.nrrd") +
+                         " --outer iso:500 --layer iso:1500 --downsample 2 --json -o " +
+                         q(dir / "o2.uvw.nrrd"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["options"]["downsample"], 2);
+  EXPECT_LE(j["quality"]["flipped_fraction"].get<double>(), 0.01);
+  const strata::Volume scan = strata::read_volume(dir / "onion.nrrd");
+  const strata::ParamVolume p = strata::read_param(dir / "o2.uvw.nrrd");
+  ASSERT_EQ(p.geom.dims, (strata::Index3{24, 24, 24}));
+  EXPECT_TRUE(strata::same_box(p.geom, scan.geom()));
+  // Valid exactly on the outer mask's majority vote.
+  const strata::Mask outer = strata::classify(scan, strata::parse_spec("iso:500"));
+  EXPECT_EQ(p.valid, strata::downsample_mask(outer, p.geom).data);
+
+  const std::string layers =
+      R"("texture_layers": [{"range": [400, 100000], "texture": "checker", "effect": "color"}])";
+  auto scene = [&](const std::string& uvw) {
+    return R"({"volume": "onion.nrrd", "uvw": ")" + uvw +
+           R"(", "size": [64, 64], "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 0]},
+              {"value": 600, "rgba": [1, 1, 1, 1]}], )" +
+           layers + "}";
+  };
+  strata::test::write_file(dir / "s.json", scene("o2.uvw.nrrd"));
+  const auto rr = run_cli("render " + q(dir / "s.json") + " -o " + q(dir / "s.png"));
+  EXPECT_EQ(rr.exit_code, 0) << rr.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "s.png"));
+
+  // A parametrization of another scan (another box) is refused, naming the uvw.
+  ASSERT_EQ(run_cli("phantom onion --size 40 -o " + q(dir / "small.nrrd")).exit_code, 0);
+  ASSERT_EQ(run_cli("parametrize " + q(dir / "small.nrrd") + " --outer iso:500 --downsample 2 -o " +
+                    q(dir / "small.uvw.nrrd"))
+                .exit_code,
+            0);
+  strata::test::write_file(dir / "bad.json", scene("small.uvw.nrrd"));
+  const auto rb = run_cli("render " + q(dir / "bad.json") + " -o " + q(dir / "bad.png"));
+  EXPECT_EQ(rb.exit_code, 2) << rb.err;
+  EXPECT_EQ(strata::test::line_count(rb.err), 1u) << rb.err;
+  EXPECT_NE(rb.err.find("uvw"), std::string::npos) << rb.err;
+  EXPECT_NE(rb.err.find("another box"), std::string::npos) << rb.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.png"));
+
+  // strata eval measures it on its own grid, the scan resampled onto it.
+  const auto re =
+      run_cli("eval " + q(dir / "onion.nrrd") + " " + q(dir / "o2.uvw.nrrd") +
+              " --iso 500 --no-baselines --no-harmonic --phantom-size 0 -o " + q(dir / "report"));
+  ASSERT_EQ(re.exit_code, 0) << re.err;
+  const auto rep = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
+  EXPECT_EQ(rep["scan_resampled_to"], "24x24x24");
+  ASSERT_TRUE(rep.contains("stretch")) << rep.dump().substr(0, 400);
+
+  const auto r0 = run_cli("parametrize " + q(dir / "onion.nrrd") +
+                          " --outer iso:500 --downsample 0 -o " + q(dir / "x.uvw.nrrd"));
+  EXPECT_EQ(r0.exit_code, 2);
+  EXPECT_NE(r0.err.find("--downsample"), std::string::npos) << r0.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
 }

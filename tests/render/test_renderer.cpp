@@ -14,6 +14,7 @@
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
 #include "strata/util/error.h"
+#include "strata/volume/resample.h"
 #include "support/support.h"
 
 namespace strata::render {
@@ -373,6 +374,59 @@ TEST(Renderer, AVolumeOfOtherDimsDropsTheUvw) {
   EXPECT_GT(compare(r.render(textured).color, r.render(plain).color).changed, 300);
 }
 
+TEST(Renderer, ACoarserUvwOverTheSameBoxTexturesTheVolume) {
+  // strata parametrize --downsample: the uvw on a grid half as fine over the volume's box.  The
+  // shader looks it up at the volume's texture coordinates with the uvw grid's own dims; a
+  // lookup with the volume's dims would read the wrong voxels.
+  Renderer r;
+  r.set_textures(test_textures(), 128);
+  const Grid<float> volume = make_phantom(PhantomKind::sphere, {.size = kSize}).volume;
+  UvwVolume coarse = analytic_uvw(PhantomKind::sphere, {.size = kSize / 2});
+  coarse.geom = regridded(volume.geom, coarse.geom.dims);
+  r.set_volume(volume);
+  r.set_uvw(coarse);
+  RenderSettings s = base_settings();
+  s.camera.azimuth_deg = 50;
+  s.layers = {layer(400, 1e9f, 1, effect_bit(Effect::color))};
+  const Frame f = r.render(s);
+  int compared = 0, close = 0;
+  for (int row = 2; row < kPx; row += 5)
+    for (int col = 2; col < kPx; col += 5) {
+      const FirstHit cpu = first_hit(volume, &coarse, s, col, row);
+      const float* gpu = f.first_hit.at(col, row);
+      if (gpu[3] < 0.5f || !cpu.hit || !cpu.uvw.valid) continue;
+      ++compared;
+      float du = std::abs(gpu[0] - cpu.uvw.uvw[0]);
+      du = std::min(du, 1.0f - du);
+      const float e =
+          std::max({du, std::abs(gpu[1] - cpu.uvw.uvw[1]), std::abs(gpu[2] - cpu.uvw.uvw[2])});
+      close += e < 0.01f ? 1 : 0;
+    }
+  EXPECT_GT(compared, 100);
+  EXPECT_GE(close, compared * 97 / 100) << close << " of " << compared << " within 0.01";
+  // The picture is the full-resolution parametrization's, up to the coarser interpolation.
+  Renderer fine;
+  fine.set_textures(test_textures(), 128);
+  fine.set_volume(volume);
+  fine.set_uvw(analytic_uvw(PhantomKind::sphere, {.size = kSize}));
+  const Image a = f.color, b = fine.render(s).color;
+  RenderSettings plain = s;
+  plain.layers.clear();
+  const Diff d = compare(a, b);
+  EXPECT_LT(d.rmse, 4.0);
+  EXPECT_LT(d.rmse * 4, compare(a, fine.render(plain).color).rmse) << "the texture is not there";
+  // A grid over another box is refused, naming the uvw.
+  UvwVolume moved = coarse;
+  moved.geom.origin[0] += 3;
+  try {
+    r.set_uvw(moved);
+    ADD_FAILURE() << "a uvw over another box was taken";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.subject(), "uvw");
+    EXPECT_NE(std::string(e.what()).find("24x24x24"), std::string::npos) << e.what();
+  }
+}
+
 // --- each effect changes the image where its layer is visible and nowhere else ---------------
 
 struct CylinderScene {
@@ -460,6 +514,31 @@ TEST(RendererDisplacement, CandidatePruningChangesNoPixel) {
     s.layers[0].effects = effect_bit(Effect::color);
     EXPECT_GT(compare(off.color, c.f.renderer.render(s).color).changed, 100)
         << "displacement " << d << " moved nothing";
+  }
+}
+
+TEST(RendererDisplacement, PruningAtTheEdgeOfTheUvwChangesNoPixel) {
+  // The outer surface pushed out beyond the parametrized region: candidates there are pruned by
+  // whether a valid uvw voxel is within reach (valid_within_reach), on the volume's own grid and
+  // on a coarser one over the same box (strata parametrize --downsample).
+  const Grid<float> volume = make_phantom(PhantomKind::sphere, {.size = kSize}).volume;
+  for (const int n : {kSize, kSize / 2, kSize / 3}) {
+    Renderer r;
+    r.set_textures(test_textures(), 128);
+    r.set_volume(volume);
+    UvwVolume uvw = analytic_uvw(PhantomKind::sphere, {.size = n});
+    uvw.geom = regridded(volume.geom, uvw.geom.dims);
+    r.set_uvw(uvw);
+    RenderSettings s = base_settings();
+    s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color) | effect_bit(Effect::displacement))};
+    s.layers[0].displacement = 3;
+    const Frame on = r.render(s);
+    s.empty_space_skipping = false;
+    const Frame off = r.render(s);
+    EXPECT_LE(compare(on.color, off.color).max, 1) << "uvw grid " << n;
+    s.layers[0].effects = effect_bit(Effect::color);
+    EXPECT_GT(compare(off.color, r.render(s).color).changed, 100)
+        << "uvw grid " << n << ": displacement moved nothing";
   }
 }
 

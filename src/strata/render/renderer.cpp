@@ -16,6 +16,7 @@
 #include "strata/render/shader_source.h"
 #include "strata/render/textures.h"
 #include "strata/util/error.h"
+#include "strata/volume/resample.h"
 
 namespace strata::render {
 
@@ -173,6 +174,53 @@ std::vector<std::uint16_t> max_filter(const std::vector<std::uint16_t>& in, cons
   return a;
 }
 
+/// Per voxel of the volume's grid (`nv`), whether a valid voxel of the uvw grid (`nu`, over the
+/// same box) lies within reach: among the uvw voxels with weight in the seam-aware lookup of a
+/// sample in one of the volume voxel's 2 x 2 x 2 cells.  A sample at uvw index Y weighs the
+/// voxels j with |Y - j| < 1; the cells around volume voxel i span its centre
+/// X = (i + 0.5) nu / nv - 0.5 plus or minus one volume voxel, rho = nu / nv uvw voxels, so j runs
+/// over [floor(X - rho), ceil(X + rho)] (on equal grids the 3 x 3 x 3 neighbourhood).  Separable:
+/// one axis at a time, with prefix counts along it.
+std::vector<std::uint16_t> valid_within_reach(const std::vector<std::uint16_t>& valid,
+                                              const Index3& nu, const Index3& nv) {
+  std::vector<std::uint16_t> a = valid;
+  Index3 cur = nu;  // dims of `a`: axes before `axis` already on the volume's grid
+  for (int axis = 0; axis < 3; ++axis) {
+    Index3 next = cur;
+    next[axis] = nv[axis];
+    const std::int64_t nu_a = nu[axis], nv_a = nv[axis];
+    std::vector<std::int64_t> lo(static_cast<std::size_t>(nv_a)), hi(lo.size());
+    const double rho = double(nu_a) / double(nv_a);
+    for (std::int64_t i = 0; i < nv_a; ++i) {
+      const double x = (double(i) + 0.5) * rho - 0.5;
+      lo[std::size_t(i)] = std::clamp<std::int64_t>(std::int64_t(std::floor(x - rho)), 0, nu_a - 1);
+      hi[std::size_t(i)] = std::clamp<std::int64_t>(std::int64_t(std::ceil(x + rho)), 0, nu_a - 1);
+    }
+    std::vector<std::uint16_t> b(std::size_t(next[0] * next[1] * next[2]));
+    std::vector<std::int64_t> prefix(std::size_t(nu_a) + 1);
+    const std::int64_t stride_in[3] = {1, cur[0], cur[0] * cur[1]};
+    const std::int64_t stride_out[3] = {1, next[0], next[0] * next[1]};
+    // Every line along `axis`: the other two axes' indices (same in `a` and `b`).
+    const int p = (axis + 1) % 3, q = (axis + 2) % 3;
+    for (std::int64_t y = 0; y < cur[q]; ++y)
+      for (std::int64_t x = 0; x < cur[p]; ++x) {
+        const std::int64_t in0 = x * stride_in[p] + y * stride_in[q];
+        const std::int64_t out0 = x * stride_out[p] + y * stride_out[q];
+        for (std::int64_t j = 0; j < nu_a; ++j)
+          prefix[std::size_t(j) + 1] =
+              prefix[std::size_t(j)] + (a[std::size_t(in0 + j * stride_in[axis])] != 0 ? 1 : 0);
+        for (std::int64_t i = 0; i < nv_a; ++i)
+          b[std::size_t(out0 + i * stride_out[axis])] =
+              prefix[std::size_t(hi[std::size_t(i)]) + 1] > prefix[std::size_t(lo[std::size_t(i)])]
+                  ? 1
+                  : 0;
+      }
+    a = std::move(b);
+    cur = next;
+  }
+  return a;
+}
+
 ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
   ShaderFeatures f;
   f.illumination = s.illumination.mode == IlluminationMode::volumetric;
@@ -315,6 +363,8 @@ struct Renderer::Impl {
   int dilated_radius = -1;
   std::vector<float> texture_relief;     // per texture, max |2 luminance - 1| (update_dilated)
   std::vector<std::uint16_t> uvw_valid;  // 1 where the uvw volume is valid (update_dilated)
+  Geometry geom;                         // the volume's grid
+  Geometry uvw_geom;                     // the uvw volume's grid: the same, or over the same box
   bool has_uvw() const { return !uvw_valid.empty(); }  // set_uvw for the current volume
   float tex_size = 1, tam_size = 1;
   BrickGrid grid;
@@ -386,7 +436,7 @@ struct Renderer::Impl {
     if (r == dilated_radius) return;
     std::vector<std::uint16_t> mx = max_filter(quantized, dims, r);
     if (!uvw_valid.empty()) {
-      const std::vector<std::uint16_t> near = max_filter(uvw_valid, dims, 1);
+      const std::vector<std::uint16_t> near = valid_within_reach(uvw_valid, uvw_geom.dims, dims);
       for (std::size_t i = 0; i < mx.size(); ++i)
         if (near[i] == 0) mx[i] = 0;
     }
@@ -497,9 +547,11 @@ void Renderer::set_volume(const Grid<float>& v) {
   impl_->ctx->make_current();
   const Index3& n = v.dims();
   check_3d_texture_size("volume", n[0], n[1], n[2]);
-  // A uvw volume of other dims no longer matches (set_uvw checks the dims against this one).
-  if (n != impl_->dims) impl_->uvw_valid.clear();
+  // A uvw volume over another box no longer matches (set_uvw's check).
+  if (impl_->has_uvw() && impl_->uvw_geom.dims != n && !same_box(impl_->uvw_geom, v.geom))
+    impl_->uvw_valid.clear();
   impl_->dims = n;
+  impl_->geom = v.geom;
   impl_->extent = model_extent(v.geom);
   // 16-bit normalized, not R32F: llvmpipe filters 32-bit float textures on a slow path (about
   // 4x slower per fetch here), and 1/65535 of the range is below any CT's precision.
@@ -526,10 +578,12 @@ void Renderer::set_volume(const Grid<float>& v) {
 }
 
 void Renderer::set_uvw(const UvwVolume& uvw) {
-  if (uvw.geom.dims != impl_->dims)
-    throw InputError("uvw", "dims " + std::to_string(uvw.geom.dims[0]) + "x" +
-                                std::to_string(uvw.geom.dims[1]) + "x" +
-                                std::to_string(uvw.geom.dims[2]) + " differ from the volume's");
+  // The same grid, or another over the same box (strata parametrize --downsample): a point has
+  // the same texture coordinate in both, so the lookup only needs the uvw grid's dims.
+  if (uvw.geom.dims != impl_->dims && !same_box(uvw.geom, impl_->geom))
+    throw InputError("uvw", "a grid of " + dims_text(uvw.geom.dims) +
+                                " voxels over another box than the volume's " +
+                                dims_text(impl_->dims));
   impl_->ctx->make_current();
   const Index3& n = uvw.geom.dims;
   // 16-bit normalized like the volume (u, v, w are in [0, 1]; 1/65535 of the texture's period
@@ -566,6 +620,7 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
   impl_->uvw_valid.assign(uvw.data.size(), 0);
   for (std::size_t i = 0; i < uvw.data.size(); ++i)
     impl_->uvw_valid[i] = uvw.data[i][3] > 0.5f ? 1 : 0;
+  impl_->uvw_geom = uvw.geom;
   impl_->dilated_radius = -1;
 }
 
@@ -672,6 +727,8 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   const Index3& n = m.dims;
   const auto maxdim = float(std::max({n[0], n[1], n[2]}));
   glUniform3i(loc("u_dims"), GLint(n[0]), GLint(n[1]), GLint(n[2]));
+  const Index3& nu = m.has_uvw() ? m.uvw_geom.dims : n;
+  glUniform3i(loc("u_uvw_dims"), GLint(nu[0]), GLint(nu[1]), GLint(nu[2]));
   glUniform3fv(loc("u_extent"), 1, m.extent.data());
   glUniform2f(loc("u_viewport"), float(s.width), float(s.height));
   glUniform3fv(loc("u_eye"), 1, cam.eye.data());

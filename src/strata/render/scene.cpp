@@ -8,6 +8,7 @@
 #include "strata/render/textures.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
+#include "strata/volume/resample.h"
 
 namespace strata::render {
 
@@ -508,9 +509,18 @@ SceneData load_scene_data(const Scene& scene) {
     } else {
       d.uvw = read_uvw(scene.uvw->path);
     }
-    if (d.uvw->geom.dims != d.volume.geom.dims)
-      throw InputError("uvw", "uvw dims differ from the volume's");
-    d.uvw->geom = d.volume.geom;
+    // The volume's grid (the parametrization of this scan, or an analytic uvw of its size), or
+    // another grid over the same box: the parametrization of a coarsened copy (strata
+    // parametrize --downsample), which the renderer looks up at the same texture coordinates.
+    if (d.uvw->geom.dims == d.volume.geom.dims)
+      d.uvw->geom = d.volume.geom;
+    else if (scene.uvw->analytic)
+      d.uvw->geom = regridded(d.volume.geom, d.uvw->geom.dims);
+    else if (!same_box(d.uvw->geom, d.volume.geom))
+      throw InputError("uvw", scene.uvw->path.string() + ": its " + dims_text(d.uvw->geom.dims) +
+                                  " voxels cover another box than " + "the volume's " +
+                                  dims_text(d.volume.geom.dims) +
+                                  " (parametrize this volume, or a --downsample of it)");
   }
   for (const auto& t : scene.textures)
     d.textures.push_back(t.procedural.empty()

@@ -47,6 +47,12 @@ Vec3 Geometry::world_to_index(const Vec3& xyz) const {
   return out;
 }
 
+std::string dims_text(const Index3& d) {
+  std::string s = std::to_string(d[0]);
+  s.append("x").append(std::to_string(d[1])).append("x").append(std::to_string(d[2]));
+  return s;
+}
+
 bool Geometry::same_grid(const Geometry& o, double tol) const {
   if (dims != o.dims) return false;
   for (int a = 0; a < 3; ++a)

@@ -51,6 +51,9 @@ struct Geometry {
   bool same_grid(const Geometry& o, double tol = 1e-6) const;
 };
 
+/// "256x256x108", for messages.
+std::string dims_text(const Index3& dims);
+
 /// A typed volume.  `data.size() == geom.voxel_count()`.
 template <class T>
 struct Grid {

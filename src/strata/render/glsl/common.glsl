@@ -16,6 +16,7 @@ layout(binding = 15) uniform sampler2D u_entry;   // first visible brick's t (en
 uniform int u_entry_on;
 
 uniform ivec3 u_dims;
+uniform ivec3 u_uvw_dims;  // the uvw grid, over the volume's box (the same or coarser)
 uniform vec3 u_extent;
 uniform vec2 u_viewport;
 uniform vec3 u_eye, u_right, u_up, u_forward;

@@ -24,7 +24,7 @@ struct Uvw {
 // the reference corner's side: |du| and |dv| below tau, the reference being the valid corner of
 // largest weight.  The normaliser is at least the reference's weight, so never 0.
 Uvw sample_uvw(vec3 tc) {
-  vec3 x = tc * vec3(u_dims) - 0.5;
+  vec3 x = tc * vec3(u_uvw_dims) - 0.5;
   vec3 b = floor(x);
   vec3 f = x - b;
   ivec3 i0 = ivec3(b);
@@ -37,7 +37,7 @@ Uvw sample_uvw(vec3 tc) {
   // A texel of u_uvw holds the x-neighbours clamp(x - 1) and clamp(x) (Renderer::set_uvw):
   // four fetches give the 8 corners, which is what the lookup's cost on llvmpipe scales with.
   for (int m = 0; m < 4; ++m) {
-    ivec3 at = clamp(i0 + ivec3(1, m & 1, m >> 1), ivec3(0), u_dims - ivec3(0, 1, 1));
+    ivec3 at = clamp(i0 + ivec3(1, m & 1, m >> 1), ivec3(0), u_uvw_dims - ivec3(0, 1, 1));
     uvec4 t = texelFetch(u_uvw, at, 0);
     c[2 * m] = vec4(unpackUnorm2x16(t.x), unpackUnorm2x16(t.y));
     c[2 * m + 1] = vec4(unpackUnorm2x16(t.z), unpackUnorm2x16(t.w));
@@ -74,7 +74,7 @@ Uvw sample_uvw(vec3 tc) {
   vec4 dz = y1 - y0;
   float W = T.w;  // at least the reference's weight, so never 0
   q.uvw = T.xyz / W;
-  vec3 to_model = vec3(u_dims) / (u_extent * W);
+  vec3 to_model = vec3(u_uvw_dims) / (u_extent * W);
   vec3 dW = vec3(dx.w, dy.w, dz.w);
   q.gu = (vec3(dx.x, dy.x, dz.x) - q.uvw.x * dW) * to_model;
   q.gv = (vec3(dx.y, dy.y, dz.y) - q.uvw.y * dW) * to_model;

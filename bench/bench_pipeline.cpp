@@ -11,6 +11,7 @@
 #include "strata/util/memory.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/io.h"
+#include "strata/volume/resample.h"
 
 using namespace strata;
 
@@ -23,6 +24,7 @@ struct Scan {
   MaskOptions outer_clean;
   int layer_close = 0;
   int skeleton_open = 0;
+  int downsample = 1;  ///< strata parametrize --downsample: masks made here, parametrized coarser
 };
 
 void row(const std::filesystem::path& shared, const Scan& s) {
@@ -35,12 +37,22 @@ void row(const std::filesystem::path& shared, const Scan& s) {
       clean_mask(classify(v, parse_spec(s.layer)),
                  {.largest = true, .fill_cavities = true, .close_radius = s.layer_close}),
       {}};
+  Mask outer_mask = outer;
+  if (s.downsample > 1) {
+    // As the CLI does (apps/strata/outer.cpp, downsample_inputs).
+    const Geometry coarse = coarsened(outer.geom, s.downsample);
+    outer_mask = clean_mask(downsample_mask(outer, coarse),
+                            {.largest = s.outer_clean.largest,
+                             .fill_cavities = s.outer_clean.fill_cavities});
+    layer.region = clean_mask(downsample_mask(layer.region, coarse),
+                              {.largest = true, .fill_cavities = true});
+  }
   PipelineOptions opt;
   opt.skeleton.open_radius = s.skeleton_open;
-  const PipelineResult r = parametrize_volume(outer, {layer}, opt);
+  const PipelineResult r = parametrize_volume(outer_mask, {layer}, opt);
   const ParamVolume& p = r.param;
   std::size_t voxels = 0;
-  for (auto x : outer.data) voxels += x;
+  for (auto x : outer_mask.data) voxels += x;
   std::printf(
       "| %s | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %ld | %.3f | %.2e | %.4f | %.3f |\n",
       s.name.c_str(), voxels, r.seconds_skeleton, r.seconds_cut, p.seconds_boundary_uv,
@@ -59,6 +71,16 @@ int main(int argc, char** argv) {
       "| scan (outer; layer) | voxels | skeleton s | cut s | boundary uv s | relax s | w + quality "
       "s | total s | peak RSS MiB | layer w | residual | flipped | w monotone |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  // First, so that its peak RSS is its own (the column is the process's high-water mark).
+  row(shared, {"cranium CT as above, --downsample 2 (skeleton open 3 coarse voxels, the same 6 "
+               "voxels of the scan)",
+               "cranium-ct/cranium.nhdr",
+               "iso:-142",
+               "iso:226",
+               {.largest = true, .fill_cavities = true, .close_radius = 6},
+               3,
+               3,
+               2});
   row(shared, {"tooth CT (iso:500 --largest --fill-cavities; iso:750, layer close 3)",
                "tooth-ct/tooth.nhdr",
                "iso:500",

@@ -42,7 +42,7 @@ struct DemoArgs {
   std::string output = "demo-out", scan;
   OuterArgs outer;
   std::vector<std::string> layers;
-  int layer_close = 0, skeleton_open = 0;
+  int layer_close = 0, skeleton_open = 0, downsample = 1;
   int size = 96;    ///< the hand phantom's; the others get 2/3 of it (at least 40)
   int image = 256;  ///< pixels per side of every image
 };
@@ -161,16 +161,24 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   Object o;
   o.name = fs::path(a.scan).filename().string();
   const Volume v = read_volume(a.scan);
-  const OuterMask om = make_outer_mask(v, a.scan, a.outer, bar.callback());
+  OuterArgs outer = a.outer;
+  if (a.downsample > 1) outer.any_topology = true;  // checked on the coarse grid
+  OuterMask om = make_outer_mask(v, a.scan, outer, bar.callback());
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.scan, t, a.layer_close));
+  // Rendered at the scan's resolution; with --downsample parametrized on the coarser grid over
+  // the same box, which the renderer looks up at the same texture coordinates.
+  o.volume = mask_volume(om.mask, layers);
+  if (a.downsample > 1)
+    downsample_inputs(
+        om, layers, a.downsample, a.outer,
+        a.scan + " (" + a.outer.spec + ", --downsample " + std::to_string(a.downsample) + ")");
   PipelineOptions opt;
   opt.skeleton.open_radius = a.skeleton_open;
   const PipelineResult r = parametrize_volume(om.mask, layers, opt, bar.callback());
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
-  o.volume = mask_volume(om.mask, layers);
   o.uvw = render::to_uvw(r.param);
   o.report = pipeline_report(r);
   return o;
@@ -664,6 +672,9 @@ Run add_demo(CLI::App& app, const Globals& g) {
   sub->add_option("--skeleton-open", a->skeleton_open,
                   "Compute the scan's skeleton of the outer mask opened by this radius")
       ->check(CLI::Range(0, 64));
+  sub->add_option("--downsample", a->downsample,
+                  "Parametrize the scan on a grid N times coarser (rendered at full resolution)")
+      ->check(CLI::Range(1, 16));
   return [a, &g] { return run_demo(*a, g); };
 }
 

@@ -1,9 +1,14 @@
 // strata info FILE [--json]: what a user needs to know about a scan before classifying it.
+#include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.h"
+#include "strata/param/param_io.h"
+#include "strata/util/error.h"
 #include "strata/volume/io.h"
 #include "strata/volume/stats.h"
 
@@ -17,17 +22,103 @@ struct InfoArgs {
   int bins = 16;
 };
 
+void add_geometry(nlohmann::ordered_json& j, const Geometry& g) {
+  j["dims"] = g.dims;
+  j["spacing"] = g.spacing;
+  j["origin"] = g.origin;
+  j["direction"] = g.direction;
+}
+
+void print_geometry(const Geometry& g) {
+  std::printf("  spacing   %g %g %g\n", g.spacing[0], g.spacing[1], g.spacing[2]);
+  std::printf("  origin    %g %g %g\n", g.origin[0], g.origin[1], g.origin[2]);
+  std::printf("  direction %g %g %g / %g %g %g / %g %g %g\n", g.direction[0], g.direction[3],
+              g.direction[6], g.direction[1], g.direction[4], g.direction[7], g.direction[2],
+              g.direction[5], g.direction[8]);
+}
+
+/// A parametrization volume (strata parametrize's NAME.uvw.nrrd): its grid, the parametrized
+/// voxels, the ranges of u, v, w over them, and what its sidecar says it was made from.
+int run_param_info(const InfoArgs& a, const ParamVolume& p) {
+  const Geometry& g = p.geom;
+  std::size_t valid = 0;
+  float lo[3] = {1, 1, 1}, hi[3] = {0, 0, 0};
+  for (std::size_t n = 0; n < p.valid.size(); ++n) {
+    if (!p.valid[n]) continue;
+    ++valid;
+    const float c[3] = {p.u[n], p.v[n], p.w[n]};
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], c[k]);
+      hi[k] = std::max(hi[k], c[k]);
+    }
+  }
+  nlohmann::ordered_json j;
+  j["file"] = a.file;
+  j["format"] = "parametrization";
+  add_geometry(j, g);
+  j["voxels"] = p.valid.size();
+  j["parametrized"] = valid;
+  if (valid) j["ranges"] = {{"u", {lo[0], hi[0]}}, {"v", {lo[1], hi[1]}}, {"w", {lo[2], hi[2]}}};
+  // The sidecar, when it is there and readable: the scan, the options, the layers' w.
+  const std::filesystem::path side = sidecar_path(a.file);
+  nlohmann::json sc;
+  if (std::ifstream in(side); in) sc = nlohmann::json::parse(in, nullptr, false);
+  if (sc.is_object()) {
+    j["sidecar"] = side.string();
+    if (sc.contains("input")) j["input"] = sc["input"];
+    if (sc.contains("options")) j["options"] = sc["options"];
+    if (sc.contains("layers") && sc["layers"].is_array()) {
+      nlohmann::ordered_json layers = nlohmann::ordered_json::array();
+      for (const auto& l : sc["layers"])
+        if (l.is_object() && l.contains("name") && l.contains("w"))
+          layers.push_back({{"name", l["name"]}, {"w", l["w"]}});
+      j["layers"] = layers;
+    }
+  }
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("%s (parametrization: u, v, w, valid per voxel)\n", a.file.c_str());
+  std::printf("  dims      %s  (%zu voxels, %zu parametrized)\n", dims_text(g.dims).c_str(),
+              p.valid.size(), valid);
+  print_geometry(g);
+  if (valid)
+    std::printf("  ranges    u %g .. %g  v %g .. %g  w %g .. %g\n", lo[0], hi[0], lo[1], hi[1],
+                lo[2], hi[2]);
+  if (j.contains("input") && j["input"].is_string())
+    std::printf("  made from %s\n", j["input"].get<std::string>().c_str());
+  if (j.contains("options") && j["options"].contains("downsample"))
+    std::printf("  downsample %s\n", j["options"]["downsample"].dump().c_str());
+  if (j.contains("layers"))
+    for (const auto& l : j["layers"])
+      if (l["name"].is_string() && l["w"].is_number())
+        std::printf("  layer     %s  w = %g\n", l["name"].get<std::string>().c_str(),
+                    l["w"].get<double>());
+  return 0;
+}
+
 int run_info(const InfoArgs& a) {
-  const Volume v = read_volume(a.file);
+  Volume v;
+  try {
+    v = read_volume(a.file);
+  } catch (const InputError&) {
+    // Not a scalar volume; perhaps a parametrization (4 components).  If it is not one either,
+    // the volume reader's reason stands.
+    std::optional<ParamVolume> p;
+    try {
+      p = read_param(a.file);
+    } catch (const InputError&) {
+    }
+    if (!p) throw;
+    return run_param_info(a, *p);
+  }
   const VolumeStats s = compute_stats(v, static_cast<std::size_t>(a.bins));
   const Geometry& g = v.geom();
   nlohmann::ordered_json j;
   j["file"] = a.file;
   j["format"] = to_string(detect_format(a.file));
-  j["dims"] = g.dims;
-  j["spacing"] = g.spacing;
-  j["origin"] = g.origin;
-  j["direction"] = g.direction;
+  add_geometry(j, g);
   j["type"] = to_string(v.type());
   j["voxels"] = v.size();
   j["bytes"] = v.size() * bytes_of(v.type());
@@ -53,11 +144,7 @@ int run_info(const InfoArgs& a) {
               static_cast<long long>(g.dims[0]), static_cast<long long>(g.dims[1]),
               static_cast<long long>(g.dims[2]), v.size(),
               std::string(to_string(v.type())).c_str());
-  std::printf("  spacing   %g %g %g\n", g.spacing[0], g.spacing[1], g.spacing[2]);
-  std::printf("  origin    %g %g %g\n", g.origin[0], g.origin[1], g.origin[2]);
-  std::printf("  direction %g %g %g / %g %g %g / %g %g %g\n", g.direction[0], g.direction[3],
-              g.direction[6], g.direction[1], g.direction[4], g.direction[7], g.direction[2],
-              g.direction[5], g.direction[8]);
+  print_geometry(g);
   std::printf("  range     %g .. %g  mean %g  stddev %g  nonzero %zu\n", s.min, s.max, s.mean,
               s.stddev, s.nonzero);
   std::printf("  quantiles");
@@ -75,7 +162,10 @@ Run add_info(CLI::App& app, const Globals&) {
   auto args = std::make_shared<InfoArgs>();
   auto* sub =
       app.add_subcommand("info", "Dims, spacing, type, value range and quantiles of a volume");
-  sub->add_option("FILE", args->file, "Volume (.nrrd .nhdr .mha .mhd .nii .nii.gz)")->required();
+  sub->add_option("FILE", args->file,
+                  "Volume (.nrrd .nhdr .mha .mhd .nii .nii.gz, a DICOM folder) or a "
+                  "parametrization (NAME.uvw.nrrd)")
+      ->required();
   sub->add_flag("--json", args->json, "Print one JSON object");
   sub->add_option("--bins", args->bins, "Histogram bins")->check(CLI::Range(1, 4096));
   return [args] { return run_info(*args); };

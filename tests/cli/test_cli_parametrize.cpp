@@ -121,6 +121,20 @@ TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
   const strata::Mask outer = strata::classify(scan, strata::parse_spec("iso:500"));
   EXPECT_EQ(p.valid, strata::downsample_mask(outer, p.geom).data);
 
+  // strata info reads it as what it is, with what its sidecar says.
+  const auto ri = run_cli("info " + q(dir / "o2.uvw.nrrd") + " --json");
+  ASSERT_EQ(ri.exit_code, 0) << ri.err;
+  const auto info = nlohmann::json::parse(ri.out);
+  EXPECT_EQ(info["format"], "parametrization");
+  EXPECT_EQ(info["dims"], nlohmann::json::parse("[24, 24, 24]"));
+  std::size_t valid = 0;
+  for (auto x : p.valid) valid += x;
+  EXPECT_EQ(info["parametrized"].get<std::size_t>(), valid);
+  EXPECT_EQ(info["options"]["downsample"], 2);
+  ASSERT_EQ(info["layers"].size(), 2u);
+  EXPECT_DOUBLE_EQ(info["ranges"]["w"][1].get<double>(), 1.0);
+  EXPECT_NE(run_cli("info " + q(dir / "o2.uvw.nrrd")).out.find("downsample 2"), std::string::npos);
+
   const std::string layers =
       R"("texture_layers": [{"range": [400, 100000], "texture": "checker", "effect": "color"}])";
   auto scene = [&](const std::string& uvw) {

@@ -95,3 +95,32 @@ TEST(CliDemo, ScanNeedsOuter) {
   EXPECT_NE(r.err.find("--outer"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "g" / "index.md"));
 }
+
+TEST(CliDemo, ACraniumParametrizedCoarserIsRenderedAtFullResolution) {
+  // The README's --scan run with --downsample 2: the head parametrized on 128 x 128 x 54, the
+  // panels rendered from the 256 x 256 x 108 masks with that uvw.  Fig. 12's uvw-as-rgb panel
+  // shows the parametrization: many colours, which a lookup on the wrong grid would not give.
+  STRATA_REQUIRE_SHARED_DATA();
+  ScratchDir dir;
+  const auto out = dir / "g";
+  const auto r = run_cli(
+      "demo --size 40 --image 64 -o " + q(out) + " --scan " +
+      q(strata::test::shared_data() / "cranium-ct/cranium.nhdr") +
+      " --outer iso:-142 --largest --fill-cavities --close 6 --skeleton-open 3 --layer iso:226 "
+      "--layer-close 3 --downsample 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string md = read_file(out / "index.md");
+  EXPECT_NE(md.find("cranium.nhdr"), std::string::npos);
+  const auto img = strata::render::load_image(out / "scan-uvw.png");
+  std::set<std::uint32_t> colours;
+  std::size_t object = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const auto* p = img.at(x, y);
+      if (p[0] > 240 && p[1] > 240 && p[2] > 240) continue;
+      ++object;
+      colours.insert(std::uint32_t(p[0] / 8) << 10 | std::uint32_t(p[1] / 8) << 5 | p[2] / 8u);
+    }
+  EXPECT_GT(object, std::size_t(img.width * img.height / 8));
+  EXPECT_GT(colours.size(), 150u) << "uvw as rgb shows too few colours";
+}

@@ -176,7 +176,8 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
         a.scan + " (" + a.outer.spec + ", --downsample " + std::to_string(a.downsample) + ")");
   PipelineOptions opt;
   opt.skeleton.open_radius = a.skeleton_open;
-  const PipelineResult r = parametrize_volume(om.mask, layers, opt, bar.callback());
+  const PipelineResult r =
+      parametrize_with_hint(om.mask, layers, opt, bar.callback(), a.downsample);
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
   o.uvw = render::to_uvw(r.param);

@@ -26,6 +26,7 @@ struct ParamArgs {
   bool no_adapt = false, json = false;
   int layer_close = 0;
   int downsample = 1;
+  double max_memory_mib = 0;
 };
 
 int run_parametrize(ParamArgs& a, const Globals& g) {
@@ -35,6 +36,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   a.opt.param.adapt_w = !a.no_adapt;
   a.opt.param.relax.threads = a.opt.skeleton.threads;  // one --threads for every stage
   a.opt.param.boundary.threads = a.opt.skeleton.threads;
+  a.opt.skeleton.max_bytes = static_cast<std::size_t>(a.max_memory_mib * 1024.0 * 1024.0);
   std::error_code ec;
   if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) &&
       !fs::is_directory(a.keep_stages, ec))
@@ -53,7 +55,8 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     downsample_inputs(
         om, layers, a.downsample, a.outer,
         a.file + " (" + a.outer.spec + ", --downsample " + std::to_string(a.downsample) + ")");
-  const PipelineResult r = parametrize_volume(om.mask, layers, a.opt, bar.callback());
+  const PipelineResult r =
+      parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), a.downsample);
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
 
@@ -128,6 +131,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
                   "Parametrize on a grid N times coarser over the same box (a clinical CT); the "
                   "renderer textures the full scan with it")
       ->check(CLI::Range(1, 16));
+  sub->add_option("--max-memory", a->max_memory_mib,
+                  "Refuse (exit 2) if the potential field needs more than this many MiB (default: "
+                  "the memory available)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--keep-stages", a->keep_stages,
                   "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
   sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")

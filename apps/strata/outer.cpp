@@ -90,4 +90,18 @@ void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, i
         clean_mask(downsample_mask(l.region, coarse), {.largest = true, .fill_cavities = true});
 }
 
+PipelineResult parametrize_with_hint(const Mask& outer, const std::vector<LayerOfInterest>& layers,
+                                     const PipelineOptions& opt, const ProgressFn& progress,
+                                     int downsample) {
+  try {
+    return parametrize_volume(outer, layers, opt, progress);
+  } catch (const MemoryLimitError& e) {
+    // The field's arrays grow with the object's bounding box (padded): a factor N takes a large
+    // box's N^3 down, a small one's less.
+    throw InputError(e.subject(),
+                     e.reason() + (downsample > 1 ? "; a larger --downsample needs less"
+                                                  : "; --downsample 2 needs up to 8x less"));
+  }
+}
+
 }  // namespace strata::cli

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "strata/param/parametrize.h"
+#include "strata/param/pipeline.h"
 #include "strata/util/progress.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/grid.h"
@@ -44,5 +45,11 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
 /// to be genus 0 unless --any-topology (`what` names it in the error).
 void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, int factor,
                        const OuterArgs& a, const std::string& what);
+
+/// parametrize_volume, with a hint added to a memory limit's error: how --downsample lowers it
+/// (`downsample`: the factor already in use).
+PipelineResult parametrize_with_hint(const Mask& outer, const std::vector<LayerOfInterest>& layers,
+                                     const PipelineOptions& opt, const ProgressFn& progress,
+                                     int downsample);
 
 }  // namespace strata::cli

@@ -177,3 +177,22 @@ TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
   EXPECT_NE(r0.err.find("--downsample"), std::string::npos) << r0.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
 }
+
+TEST(CliParametrize, AMemoryLimitSaysHowDownsamplingHelps) {
+  // The onion at 48^3: the potential field needs about 31 MiB on the scan's grid and 11 MiB on
+  // the grid half as fine.  With 20 MiB allowed the first is refused with the hint, the second
+  // runs.
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom onion --size 48 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const std::string base =
+      "parametrize " + q(dir / "onion.nrrd") + " --outer iso:500 --max-memory 20";
+  const auto r = run_cli(base + " -o " + q(dir / "x.uvw.nrrd"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(strata::test::line_count(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("potential field: needs"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--downsample 2"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
+  const auto r2 = run_cli(base + " --downsample 2 -o " + q(dir / "x.uvw.nrrd"));
+  EXPECT_EQ(r2.exit_code, 0) << r2.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "x.uvw.nrrd"));
+}

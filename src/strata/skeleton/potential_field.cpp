@@ -415,10 +415,11 @@ PotentialField potential_field(const Mask& mask, const FieldOptions& opt,
       potential_field_bytes(cg.dims, opt.use_fft) + mask.size() * (sizeof(Vec3) + 1);
   const std::size_t limit = opt.max_bytes ? opt.max_bytes : available_memory_bytes();
   if (need > limit)
-    throw InputError(kSubject, "needs " + gib(need) + " GiB of memory, only " + gib(limit) +
-                                   " GiB available (object bounding box " +
-                                   std::to_string(cg.dims[0]) + "x" + std::to_string(cg.dims[1]) +
-                                   "x" + std::to_string(cg.dims[2]) + " with padding)");
+    throw MemoryLimitError(kSubject, "needs " + gib(need) + " GiB of memory, only " + gib(limit) +
+                                         " GiB available (object bounding box " +
+                                         std::to_string(cg.dims[0]) + "x" +
+                                         std::to_string(cg.dims[1]) + "x" +
+                                         std::to_string(cg.dims[2]) + " with padding)");
 
   Mask crop(cg);
   for (std::int64_t k = 0; k < cg.dims[2]; ++k)

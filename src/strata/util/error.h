@@ -29,4 +29,11 @@ class InputError : public std::runtime_error {
   std::string reason_;
 };
 
+/// Input that would need more memory than the limit (or than is available): the caller may know
+/// how to ask for less (strata parametrize: --downsample).
+class MemoryLimitError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 }  // namespace strata

@@ -41,11 +41,11 @@ void row(const std::filesystem::path& shared, const Scan& s) {
   if (s.downsample > 1) {
     // As the CLI does (apps/strata/outer.cpp, downsample_inputs).
     const Geometry coarse = coarsened(outer.geom, s.downsample);
-    outer_mask = clean_mask(downsample_mask(outer, coarse),
-                            {.largest = s.outer_clean.largest,
-                             .fill_cavities = s.outer_clean.fill_cavities});
-    layer.region = clean_mask(downsample_mask(layer.region, coarse),
-                              {.largest = true, .fill_cavities = true});
+    outer_mask = clean_mask(
+        downsample_mask(outer, coarse),
+        {.largest = s.outer_clean.largest, .fill_cavities = s.outer_clean.fill_cavities});
+    layer.region =
+        clean_mask(downsample_mask(layer.region, coarse), {.largest = true, .fill_cavities = true});
   }
   PipelineOptions opt;
   opt.skeleton.open_radius = s.skeleton_open;

@@ -611,6 +611,8 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
     throw InputError("--outer", "--outer and --layer describe the --scan FILE; give --scan too");
   if (!a.scan.empty() && a.outer.spec.empty())
     throw InputError("--scan", "--scan FILE needs --outer SPEC");
+  if (a.scan.empty() && a.downsample > 1)
+    throw InputError("--downsample", "parametrizes the --scan FILE coarser; give --scan too");
   std::error_code ec;
   if (fs::exists(a.output, ec) && !fs::is_directory(a.output, ec))
     throw InputError(a.output, "exists and is not a directory");

@@ -31,7 +31,9 @@ int run_eval(EvalArgs& a, const Globals& g) {
   const render::UvwVolume uvw = render::read_uvw(a.param);
   // A parametrization of a coarsened copy (strata parametrize --downsample) is measured on its
   // own grid: the scan resampled onto it, which is the object the parametrization saw.
-  const bool resampled = !scan.geom.same_grid(uvw.geom) && same_box(scan.geom, uvw.geom);
+  bool coarser = uvw.geom.dims != scan.geom.dims;
+  for (int k = 0; k < 3; ++k) coarser = coarser && uvw.geom.dims[k] <= scan.geom.dims[k];
+  const bool resampled = coarser && same_box(scan.geom, uvw.geom);
   if (resampled)
     scan = resample_trilinear(scan, uvw.geom);
   else if (!scan.geom.same_grid(uvw.geom))

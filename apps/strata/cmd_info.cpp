@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -42,7 +43,8 @@ void print_geometry(const Geometry& g) {
 int run_param_info(const InfoArgs& a, const ParamVolume& p) {
   const Geometry& g = p.geom;
   std::size_t valid = 0;
-  float lo[3] = {1, 1, 1}, hi[3] = {0, 0, 0};
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  float lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf};
   for (std::size_t n = 0; n < p.valid.size(); ++n) {
     if (!p.valid[n]) continue;
     ++valid;
@@ -98,18 +100,33 @@ int run_param_info(const InfoArgs& a, const ParamVolume& p) {
   return 0;
 }
 
+/// Whether `file` starts like a NRRD with "dimension: 4" in its header (up to the first blank
+/// line): the only files read_param can take.
+bool nrrd_header_has_4_dimensions(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("NRRD", 0) != 0) return false;
+  for (int n = 0; n < 256 && std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) break;
+    if (line.rfind("dimension:", 0) == 0) return line.find('4', 10) != std::string::npos;
+  }
+  return false;
+}
+
 int run_info(const InfoArgs& a) {
   Volume v;
   try {
     v = read_volume(a.file);
   } catch (const InputError&) {
     // Not a scalar volume; perhaps a parametrization (4 components).  If it is not one either,
-    // the volume reader's reason stands.
+    // the volume reader's reason stands.  Only a NRRD whose header says 4 dimensions is read
+    // again (a scan refused as too large for memory is not loaded whole a second time).
     std::optional<ParamVolume> p;
-    try {
-      p = read_param(a.file);
-    } catch (const InputError&) {
-    }
+    if (nrrd_header_has_4_dimensions(a.file)) try {
+        p = read_param(a.file);
+      } catch (const InputError&) {
+      }
     if (!p) throw;
     return run_param_info(a, *p);
   }

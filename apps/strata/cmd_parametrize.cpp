@@ -134,7 +134,7 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_option("--max-memory", a->max_memory_mib,
                   "Refuse (exit 2) if the potential field needs more than this many MiB (default: "
                   "the memory available)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 1e9));
   sub->add_option("--keep-stages", a->keep_stages,
                   "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
   sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")

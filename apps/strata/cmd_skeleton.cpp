@@ -79,7 +79,7 @@ Run add_skeleton(CLI::App& app, const Globals& g) {
   sub->add_option("--max-memory", a->max_memory_mib,
                   "Refuse (exit 2) if the field needs more than this many MiB (default: the "
                   "memory available)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 1e9));
   sub->add_option(
          "--skeleton-open", a->opt.open_radius,
          "Compute the skeleton of the outer mask opened by this radius (voxels): no branches "

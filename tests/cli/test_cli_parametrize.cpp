@@ -146,7 +146,13 @@ TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
   strata::test::write_file(dir / "s.json", scene("o2.uvw.nrrd"));
   const auto rr = run_cli("render " + q(dir / "s.json") + " -o " + q(dir / "s.png"));
   EXPECT_EQ(rr.exit_code, 0) << rr.err;
-  EXPECT_TRUE(std::filesystem::exists(dir / "s.png"));
+  ASSERT_TRUE(std::filesystem::exists(dir / "s.png"));
+  // Without the texture layer the picture is another one: the coarse uvw was applied.
+  std::string plain_scene = scene("o2.uvw.nrrd");
+  plain_scene.replace(plain_scene.find(layers), layers.size(), R"("texture_layers": [])");
+  strata::test::write_file(dir / "p.json", plain_scene);
+  ASSERT_EQ(run_cli("render " + q(dir / "p.json") + " -o " + q(dir / "p.png")).exit_code, 0);
+  EXPECT_NE(read_file(dir / "s.png"), read_file(dir / "p.png"));
 
   // A parametrization of another scan (another box) is refused, naming the uvw.
   ASSERT_EQ(run_cli("phantom onion --size 40 -o " + q(dir / "small.nrrd")).exit_code, 0);

@@ -94,12 +94,18 @@ TEST(CliDemo, ScanNeedsOuter) {
   EXPECT_EQ(strata::test::line_count(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find("--outer"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "g" / "index.md"));
+  const auto r2 = run_cli("demo -o " + q(dir / "g") + " --downsample 2");
+  EXPECT_EQ(r2.exit_code, 2);
+  EXPECT_EQ(strata::test::line_count(r2.err), 1u) << r2.err;
+  EXPECT_NE(r2.err.find("--downsample"), std::string::npos) << r2.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "g" / "index.md"));
 }
 
 TEST(CliDemo, ACraniumParametrizedCoarserIsRenderedAtFullResolution) {
-  // The README's --scan run with --downsample 2: the head parametrized on 128 x 128 x 54, the
-  // panels rendered from the 256 x 256 x 108 masks with that uvw.  Fig. 12's uvw-as-rgb panel
-  // shows the parametrization: many colours, which a lookup on the wrong grid would not give.
+  // The README's --scan run with --downsample 2, end to end on the real scan: the head
+  // parametrized on 128 x 128 x 54, the panels rendered from the 256 x 256 x 108 masks with that
+  // uvw.  Fig. 12's uvw-as-rgb panel shows a parametrization over the head (many colours); that
+  // the lookup reads the right voxels is test_renderer.cpp's (against the CPU oracle).
   STRATA_REQUIRE_SHARED_DATA();
   ScratchDir dir;
   const auto out = dir / "g";

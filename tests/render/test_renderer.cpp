@@ -415,6 +415,15 @@ TEST(Renderer, ACoarserUvwOverTheSameBoxTexturesTheVolume) {
   const Diff d = compare(a, b);
   EXPECT_LT(d.rmse, 4.0);
   EXPECT_LT(d.rmse * 4, compare(a, fine.render(plain).color).rmse) << "the texture is not there";
+  // A new volume of other dims over the same box keeps the uvw; one over another box drops it.
+  Grid<float> other = make_phantom(PhantomKind::sphere, {.size = kSize - 8}).volume;
+  other.geom = regridded(volume.geom, other.geom.dims);
+  r.set_volume(other);
+  EXPECT_GT(compare(r.render(s).color, r.render(plain).color).changed, 300) << "uvw dropped";
+  other.geom.origin[2] += 5;
+  r.set_volume(other);
+  EXPECT_EQ(compare(r.render(s).color, r.render(plain).color).max, 0) << "uvw kept";
+  r.set_volume(volume);
   // A grid over another box is refused, naming the uvw.
   UvwVolume moved = coarse;
   moved.geom.origin[0] += 3;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/cpu_sampler.h"
@@ -286,3 +287,62 @@ TEST(Images, PngRoundTrip) {
 
 }  // namespace
 }  // namespace strata::render
+
+TEST(ValidWithinReach, CoversEveryCornerASampleNearTheVoxelUses) {
+  // Against sampling: for samples spread over the cells around each volume voxel (one voxel
+  // either way), every uvw corner with weight in the lookup (clamped to the grid) that is valid
+  // must make the voxel "within reach" (the renderer would otherwise prune a sample that can be
+  // displaced).  Uvw grids coarser than, equal to and finer than the volume's.
+  using strata::Index3;
+  using strata::render::valid_within_reach;
+  std::mt19937 rng(7);
+  std::bernoulli_distribution bit(0.03);
+  const Index3 nv{11, 9, 7};
+  for (const Index3 nu : {Index3{11, 9, 7}, Index3{6, 5, 3}, Index3{4, 3, 7}, Index3{17, 13, 7}}) {
+    const std::size_t count = std::size_t(nu[0] * nu[1] * nu[2]);
+    std::vector<std::uint16_t> valid(count);
+    for (auto& v : valid) v = bit(rng) ? 1 : 0;
+    const std::vector<std::uint16_t> near = valid_within_reach(valid, nu, nv);
+    ASSERT_EQ(near.size(), std::size_t(nv[0] * nv[1] * nv[2]));
+    std::size_t reached = 0;
+    for (std::int64_t k = 0; k < nv[2]; ++k)
+      for (std::int64_t j = 0; j < nv[1]; ++j)
+        for (std::int64_t i = 0; i < nv[0]; ++i) {
+          const std::int64_t at[3] = {i, j, k};
+          // Per axis, the uvw corners a sample at volume index at + t, t in (-1, 1), weighs.
+          std::int64_t lo[3], hi[3];
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = nu[a];
+            hi[a] = -1;
+            for (int s = -99; s <= 99; ++s) {
+              const double x = double(at[a]) + double(s) / 100.0;  // volume index
+              const double y = (x + 0.5) * double(nu[a]) / double(nv[a]) - 0.5;
+              const double f = y - std::floor(y);
+              for (int o = 0; o < 2; ++o) {
+                if ((o ? f : 1.0 - f) <= 0) continue;
+                const std::int64_t c =
+                    std::clamp<std::int64_t>(std::int64_t(std::floor(y)) + o, 0, nu[a] - 1);
+                lo[a] = std::min(lo[a], c);
+                hi[a] = std::max(hi[a], c);
+              }
+            }
+          }
+          bool any = false;
+          for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+            for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+              for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+                any = any || valid[std::size_t(x + nu[0] * (y + nu[1] * z))] != 0;
+          const std::uint16_t got = near[std::size_t(i + nv[0] * (j + nv[1] * k))];
+          if (any) {
+            ASSERT_EQ(got, 1) << "voxel " << i << "," << j << "," << k << " pruned, uvw grid "
+                              << nu[0] << "x" << nu[1] << "x" << nu[2];
+          }
+          // On equal grids it is exactly the 3 x 3 x 3 neighbourhood, no wider.
+          if (nu == nv) {
+            EXPECT_EQ(got, any ? 1 : 0);
+          }
+          reached += got;
+        }
+    EXPECT_LT(reached, near.size()) << "nothing pruned";
+  }
+}

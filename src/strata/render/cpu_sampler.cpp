@@ -126,7 +126,7 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
   std::array<Vec3f, 8> dw{};
   UvwSample out;
   int ref = -1;
-  float best = -1;
+  float best = 0;  // a corner of weight 0 cannot be the reference: W would be 0
   for (int k = 0; k < 8; ++k) {
     const int o[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
     Vec3f wa, s;
@@ -215,6 +215,46 @@ FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const Render
     if (uvw) out.uvw = sample_uvw(*uvw, tc_at(hi), s.filter, s.seam_tau);
     return out;
   }
+}
+
+std::vector<std::uint16_t> valid_within_reach(const std::vector<std::uint16_t>& valid,
+                                              const Index3& nu, const Index3& nv) {
+  std::vector<std::uint16_t> a = valid;
+  Index3 cur = nu;  // dims of `a`: axes before `axis` already on the volume's grid
+  for (int axis = 0; axis < 3; ++axis) {
+    Index3 next = cur;
+    next[axis] = nv[axis];
+    const std::int64_t nu_a = nu[axis], nv_a = nv[axis];
+    std::vector<std::int64_t> lo(static_cast<std::size_t>(nv_a)), hi(lo.size());
+    const double rho = double(nu_a) / double(nv_a);
+    for (std::int64_t i = 0; i < nv_a; ++i) {
+      const double x = (double(i) + 0.5) * rho - 0.5;
+      lo[std::size_t(i)] = std::clamp<std::int64_t>(std::int64_t(std::floor(x - rho)), 0, nu_a - 1);
+      hi[std::size_t(i)] = std::clamp<std::int64_t>(std::int64_t(std::ceil(x + rho)), 0, nu_a - 1);
+    }
+    std::vector<std::uint16_t> b(std::size_t(next[0] * next[1] * next[2]));
+    std::vector<std::int64_t> prefix(std::size_t(nu_a) + 1);
+    const std::int64_t stride_in[3] = {1, cur[0], cur[0] * cur[1]};
+    const std::int64_t stride_out[3] = {1, next[0], next[0] * next[1]};
+    // Every line along `axis`: the other two axes' indices (same in `a` and `b`).
+    const int p = (axis + 1) % 3, q = (axis + 2) % 3;
+    for (std::int64_t y = 0; y < cur[q]; ++y)
+      for (std::int64_t x = 0; x < cur[p]; ++x) {
+        const std::int64_t in0 = x * stride_in[p] + y * stride_in[q];
+        const std::int64_t out0 = x * stride_out[p] + y * stride_out[q];
+        for (std::int64_t j = 0; j < nu_a; ++j)
+          prefix[std::size_t(j) + 1] =
+              prefix[std::size_t(j)] + (a[std::size_t(in0 + j * stride_in[axis])] != 0 ? 1 : 0);
+        for (std::int64_t i = 0; i < nv_a; ++i)
+          b[std::size_t(out0 + i * stride_out[axis])] =
+              prefix[std::size_t(hi[std::size_t(i)]) + 1] > prefix[std::size_t(lo[std::size_t(i)])]
+                  ? 1
+                  : 0;
+      }
+    a = std::move(b);
+    cur = next;
+  }
+  return a;
 }
 
 }  // namespace strata::render

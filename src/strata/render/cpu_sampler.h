@@ -6,6 +6,7 @@
 //   texture coordinate tc = p / extent + 0.5; voxel i's centre at (i + 0.5) / N; clamp to edge.
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "strata/render/settings.h"
 #include "strata/render/uvw.h"
@@ -66,5 +67,16 @@ struct FirstHit {
 /// first sample at or above the hit threshold, refined by bisection with the previous sample.
 FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const RenderSettings& s,
                    int col, int row);
+
+/// Per voxel of the volume's grid (`nv`), whether a valid voxel of the uvw grid (`nu`, over the
+/// same box) lies within reach: among the uvw voxels with weight in the seam-aware lookup of a
+/// sample in one of the volume voxel's 2 x 2 x 2 cells.  A sample at uvw index Y weighs the
+/// voxels j with |Y - j| < 1; the cells around volume voxel i span its centre
+/// X = (i + 0.5) nu / nv - 0.5 plus or minus one volume voxel, rho = nu / nv uvw voxels, so j runs
+/// over [floor(X - rho), ceil(X + rho)] (on equal grids the 3 x 3 x 3 neighbourhood).  Separable:
+/// one axis at a time, with prefix counts along it.  The renderer prunes displacement's
+/// candidates with it (renderer.cpp, update_dilated).
+std::vector<std::uint16_t> valid_within_reach(const std::vector<std::uint16_t>& valid,
+                                              const Index3& nu, const Index3& nv);
 
 }  // namespace strata::render

@@ -174,53 +174,6 @@ std::vector<std::uint16_t> max_filter(const std::vector<std::uint16_t>& in, cons
   return a;
 }
 
-/// Per voxel of the volume's grid (`nv`), whether a valid voxel of the uvw grid (`nu`, over the
-/// same box) lies within reach: among the uvw voxels with weight in the seam-aware lookup of a
-/// sample in one of the volume voxel's 2 x 2 x 2 cells.  A sample at uvw index Y weighs the
-/// voxels j with |Y - j| < 1; the cells around volume voxel i span its centre
-/// X = (i + 0.5) nu / nv - 0.5 plus or minus one volume voxel, rho = nu / nv uvw voxels, so j runs
-/// over [floor(X - rho), ceil(X + rho)] (on equal grids the 3 x 3 x 3 neighbourhood).  Separable:
-/// one axis at a time, with prefix counts along it.
-std::vector<std::uint16_t> valid_within_reach(const std::vector<std::uint16_t>& valid,
-                                              const Index3& nu, const Index3& nv) {
-  std::vector<std::uint16_t> a = valid;
-  Index3 cur = nu;  // dims of `a`: axes before `axis` already on the volume's grid
-  for (int axis = 0; axis < 3; ++axis) {
-    Index3 next = cur;
-    next[axis] = nv[axis];
-    const std::int64_t nu_a = nu[axis], nv_a = nv[axis];
-    std::vector<std::int64_t> lo(static_cast<std::size_t>(nv_a)), hi(lo.size());
-    const double rho = double(nu_a) / double(nv_a);
-    for (std::int64_t i = 0; i < nv_a; ++i) {
-      const double x = (double(i) + 0.5) * rho - 0.5;
-      lo[std::size_t(i)] = std::clamp<std::int64_t>(std::int64_t(std::floor(x - rho)), 0, nu_a - 1);
-      hi[std::size_t(i)] = std::clamp<std::int64_t>(std::int64_t(std::ceil(x + rho)), 0, nu_a - 1);
-    }
-    std::vector<std::uint16_t> b(std::size_t(next[0] * next[1] * next[2]));
-    std::vector<std::int64_t> prefix(std::size_t(nu_a) + 1);
-    const std::int64_t stride_in[3] = {1, cur[0], cur[0] * cur[1]};
-    const std::int64_t stride_out[3] = {1, next[0], next[0] * next[1]};
-    // Every line along `axis`: the other two axes' indices (same in `a` and `b`).
-    const int p = (axis + 1) % 3, q = (axis + 2) % 3;
-    for (std::int64_t y = 0; y < cur[q]; ++y)
-      for (std::int64_t x = 0; x < cur[p]; ++x) {
-        const std::int64_t in0 = x * stride_in[p] + y * stride_in[q];
-        const std::int64_t out0 = x * stride_out[p] + y * stride_out[q];
-        for (std::int64_t j = 0; j < nu_a; ++j)
-          prefix[std::size_t(j) + 1] =
-              prefix[std::size_t(j)] + (a[std::size_t(in0 + j * stride_in[axis])] != 0 ? 1 : 0);
-        for (std::int64_t i = 0; i < nv_a; ++i)
-          b[std::size_t(out0 + i * stride_out[axis])] =
-              prefix[std::size_t(hi[std::size_t(i)]) + 1] > prefix[std::size_t(lo[std::size_t(i)])]
-                  ? 1
-                  : 0;
-      }
-    a = std::move(b);
-    cur = next;
-  }
-  return a;
-}
-
 ShaderFeatures features_of(const RenderSettings& s, bool has_uvw) {
   ShaderFeatures f;
   f.illumination = s.illumination.mode == IlluminationMode::volumetric;
@@ -414,8 +367,9 @@ struct Renderer::Impl {
 
   /// The volume's maximum within the largest displacement (+1 voxel for the trilinear footprint):
   /// a transparent sample whose neighbourhood maximum is below the displaced layer's range cannot
-  /// be displaced into it, so the sample loop need not shade it.  Zero where no voxel of the
-  /// 3x3x3 neighbourhood has a valid uvw: a sample there has no valid corner, so displace()
+  /// be displaced into it, so the sample loop need not shade it.  Zero where no valid uvw voxel
+  /// is within reach (valid_within_reach; on equal grids the 3x3x3 neighbourhood): a sample
+  /// there has no valid corner, so displace()
   /// leaves it alone (the cells with a valid corner keep all 8 corners' maxima).  Without this,
   /// the air around the outer surface was shaded to no effect (3.4x the displaced frame's time
   /// on the cranium).
@@ -620,7 +574,8 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
   impl_->uvw_valid.assign(uvw.data.size(), 0);
   for (std::size_t i = 0; i < uvw.data.size(); ++i)
     impl_->uvw_valid[i] = uvw.data[i][3] > 0.5f ? 1 : 0;
-  impl_->uvw_geom = uvw.geom;
+  // A uvw of the volume's dims is taken as on the volume's grid, whatever geometry it carries.
+  impl_->uvw_geom = uvw.geom.dims == impl_->dims ? impl_->geom : uvw.geom;
   impl_->dilated_radius = -1;
 }
 

@@ -53,7 +53,8 @@ class Renderer {
 
   /// Uploads the intensities and builds the min-max brick grid.
   void set_volume(const Grid<float>& volume);
-  /// Uploads the parametrization; InputError if its dims differ from the volume's.
+  /// Uploads the parametrization: on the volume's grid, or on another grid over the same box
+  /// (strata parametrize --downsample); InputError("uvw", ...) otherwise.
   void set_uvw(const UvwVolume& uvw);
   /// The 2D texture array (TextureLayer::texture indexes it); resized to texture_size^2.
   void set_textures(const std::vector<Image>& images, int texture_size = 256);

@@ -515,7 +515,7 @@ SceneData load_scene_data(const Scene& scene) {
     if (d.uvw->geom.dims == d.volume.geom.dims)
       d.uvw->geom = d.volume.geom;
     else if (scene.uvw->analytic)
-      d.uvw->geom = regridded(d.volume.geom, d.uvw->geom.dims);
+      throw InputError("uvw", "uvw dims differ from the volume's");
     else if (!same_box(d.uvw->geom, d.volume.geom))
       throw InputError("uvw", scene.uvw->path.string() + ": its " + dims_text(d.uvw->geom.dims) +
                                   " voxels cover another box than " + "the volume's " +

@@ -22,7 +22,7 @@ struct Uvw {
 
 // The 8 corners with their trilinear weights; only valid corners and (seam-aware) only those on
 // the reference corner's side: |du| and |dv| below tau, the reference being the valid corner of
-// largest weight.  The normaliser is at least the reference's weight, so never 0.
+// largest weight (a positive one).  The normaliser is at least the reference's weight, so never 0.
 Uvw sample_uvw(vec3 tc) {
   vec3 x = tc * vec3(u_uvw_dims) - 0.5;
   vec3 b = floor(x);
@@ -33,7 +33,7 @@ Uvw sample_uvw(vec3 tc) {
   // put the arrays in memory (llvmpipe gathers it per lane); with constant indices the unrolled
   // loops keep them in registers.
   vec4 r = vec4(0);
-  float best = -1.0;
+  float best = 0.0;  // a corner of weight 0 cannot be the reference (W would be 0)
   // A texel of u_uvw holds the x-neighbours clamp(x - 1) and clamp(x) (Renderer::set_uvw):
   // four fetches give the 8 corners, which is what the lookup's cost on llvmpipe scales with.
   for (int m = 0; m < 4; ++m) {
@@ -51,7 +51,7 @@ Uvw sample_uvw(vec3 tc) {
     }
   }
   Uvw q;
-  q.valid = best >= 0.0;
+  q.valid = best > 0.0;
   q.uvw = vec3(0);
   q.gu = q.gv = q.gw = vec3(0);
   if (!q.valid) return q;

@@ -16,11 +16,6 @@
 
 namespace strata::bench {
 
-/// The geometry of `dims` voxels over the box of `g` (resample.h).
-inline Geometry resampled_geometry(const Geometry& g, const Index3& dims) {
-  return regridded(g, dims);
-}
-
 /// Calls f(i, j, k, tc) for every voxel of `dims`, tc its centre in texture coordinates.
 template <class F>
 void for_each_voxel_parallel(const Index3& dims, F&& f) {
@@ -41,7 +36,7 @@ void for_each_voxel_parallel(const Index3& dims, F&& f) {
 
 inline Grid<float> resample_volume(const Grid<float>& v, const Index3& dims) {
   Grid<float> r;
-  r.geom = resampled_geometry(v.geom, dims);
+  r.geom = regridded(v.geom, dims);
   r.data.resize(r.geom.voxel_count());
   for_each_voxel_parallel(dims, [&](auto i, auto j, auto k, const render::Vec3f& tc) {
     r.data[r.geom.linear(i, j, k)] = render::sample_volume(v, tc);
@@ -52,7 +47,7 @@ inline Grid<float> resample_volume(const Grid<float>& v, const Index3& dims) {
 inline render::UvwVolume resample_uvw(const render::UvwVolume& uvw, const Index3& dims,
                                       float tau = 0.5f) {
   render::UvwVolume r;
-  r.geom = resampled_geometry(uvw.geom, dims);
+  r.geom = regridded(uvw.geom, dims);
   r.data.resize(r.geom.voxel_count());
   for_each_voxel_parallel(dims, [&](auto i, auto j, auto k, const render::Vec3f& tc) {
     const render::UvwSample q = render::sample_uvw(uvw, tc, render::UvwFilter::seam_aware, tau);

@@ -42,9 +42,10 @@ struct DemoArgs {
   std::string output = "demo-out", scan;
   OuterArgs outer;
   std::vector<std::string> layers;
-  int layer_close = 0, skeleton_open = 0, downsample = 1;
-  int size = 96;    ///< the hand phantom's; the others get 2/3 of it (at least 40)
-  int image = 256;  ///< pixels per side of every image
+  int layer_close = 0, skeleton_open = 0;
+  std::string downsample = "1";  // N or auto (parse_downsample)
+  int size = 96;                 ///< the hand phantom's; the others get 2/3 of it (at least 40)
+  int image = 256;               ///< pixels per side of every image
 };
 
 // The 2D texture array of every panel (TextureLayer::texture indexes it; Gallery fills it).
@@ -161,23 +162,18 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   Object o;
   o.name = fs::path(a.scan).filename().string();
   const Volume v = read_volume(a.scan);
-  OuterArgs outer = a.outer;
-  if (a.downsample > 1) outer.any_topology = true;  // checked on the coarse grid
-  OuterMask om = make_outer_mask(v, a.scan, outer, bar.callback());
+  OuterMask om = make_outer_mask(v, a.scan, a.outer, bar.callback(), true);
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.scan, t, a.layer_close));
   // Rendered at the scan's resolution; with --downsample parametrized on the coarser grid over
   // the same box, which the renderer looks up at the same texture coordinates.
   o.volume = mask_volume(om.mask, layers);
-  if (a.downsample > 1)
-    downsample_inputs(
-        om, layers, a.downsample, a.outer,
-        a.scan + " (" + a.outer.spec + ", --downsample " + std::to_string(a.downsample) + ")");
+  const int downsample =
+      apply_downsample(om, layers, a.downsample, 0, a.outer, a.scan, bar, g.quiet);
   PipelineOptions opt;
   opt.skeleton.open_radius = a.skeleton_open;
-  const PipelineResult r =
-      parametrize_with_hint(om.mask, layers, opt, bar.callback(), a.downsample);
+  const PipelineResult r = parametrize_with_hint(om.mask, layers, opt, bar.callback(), downsample);
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
   o.uvw = render::to_uvw(r.param);
@@ -611,7 +607,7 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
     throw InputError("--outer", "--outer and --layer describe the --scan FILE; give --scan too");
   if (!a.scan.empty() && a.outer.spec.empty())
     throw InputError("--scan", "--scan FILE needs --outer SPEC");
-  if (a.scan.empty() && a.downsample > 1)
+  if (a.scan.empty() && a.downsample != "1")
     throw InputError("--downsample", "parametrizes the --scan FILE coarser; give --scan too");
   std::error_code ec;
   if (fs::exists(a.output, ec) && !fs::is_directory(a.output, ec))
@@ -675,9 +671,9 @@ Run add_demo(CLI::App& app, const Globals& g) {
   sub->add_option("--skeleton-open", a->skeleton_open,
                   "Compute the scan's skeleton of the outer mask opened by this radius")
       ->check(CLI::Range(0, 64));
-  sub->add_option("--downsample", a->downsample,
-                  "Parametrize the scan on a grid N times coarser (rendered at full resolution)")
-      ->check(CLI::Range(1, 16));
+  add_downsample_option(sub, a->downsample,
+                        "Parametrize the scan on a grid N times coarser (rendered at full "
+                        "resolution); auto: the smallest N whose potential field fits in memory");
   return [a, &g] { return run_demo(*a, g); };
 }
 

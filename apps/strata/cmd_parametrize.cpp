@@ -25,7 +25,7 @@ struct ParamArgs {
   std::string springs = "hooke", solver = "pcg";
   bool no_adapt = false, json = false;
   int layer_close = 0;
-  int downsample = 1;
+  std::string downsample = "1";  // N or auto (parse_downsample)
   double max_memory_mib = 0;
 };
 
@@ -45,18 +45,14 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const Volume v = read_volume(a.file);
   // With --downsample the object is classified and cleaned at the scan's resolution, then
   // parametrized on the coarse grid, whose topology is what the pipeline needs.
-  OuterArgs outer = a.outer;
-  if (a.downsample > 1) outer.any_topology = true;
-  OuterMask om = make_outer_mask(v, a.file, outer, bar.callback());
+  OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback(), true);
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.file, t, a.layer_close));
-  if (a.downsample > 1)
-    downsample_inputs(
-        om, layers, a.downsample, a.outer,
-        a.file + " (" + a.outer.spec + ", --downsample " + std::to_string(a.downsample) + ")");
+  const int downsample = apply_downsample(om, layers, a.downsample, a.opt.skeleton.max_bytes,
+                                          a.outer, a.file, bar, g.quiet);
   const PipelineResult r =
-      parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), a.downsample);
+      parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), downsample);
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
 
@@ -65,7 +61,8 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   j["input"] = a.file;
   j["output"] = fs::path(a.output).filename().string();
   j["options"] = {{"outer", a.outer.spec},
-                  {"downsample", a.downsample},
+                  {"downsample", downsample},
+                  {"downsample_auto", a.downsample == "auto"},
                   {"layers", a.layers},
                   {"springs", a.springs},
                   {"solver", a.solver},
@@ -97,9 +94,9 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const auto& q = r.param.quality;
   std::cout << a.output << ": " << r.cut.lattice.masses.size() << " voxels parametrized in "
             << j["seconds"]["total"].get<double>() << " s";
-  if (a.downsample > 1)
+  if (downsample > 1)
     std::cout << " on a " << dims_text(om.mask.dims()) << " grid (the scan's "
-              << dims_text(v.geom().dims) << " / " << a.downsample << ")";
+              << dims_text(v.geom().dims) << " / " << downsample << ")";
   std::cout << "\n";
   for (const auto& l : j["layers"])
     std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
@@ -127,10 +124,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
                   "Close the layers' regions by this radius (voxels) before filling their "
                   "cavities: a layer of interest must be a closed genus-0 surface")
       ->check(CLI::Range(0, 64));
-  sub->add_option("--downsample", a->downsample,
-                  "Parametrize on a grid N times coarser over the same box (a clinical CT); the "
-                  "renderer textures the full scan with it")
-      ->check(CLI::Range(1, 16));
+  add_downsample_option(sub, a->downsample,
+                        "Parametrize on a grid N times coarser over the same box (a clinical CT); "
+                        "the renderer textures the full scan with it.  auto: the smallest N whose "
+                        "potential field fits in --max-memory");
   sub->add_option("--max-memory", a->max_memory_mib,
                   "Refuse (exit 2) if the potential field needs more than this many MiB (default: "
                   "the memory available)")

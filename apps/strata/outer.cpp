@@ -1,7 +1,10 @@
 #include "outer.h"
 
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
+#include "strata/skeleton/potential_field.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
 #include "strata/volume/resample.h"
@@ -23,7 +26,7 @@ void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required) {
 }
 
 OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
-                          const ProgressFn& progress) {
+                          const ProgressFn& progress, bool defer_topology) {
   const OuterSpec spec = parse_spec(a.spec);
   if (progress) progress("classify", 0.0);
   Mask m;
@@ -40,9 +43,9 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
   m = clean_mask(std::move(m), a.clean);
   if (progress) progress("classify", 0.7);
   OuterMask out{std::move(m), {}};
-  out.topology = analyze_topology(out.mask);
+  if (!defer_topology) out.topology = analyze_topology(out.mask);
   if (progress) progress("classify", 1.0);
-  if (!a.any_topology) require_genus0(out.topology, file + " (" + a.spec + ")");
+  if (!defer_topology && !a.any_topology) require_genus0(out.topology, file + " (" + a.spec + ")");
   return out;
 }
 
@@ -79,15 +82,102 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
 }
 
 void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, int factor,
-                       const OuterArgs& a, const std::string& what) {
+                       const OuterArgs& a, const std::string& file) {
   const Geometry coarse = coarsened(outer.mask.geom, factor);
   outer.mask = clean_mask(downsample_mask(outer.mask, coarse),
                           {.largest = a.clean.largest, .fill_cavities = a.clean.fill_cavities});
   outer.topology = analyze_topology(outer.mask);
-  if (!a.any_topology) require_genus0(outer.topology, what);
+  if (!a.any_topology)
+    require_genus0(outer.topology, std::string(file)
+                                       .append(" (")
+                                       .append(a.spec)
+                                       .append(", --downsample ")
+                                       .append(std::to_string(factor))
+                                       .append(")"));
   for (auto& l : layers)
     l.region =
         clean_mask(downsample_mask(l.region, coarse), {.largest = true, .fill_cavities = true});
+}
+
+void add_downsample_option(CLI::App* sub, std::string& text, const std::string& help) {
+  sub->add_option("--downsample", text, help)
+      ->type_name("N|auto")
+      ->check(CLI::Validator(
+          [](std::string& t) {
+            try {
+              parse_downsample(t);
+            } catch (const InputError& e) {
+              return e.reason();
+            }
+            return std::string();
+          },
+          "N|auto"));
+}
+
+int parse_downsample(const std::string& text) {
+  if (text == "auto") return 0;
+  char* end = nullptr;
+  const long n = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || end != text.c_str() + text.size() || n < 1 || n > 16)
+    throw InputError("--downsample", "'" + text + "' is neither a factor from 1 to 16 nor auto");
+  return int(n);
+}
+
+namespace {
+
+// In MiB, the unit of --max-memory.
+std::string mib_text(std::size_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f MiB", std::ceil(double(bytes) / (1024.0 * 1024.0)));
+  return buf;
+}
+
+}  // namespace
+
+int auto_downsample(const Mask& outer, std::size_t max_bytes, const std::string& file,
+                    std::size_t* need) {
+  const std::size_t limit = max_bytes ? max_bytes : available_memory_bytes();
+  std::size_t n1 = 0;
+  for (int n = 1; n <= 16; ++n) {
+    // The vote's mask, before the cleaning that can only shrink its box.
+    const std::size_t b =
+        n == 1 ? potential_field_need(outer, true)
+               : potential_field_need(downsample_mask(outer, coarsened(outer.geom, n)), true);
+    if (n == 1) n1 = b;
+    if (b <= limit) {
+      if (need) *need = b;
+      return n;
+    }
+  }
+  throw InputError(file, std::string("--downsample auto: even a factor of 16 needs more than ")
+                             .append(mib_text(limit))
+                             .append(" (")
+                             .append(mib_text(n1))
+                             .append(" at the scan's resolution)"));
+}
+
+int apply_downsample(OuterMask& outer, std::vector<LayerOfInterest>& layers,
+                     const std::string& text, std::size_t max_bytes, const OuterArgs& a,
+                     const std::string& file, ProgressBar& bar, bool quiet) {
+  int n = parse_downsample(text);
+  if (n == 0) {
+    std::size_t need = 0;
+    n = auto_downsample(outer.mask, max_bytes, file, &need);
+    if (!quiet) {
+      bar.finish();
+      const std::string limit = max_bytes ? std::string("--max-memory ").append(mib_text(max_bytes))
+                                          : mib_text(available_memory_bytes()).append(" available");
+      std::fprintf(stderr, "--downsample auto: %d (the potential field needs %s; %s)\n", n,
+                   mib_text(need).c_str(), limit.c_str());
+    }
+  }
+  if (n > 1) {
+    downsample_inputs(outer, layers, n, a, file);
+  } else {
+    outer.topology = analyze_topology(outer.mask);
+    if (!a.any_topology) require_genus0(outer.topology, file + " (" + a.spec + ")");
+  }
+  return n;
 }
 
 PipelineResult parametrize_with_hint(const Mask& outer, const std::vector<LayerOfInterest>& layers,

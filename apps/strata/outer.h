@@ -30,8 +30,10 @@ struct OuterMask {
 
 /// Classifies `v` (read from `file`) by the spec, cleans the mask, and checks that the object is
 /// genus 0 unless --any-topology was given (InputError with what was found and what to try).
+/// With `defer_topology` the analysis and the check are left to apply_downsample: on a coarser
+/// grid the pipeline needs that grid's topology, and the scan's would be an analysis for nothing.
 OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
-                          const ProgressFn& progress);
+                          const ProgressFn& progress, bool defer_topology = false);
 
 /// "iso:1500@0.4" -> the layer of iso:1500 with w = 0.4; "iso:1500" -> w from d_f / d_o.
 /// The region is cleaned as a nested genus-0 layer needs: closed by `close_radius` (bridges the
@@ -42,9 +44,31 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
 /// The outer mask and the layers' regions on the grid `factor` times coarser over the same box
 /// (resample.h: a majority vote), cleaned again as before (the outer mask's --largest and
 /// --fill-cavities; a layer's largest component, cavities filled), and the outer mask checked
-/// to be genus 0 unless --any-topology (`what` names it in the error).
+/// to be genus 0 unless --any-topology (the error names `file`, the spec and the factor).
 void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, int factor,
-                       const OuterArgs& a, const std::string& what);
+                       const OuterArgs& a, const std::string& file);
+
+/// Adds --downsample N|auto to `sub` (`text`: "1" by default).
+void add_downsample_option(CLI::App* sub, std::string& text, const std::string& help);
+
+/// --downsample's factor: N in [1, 16], or 0 for "auto".  InputError naming --downsample.
+int parse_downsample(const std::string& text);
+
+/// For --downsample auto: the smallest factor in [1, 16] whose coarse object's potential field
+/// (the pipeline's largest allocation, potential_field_need) fits in `max_bytes` (0: the memory
+/// available now).  `need` receives that estimate.  InputError naming `file` when even 16 does
+/// not fit.
+int auto_downsample(const Mask& outer, std::size_t max_bytes, const std::string& file,
+                    std::size_t* need = nullptr);
+
+/// After make_outer_mask(..., defer_topology = true) and make_layer_of_interest: resolves
+/// `text` (parse_downsample, auto_downsample with `max_bytes`), moves outer and layers to the
+/// coarse grid (downsample_inputs) or, at factor 1, checks the outer mask's topology on the
+/// scan's grid.  Returns the factor; with `quiet` false an automatic choice is said on stderr
+/// (ending `bar`'s line first).
+int apply_downsample(OuterMask& outer, std::vector<LayerOfInterest>& layers,
+                     const std::string& text, std::size_t max_bytes, const OuterArgs& a,
+                     const std::string& file, ProgressBar& bar, bool quiet);
 
 /// parametrize_volume, with a hint added to a memory limit's error: how --downsample lowers it
 /// (`downsample`: the factor already in use).

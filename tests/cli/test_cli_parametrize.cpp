@@ -202,3 +202,54 @@ TEST(CliParametrize, AMemoryLimitSaysHowDownsamplingHelps) {
   EXPECT_EQ(r2.exit_code, 0) << r2.err;
   EXPECT_TRUE(std::filesystem::exists(dir / "x.uvw.nrrd"));
 }
+
+TEST(CliParametrize, DownsampleAutoPicksTheSmallestFactorThatFits) {
+  // The same onion: 31 MiB for the field on the scan's grid, 12 at half resolution, 10 at a
+  // third (8 of them FFTW's pages).  auto takes the finest grid that fits --max-memory, says so,
+  // and writes the factor to the report; nothing fits in 1 MiB.
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom onion --size 48 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const std::string base =
+      "parametrize " + q(dir / "onion.nrrd") + " --outer iso:500 --downsample auto";
+  struct Case {
+    int mib;
+    int factor;
+    strata::Index3 dims;
+  };
+  for (const Case c :
+       {Case{64, 1, {48, 48, 48}}, Case{20, 2, {24, 24, 24}}, Case{10, 3, {16, 16, 16}}}) {
+    const auto r = run_cli(base + " --max-memory " + std::to_string(c.mib) + " --json -o " +
+                           q(dir / "a.uvw.nrrd"));
+    ASSERT_EQ(r.exit_code, 0) << c.mib << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["options"]["downsample"], c.factor) << c.mib;
+    EXPECT_EQ(j["options"]["downsample_auto"], true);
+    EXPECT_EQ(strata::read_param(dir / "a.uvw.nrrd").geom.dims, c.dims) << c.mib;
+    EXPECT_NE(r.err.find("--downsample auto: " + std::to_string(c.factor)), std::string::npos)
+        << r.err;
+  }
+  // The factor auto took gives the same file when given by hand.
+  const auto rb = run_cli(base + " --max-memory 20 -o " + q(dir / "b.uvw.nrrd"));
+  ASSERT_EQ(rb.exit_code, 0) << rb.err;
+  const auto rh = run_cli("parametrize " + q(dir / "onion.nrrd") +
+                          " --outer iso:500 --downsample 2 -o " + q(dir / "h.uvw.nrrd"));
+  ASSERT_EQ(rh.exit_code, 0) << rh.err;
+  EXPECT_EQ(read_file(dir / "b.uvw.nrrd"), read_file(dir / "h.uvw.nrrd"));
+
+  const auto rq = run_cli("--quiet " + base + " --max-memory 20 -o " + q(dir / "q.uvw.nrrd"));
+  EXPECT_EQ(rq.exit_code, 0);
+  EXPECT_EQ(rq.err, "");
+
+  const auto rn = run_cli(base + " --max-memory 1 -o " + q(dir / "n.uvw.nrrd"));
+  EXPECT_EQ(rn.exit_code, 2);
+  EXPECT_EQ(strata::test::line_count(rn.err), 1u) << rn.err;
+  EXPECT_NE(rn.err.find("onion.nrrd"), std::string::npos) << rn.err;
+  EXPECT_NE(rn.err.find("factor of 16"), std::string::npos) << rn.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "n.uvw.nrrd"));
+
+  const auto rx = run_cli("parametrize " + q(dir / "onion.nrrd") +
+                          " --outer iso:500 --downsample 2x -o " + q(dir / "x.uvw.nrrd"));
+  EXPECT_EQ(rx.exit_code, 2);
+  EXPECT_NE(rx.err.find("neither a factor"), std::string::npos) << rx.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
+}

@@ -309,6 +309,21 @@ TEST(PotentialField, RejectsBadOrderEmptyMaskAndMemory) {
     EXPECT_NE(w.find("needs "), std::string::npos) << w;
     EXPECT_NE(w.find("GiB available"), std::string::npos) << w;
   }
+  // potential_field_need is the figure the limit is checked against: exactly it passes, a byte
+  // less is refused; an empty mask needs nothing.
+  const Mask small = sphere_mask(24, 9);
+  const std::size_t need = potential_field_need(small, true);
+  EXPECT_GT(need, potential_field_bytes({23, 23, 23}, true));
+  EXPECT_NO_THROW(potential_field(small, {.max_bytes = need}));
+  EXPECT_THROW(potential_field(small, {.max_bytes = need - 1}), MemoryLimitError);
+  EXPECT_EQ(potential_field_need(Mask(g), true), 0u);
+  // It follows the object's box, not the grid's.
+  Mask offset(sphere_mask(48, 9).geom);
+  for (std::int64_t k = 0; k < 24; ++k)
+    for (std::int64_t j = 0; j < 24; ++j)
+      for (std::int64_t i = 0; i < 24; ++i) offset(i + 20, j + 3, k + 11) = small(i, j, k);
+  EXPECT_EQ(potential_field_need(offset, true) - offset.size() * (sizeof(Vec3) + 1),
+            need - small.size() * (sizeof(Vec3) + 1));
   EXPECT_GT(potential_field_bytes({64, 64, 64}, true), potential_field_bytes({64, 64, 64}, false));
   EXPECT_GT(potential_field_bytes({64, 64, 64}, true), std::size_t{127 * 127 * 127 * 8});
 }

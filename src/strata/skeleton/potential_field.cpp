@@ -385,9 +385,18 @@ std::vector<Vec3> raw_force_direct(const Mask& charges, int order, const Mask* w
   return direct_force(charges, order, where, threads, {});
 }
 
-PotentialField potential_field(const Mask& mask, const FieldOptions& opt,
-                               const ProgressFn& progress) {
-  check_order(opt.order);
+namespace {
+
+// The object's bounding box plus two empty layers (one for the expansion, one around the
+// charges); may extend past the grid, which pads.  `lo` is its first voxel in the mask's grid;
+// empty dims for an empty mask.
+struct FieldBox {
+  Index3 lo{0, 0, 0};
+  Geometry crop;
+  bool empty = true;
+};
+
+FieldBox field_box(const Mask& mask) {
   const Index3 n = mask.dims();
   Index3 lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
   for (std::int64_t k = 0; k < n[2]; ++k)
@@ -400,19 +409,36 @@ PotentialField potential_field(const Mask& mask, const FieldOptions& opt,
             hi[a] = std::max(hi[a], p[a]);
           }
         }
-  if (hi[0] < 0) throw InputError(kSubject, "the mask is empty (no object voxel)");
-
-  // The object's bounding box plus two empty layers (one for the expansion, one around the
-  // charges); may extend past the grid, which pads.
+  FieldBox b;
+  if (hi[0] < 0) return b;
   constexpr std::int64_t margin = 2;
-  Geometry cg;
+  b.empty = false;
   for (int a = 0; a < 3; ++a) {
-    lo[a] -= margin;
-    hi[a] += margin;
-    cg.dims[a] = hi[a] - lo[a] + 1;
+    b.lo[a] = lo[a] - margin;
+    b.crop.dims[a] = hi[a] + margin - b.lo[a] + 1;
   }
-  const std::size_t need =
-      potential_field_bytes(cg.dims, opt.use_fft) + mask.size() * (sizeof(Vec3) + 1);
+  return b;
+}
+
+std::size_t field_need(const Mask& mask, const FieldBox& b, bool use_fft) {
+  return potential_field_bytes(b.crop.dims, use_fft) + mask.size() * (sizeof(Vec3) + 1);
+}
+
+}  // namespace
+
+std::size_t potential_field_need(const Mask& mask, bool use_fft) {
+  const FieldBox b = field_box(mask);
+  return b.empty ? 0 : field_need(mask, b, use_fft);
+}
+
+PotentialField potential_field(const Mask& mask, const FieldOptions& opt,
+                               const ProgressFn& progress) {
+  check_order(opt.order);
+  const FieldBox box = field_box(mask);
+  if (box.empty) throw InputError(kSubject, "the mask is empty (no object voxel)");
+  const Index3 lo = box.lo;
+  const Geometry& cg = box.crop;
+  const std::size_t need = field_need(mask, box, opt.use_fft);
   const std::size_t limit = opt.max_bytes ? opt.max_bytes : available_memory_bytes();
   if (need > limit)
     throw MemoryLimitError(kSubject, "needs " + gib(need) + " GiB of memory, only " + gib(limit) +

@@ -45,6 +45,11 @@ struct PotentialField {
 /// Bytes the field computation will need for `dims` (FFT buffers included).
 std::size_t potential_field_bytes(const Index3& dims, bool use_fft);
 
+/// Bytes potential_field(mask, ...) will need, what it checks against FieldOptions::max_bytes:
+/// the field of the object's padded bounding box and the result on the mask's grid.  0 for an
+/// empty mask.  (`strata parametrize --downsample auto` picks the factor with it.)
+std::size_t potential_field_need(const Mask& mask, bool use_fft);
+
 /// Computes the field.  Throws InputError("potential field", ...) for m outside [1, 10], an empty
 /// mask, or when the memory estimate exceeds the limit (the CLI exits 2 then).
 PotentialField potential_field(const Mask& mask, const FieldOptions& opt = {},

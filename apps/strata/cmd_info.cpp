@@ -1,6 +1,7 @@
 // strata info FILE [--json]: what a user needs to know about a scan before classifying it.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -115,6 +116,19 @@ bool nrrd_header_has_4_dimensions(const std::string& file) {
 }
 
 int run_info(const InfoArgs& a) {
+  // A JSON file is a scene or a parametrization's report, neither of which info reads: say which
+  // file it wants instead of "unknown file format".
+  const std::filesystem::path path(a.file);
+  if (path.extension() == ".json") {
+    const std::filesystem::path param = path.parent_path() / path.stem().concat(".nrrd");
+    std::error_code ec;
+    if (path.stem().extension() == ".uvw" && std::filesystem::exists(param, ec))
+      throw InputError(a.file, "is the report of the parametrization " + param.string() +
+                                   "; give that file to strata info");
+    throw InputError(a.file,
+                     "is JSON (a scene for strata render, or a report), not a volume; strata "
+                     "info reads scans and parametrizations (NAME.uvw.nrrd)");
+  }
   Volume v;
   try {
     v = read_volume(a.file);

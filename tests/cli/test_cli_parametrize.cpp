@@ -134,6 +134,12 @@ TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
   ASSERT_EQ(info["layers"].size(), 2u);
   EXPECT_DOUBLE_EQ(info["ranges"]["w"][1].get<double>(), 1.0);
   EXPECT_NE(run_cli("info " + q(dir / "o2.uvw.nrrd")).out.find("downsample 2"), std::string::npos);
+  // Its report is not what info reads; the error names the file it wants.
+  const auto rj = run_cli("info " + q(dir / "o2.uvw.json"));
+  EXPECT_EQ(rj.exit_code, 2);
+  EXPECT_EQ(strata::test::line_count(rj.err), 1u) << rj.err;
+  EXPECT_NE(rj.err.find("give that file"), std::string::npos) << rj.err;
+  EXPECT_NE(rj.err.find((dir / "o2.uvw.nrrd").string()), std::string::npos) << rj.err;
 
   const std::string layers =
       R"("texture_layers": [{"range": [400, 100000], "texture": "checker", "effect": "color"}])";

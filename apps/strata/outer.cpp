@@ -1,5 +1,6 @@
 #include "outer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -25,27 +26,45 @@ void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required) {
                 "Do not require genus 0 (the parametrization needs it; classify can skip it)");
 }
 
+namespace {
+
+// mask:FILE, on the scan's grid: a segmentation saved on its own grid (cropped to its extent,
+// as segmentation tools export it, or with another origin) is moved there by world position;
+// taking its voxels as the scan's would shift it (brain-skull-labels' BrainSkull.nrrd lies two
+// voxels lower than its Brain.nrrd).
+Mask mask_on_scan_grid(const OuterSpec& spec, const Geometry& scan, const std::string& file) {
+  const Volume mv = read_volume(spec.file);
+  const Mask m = classify(mv, spec);
+  Mask r = resample_mask_nearest(m, scan);
+  if (!m.geom.same_grid(scan) && std::find(r.data.begin(), r.data.end(), 1) == r.data.end())
+    throw InputError(spec.file,
+                     std::string("has no object voxel inside the grid of ").append(file) +
+                         " (the mask lies elsewhere in space)");
+  return r;
+}
+
+// The genus-0 check, naming the file, the spec and a --downsample factor above 1.
+void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file, int factor) {
+  std::string subject = std::string(file).append(" (").append(a.spec);
+  if (factor > 1) subject.append(", --downsample ").append(std::to_string(factor));
+  require_genus0(t, subject.append(")"), a.clean.close_radius);
+}
+
+}  // namespace
+
 OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
                           const ProgressFn& progress, bool defer_topology) {
   const OuterSpec spec = parse_spec(a.spec);
   if (progress) progress("classify", 0.0);
-  Mask m;
-  if (spec.kind == OuterSpec::Kind::mask) {
-    const Volume mv = read_volume(spec.file);
-    if (mv.geom().dims != v.geom().dims)
-      throw InputError(spec.file, "mask dims differ from those of " + file);
-    m = classify(mv, spec);
-    m.geom = v.geom();
-  } else {
-    m = classify(v, spec);
-  }
+  Mask m = spec.kind == OuterSpec::Kind::mask ? mask_on_scan_grid(spec, v.geom(), file)
+                                              : classify(v, spec);
   if (progress) progress("classify", 0.3);
   m = clean_mask(std::move(m), a.clean);
   if (progress) progress("classify", 0.7);
   OuterMask out{std::move(m), {}};
   if (!defer_topology) out.topology = analyze_topology(out.mask);
   if (progress) progress("classify", 1.0);
-  if (!defer_topology && !a.any_topology) require_genus0(out.topology, file + " (" + a.spec + ")");
+  if (!defer_topology && !a.any_topology) check_genus0(out.topology, a, file, 1);
   return out;
 }
 
@@ -67,15 +86,8 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
   LayerOfInterest l;
   l.name = spec_text;
   l.w = w;
-  if (spec.kind == OuterSpec::Kind::mask) {
-    const Volume mv = read_volume(spec.file);
-    if (mv.geom().dims != v.geom().dims)
-      throw InputError(spec.file, "mask dims differ from those of " + file);
-    l.region = classify(mv, spec);
-    l.region.geom = v.geom();
-  } else {
-    l.region = classify(v, spec);
-  }
+  l.region = spec.kind == OuterSpec::Kind::mask ? mask_on_scan_grid(spec, v.geom(), file)
+                                                : classify(v, spec);
   l.region = clean_mask(std::move(l.region),
                         {.largest = true, .fill_cavities = true, .close_radius = close_radius});
   return l;
@@ -87,13 +99,7 @@ void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, i
   outer.mask = clean_mask(downsample_mask(outer.mask, coarse),
                           {.largest = a.clean.largest, .fill_cavities = a.clean.fill_cavities});
   outer.topology = analyze_topology(outer.mask);
-  if (!a.any_topology)
-    require_genus0(outer.topology, std::string(file)
-                                       .append(" (")
-                                       .append(a.spec)
-                                       .append(", --downsample ")
-                                       .append(std::to_string(factor))
-                                       .append(")"));
+  if (!a.any_topology) check_genus0(outer.topology, a, file, factor);
   for (auto& l : layers)
     l.region =
         clean_mask(downsample_mask(l.region, coarse), {.largest = true, .fill_cavities = true});
@@ -175,7 +181,7 @@ int apply_downsample(OuterMask& outer, std::vector<LayerOfInterest>& layers,
     downsample_inputs(outer, layers, n, a, file);
   } else {
     outer.topology = analyze_topology(outer.mask);
-    if (!a.any_topology) require_genus0(outer.topology, file + " (" + a.spec + ")");
+    if (!a.any_topology) check_genus0(outer.topology, a, file, 1);
   }
   return n;
 }

@@ -259,3 +259,53 @@ TEST(CliParametrize, DownsampleAutoPicksTheSmallestFactorThatFits) {
   EXPECT_NE(rx.err.find("neither a factor"), std::string::npos) << rx.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
 }
+
+TEST(CliParametrize, AMaskSavedOnItsOwnGridIsPlacedByPosition) {
+  // A layer of interest from a segmentation tool, saved cropped to its extent (its own origin
+  // and dims): placed on the scan's grid by world position, it parametrizes exactly as the mask
+  // on the scan's grid does.  One that lies elsewhere is refused, naming it.
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom onion --size 40 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const strata::Volume scan = strata::read_volume(dir / "onion.nrrd");
+  const strata::Mask layer = strata::classify(scan, strata::parse_spec("iso:1500"));
+  strata::write_volume(dir / "full.nrrd", layer);
+  strata::Index3 lo{40, 40, 40}, hi{-1, -1, -1};
+  for (std::int64_t k = 0; k < 40; ++k)
+    for (std::int64_t j = 0; j < 40; ++j)
+      for (std::int64_t i = 0; i < 40; ++i)
+        if (layer(i, j, k))
+          for (int a = 0; a < 3; ++a) {
+            const std::int64_t p = a == 0 ? i : a == 1 ? j : k;
+            lo[a] = std::min(lo[a], p - 1);
+            hi[a] = std::max(hi[a], p + 1);
+          }
+  strata::Geometry g = scan.geom();
+  g.dims = {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};
+  g.origin = scan.geom().index_to_world({double(lo[0]), double(lo[1]), double(lo[2])});
+  ASSERT_LT(g.dims[0], 40);
+  strata::Mask crop(g, 0);
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i)
+        crop(i, j, k) = layer(i + lo[0], j + lo[1], k + lo[2]);
+  strata::write_volume(dir / "crop.nrrd", crop);
+
+  const std::string base = "parametrize " + q(dir / "onion.nrrd") + " --outer iso:500";
+  for (const char* name : {"full", "crop"}) {
+    const auto r = run_cli(base + " --layer mask:" + q(dir / (std::string(name) + ".nrrd")) +
+                           " -o " + q(dir / (std::string(name) + ".uvw.nrrd")));
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+  }
+  EXPECT_EQ(read_file(dir / "crop.uvw.nrrd"), read_file(dir / "full.uvw.nrrd"));
+
+  strata::Mask far = crop;
+  far.geom.origin[0] += 1000;
+  strata::write_volume(dir / "far.nrrd", far);
+  const auto rf =
+      run_cli(base + " --layer mask:" + q(dir / "far.nrrd") + " -o " + q(dir / "far.uvw.nrrd"));
+  EXPECT_EQ(rf.exit_code, 2);
+  EXPECT_EQ(strata::test::line_count(rf.err), 1u) << rf.err;
+  EXPECT_NE(rf.err.find("far.nrrd"), std::string::npos) << rf.err;
+  EXPECT_NE(rf.err.find("elsewhere in space"), std::string::npos) << rf.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "far.uvw.nrrd"));
+}

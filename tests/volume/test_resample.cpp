@@ -3,6 +3,7 @@
 // volume and shape and its topology where the object is thicker than the coarse voxels.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -164,4 +165,77 @@ TEST(Resample, TrilinearKeepsLinearFieldsAndAveragesPairs) {
   Geometry other = coarsened(noise.geom, 2);
   other.origin[1] -= 1;
   EXPECT_THROW(resample_trilinear(noise, other), InputError);
+}
+
+namespace {
+
+/// The mask of a world-space ball on grid g: inside where the voxel centre is.
+Mask world_ball(const Geometry& g, const Vec3& c, double r) {
+  Mask m(g, 0);
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i)
+        m(i, j, k) = distance(g.index_to_world({double(i), double(j), double(k)}), c) <= r;
+  return m;
+}
+
+}  // namespace
+
+TEST(Resample, AMaskOnItsOwnGridMeetsTheScanByPosition) {
+  // A segmentation saved cropped to its extent, or with another origin, lies on its own grid;
+  // moved onto the scan's grid by world position it is the same object there.
+  const Geometry scan = oblique({60, 50, 40});
+  const Vec3 c = scan.index_to_world({31.3, 22.8, 19.6});
+  const Mask truth = world_ball(scan, c, 9.0);
+
+  // Same grid: the mask itself.
+  EXPECT_EQ(resample_mask_nearest(truth, scan).data, truth.data);
+
+  // Cropped to voxels [12, 52) x [9, 37) x [11, 29) of the scan, around the ball: exact.
+  Geometry crop = scan;
+  crop.dims = {40, 28, 18};
+  crop.origin = scan.index_to_world({12, 9, 11});
+  const Mask cropped = world_ball(crop, c, 9.0);
+  const Mask back = resample_mask_nearest(cropped, scan);
+  EXPECT_EQ(back.data, truth.data);
+  EXPECT_TRUE(back.geom.same_grid(scan));
+  // Taking the crop's voxels as the scan's (what happened before) would be another object.
+  Mask shifted(scan, 0);
+  for (std::int64_t k = 0; k < 18; ++k)
+    for (std::int64_t j = 0; j < 28; ++j)
+      for (std::int64_t i = 0; i < 40; ++i) shifted(i, j, k) = cropped(i, j, k);
+  EXPECT_NE(shifted.data, truth.data);
+
+  // Twice as fine, with the first axis flipped (another direction): the ball again, except where
+  // the surface passes between a scan voxel's centre and the nearest fine one (a quarter of a
+  // scan voxel away along each axis).
+  Geometry fine = scan;
+  fine.dims = {120, 100, 80};
+  for (int a = 0; a < 3; ++a) fine.spacing[a] = scan.spacing[a] / 2;
+  for (int r = 0; r < 3; ++r) fine.direction[3 * r] = -scan.direction[3 * r];
+  // Its index 0 on the scan's last voxel corner along the flipped axis.
+  fine.origin = scan.index_to_world({59.75, -0.25, -0.25});
+  const Mask moved = resample_mask_nearest(world_ball(fine, c, 9.0), scan);
+  std::size_t differ = 0, off_surface = 0, inside = 0;
+  // Half a fine voxel's diagonal: 0.38 (a mapping one fine voxel off would leave it).
+  const double reach = 0.5 * std::sqrt(0.25 * 0.25 + 0.35 * 0.35 + 0.625 * 0.625) + 1e-9;
+  for (std::int64_t k = 0; k < 40; ++k)
+    for (std::int64_t j = 0; j < 50; ++j)
+      for (std::int64_t i = 0; i < 60; ++i) {
+        inside += truth(i, j, k);
+        if (moved(i, j, k) == truth(i, j, k)) continue;
+        ++differ;
+        const double d = distance(scan.index_to_world({double(i), double(j), double(k)}), c);
+        if (std::abs(d - 9.0) > reach) ++off_surface;
+      }
+  EXPECT_EQ(off_surface, 0u);
+  EXPECT_LT(double(differ), 0.1 * double(inside)) << differ << " of " << inside;
+  EXPECT_GT(inside, 1000u);
+
+  // A mask elsewhere in space leaves nothing.
+  Geometry far = crop;
+  far.origin = scan.index_to_world({500, 0, 0});
+  const Mask none =
+      resample_mask_nearest(world_ball(far, far.index_to_world({12, 15, 12}), 5), scan);
+  EXPECT_EQ(std::count(none.data.begin(), none.data.end(), 1), 0);
 }

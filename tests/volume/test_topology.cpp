@@ -163,7 +163,14 @@ TEST(Topology, RequireGenus0ExplainsTheProblem) {
     const std::string what = e.what();
     EXPECT_NE(what.find("outer mask: "), std::string::npos) << what;
     EXPECT_NE(what.find("genus 1"), std::string::npos) << what;
-    EXPECT_NE(what.find("--close"), std::string::npos) << what;
+    EXPECT_NE(what.find("--close 2"), std::string::npos) << what;
+  }
+  // After a --close that did not remove the handle, the hint asks for a larger one.
+  try {
+    require_genus0(analyze_topology(torus(32, 10, 4)), "outer mask", 6);
+    FAIL() << "torus accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.reason().find("a --close larger than 6"), std::string::npos) << e.reason();
   }
   auto reason = [](const Mask& m) {
     try {

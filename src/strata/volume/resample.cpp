@@ -1,6 +1,7 @@
 #include "strata/volume/resample.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -80,6 +81,36 @@ Mask downsample_mask(const Mask& m, const Geometry& to) {
   Mask r(to, 0);
   for (std::size_t c = 0; c < r.data.size(); ++c)
     r.data[c] = 2 * inside[c] >= total[c] && inside[c] > 0 ? 1 : 0;
+  return r;
+}
+
+Mask resample_mask_nearest(const Mask& m, const Geometry& to) {
+  if (m.geom.same_grid(to)) {
+    Mask r = m;
+    r.geom = to;
+    return r;
+  }
+  // m's continuous index is affine in to's index: p0 + i a0 + j a1 + k a2.
+  const Vec3 p0 = m.geom.world_to_index(to.index_to_world({0, 0, 0}));
+  std::array<Vec3, 3> axis;
+  for (int a = 0; a < 3; ++a) {
+    Vec3 e{0, 0, 0};
+    e[a] = 1;
+    const Vec3 p = m.geom.world_to_index(to.index_to_world(e));
+    for (int b = 0; b < 3; ++b) axis[a][b] = p[b] - p0[b];
+  }
+  Mask r(to);
+  const Index3& n = to.dims;
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        std::int64_t q[3];
+        for (int b = 0; b < 3; ++b)
+          q[b] = static_cast<std::int64_t>(std::floor(p0[b] + double(i) * axis[0][b] +
+                                                      double(j) * axis[1][b] +
+                                                      double(k) * axis[2][b] + 0.5));
+        if (m.geom.contains(q[0], q[1], q[2]) && m(q[0], q[1], q[2])) r(i, j, k) = 1;
+      }
   return r;
 }
 

@@ -26,6 +26,12 @@ bool same_box(const Geometry& a, const Geometry& b, double rel_tol = 1e-4);
 /// cell are inside (a majority vote, the box filter's 0.5 level).
 Mask downsample_mask(const Mask& m, const Geometry& to);
 
+/// `m` moved onto the grid `to` by world position (any dims, spacing, origin, direction): a voxel
+/// of `to` takes the value of m's voxel nearest to its centre, and is outside where its centre
+/// lies outside m's grid.  For a segmentation saved on its own grid (cropped to its extent, or
+/// with another origin) to meet the scan it was drawn on.  On the same grid it is `m`.
+Mask resample_mask_nearest(const Mask& m, const Geometry& to);
+
 /// `v` on grid `to` (the same box): trilinear at `to`'s voxel centres, clamped at the edges;
 /// for a factor of 2 that is the mean of the 2 x 2 x 2 voxels a coarse voxel covers.
 /// InputError for a grid over another box.

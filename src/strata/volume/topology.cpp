@@ -82,7 +82,7 @@ Topology analyze_topology(const Mask& m) {
   return t;
 }
 
-void require_genus0(const Topology& t, const std::string& subject) {
+void require_genus0(const Topology& t, const std::string& subject, int close_radius) {
   if (t.components == 0)
     throw InputError(subject,
                      "mask is empty: no voxel is inside the object; choose another isovalue, "
@@ -96,8 +96,10 @@ void require_genus0(const Topology& t, const std::string& subject) {
         "; fill " + (t.cavities == 1 ? "it" : "them") + " with --fill-cavities");
   if (t.handles != 0) {
     const std::string what = t.handles == 1 ? "one handle" : std::to_string(t.handles) + " handles";
-    add("object has genus " + std::to_string(t.handles) + " (" + what +
-        "); try --close 2 or another isovalue");
+    add("object has genus " + std::to_string(t.handles) + " (" + what + "); try " +
+        (close_radius > 0 ? "a --close larger than " + std::to_string(close_radius)
+                          : std::string("--close 2")) +
+        " or another isovalue");
   }
   if (reason.empty()) return;
   throw InputError(subject, reason +

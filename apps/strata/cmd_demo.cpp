@@ -162,18 +162,20 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   Object o;
   o.name = fs::path(a.scan).filename().string();
   const Volume v = read_volume(a.scan);
-  OuterMask om = make_outer_mask(v, a.scan, a.outer, bar.callback(), true);
+  OuterMask om = make_outer_mask(
+      v, a.scan, a.outer, bar.callback(),
+      {.text = a.downsample, .max_bytes = 0, .use_fft = true, .quiet = g.quiet, .bar = &bar});
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.scan, t, a.layer_close));
   // Rendered at the scan's resolution; with --downsample parametrized on the coarser grid over
   // the same box, which the renderer looks up at the same texture coordinates.
   o.volume = mask_volume(om.mask, layers);
-  const int downsample =
-      apply_downsample(om, layers, a.downsample, 0, a.outer, a.scan, bar, g.quiet);
+  downsample_inputs(om, layers, a.outer, a.scan);
   PipelineOptions opt;
   opt.skeleton.open_radius = a.skeleton_open;
-  const PipelineResult r = parametrize_with_hint(om.mask, layers, opt, bar.callback(), downsample);
+  const PipelineResult r =
+      parametrize_with_hint(om.mask, layers, opt, bar.callback(), om.downsample);
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
   o.uvw = render::to_uvw(r.param);
@@ -607,7 +609,7 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
     throw InputError("--outer", "--outer and --layer describe the --scan FILE; give --scan too");
   if (!a.scan.empty() && a.outer.spec.empty())
     throw InputError("--scan", "--scan FILE needs --outer SPEC");
-  if (a.scan.empty() && a.downsample != "1")
+  if (a.scan.empty() && parse_downsample(a.downsample) != 1)
     throw InputError("--downsample", "parametrizes the --scan FILE coarser; give --scan too");
   std::error_code ec;
   if (fs::exists(a.output, ec) && !fs::is_directory(a.output, ec))

@@ -115,24 +115,32 @@ bool nrrd_header_has_4_dimensions(const std::string& file) {
   return false;
 }
 
-int run_info(const InfoArgs& a) {
-  // A JSON file is a scene or a parametrization's report, neither of which info reads: say which
-  // file it wants instead of "unknown file format".
-  const std::filesystem::path path(a.file);
-  if (path.extension() == ".json") {
-    const std::filesystem::path param = path.parent_path() / path.stem().concat(".nrrd");
-    std::error_code ec;
-    if (path.stem().extension() == ".uvw" && std::filesystem::exists(param, ec))
-      throw InputError(a.file, "is the report of the parametrization " + param.string() +
+/// A JSON file is a scene or a parametrization's report, neither of which info reads: says which
+/// file it wants instead of "unknown file format" (a file that is not there keeps the reader's
+/// reason).
+void json_hint(const std::string& file) {
+  namespace fs = std::filesystem;
+  const fs::path path(file);
+  std::error_code ec;
+  if (path.extension() != ".json" || !fs::is_regular_file(path, ec)) return;
+  if (path.stem().extension() == ".uvw")
+    for (const char* ext : {".nrrd", ".nhdr"}) {
+      const fs::path param = path.parent_path() / path.stem().concat(ext);
+      if (fs::exists(param, ec))
+        throw InputError(file, "is the report of the parametrization " + param.string() +
                                    "; give that file to strata info");
-    throw InputError(a.file,
-                     "is JSON (a scene for strata render, or a report), not a volume; strata "
-                     "info reads scans and parametrizations (NAME.uvw.nrrd)");
-  }
+    }
+  throw InputError(file,
+                   "is JSON (a scene for strata render, or a report), not a volume; strata info "
+                   "reads scans and parametrizations (NAME.uvw.nrrd)");
+}
+
+int run_info(const InfoArgs& a) {
   Volume v;
   try {
     v = read_volume(a.file);
   } catch (const InputError&) {
+    json_hint(a.file);
     // Not a scalar volume; perhaps a parametrization (4 components).  If it is not one either,
     // the volume reader's reason stands.  Only a NRRD whose header says 4 dimensions is read
     // again (a scan refused as too large for memory is not loaded whole a second time).

@@ -45,14 +45,18 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const Volume v = read_volume(a.file);
   // With --downsample the object is classified and cleaned at the scan's resolution, then
   // parametrized on the coarse grid, whose topology is what the pipeline needs.
-  OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback(), true);
+  OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback(),
+                                 {.text = a.downsample,
+                                  .max_bytes = a.opt.skeleton.max_bytes,
+                                  .use_fft = a.opt.skeleton.use_fft,
+                                  .quiet = g.quiet,
+                                  .bar = &bar});
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.file, t, a.layer_close));
-  const int downsample = apply_downsample(om, layers, a.downsample, a.opt.skeleton.max_bytes,
-                                          a.outer, a.file, bar, g.quiet);
+  downsample_inputs(om, layers, a.outer, a.file);
   const PipelineResult r =
-      parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), downsample);
+      parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), om.downsample);
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
 
@@ -61,7 +65,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   j["input"] = a.file;
   j["output"] = fs::path(a.output).filename().string();
   j["options"] = {{"outer", a.outer.spec},
-                  {"downsample", downsample},
+                  {"downsample", om.downsample},
                   {"downsample_auto", a.downsample == "auto"},
                   {"layers", a.layers},
                   {"springs", a.springs},
@@ -94,9 +98,9 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const auto& q = r.param.quality;
   std::cout << a.output << ": " << r.cut.lattice.masses.size() << " voxels parametrized in "
             << j["seconds"]["total"].get<double>() << " s";
-  if (downsample > 1)
+  if (om.downsample > 1)
     std::cout << " on a " << dims_text(om.mask.dims()) << " grid (the scan's "
-              << dims_text(v.geom().dims) << " / " << downsample << ")";
+              << dims_text(v.geom().dims) << " / " << om.downsample << ")";
   std::cout << "\n";
   for (const auto& l : j["layers"])
     std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
@@ -127,7 +131,7 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   add_downsample_option(sub, a->downsample,
                         "Parametrize on a grid N times coarser over the same box (a clinical CT); "
                         "the renderer textures the full scan with it.  auto: the smallest N whose "
-                        "potential field fits in --max-memory");
+                        "potential field fits in --max-memory (else the memory available)");
   sub->add_option("--max-memory", a->max_memory_mib,
                   "Refuse (exit 2) if the potential field needs more than this many MiB (default: "
                   "the memory available)")

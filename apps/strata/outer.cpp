@@ -28,18 +28,42 @@ void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required) {
 
 namespace {
 
+// In MiB, the unit of --max-memory.
+std::string mib_text(std::size_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f MiB", std::ceil(double(bytes) / (1024.0 * 1024.0)));
+  return buf;
+}
+
 // mask:FILE, on the scan's grid: a segmentation saved on its own grid (cropped to its extent,
 // as segmentation tools export it, or with another origin) is moved there by world position;
 // taking its voxels as the scan's would shift it (brain-skull-labels' BrainSkull.nrrd lies two
-// voxels lower than its Brain.nrrd).
+// voxels lower than its Brain.nrrd).  A file of the scan's dims that says nothing about its
+// place (origin 0, identity directions: a raw export) is taken voxel for voxel, as before.
 Mask mask_on_scan_grid(const OuterSpec& spec, const Geometry& scan, const std::string& file) {
   const Volume mv = read_volume(spec.file);
-  const Mask m = classify(mv, spec);
-  Mask r = resample_mask_nearest(m, scan);
-  if (!m.geom.same_grid(scan) && std::find(r.data.begin(), r.data.end(), 1) == r.data.end())
+  Mask m = classify(mv, spec);
+  const Geometry& g = m.geom;
+  if (g.dims == scan.dims && g.origin == Vec3{0, 0, 0} && g.direction == identity3()) {
+    m.geom = scan;
+    return m;
+  }
+  std::size_t lost = 0;
+  Mask r;
+  try {
+    r = resample_mask_nearest(m, scan, &lost);
+  } catch (const InputError& e) {
+    throw InputError(spec.file, e.reason());
+  }
+  if (std::find(r.data.begin(), r.data.end(), 1) == r.data.end() && lost > 0)
     throw InputError(spec.file,
                      std::string("has no object voxel inside the grid of ").append(file) +
                          " (the mask lies elsewhere in space)");
+  if (lost > 0)
+    std::fprintf(
+        stderr,
+        "warning: %s: %zu of its object voxels lie outside the grid of %s and are left out\n",
+        spec.file.c_str(), lost, file.c_str());
   return r;
 }
 
@@ -47,24 +71,46 @@ Mask mask_on_scan_grid(const OuterSpec& spec, const Geometry& scan, const std::s
 void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file, int factor) {
   std::string subject = std::string(file).append(" (").append(a.spec);
   if (factor > 1) subject.append(", --downsample ").append(std::to_string(factor));
-  require_genus0(t, subject.append(")"), a.clean.close_radius);
+  try {
+    require_genus0(t, subject.append(")"), a.clean.close_radius);
+  } catch (const InputError& e) {
+    // On the coarse grid the vote can close a gap or cut a bridge the scan's grid has.
+    if (factor <= 1) throw;
+    throw InputError(e.subject(), e.reason() + "; a smaller --downsample keeps thin parts");
+  }
 }
 
 }  // namespace
 
 OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
-                          const ProgressFn& progress, bool defer_topology) {
+                          const ProgressFn& progress, const DownsampleRequest& ds) {
   const OuterSpec spec = parse_spec(a.spec);
+  const int factor = parse_downsample(ds.text);
   if (progress) progress("classify", 0.0);
   Mask m = spec.kind == OuterSpec::Kind::mask ? mask_on_scan_grid(spec, v.geom(), file)
                                               : classify(v, spec);
   if (progress) progress("classify", 0.3);
   m = clean_mask(std::move(m), a.clean);
   if (progress) progress("classify", 0.7);
-  OuterMask out{std::move(m), {}};
-  if (!defer_topology) out.topology = analyze_topology(out.mask);
+  OuterMask out{std::move(m), {}, factor, {}};
+  if (factor == 0) {
+    AutoDownsample pick = auto_downsample(out.mask, ds.max_bytes, ds.use_fft, file, progress);
+    out.downsample = pick.factor;
+    out.coarse_vote = std::move(pick.vote);
+    if (!ds.quiet) {
+      if (ds.bar) ds.bar->finish();
+      const std::string limit = ds.max_bytes
+                                    ? std::string("--max-memory ").append(mib_text(pick.limit))
+                                    : mib_text(pick.limit).append(" available");
+      std::fprintf(stderr, "--downsample auto: %d (the potential field needs %s; %s)\n",
+                   pick.factor, mib_text(pick.need).c_str(), limit.c_str());
+    }
+  }
+  if (out.downsample == 1) {
+    out.topology = analyze_topology(out.mask);
+    if (!a.any_topology) check_genus0(out.topology, a, file, 1);
+  }
   if (progress) progress("classify", 1.0);
-  if (!defer_topology && !a.any_topology) check_genus0(out.topology, a, file, 1);
   return out;
 }
 
@@ -93,10 +139,16 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
   return l;
 }
 
-void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, int factor,
-                       const OuterArgs& a, const std::string& file) {
+void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, const OuterArgs& a,
+                       const std::string& file) {
+  const int factor = outer.downsample;
+  if (factor <= 1) return;
   const Geometry coarse = coarsened(outer.mask.geom, factor);
-  outer.mask = clean_mask(downsample_mask(outer.mask, coarse),
+  Mask vote = outer.coarse_vote.size() == coarse.voxel_count()
+                  ? std::move(outer.coarse_vote)
+                  : downsample_mask(outer.mask, coarse);
+  outer.coarse_vote = Mask();
+  outer.mask = clean_mask(std::move(vote),
                           {.largest = a.clean.largest, .fill_cavities = a.clean.fill_cavities});
   outer.topology = analyze_topology(outer.mask);
   if (!a.any_topology) check_genus0(outer.topology, a, file, factor);
@@ -117,73 +169,44 @@ void add_downsample_option(CLI::App* sub, std::string& text, const std::string& 
             }
             return std::string();
           },
-          "N|auto"));
+          ""));
 }
 
 int parse_downsample(const std::string& text) {
   if (text == "auto") return 0;
-  char* end = nullptr;
-  const long n = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || end != text.c_str() + text.size() || n < 1 || n > 16)
+  const bool digits =
+      !text.empty() && text.size() <= 2 &&
+      std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  const int n = digits ? std::stoi(text) : 0;
+  if (n < 1 || n > 16)
     throw InputError("--downsample", "'" + text + "' is neither a factor from 1 to 16 nor auto");
-  return int(n);
+  return n;
 }
 
-namespace {
-
-// In MiB, the unit of --max-memory.
-std::string mib_text(std::size_t bytes) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.0f MiB", std::ceil(double(bytes) / (1024.0 * 1024.0)));
-  return buf;
-}
-
-}  // namespace
-
-int auto_downsample(const Mask& outer, std::size_t max_bytes, const std::string& file,
-                    std::size_t* need) {
-  const std::size_t limit = max_bytes ? max_bytes : available_memory_bytes();
-  std::size_t n1 = 0;
+AutoDownsample auto_downsample(const Mask& outer, std::size_t max_bytes, bool use_fft,
+                               const std::string& file, const ProgressFn& progress) {
+  AutoDownsample r;
+  r.limit = max_bytes ? max_bytes : available_memory_bytes();
+  std::size_t at_full = 0;
   for (int n = 1; n <= 16; ++n) {
+    if (progress) progress("downsample", double(n - 1) / 16.0);
     // The vote's mask, before the cleaning that can only shrink its box.
-    const std::size_t b =
-        n == 1 ? potential_field_need(outer, true)
-               : potential_field_need(downsample_mask(outer, coarsened(outer.geom, n)), true);
-    if (n == 1) n1 = b;
-    if (b <= limit) {
-      if (need) *need = b;
-      return n;
+    Mask vote = n == 1 ? Mask() : downsample_mask(outer, coarsened(outer.geom, n));
+    const std::size_t need = potential_field_need(n == 1 ? outer : vote, use_fft);
+    if (n == 1) at_full = need;
+    if (need <= r.limit) {
+      r.factor = n;
+      r.need = need;
+      r.vote = std::move(vote);
+      if (progress) progress("downsample", 1.0);
+      return r;
     }
   }
   throw InputError(file, std::string("--downsample auto: even a factor of 16 needs more than ")
-                             .append(mib_text(limit))
+                             .append(mib_text(r.limit))
                              .append(" (")
-                             .append(mib_text(n1))
+                             .append(mib_text(at_full))
                              .append(" at the scan's resolution)"));
-}
-
-int apply_downsample(OuterMask& outer, std::vector<LayerOfInterest>& layers,
-                     const std::string& text, std::size_t max_bytes, const OuterArgs& a,
-                     const std::string& file, ProgressBar& bar, bool quiet) {
-  int n = parse_downsample(text);
-  if (n == 0) {
-    std::size_t need = 0;
-    n = auto_downsample(outer.mask, max_bytes, file, &need);
-    if (!quiet) {
-      bar.finish();
-      const std::string limit = max_bytes ? std::string("--max-memory ").append(mib_text(max_bytes))
-                                          : mib_text(available_memory_bytes()).append(" available");
-      std::fprintf(stderr, "--downsample auto: %d (the potential field needs %s; %s)\n", n,
-                   mib_text(need).c_str(), limit.c_str());
-    }
-  }
-  if (n > 1) {
-    downsample_inputs(outer, layers, n, a, file);
-  } else {
-    outer.topology = analyze_topology(outer.mask);
-    if (!a.any_topology) check_genus0(outer.topology, a, file, 1);
-  }
-  return n;
 }
 
 PipelineResult parametrize_with_hint(const Mask& outer, const std::vector<LayerOfInterest>& layers,

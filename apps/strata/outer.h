@@ -23,17 +23,29 @@ struct OuterArgs {
 /// --outer is required unless `outer_required` is false (strata demo: only with --scan).
 void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required = true);
 
-struct OuterMask {
-  Mask mask;
-  Topology topology;
+/// What --downsample asks of make_outer_mask.
+struct DownsampleRequest {
+  std::string text = "1";      ///< N, or auto
+  std::size_t max_bytes = 0;   ///< auto's budget for the potential field; 0: the memory available
+  bool use_fft = true;         ///< the field's method (its memory estimate)
+  bool quiet = true;           ///< false: auto says its choice on stderr
+  ProgressBar* bar = nullptr;  ///< its line is ended before that
 };
 
-/// Classifies `v` (read from `file`) by the spec, cleans the mask, and checks that the object is
-/// genus 0 unless --any-topology was given (InputError with what was found and what to try).
-/// With `defer_topology` the analysis and the check are left to apply_downsample: on a coarser
-/// grid the pipeline needs that grid's topology, and the scan's would be an analysis for nothing.
+struct OuterMask {
+  Mask mask;
+  Topology topology;   ///< of `mask`; with downsample > 1 filled in by downsample_inputs
+  int downsample = 1;  ///< the factor --downsample resolved to
+  Mask coarse_vote;    ///< auto's majority vote at that factor (downsample_inputs reuses it)
+};
+
+/// Classifies `v` (read from `file`) by the spec and cleans the mask.  At --downsample 1 it
+/// checks that the object is genus 0 unless --any-topology was given (InputError with what was
+/// found and what to try); with a larger factor that check is downsample_inputs' (the pipeline
+/// needs the coarse grid's topology, and the scan's would be an analysis for nothing).  `auto`
+/// is resolved here, before the layers' work (auto_downsample).
 OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterArgs& a,
-                          const ProgressFn& progress, bool defer_topology = false);
+                          const ProgressFn& progress, const DownsampleRequest& ds = {});
 
 /// "iso:1500@0.4" -> the layer of iso:1500 with w = 0.4; "iso:1500" -> w from d_f / d_o.
 /// The region is cleaned as a nested genus-0 layer needs: closed by `close_radius` (bridges the
@@ -41,34 +53,35 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
 LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
                                        const std::string& text, int close_radius);
 
-/// The outer mask and the layers' regions on the grid `factor` times coarser over the same box
-/// (resample.h: a majority vote), cleaned again as before (the outer mask's --largest and
-/// --fill-cavities; a layer's largest component, cavities filled), and the outer mask checked
-/// to be genus 0 unless --any-topology (the error names `file`, the spec and the factor).
-void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, int factor,
-                       const OuterArgs& a, const std::string& file);
+/// With outer.downsample > 1: the outer mask and the layers' regions on the grid that many
+/// times coarser over the same box (resample.h: a majority vote), cleaned again as before (the
+/// outer mask's --largest and --fill-cavities; a layer's largest component, cavities filled),
+/// and the outer mask checked to be genus 0 unless --any-topology (the error names `file`, the
+/// spec and the factor).  Nothing at factor 1.
+void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, const OuterArgs& a,
+                       const std::string& file);
 
 /// Adds --downsample N|auto to `sub` (`text`: "1" by default).
 void add_downsample_option(CLI::App* sub, std::string& text, const std::string& help);
 
-/// --downsample's factor: N in [1, 16], or 0 for "auto".  InputError naming --downsample.
+/// --downsample's factor: N (digits only) in [1, 16], or 0 for "auto".  InputError naming
+/// --downsample.
 int parse_downsample(const std::string& text);
+
+struct AutoDownsample {
+  int factor = 1;
+  std::size_t need = 0;   ///< the field's estimate at that factor
+  std::size_t limit = 0;  ///< the budget it was held to
+  Mask vote;              ///< the majority vote at that factor (empty at 1)
+};
 
 /// For --downsample auto: the smallest factor in [1, 16] whose coarse object's potential field
 /// (the pipeline's largest allocation, potential_field_need) fits in `max_bytes` (0: the memory
-/// available now).  `need` receives that estimate.  InputError naming `file` when even 16 does
-/// not fit.
-int auto_downsample(const Mask& outer, std::size_t max_bytes, const std::string& file,
-                    std::size_t* need = nullptr);
-
-/// After make_outer_mask(..., defer_topology = true) and make_layer_of_interest: resolves
-/// `text` (parse_downsample, auto_downsample with `max_bytes`), moves outer and layers to the
-/// coarse grid (downsample_inputs) or, at factor 1, checks the outer mask's topology on the
-/// scan's grid.  Returns the factor; with `quiet` false an automatic choice is said on stderr
-/// (ending `bar`'s line first).
-int apply_downsample(OuterMask& outer, std::vector<LayerOfInterest>& layers,
-                     const std::string& text, std::size_t max_bytes, const OuterArgs& a,
-                     const std::string& file, ProgressBar& bar, bool quiet);
+/// available now).  The estimate is of the whole outer mask, an upper bound where step 1 runs
+/// on less of it (--skeleton-open, --skeleton-from-layer).  InputError naming `file` when even
+/// 16 does not fit.
+AutoDownsample auto_downsample(const Mask& outer, std::size_t max_bytes, bool use_fft,
+                               const std::string& file, const ProgressFn& progress = {});
 
 /// parametrize_volume, with a hint added to a memory limit's error: how --downsample lowers it
 /// (`downsample`: the factor already in use).

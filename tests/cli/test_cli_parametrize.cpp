@@ -134,12 +134,21 @@ TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
   ASSERT_EQ(info["layers"].size(), 2u);
   EXPECT_DOUBLE_EQ(info["ranges"]["w"][1].get<double>(), 1.0);
   EXPECT_NE(run_cli("info " + q(dir / "o2.uvw.nrrd")).out.find("downsample 2"), std::string::npos);
-  // Its report is not what info reads; the error names the file it wants.
+  // Its report is not what info reads; the error names the file it wants.  Another JSON file
+  // is said to be JSON, and a missing one keeps the reader's reason.
   const auto rj = run_cli("info " + q(dir / "o2.uvw.json"));
   EXPECT_EQ(rj.exit_code, 2);
   EXPECT_EQ(strata::test::line_count(rj.err), 1u) << rj.err;
   EXPECT_NE(rj.err.find("give that file"), std::string::npos) << rj.err;
   EXPECT_NE(rj.err.find((dir / "o2.uvw.nrrd").string()), std::string::npos) << rj.err;
+  strata::test::write_file(dir / "scene.json", "{}");
+  const auto rs = run_cli("info " + q(dir / "scene.json"));
+  EXPECT_EQ(rs.exit_code, 2);
+  EXPECT_NE(rs.err.find("is JSON"), std::string::npos) << rs.err;
+  const auto rm = run_cli("info " + q(dir / "missing.json"));
+  EXPECT_EQ(rm.exit_code, 2);
+  EXPECT_EQ(rm.err.find("is JSON"), std::string::npos) << rm.err;
+  EXPECT_NE(rm.err.find("missing.json"), std::string::npos) << rm.err;
 
   const std::string layers =
       R"("texture_layers": [{"range": [400, 100000], "texture": "checker", "effect": "color"}])";
@@ -191,9 +200,9 @@ TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
 }
 
 TEST(CliParametrize, AMemoryLimitSaysHowDownsamplingHelps) {
-  // The onion at 48^3: the potential field needs about 31 MiB on the scan's grid and 11 MiB on
-  // the grid half as fine.  With 20 MiB allowed the first is refused with the hint, the second
-  // runs.
+  // The onion at 48^3: the potential field needs about 31 MiB on the scan's grid and just under 12
+  // MiB on the grid half as fine.  With 20 MiB allowed the first is refused with the hint, the
+  // second runs.
   ScratchDir dir;
   ASSERT_EQ(run_cli("phantom onion --size 48 -o " + q(dir / "onion.nrrd")).exit_code, 0);
   const std::string base =
@@ -210,9 +219,9 @@ TEST(CliParametrize, AMemoryLimitSaysHowDownsamplingHelps) {
 }
 
 TEST(CliParametrize, DownsampleAutoPicksTheSmallestFactorThatFits) {
-  // The same onion: 31 MiB for the field on the scan's grid, 12 at half resolution, 10 at a
-  // third (8 of them FFTW's pages).  auto takes the finest grid that fits --max-memory, says so,
-  // and writes the factor to the report; nothing fits in 1 MiB.
+  // The same onion: 31 MiB for the field on the scan's grid, just under 12 at half resolution, 10
+  // at a third (8 of them FFTW's pages).  auto takes the finest grid that fits --max-memory, says
+  // so, and writes the factor to the report; nothing fits in 1 MiB.
   ScratchDir dir;
   ASSERT_EQ(run_cli("phantom onion --size 48 -o " + q(dir / "onion.nrrd")).exit_code, 0);
   const std::string base =
@@ -297,6 +306,49 @@ TEST(CliParametrize, AMaskSavedOnItsOwnGridIsPlacedByPosition) {
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
   }
   EXPECT_EQ(read_file(dir / "crop.uvw.nrrd"), read_file(dir / "full.uvw.nrrd"));
+
+  // Partly off the scan's grid: the part inside is kept and the rest is named in a warning.
+  strata::Mask half = crop;
+  half.geom.origin = scan.geom().index_to_world({double(lo[0]) + 20, double(lo[1]), double(lo[2])});
+  strata::write_volume(dir / "half.nrrd", half);
+  const auto rh =
+      run_cli("classify " + q(dir / "onion.nrrd") + " --outer mask:" + q(dir / "half.nrrd") +
+              " --any-topology -o " + q(dir / "h.nrrd"));
+  ASSERT_EQ(rh.exit_code, 0) << rh.err;
+  EXPECT_NE(rh.err.find("warning: "), std::string::npos) << rh.err;
+  EXPECT_NE(rh.err.find("lie outside the grid"), std::string::npos) << rh.err;
+  std::size_t inside_crop = 0, kept = 0, in_reach = 0;
+  for (auto x : crop.data) inside_crop += x;
+  const strata::Volume hv = strata::read_volume(dir / "h.nrrd");
+  const strata::Mask hm = strata::classify(hv, strata::parse_spec("label:1"));
+  for (auto x : hm.data) kept += x;
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i)
+        if (crop(i, j, k) && i + lo[0] + 20 < 40) ++in_reach;
+  EXPECT_EQ(kept, in_reach);
+  EXPECT_LT(kept, inside_crop);
+  EXPECT_NE(rh.err.find(std::to_string(inside_crop - kept) + " of its object voxels"),
+            std::string::npos)
+      << rh.err;
+
+  // A file of the scan's dims that says nothing of its place (a raw export: origin 0, identity)
+  // is taken voxel for voxel, as before, on a scan placed elsewhere.
+  strata::Volume placed = scan;
+  placed.geom().origin = {12.5, -40, 7};
+  strata::write_volume(dir / "placed.nrrd", placed);
+  strata::Mask raw = layer;
+  raw.geom = strata::Geometry();
+  raw.geom.dims = layer.geom.dims;
+  strata::write_volume(dir / "raw.nrrd", raw);
+  const auto rr =
+      run_cli("classify " + q(dir / "placed.nrrd") + " --outer mask:" + q(dir / "raw.nrrd") +
+              " --any-topology -o " + q(dir / "r.nrrd"));
+  ASSERT_EQ(rr.exit_code, 0) << rr.err;
+  EXPECT_EQ(rr.err, "");
+  const strata::Mask rm2 =
+      strata::classify(strata::read_volume(dir / "r.nrrd"), strata::parse_spec("label:1"));
+  EXPECT_EQ(rm2.data, layer.data);
 
   strata::Mask far = crop;
   far.geom.origin[0] += 1000;

@@ -173,29 +173,44 @@ TEST_F(RendererTest, HatchingMatchesReference) {
   expect_matches_reference(sphere().renderer.render(s).color, "sphere_tam");
 }
 
-TEST_F(RendererTest, FirstHitUvwEqualsCpuOracle) {
-  RenderSettings s = base_settings();
-  s.camera.azimuth_deg = 50;
-  const Frame f = sphere().renderer.render(s);
-  int compared = 0, close = 0, agree = 0, total = 0;
+/// The GPU's first-hit uvw against the CPU oracle's at every fifth pixel of the sphere.
+struct FirstHitAgreement {
+  int total = 0;
+  int agree = 0;     // hit / no hit the same
+  int compared = 0;  // hit with a valid uvw in both
+  int close = 0;     // of those, within 0.01 in u (periodic), v and w
+};
+
+FirstHitAgreement compare_first_hits(const Frame& f, const Grid<float>& volume,
+                                     const UvwVolume& uvw, const RenderSettings& s) {
+  FirstHitAgreement a;
   for (int row = 2; row < kPx; row += 5)
     for (int col = 2; col < kPx; col += 5) {
-      const FirstHit cpu = first_hit(sphere().volume, &sphere().uvw, s, col, row);
+      const FirstHit cpu = first_hit(volume, &uvw, s, col, row);
       const float* gpu = f.first_hit.at(col, row);
       const bool gpu_hit = gpu[3] > 0.5f;
-      ++total;
-      agree += (gpu_hit == (cpu.hit && cpu.uvw.valid)) ? 1 : 0;
+      ++a.total;
+      a.agree += (gpu_hit == (cpu.hit && cpu.uvw.valid)) ? 1 : 0;
       if (!gpu_hit || !cpu.hit || !cpu.uvw.valid) continue;
-      ++compared;
+      ++a.compared;
       float du = std::abs(gpu[0] - cpu.uvw.uvw[0]);
       du = std::min(du, 1.0f - du);  // u is periodic on the sphere
       const float e =
           std::max({du, std::abs(gpu[1] - cpu.uvw.uvw[1]), std::abs(gpu[2] - cpu.uvw.uvw[2])});
-      close += e < 0.01f ? 1 : 0;
+      a.close += e < 0.01f ? 1 : 0;
     }
-  EXPECT_GT(compared, 100);
-  EXPECT_GE(agree, total - 3) << "hit / no hit differ at more than 3 of " << total << " pixels";
-  EXPECT_GE(close, compared * 97 / 100) << close << " of " << compared << " within 0.01";
+  return a;
+}
+
+TEST_F(RendererTest, FirstHitUvwEqualsCpuOracle) {
+  RenderSettings s = base_settings();
+  s.camera.azimuth_deg = 50;
+  const Frame f = sphere().renderer.render(s);
+  const FirstHitAgreement a = compare_first_hits(f, sphere().volume, sphere().uvw, s);
+  EXPECT_GT(a.compared, 100);
+  EXPECT_GE(a.agree, a.total - 3) << "hit / no hit differ at more than 3 of " << a.total
+                                  << " pixels";
+  EXPECT_GE(a.close, a.compared * 97 / 100) << a.close << " of " << a.compared << " within 0.01";
 }
 
 /// Largest horizontal colour step along the middle rows within columns [c0, c1).
@@ -389,21 +404,10 @@ TEST(Renderer, ACoarserUvwOverTheSameBoxTexturesTheVolume) {
   s.camera.azimuth_deg = 50;
   s.layers = {layer(400, 1e9f, 1, effect_bit(Effect::color))};
   const Frame f = r.render(s);
-  int compared = 0, close = 0;
-  for (int row = 2; row < kPx; row += 5)
-    for (int col = 2; col < kPx; col += 5) {
-      const FirstHit cpu = first_hit(volume, &coarse, s, col, row);
-      const float* gpu = f.first_hit.at(col, row);
-      if (gpu[3] < 0.5f || !cpu.hit || !cpu.uvw.valid) continue;
-      ++compared;
-      float du = std::abs(gpu[0] - cpu.uvw.uvw[0]);
-      du = std::min(du, 1.0f - du);
-      const float e =
-          std::max({du, std::abs(gpu[1] - cpu.uvw.uvw[1]), std::abs(gpu[2] - cpu.uvw.uvw[2])});
-      close += e < 0.01f ? 1 : 0;
-    }
-  EXPECT_GT(compared, 100);
-  EXPECT_GE(close, compared * 97 / 100) << close << " of " << compared << " within 0.01";
+  const FirstHitAgreement hits = compare_first_hits(f, volume, coarse, s);
+  EXPECT_GT(hits.compared, 100);
+  EXPECT_GE(hits.close, hits.compared * 97 / 100)
+      << hits.close << " of " << hits.compared << " within 0.01";
   // The picture is the full-resolution parametrization's, up to the coarser interpolation.
   Renderer fine;
   fine.set_textures(test_textures(), 128);

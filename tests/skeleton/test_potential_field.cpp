@@ -313,7 +313,9 @@ TEST(PotentialField, RejectsBadOrderEmptyMaskAndMemory) {
   // less is refused; an empty mask needs nothing.
   const Mask small = sphere_mask(24, 9);
   const std::size_t need = potential_field_need(small, true);
-  EXPECT_GT(need, potential_field_bytes({23, 23, 23}, true));
+  // The ball spans voxels 3..20 of 24 on each axis: its box is 18 + 2 x 2 (the margin), plus
+  // the result's vectors and flags on the mask's grid.
+  EXPECT_EQ(need, potential_field_bytes({22, 22, 22}, true) + small.size() * (sizeof(Vec3) + 1));
   EXPECT_NO_THROW(potential_field(small, {.max_bytes = need}));
   EXPECT_THROW(potential_field(small, {.max_bytes = need - 1}), MemoryLimitError);
   EXPECT_EQ(potential_field_need(Mask(g), true), 0u);

@@ -206,6 +206,25 @@ TEST(Resample, AMaskOnItsOwnGridMeetsTheScanByPosition) {
       for (std::int64_t i = 0; i < 40; ++i) shifted(i, j, k) = cropped(i, j, k);
   EXPECT_NE(shifted.data, truth.data);
 
+  // A grid 0.3 voxel off along each axis: every scan voxel's nearest is the one of the same
+  // index; 0.7 off, the one before it (a rounding half a voxel off would swap the two).
+  for (const double off : {0.3, 0.7}) {
+    Geometry g = scan;
+    g.origin = scan.index_to_world({off, off, off});
+    Mask data_on_g = truth;
+    data_on_g.geom = g;
+    const Mask r = resample_mask_nearest(data_on_g, scan);
+    const std::int64_t d = off < 0.5 ? 0 : 1;
+    std::size_t wrong = 0;
+    for (std::int64_t k = 0; k < 40; ++k)
+      for (std::int64_t j = 0; j < 50; ++j)
+        for (std::int64_t i = 0; i < 60; ++i) {
+          const bool want = i >= d && j >= d && k >= d && truth(i - d, j - d, k - d);
+          wrong += (r(i, j, k) != 0) != want ? 1 : 0;
+        }
+    EXPECT_EQ(wrong, 0u) << "offset " << off;
+  }
+
   // Twice as fine, with the first axis flipped (another direction): the ball again, except where
   // the surface passes between a scan voxel's centre and the nearest fine one (a quarter of a
   // scan voxel away along each axis).

@@ -84,33 +84,75 @@ Mask downsample_mask(const Mask& m, const Geometry& to) {
   return r;
 }
 
-Mask resample_mask_nearest(const Mask& m, const Geometry& to) {
+namespace {
+
+/// The affine map from a's continuous index to b's: p0 + i axis[0] + j axis[1] + k axis[2].
+struct IndexMap {
+  Vec3 p0;
+  std::array<Vec3, 3> axis;
+  std::array<std::int64_t, 3> nearest(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    std::array<std::int64_t, 3> q;
+    for (int b = 0; b < 3; ++b) {
+      const double x =
+          p0[b] + double(i) * axis[0][b] + double(j) * axis[1][b] + double(k) * axis[2][b];
+      // Snapped to 1/1024 of a voxel, so that rounding noise cannot decide a tie; clamped far
+      // outside any grid before the cast.
+      const double snapped = std::nearbyint(x * 1024.0) / 1024.0;
+      q[b] = static_cast<std::int64_t>(std::floor(std::clamp(snapped, -1e15, 1e15) + 0.5));
+    }
+    return q;
+  }
+};
+
+IndexMap index_map(const Geometry& from, const Geometry& to) {
+  IndexMap m;
+  m.p0 = to.world_to_index(from.index_to_world({0, 0, 0}));
+  for (int a = 0; a < 3; ++a) {
+    Vec3 e{0, 0, 0};
+    e[a] = 1;
+    const Vec3 p = to.world_to_index(from.index_to_world(e));
+    for (int b = 0; b < 3; ++b) m.axis[a][b] = p[b] - m.p0[b];
+  }
+  bool finite = true;
+  for (int b = 0; b < 3; ++b) {
+    finite = finite && std::isfinite(m.p0[b]);
+    for (int a = 0; a < 3; ++a) finite = finite && std::isfinite(m.axis[a][b]);
+  }
+  if (!finite)
+    throw InputError("mask grid", "its space directions cannot be inverted (degenerate axes)");
+  return m;
+}
+
+}  // namespace
+
+Mask resample_mask_nearest(const Mask& m, const Geometry& to, std::size_t* lost) {
   if (m.geom.same_grid(to)) {
+    if (lost) *lost = 0;
     Mask r = m;
     r.geom = to;
     return r;
   }
-  // m's continuous index is affine in to's index: p0 + i a0 + j a1 + k a2.
-  const Vec3 p0 = m.geom.world_to_index(to.index_to_world({0, 0, 0}));
-  std::array<Vec3, 3> axis;
-  for (int a = 0; a < 3; ++a) {
-    Vec3 e{0, 0, 0};
-    e[a] = 1;
-    const Vec3 p = m.geom.world_to_index(to.index_to_world(e));
-    for (int b = 0; b < 3; ++b) axis[a][b] = p[b] - p0[b];
-  }
+  const IndexMap into_m = index_map(to, m.geom);
   Mask r(to);
   const Index3& n = to.dims;
   for (std::int64_t k = 0; k < n[2]; ++k)
     for (std::int64_t j = 0; j < n[1]; ++j)
       for (std::int64_t i = 0; i < n[0]; ++i) {
-        std::int64_t q[3];
-        for (int b = 0; b < 3; ++b)
-          q[b] = static_cast<std::int64_t>(std::floor(p0[b] + double(i) * axis[0][b] +
-                                                      double(j) * axis[1][b] +
-                                                      double(k) * axis[2][b] + 0.5));
+        const auto q = into_m.nearest(i, j, k);
         if (m.geom.contains(q[0], q[1], q[2]) && m(q[0], q[1], q[2])) r(i, j, k) = 1;
       }
+  if (lost) {
+    const IndexMap into_to = index_map(m.geom, to);
+    *lost = 0;
+    const Index3& d = m.dims();
+    for (std::int64_t k = 0; k < d[2]; ++k)
+      for (std::int64_t j = 0; j < d[1]; ++j)
+        for (std::int64_t i = 0; i < d[0]; ++i) {
+          if (!m(i, j, k)) continue;
+          const auto q = into_to.nearest(i, j, k);
+          if (!to.contains(q[0], q[1], q[2])) ++*lost;
+        }
+  }
   return r;
 }
 

@@ -29,8 +29,11 @@ Mask downsample_mask(const Mask& m, const Geometry& to);
 /// `m` moved onto the grid `to` by world position (any dims, spacing, origin, direction): a voxel
 /// of `to` takes the value of m's voxel nearest to its centre, and is outside where its centre
 /// lies outside m's grid.  For a segmentation saved on its own grid (cropped to its extent, or
-/// with another origin) to meet the scan it was drawn on.  On the same grid it is `m`.
-Mask resample_mask_nearest(const Mask& m, const Geometry& to);
+/// with another origin) to meet the scan it was drawn on.  On the same grid it is `m`.  Positions
+/// are rounded to 1/1024 of a voxel first, so that a tie (a grid half a voxel off) goes the same
+/// way on every machine.  `lost` receives the number of m's object voxels whose centres lie
+/// outside `to`'s grid.  InputError("mask grid", ...) for a geometry that cannot be inverted.
+Mask resample_mask_nearest(const Mask& m, const Geometry& to, std::size_t* lost = nullptr);
 
 /// `v` on grid `to` (the same box): trilinear at `to`'s voxel centres, clamped at the edges;
 /// for a factor of 2 that is the mean of the 2 x 2 x 2 voxels a coarse voxel covers.

@@ -96,10 +96,13 @@ void require_genus0(const Topology& t, const std::string& subject, int close_rad
         "; fill " + (t.cavities == 1 ? "it" : "them") + " with --fill-cavities");
   if (t.handles != 0) {
     const std::string what = t.handles == 1 ? "one handle" : std::to_string(t.handles) + " handles";
-    add("object has genus " + std::to_string(t.handles) + " (" + what + "); try " +
-        (close_radius > 0 ? "a --close larger than " + std::to_string(close_radius)
-                          : std::string("--close 2")) +
-        " or another isovalue");
+    // --close is bounded at 64 (the CLI's range): past that, only another threshold helps.
+    const std::string close = close_radius >= 64 ? std::string()
+                              : close_radius > 0
+                                  ? "a --close larger than " + std::to_string(close_radius) + " or "
+                                  : std::string("--close 2 or ");
+    add("object has genus " + std::to_string(t.handles) + " (" + what + "); try " + close +
+        "another isovalue");
   }
   if (reason.empty()) return;
   throw InputError(subject, reason +

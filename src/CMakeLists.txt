@@ -37,3 +37,14 @@ list(FILTER STRATA_EVAL_SOURCES EXCLUDE REGEX "/cgal_baselines.cpp$")
 add_library(strata_eval STATIC ${STRATA_EVAL_SOURCES} $<TARGET_OBJECTS:strata_eval_cgal>)
 target_compile_options(strata_eval PRIVATE ${STRATA_WARNINGS})
 target_link_libraries(strata_eval PUBLIC strata strata_render PRIVATE CGAL::CGAL CGAL::Eigen3_support)
+
+# Unity builds: the stages' files share heavy headers (Eigen, nlohmann::json, the standard
+# library), whose templates each file instantiated again.  Batches of 16 files keep a change's
+# rebuild short.  multigrid.cpp and renderer.cpp keep types with internal linkage in class
+# members (-Wsubobject-linkage in a merged file) and relax.cpp, merged, trips a false
+# -Wfree-nonheap-object in GCC 12: these compile on their own.
+set_target_properties(strata strata_render strata_eval PROPERTIES UNITY_BUILD ON
+                      UNITY_BUILD_BATCH_SIZE 16)
+set_source_files_properties(strata/param/multigrid.cpp strata/param/relax.cpp
+                            strata/render/renderer.cpp
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

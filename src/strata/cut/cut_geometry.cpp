@@ -15,15 +15,11 @@
 
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
+#include "strata/volume/vec3.h"
 
 namespace strata {
 
 namespace {
-
-std::int64_t dist2(const Index3& a, const Index3& b) {
-  const std::int64_t d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
-  return d0 * d0 + d1 * d1 + d2 * d2;
-}
 
 /// Zero area: the cross product of two edges is exactly zero (integer coordinates).
 bool degenerate(const Index3& a, const Index3& b, const Index3& c) {

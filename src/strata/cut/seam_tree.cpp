@@ -58,17 +58,13 @@
 #include <utility>
 
 #include "strata/util/error.h"
+#include "strata/volume/vec3.h"
 
 namespace strata {
 
 namespace {
 
 constexpr double kStep = 0.25;  // sampling step for visibility segments and leaf marching
-
-double dist(const Vec3& a, const Vec3& b) {
-  const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-  return std::sqrt(dx * dx + dy * dy + dz * dz);
-}
 
 Vec3 as_vec(const Index3& v) {
   return {static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2])};
@@ -77,8 +73,6 @@ Vec3 as_vec(const Index3& v) {
 Index3 round3(const Vec3& p) {
   return {std::llround(p[0]), std::llround(p[1]), std::llround(p[2])};
 }
-
-bool inside(const Mask& m, const Index3& v) { return m.at_or(v[0], v[1], v[2], 0) != 0; }
 
 bool is_surface(const Mask& m, const Index3& v) {
   if (!inside(m, v)) return false;

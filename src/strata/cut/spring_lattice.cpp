@@ -13,12 +13,11 @@
 #include <numeric>
 
 #include "strata/util/error.h"
+#include "strata/volume/vec3.h"
 
 namespace strata {
 
 namespace {
-
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 
 /// det[b - a, c - a, d - a]: positive when d lies on the side of plane (a, b, c) that
 /// (b - a) x (c - a) points to.

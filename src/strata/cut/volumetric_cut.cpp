@@ -3,16 +3,11 @@
 #include <chrono>
 
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 
 namespace strata {
 
-namespace {
-
-double since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-}  // namespace
+namespace {}  // namespace
 
 Cut volumetric_cut(const Mask& outer, const SkeletonTree& skeleton, const CutOptions& opt,
                    const ProgressFn& progress) {
@@ -24,13 +19,13 @@ Cut volumetric_cut(const Mask& outer, const SkeletonTree& skeleton, const CutOpt
   c.isomorphic = seam_is_isomorphic(c.seam, skeleton, outer, &why);
   if (!c.isomorphic)
     throw InputError("seam tree", "the seam tree is not isomorphic to the skeleton tree: " + why);
-  c.seconds_seam = since(t);
+  c.seconds_seam = seconds_since(t);
 
   if (progress) progress("cut geometry", 0.0);
   t = std::chrono::steady_clock::now();
   c.geometry = cut_geometry(skeleton, c.seam);
   c.geometry.geom = outer.geom;
-  c.seconds_geometry = since(t);
+  c.seconds_geometry = seconds_since(t);
 
   if (progress) progress("cut lattice", 0.0);
   t = std::chrono::steady_clock::now();
@@ -38,7 +33,7 @@ Cut volumetric_cut(const Mask& outer, const SkeletonTree& skeleton, const CutOpt
   c.springs_restored = reattach_pockets(c.lattice);
   int pieces = 0;
   lattice_components(c.lattice, &pieces);
-  c.seconds_lattice = since(t);
+  c.seconds_lattice = seconds_since(t);
   if (pieces != 1)
     throw InputError("cut", "the cut splits the object into " + std::to_string(pieces) +
                                 " pieces; the skeleton or seam tree is wrong for this object "

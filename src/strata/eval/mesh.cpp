@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "strata/util/error.h"
+#include "strata/volume/vec3.h"
 
 namespace strata::eval {
 
@@ -15,13 +16,6 @@ std::uint64_t edge_key(std::int64_t a, std::int64_t b) {
   if (a > b) std::swap(a, b);
   return (std::uint64_t(a) << 32) | std::uint64_t(b);
 }
-
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 
 struct UnionFind {
   std::vector<std::int32_t> parent;

@@ -44,7 +44,8 @@ Projection choose_projection(const Mask& m) {
   return p;
 }
 
-void blend(render::Image& img, int x, int y, const std::array<int, 3>& rgb, double alpha) {
+// Image rows from the top, the plot's y from the bottom.
+void blend_y_up(render::Image& img, int x, int y, const std::array<int, 3>& rgb, double alpha) {
   if (x < 0 || y < 0 || x >= img.width || y >= img.height) return;
   std::uint8_t* px = img.at(x, img.height - 1 - y);  // y up
   for (int c = 0; c < 3; ++c)
@@ -71,7 +72,7 @@ render::Image draw(const Mask& mask, const Projection& p, const SkeletonTree& tr
       if (!any) continue;
       for (int sy = 0; sy < scale; ++sy)
         for (int sx = 0; sx < scale; ++sx)
-          blend(img, int(x) * scale + sx, int(y) * scale + sy, {190, 190, 190}, 1.0);
+          blend_y_up(img, int(x) * scale + sx, int(y) * scale + sy, {190, 190, 190}, 1.0);
     }
   // Cut geometry: each triangle filled once (overlaps look darker, as in a translucent sheet).
   if (cut) {
@@ -97,7 +98,8 @@ render::Image draw(const Mask& mask, const Projection& p, const SkeletonTree& tr
             const auto& v = q[(k + 2) % 3];
             w[k] = ((u[0] - px) * (v[1] - py) - (v[0] - px) * (u[1] - py)) / area;
           }
-          if (w[0] >= 0 && w[1] >= 0 && w[2] >= 0) blend(img, int(x), int(y), {40, 90, 220}, 0.12);
+          if (w[0] >= 0 && w[1] >= 0 && w[2] >= 0)
+            blend_y_up(img, int(x), int(y), {40, 90, 220}, 0.12);
         }
     }
   }
@@ -105,7 +107,7 @@ render::Image draw(const Mask& mask, const Projection& p, const SkeletonTree& tr
   for (const Index3& v : tree.all_voxels())
     for (int sy = 0; sy < scale; ++sy)
       for (int sx = 0; sx < scale; ++sx)
-        blend(img, int(v[A]) * scale + sx, int(v[B]) * scale + sy, {220, 30, 30}, 1.0);
+        blend_y_up(img, int(v[A]) * scale + sx, int(v[B]) * scale + sy, {220, 30, 30}, 1.0);
   return img;
 }
 

@@ -8,22 +8,11 @@
 
 #include "strata/param/boundary_uv_detail.h"
 #include "strata/util/error.h"
+#include "strata/volume/vec3.h"
 
 namespace strata::uv_detail {
 
 namespace {
-
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Vec3 unit(Vec3 a) {
-  const double n = std::sqrt(dot(a, a));
-  if (n > 0)
-    for (auto& x : a) x /= n;
-  return a;
-}
 
 /// A point of the square's perimeter, counter-clockwise from (0, 0), t in [0, 4).
 std::array<double, 2> perimeter(double t) {

@@ -12,22 +12,16 @@
 
 #include "strata/cut/seam_tree.h"
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 #include "strata/volume/morphology.h"
+#include "strata/volume/vec3.h"
 
 namespace strata {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 Vec3 to_vec(const Index3& v) {
   return {static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2])};
 }
@@ -195,7 +189,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   pv.quality.separated_springs = buv.separated_springs;
   pv.quality.outer_uv_coverage = coverage(buv.uv);
   report("boundary uv", 1);
-  pv.seconds_boundary_uv = since(t0);
+  pv.seconds_boundary_uv = seconds_since(t0);
 
   // Fixed values and flags per mass.  Outer surface first: nothing overrides it.
   t0 = Clock::now();
@@ -353,7 +347,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   pv.seconds_relax_uv = opt.relax.law == SpringLaw::hooke ? 0.0 : ruv.seconds;  // 0: one call
   pv.seconds_relax_w = rr.seconds;
   pv.seconds_solve = ruv.solve_seconds + rr.solve_seconds;
-  pv.seconds_relax = since(t0);
+  pv.seconds_relax = seconds_since(t0);
 
   // Step 5, and the volume.
   t0 = Clock::now();
@@ -374,7 +368,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
     pv.w[n] = static_cast<float>(x[m][2]);
     pv.valid[n] = 1;
   }
-  pv.seconds_adapt = since(t0);
+  pv.seconds_adapt = seconds_since(t0);
 
   // Quality.
   t0 = Clock::now();
@@ -471,7 +465,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
     pv.layers[li].uv_coverage = coverage(uv);
   }
   report("quality", 1);
-  pv.seconds_quality = since(t0);
+  pv.seconds_quality = seconds_since(t0);
   return pv;
 }
 

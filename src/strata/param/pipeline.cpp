@@ -7,15 +7,13 @@
 #include "strata/cut/seam_tree.h"
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 
 namespace strata {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 std::size_t count_inside(const Mask& region, const Mask& outer) {
   std::size_t n = 0;
@@ -50,7 +48,7 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
   } else {
     r.skeleton = curve_skeleton(outer, opt.skeleton, progress);
   }
-  r.seconds_skeleton = since(t0);
+  r.seconds_skeleton = seconds_since(t0);
   if (inner) {
     r.skeleton_outside_innermost = skeleton_outside_fraction(r.skeleton.tree, inner_region);
     if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
@@ -63,10 +61,10 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
   }
   t0 = Clock::now();
   r.cut = volumetric_cut(outer, r.skeleton.tree, opt.cut, progress);
-  r.seconds_cut = since(t0);
+  r.seconds_cut = seconds_since(t0);
   t0 = Clock::now();
   r.param = parametrize(outer, r.skeleton.tree, r.cut, layers, opt.param, progress);
-  r.seconds_param = since(t0);
+  r.seconds_param = seconds_since(t0);
   return r;
 }
 

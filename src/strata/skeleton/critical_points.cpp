@@ -5,6 +5,8 @@
 #include <cmath>
 #include <optional>
 
+#include "strata/volume/vec3.h"
+
 namespace strata {
 
 namespace {
@@ -27,8 +29,6 @@ bool sign_change(const std::array<Vec3, 8>& c) {
   }
   return true;
 }
-
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 
 /// Trilinear interpolation inside one cell from its 8 corner values (corner n = bits x, y, z).
 Vec3 lerp_cell(const std::array<Vec3, 8>& c, const Vec3& t) {

@@ -3,17 +3,12 @@
 #include <chrono>
 
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 #include "strata/volume/morphology.h"
 
 namespace strata {
 
-namespace {
-
-double since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-}  // namespace
+namespace {}  // namespace
 
 SkeletonResult curve_skeleton(const Mask& outer, const SkeletonOptions& opt,
                               const ProgressFn& progress) {
@@ -42,12 +37,12 @@ SkeletonResult curve_skeleton(const Mask& outer, const SkeletonOptions& opt,
                                                 .threads = opt.threads},
                                                progress);
   r.charges = field.charges;
-  r.seconds_field = since(t);
+  r.seconds_field = seconds_since(t);
 
   if (progress) progress("critical points", 0.0);
   t = std::chrono::steady_clock::now();
   std::vector<CriticalPoint> critical = find_critical_points(field);
-  r.seconds_critical = since(t);
+  r.seconds_critical = seconds_since(t);
   if (progress) progress("critical points", 1.0);
 
   if (progress) progress("pathlines", 0.0);
@@ -55,7 +50,7 @@ SkeletonResult curve_skeleton(const Mask& outer, const SkeletonOptions& opt,
   const std::vector<Vec3> seeds = divergence_seeds(field, opt.divergence_percent);
   r.seeds = seeds.size();
   Pathlines lines = trace_pathlines(field, std::move(critical), seeds, opt.pathlines);
-  r.seconds_pathlines = since(t);
+  r.seconds_pathlines = seconds_since(t);
   r.level0_segments = lines.level0.size();
   r.level1_segments = lines.level1.size();
   if (progress) progress("pathlines", 1.0);
@@ -73,7 +68,7 @@ SkeletonResult curve_skeleton(const Mask& outer, const SkeletonOptions& opt,
   }
   r.tree = build_skeleton_tree(segments, cps, outer, opt.tree);
   r.critical = std::move(lines.critical);
-  r.seconds_tree = since(t);
+  r.seconds_tree = seconds_since(t);
   if (progress) progress("skeleton tree", 1.0);
   return r;
 }

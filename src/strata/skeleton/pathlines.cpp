@@ -6,20 +6,14 @@
 #include <unordered_map>
 
 #include "strata/volume/morphology.h"
+#include "strata/volume/vec3.h"
 
 namespace strata {
 
 namespace {
 
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3 axpy(const Vec3& a, double s, const Vec3& d) {
   return {a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2]};
-}
-Vec3 unit(const Vec3& a) {
-  const double n = norm(a);
-  return n > 0 ? Vec3{a[0] / n, a[1] / n, a[2] / n} : Vec3{0, 0, 0};
 }
 
 /// Points of earlier pathlines, bucketed by voxel for the "reached the skeleton" test.

@@ -33,6 +33,7 @@
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
 #include "strata/volume/morphology.h"
+#include "strata/volume/vec3.h"
 
 namespace strata {
 
@@ -40,17 +41,9 @@ namespace {
 
 using Path = std::vector<Index3>;
 
-std::int64_t sq(std::int64_t v) { return v * v; }
-
-std::int64_t dist2(const Index3& a, const Index3& b) {
-  return sq(a[0] - b[0]) + sq(a[1] - b[1]) + sq(a[2] - b[2]);
-}
-
 bool adjacent_or_equal(const Index3& a, const Index3& b) {
   return std::abs(a[0] - b[0]) <= 1 && std::abs(a[1] - b[1]) <= 1 && std::abs(a[2] - b[2]) <= 1;
 }
-
-bool inside(const Mask& m, const Index3& v) { return m.at_or(v[0], v[1], v[2], 0) != 0; }
 
 /// The 26-connected DDA line from a to b, both included.
 Path line26(const Index3& a, const Index3& b) {

@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "strata/util/error.h"
+#include "strata/volume/vec3.h"
 
 namespace strata {
 namespace {
@@ -22,11 +23,6 @@ constexpr std::array<std::string_view, 6> kNames{"sphere", "onion", "cylinder",
                                                  "torus",  "hand",  "tooth"};
 
 // ---- small vector helpers -----------------------------------------------------------------
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 mul(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 double sgn(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
 
 // ---- primitives: signed distance in voxel units ------------------------------------------
@@ -72,7 +68,7 @@ double sdf(const RoundCone& c, const Vec3& p) {
   const Vec3 ba = sub(c.b, c.a), pa = sub(p, c.a);
   const double l2 = dot(ba, ba), rr = c.ra - c.rb, a2 = l2 - rr * rr, il2 = 1.0 / l2;
   const double y = dot(pa, ba), z = y - l2;
-  const Vec3 w = sub(mul(pa, l2), mul(ba, y));
+  const Vec3 w = sub(scaled(pa, l2), scaled(ba, y));
   const double x2 = dot(w, w), y2 = y * y * l2, z2 = z * z * l2;
   const double k = sgn(rr) * rr * rr * x2;
   if (sgn(z) * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - c.rb;
@@ -154,7 +150,7 @@ json round_cone_json(const RoundCone& c) {
 /// The point where the axis of capsule a->b leaves its far cap.
 Vec3 capsule_tip(const RoundCone& c) {
   const Vec3 d = sub(c.b, c.a);
-  return add(c.b, mul(d, c.rb / norm(d)));
+  return add(c.b, scaled(d, c.rb / norm(d)));
 }
 
 // ---- the kinds ----------------------------------------------------------------------------
@@ -368,7 +364,7 @@ Design tooth_design(const PhantomOptions& opt) {
     dentin_roots[i] = {a, b, 0.10 * s - d1, 0.06 * s - d1};
     // The canal runs from inside the pulp chamber 70% down the root, narrowing; it stays about
     // 0.025 s inside the dentin.
-    canals[i] = {at(side * 0.09, 0.11), add(a, mul(sub(b, a), 0.7)), 0.033 * s, 0.02 * s};
+    canals[i] = {at(side * 0.09, 0.11), add(a, scaled(sub(b, a), 0.7)), 0.033 * s, 0.02 * s};
   }
   const Ellipsoid dentin_crown{crown.c,
                                {crown.radii[0] - d1, crown.radii[1] - d1, crown.radii[2] - d1}};

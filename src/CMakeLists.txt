@@ -40,9 +40,11 @@ target_link_libraries(strata_eval PUBLIC strata strata_render PRIVATE CGAL::CGAL
 
 # Unity builds: the stages' files share heavy headers (Eigen, nlohmann::json, the standard
 # library), whose templates each file instantiated again.  Batches of 16 files keep a change's
-# rebuild short.  multigrid.cpp and renderer.cpp keep types with internal linkage in class
-# members (-Wsubobject-linkage in a merged file) and relax.cpp, merged, trips a false
-# -Wfree-nonheap-object in GCC 12: these compile on their own.
+# rebuild short (the generated glsl_snippets.cpp joins the renderer's).  multigrid.cpp and
+# renderer.cpp keep types with internal linkage in class members (-Wsubobject-linkage in a
+# merged file) and relax.cpp, merged, trips a false -Wfree-nonheap-object in GCC 12: these
+# compile on their own.  A file's anonymous namespace is its batch's: keep using-directives
+# inside functions.
 set_target_properties(strata strata_render strata_eval PROPERTIES UNITY_BUILD ON
                       UNITY_BUILD_BATCH_SIZE 16)
 set_source_files_properties(strata/param/multigrid.cpp strata/param/relax.cpp

@@ -7,8 +7,6 @@
 
 namespace strata {
 
-namespace {}  // namespace
-
 Cut volumetric_cut(const Mask& outer, const SkeletonTree& skeleton, const CutOptions& opt,
                    const ProgressFn& progress) {
   Cut c;

@@ -15,16 +15,13 @@
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/renderer.h"
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/phantom.h"
 
 namespace strata::eval {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 nlohmann::ordered_json stretch_json(const Stretch& s) {
   return {{"l2", s.l2},

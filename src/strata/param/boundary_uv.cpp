@@ -219,9 +219,10 @@ namespace strata {
 
 namespace {
 
-using namespace uv_detail;
-
 BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
+  // In the function, not the file: in a unity batch a file's anonymous namespace is the
+  // batch's, and the directive would reach the files after it.
+  using namespace uv_detail;
   const SpringLattice& lat = cut.lattice;
   const Geometry& g = outer.geom;
 
@@ -422,7 +423,7 @@ BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOption
     throw InputError("boundary uv", "stretch_exponent must be in (0, 4]");
   if (cut.seam.paths.empty()) throw InputError("boundary uv", "the seam tree has no path");
   if (cut.seam.paths.size() == 1) return single_path_uv(outer, cut, opt);
-  return tree_uv(outer, cut, opt);
+  return uv_detail::tree_uv(outer, cut, opt);
 }
 
 }  // namespace strata

@@ -8,8 +8,6 @@
 
 namespace strata {
 
-namespace {}  // namespace
-
 SkeletonResult curve_skeleton(const Mask& outer, const SkeletonOptions& opt,
                               const ProgressFn& progress) {
   if (opt.divergence_percent < 0 || opt.divergence_percent > 100)

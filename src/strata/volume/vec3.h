@@ -1,6 +1,7 @@
 #pragma once
-// The few vector operations on Vec3 (grid.h) that the stages share: positions and directions in
-// index or world space.  Inline, so that every stage computes them bit for bit the same way.
+// The few vector operations that the stages share: on Vec3 (grid.h) positions and directions in
+// index or world space, and on voxels (Index3, Mask).  One definition, so that every stage
+// evaluates them in the same order (there is no floating-point contraction on this target).
 #include <cmath>
 #include <cstdint>
 

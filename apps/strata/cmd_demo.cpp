@@ -25,6 +25,7 @@
 #include "strata/render/uvw.h"
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 #include "strata/volume/io.h"
 #include "strata/volume/phantom.h"
 
@@ -646,8 +647,7 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
   }
   std::vector<ReportRow> rows;
   for (const auto& o : objects) rows.push_back(report_row(o));
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = seconds_since(t0);
   write_index(a.output, g.panels(), rows, seconds);
   std::cout << "demo: " << g.panels().size() << " images and "
             << (fs::path(a.output) / "index.html").string() << " in " << fmt(seconds) << " s\n";

@@ -191,12 +191,6 @@ TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
   const auto rep = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
   EXPECT_EQ(rep["scan_resampled_to"], "24x24x24");
   ASSERT_TRUE(rep.contains("stretch")) << rep.dump().substr(0, 400);
-
-  const auto r0 = run_cli("parametrize " + q(dir / "onion.nrrd") +
-                          " --outer iso:500 --downsample 0 -o " + q(dir / "x.uvw.nrrd"));
-  EXPECT_EQ(r0.exit_code, 2);
-  EXPECT_NE(r0.err.find("--downsample"), std::string::npos) << r0.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
 }
 
 TEST(CliParametrize, AMemoryLimitSaysHowDownsamplingHelps) {
@@ -262,11 +256,15 @@ TEST(CliParametrize, DownsampleAutoPicksTheSmallestFactorThatFits) {
   EXPECT_NE(rn.err.find("factor of 16"), std::string::npos) << rn.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "n.uvw.nrrd"));
 
-  const auto rx = run_cli("parametrize " + q(dir / "onion.nrrd") +
-                          " --outer iso:500 --downsample 2x -o " + q(dir / "x.uvw.nrrd"));
-  EXPECT_EQ(rx.exit_code, 2);
-  EXPECT_NE(rx.err.find("neither a factor"), std::string::npos) << rx.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
+  for (const char* bad : {"0", "2x"}) {
+    const auto rx =
+        run_cli("parametrize " + q(dir / "onion.nrrd") + " --outer iso:500 --downsample " + bad +
+                " -o " + q(dir / "x.uvw.nrrd"));
+    EXPECT_EQ(rx.exit_code, 2) << bad;
+    EXPECT_NE(rx.err.find("--downsample"), std::string::npos) << rx.err;
+    EXPECT_NE(rx.err.find("neither a factor"), std::string::npos) << rx.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
+  }
 }
 
 TEST(CliParametrize, AMaskSavedOnItsOwnGridIsPlacedByPosition) {

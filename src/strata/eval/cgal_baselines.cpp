@@ -13,6 +13,7 @@
 #include <chrono>
 
 #include "strata/eval/baselines.h"
+#include "strata/util/timing.h"
 
 namespace strata::eval {
 
@@ -46,7 +47,7 @@ BaselineUv run_one(const std::string& name, const TriMesh& disc) {
     return r;
   }
   const SMP::Error_code err = SMP::parameterize(sm, Parameterizer(), border, uv);
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = seconds_since(t0);
   if (err != SMP::OK) {
     r.error = SMP::get_error_message(err);
     return r;

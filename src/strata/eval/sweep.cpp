@@ -8,6 +8,7 @@
 #include "strata/cut/volumetric_cut.h"
 #include "strata/skeleton/curve_skeleton.h"
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 
 namespace strata::eval {
 
@@ -143,7 +144,7 @@ std::vector<SweepCell> skeleton_sweep(const Mask& mask, const std::vector<SweepS
       c.error = e.what();  // e.g. no seam tree isomorphic to this skeleton tree
       c.image = draw(mask, p, sk.tree, nullptr, scale);
     }
-    c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    c.seconds = seconds_since(t0);
     cells.push_back(std::move(c));
   }
   return cells;

@@ -8,6 +8,7 @@
 #include "strata/cut/spring_lattice.h"
 #include "strata/param/relax.h"
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 
 namespace strata::eval {
 
@@ -117,7 +118,7 @@ HarmonicW harmonic_w(const render::UvwVolume& uvw) {
     const Index3& p = lat.masses[m];
     h.w[uvw.geom.linear(p[0], p[1], p[2])] = float(r.x[m][2]);
   }
-  h.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  h.seconds = seconds_since(t0);
   return h;
 }
 

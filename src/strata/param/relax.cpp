@@ -27,6 +27,7 @@
 
 #include "strata/param/multigrid.h"
 #include "strata/util/error.h"
+#include "strata/util/timing.h"
 
 namespace strata {
 
@@ -377,8 +378,7 @@ LinearStats solve(const System& sys, std::vector<double>& x, const RelaxOptions&
                   double* seconds) {
   const auto t0 = std::chrono::steady_clock::now();
   const LinearStats st = solve_with(sys, x, opt, cache, report);
-  if (seconds)
-    *seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (seconds) *seconds += seconds_since(t0);
   return st;
 }
 
@@ -543,8 +543,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
     }
     for (const auto& e : error)
       if (e) std::rethrow_exception(e);
-    res.solve_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
+    res.solve_seconds += seconds_since(t_solve);
   } else {
     for (const auto& group : groups) solve_group(group, &res.solve_seconds);
   }
@@ -596,7 +595,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
   res.x.resize(n);
   for (std::size_t m = 0; m < n; ++m) res.x[m] = {x[0][m], x[1][m], x[2][m]};
   if (progress) progress("relax", 1.0);
-  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.seconds = seconds_since(t0);
   return res;
 }
 

@@ -7,17 +7,13 @@
 #include <sstream>
 
 #include "strata/util/error.h"
+#include "strata/volume/vec3.h"
 
 namespace strata::dicom {
 
 namespace {
 
 using V3 = std::array<double, 3>;
-double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-V3 cross(const V3& a, const V3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const V3& a) { return std::sqrt(dot(a, a)); }
 
 std::string trim(std::string s) {
   while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.pop_back();

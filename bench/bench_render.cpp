@@ -84,6 +84,7 @@ struct Variant {
   const char* name;
   unsigned effects;
   SolidKind solid = SolidKind::none;
+  DisplacementMode mode = DisplacementMode::per_sample;
 };
 
 std::string g_filter;  // variants whose name contains it
@@ -115,6 +116,8 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
       {"color", effect_bit(Effect::color)},
       {"color + bump", effect_bit(Effect::color) | effect_bit(Effect::bump)},
       {"color + displacement", effect_bit(Effect::color) | effect_bit(Effect::displacement)},
+      {"color + displacement, baked", effect_bit(Effect::color) | effect_bit(Effect::displacement),
+       SolidKind::none, DisplacementMode::baked},
       {"tonal art map", effect_bit(Effect::tam)},
       {"color + alpha", effect_bit(Effect::color) | effect_bit(Effect::alpha)},
       {"color + 3D brick solid", effect_bit(Effect::color), SolidKind::brick},
@@ -131,6 +134,17 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
     L.scale_u = 4;
     L.scale_v = 2;
     t.layers = {L};
+    t.displacement_mode = v.mode;
+    if (v.mode == DisplacementMode::baked) {
+      // A bake, once per displacement setting: the first also links its shader, so the figure
+      // is the second's (another texture scale: the bake reads it).
+      t.layers[0].scale_u = 4.001f;
+      r.render(t, false);
+      t.layers[0].scale_u = 4.002f;
+      const double bake = r.render(t, false).bake_ms;
+      t.layers[0].scale_u = 4;
+      std::printf("| %s | displacement bake (once per setting) | %.0f | |\n", label, bake);
+    }
     const Timing m = time_against(r, t, s);
     std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, m.ms, m.ratio);
   }

@@ -74,20 +74,27 @@ int run_render(const RenderArgs& a, const Globals& g) {
   if (!a.save_scene.empty()) render::save_scene(a.save_scene, scene, scene.settings, paint);
   const int frames = std::max(1, a.turntable);
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
-  double total_ms = 0;
+  double total_ms = 0, bake_ms = 0;
+  int bakes = 0;  // the camera is not baked: a turntable bakes once
   for (int i = 0; i < frames; ++i) {
     render::RenderSettings s = scene.settings;
     s.camera.azimuth_deg += 360.0f * float(i) / float(frames);
     bar.update("render", double(i) / frames);
     const render::Frame f = r.render(s, /*picking=*/false);
     total_ms += f.render_ms;
+    bake_ms += f.bake_ms;
+    bakes += f.bake_ms > 0 ? 1 : 0;
     render::write_png(a.turntable > 0 ? frame_path(a.output, i) : std::filesystem::path(a.output),
                       f.color);
   }
   bar.finish();
   std::cout << a.output << ": " << frames << " frame" << (frames > 1 ? "s" : "") << " of "
             << scene.settings.width << "x" << scene.settings.height << ", "
-            << std::lround(total_ms / frames) << " ms/frame\n";
+            << std::lround(total_ms / frames) << " ms/frame";
+  if (bakes > 0)
+    std::cout << " (displacement bake: " << std::lround(bake_ms) << " ms"
+              << (bakes > 1 ? ", " + std::to_string(bakes) + " bakes" : std::string()) << ")";
+  std::cout << "\n";
   return 0;
 }
 

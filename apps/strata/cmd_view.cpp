@@ -486,8 +486,20 @@ class Viewer {
         paint_changed_ = true;
         ch = true;
       }
+      if (L.effects & render::effect_bit(render::Effect::displacement))
+        ch |= ImGui::DragFloat("displacement", &L.displacement, 0.05f, -8, 8, "%.2f voxels");
       ImGui::PopID();
     }
+    // Baked: the displaced volume is computed once per displacement setting (about a second
+    // for a 256^2 x 108 scan on llvmpipe), then frames cost what the colour effect costs.
+    bool bake = s_.displacement_mode == render::DisplacementMode::baked;
+    if (ImGui::Checkbox("bake displacement", &bake)) {
+      s_.displacement_mode =
+          bake ? render::DisplacementMode::baked : render::DisplacementMode::per_sample;
+      ch = true;
+    }
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("faster frames; the relief is filtered to a voxel and shaded");
     if (ch) changed();
   }
 

@@ -487,6 +487,10 @@ struct EffectCase {
   unsigned effects;
   int texture;
   int grow;  ///< pixels the layer's footprint may grow
+  DisplacementMode mode = DisplacementMode::per_sample;
+  /// Texture repeats around and along: a baked relief has a voxel's detail, so its case tiles
+  /// the texture once (at 4 x 2 a brick is a few voxels of this small phantom).
+  float scale_u = 4, scale_v = 2;
 };
 
 class EffectLocality : public ::testing::TestWithParam<EffectCase> {};
@@ -497,7 +501,12 @@ TEST_P(EffectLocality, ChangesOnlyWhereItsLayerIsVisible) {
   RenderSettings without = c.s, with = c.s;
   without.layers = {layer(1500, 1e9f, e.texture, 0)};
   with.layers = {layer(1500, 1e9f, e.texture, e.effects)};
+  for (RenderSettings* r : {&without, &with}) {
+    r->layers[0].scale_u = e.scale_u;
+    r->layers[0].scale_v = e.scale_v;
+  }
   with.layers[0].bump_strength = 3;  // the inner cylinder is small: make the bumps visible
+  with.displacement_mode = e.mode;
   const Image a = c.f.renderer.render(without).color, b = c.f.renderer.render(with).color;
   const std::vector<bool> inside = c.grown(e.grow);
   std::vector<bool> outside(inside.size());
@@ -571,14 +580,108 @@ TEST(RendererDisplacement, OneLayerReusesTheHeightTexelExactly) {
   EXPECT_GT(compare(one, c.f.renderer.render(s).color).changed, 100) << "nothing displaced";
 }
 
-INSTANTIATE_TEST_SUITE_P(Effects, EffectLocality,
-                         ::testing::Values(EffectCase{"color", effect_bit(Effect::color), 0, 0},
-                                           EffectCase{"bump", effect_bit(Effect::bump), 0, 0},
-                                           EffectCase{"displacement",
-                                                      effect_bit(Effect::displacement), 0, 4},
-                                           EffectCase{"tam", effect_bit(Effect::tam), 0, 0},
-                                           EffectCase{"alpha", effect_bit(Effect::alpha), 2, 0}),
-                         [](const auto& param_info) { return std::string(param_info.param.name); });
+/// The cylinder scene's inner layer with colour and displacement `d` in `mode`: the checker's
+/// first square stretched over the whole layer (uv scaled by 0.01), a uniform relief
+/// (luminance 0.94).
+RenderSettings displaced(const CylinderScene& c, float d, DisplacementMode mode) {
+  RenderSettings s = c.s;
+  s.layers = {layer(1500, 1e9f, 2, effect_bit(Effect::color) | effect_bit(Effect::displacement))};
+  s.layers[0].displacement = d;
+  s.layers[0].scale_u = s.layers[0].scale_v = 0.01f;
+  s.displacement_mode = mode;
+  return s;
+}
+
+/// Pixels with any opacity.
+int covered(const Image& a) {
+  int n = 0;
+  for (std::size_t i = 3; i < a.rgba.size(); i += 4) n += a.rgba[i] > 0 ? 1 : 0;
+  return n;
+}
+
+TEST(RendererDisplacementBaked, ZeroDisplacementBakesTheVolumeItself) {
+  // A bake with no shift stores each voxel's own value: the frame is the colour layer's frame.
+  CylinderScene& c = cylinder();
+  RenderSettings s = displaced(c, 0, DisplacementMode::baked);
+  const Frame baked = c.f.renderer.render(s);
+  EXPECT_GT(baked.bake_ms, 0);
+  s.layers[0].effects = effect_bit(Effect::color);
+  EXPECT_LE(compare(baked.color, c.f.renderer.render(s).color).max, 1);
+}
+
+TEST(RendererDisplacementBaked, MovesTheSurfaceAsPerSampleDisplacementDoes) {
+  // A uniform relief pushed out and pulled in: the baked one moves the layer's silhouette most
+  // of the way per-sample displacement moves it (the trilinear interpolant of the baked voxels
+  // rounds the shifted edge off), and its picture is far closer to per-sample's than the
+  // undisplaced one is.  (A relief finer than a voxel is filtered away by the bake, by design:
+  // RenderSettings::displacement_mode.)
+  CylinderScene& c = cylinder();
+  for (const float d : {3.0f, -2.0f}) {
+    auto frame = [&](DisplacementMode m, unsigned effects, bool inner_only) {
+      RenderSettings s = displaced(c, d, m);
+      s.layers[0].effects = effects;
+      if (inner_only) s.tf.points = {{1500, {1, 1, 1, 0}}, {1700, {1, 1, 1, 1}}};
+      return c.f.renderer.render(s).color;
+    };
+    const unsigned both = effect_bit(Effect::color) | effect_bit(Effect::displacement);
+    const Image exact = frame(DisplacementMode::per_sample, both, false);
+    const Image baked = frame(DisplacementMode::baked, both, false);
+    const Image flat = frame(DisplacementMode::per_sample, effect_bit(Effect::color), false);
+    const Diff to_flat = compare(exact, flat), to_baked = compare(exact, baked);
+    // The silhouette of the displaced layer alone.
+    const int area_exact = covered(frame(DisplacementMode::per_sample, both, true));
+    const int area_baked = covered(frame(DisplacementMode::baked, both, true));
+    const int area_flat =
+        covered(frame(DisplacementMode::per_sample, effect_bit(Effect::color), true));
+    EXPECT_LT(to_baked.rmse, 0.6 * to_flat.rmse) << "displacement " << d;
+    const int moved = area_exact - area_flat, moved_baked = area_baked - area_flat;
+    EXPECT_GT(std::abs(moved), 100) << "displacement " << d;
+    EXPECT_GT(moved_baked * (moved > 0 ? 1 : -1), std::abs(moved) * 7 / 10)
+        << "displacement " << d << ": per-sample moved the silhouette by " << moved
+        << " pixels, the bake by " << moved_baked;
+  }
+}
+
+TEST(RendererDisplacementBaked, TheBakeIsReusedUntilWhatItReadChanges) {
+  CylinderScene& c = cylinder();
+  const RenderSettings s = displaced(c, 3, DisplacementMode::baked);
+  const Frame first = c.f.renderer.render(s);
+  EXPECT_GT(first.bake_ms, 0);
+  const Frame again = c.f.renderer.render(s);
+  EXPECT_EQ(again.bake_ms, 0);
+  EXPECT_EQ(compare(first.color, again.color).max, 0);
+  RenderSettings turned = s;  // the camera and the light are not baked
+  turned.camera.azimuth_deg += 40;
+  turned.light.specular = 0.8f;
+  EXPECT_EQ(c.f.renderer.render(turned).bake_ms, 0);
+  RenderSettings other = s;  // the displacement is
+  other.layers[0].displacement = 2;
+  const Frame second = c.f.renderer.render(other);
+  EXPECT_GT(second.bake_ms, 0);
+  EXPECT_GT(compare(first.color, second.color).changed, 20);
+  other = s;
+  other.layers[0].scale_u = 6;
+  EXPECT_GT(c.f.renderer.render(other).bake_ms, 0);
+  // Back to the first settings: baked again, the same bytes (deterministic).
+  const Frame back = c.f.renderer.render(s);
+  EXPECT_GT(back.bake_ms, 0);
+  EXPECT_EQ(compare(first.color, back.color).max, 0);
+  // Per-sample frames in between use the volume, not the bake.
+  const Image exact = c.f.renderer.render(displaced(c, 3, DisplacementMode::per_sample)).color;
+  EXPECT_GT(compare(exact, first.color).changed, 0);
+  EXPECT_EQ(compare(c.f.renderer.render(s).color, first.color).max, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Effects, EffectLocality,
+    ::testing::Values(EffectCase{"color", effect_bit(Effect::color), 0, 0},
+                      EffectCase{"bump", effect_bit(Effect::bump), 0, 0},
+                      EffectCase{"displacement", effect_bit(Effect::displacement), 0, 4},
+                      EffectCase{"displacement_baked", effect_bit(Effect::displacement), 0, 4,
+                                 DisplacementMode::baked, 1, 1},
+                      EffectCase{"tam", effect_bit(Effect::tam), 0, 0},
+                      EffectCase{"alpha", effect_bit(Effect::alpha), 2, 0}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
 
 TEST(RendererSolid, SolidTextureFillsTheInteriorAndBlendsToTheSurface) {
   CylinderScene& c = cylinder();

@@ -51,6 +51,10 @@ TEST(Scene, ParsesLayersAndTextures) {
   ASSERT_EQ(s.textures.size(), 2u);
   EXPECT_EQ(s.textures[1].procedural, "grass");
   EXPECT_EQ(s.settings.layers[1].texture, 1);
+  EXPECT_EQ(s.settings.displacement_mode, DisplacementMode::per_sample);
+  json j = minimal();
+  j["displacement_mode"] = "baked";
+  EXPECT_EQ(parse_scene(j, "scene.json", ".").settings.displacement_mode, DisplacementMode::baked);
 }
 
 TEST(Scene, ErrorsNameTheKey) {
@@ -88,6 +92,14 @@ TEST(Scene, ErrorsNameTheKey) {
        },
        "scene.json: size[0]: 0 is outside [1, 8192]"},
       {[](json& j) { j["filter"] = "cubic"; }, "scene.json: filter: expected \"seam_aware\""},
+      {[](json& j) { j["displacement_mode"] = "cached"; },
+       "scene.json: displacement_mode: expected \"per_sample\" or \"baked\", got \"cached\""},
+      {[](json& j) { j["debug"] = "rgb"; },
+       "scene.json: debug: expected \"none\", \"uvw\" or \"checker\", got \"rgb\""},
+      {[](json& j) { j["texture_layers"][0]["wrap"] = "mirror"; },
+       "scene.json: texture_layers[0].wrap: expected \"repeat\" or \"clamp\", got \"mirror\""},
+      {[](json& j) { j["displacement_mode"] = 1; },
+       "scene.json: displacement_mode: expected a string"},
       {[](json& j) { j.erase("uvw"); },
        "scene.json: texture_layers: texture layers need a \"uvw\" volume"},
       {[](json& j) {
@@ -131,6 +143,35 @@ TEST(RenderCli, RendersASceneToPng) {
   const Image img = load_image(dir / "out.png");
   EXPECT_EQ(img.width, 48);
   EXPECT_EQ(img.height, 40);
+}
+
+TEST(RenderCli, ABakedDisplacementSaysItsBakeAndIsSavedWithTheScene) {
+  // A turntable bakes once (the camera is not baked); --save-scene keeps the mode, and the
+  // saved scene renders the same bytes.
+  test::ScratchDir dir;
+  json j = minimal();
+  j["texture_layers"][0]["effect"] = json::array({"color", "displacement"});
+  j["displacement_mode"] = "baked";
+  test::write_file(dir / "s.json", j.dump());
+  auto r = test::run_cli("render " + quoted(dir / "s.json") + " --turntable 2 -o " +
+                         quoted(dir / "a.png") + " --save-scene " + quoted(dir / "saved.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 frames of 48x40"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(displacement bake: "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("bakes"), std::string::npos) << r.out;
+  EXPECT_EQ(load_scene(dir / "saved.json").settings.displacement_mode, DisplacementMode::baked);
+  r = test::run_cli("render " + quoted(dir / "saved.json") + " --turntable 2 -o " +
+                    quoted(dir / "b.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::read_file(dir / "a-001.png"), test::read_file(dir / "b-001.png"));
+  // Per-sample says no bake, and its frame differs.
+  j["displacement_mode"] = "per_sample";
+  test::write_file(dir / "p.json", j.dump());
+  r = test::run_cli("render " + quoted(dir / "p.json") + " --turntable 2 -o " +
+                    quoted(dir / "p.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("bake"), std::string::npos) << r.out;
+  EXPECT_NE(test::read_file(dir / "p-001.png"), test::read_file(dir / "a-001.png"));
 }
 
 TEST(RenderCli, PhantomSizeOverrideTurntableAndUvwFile) {

@@ -77,29 +77,58 @@ struct BrickGrid {
 };
 
 /// Min and max over each brick's voxels plus one voxel around (the trilinear footprint of any
-/// sample inside the brick's box).
-BrickGrid build_bricks(const Grid<float>& v) {
+/// sample inside the brick's box) of the voxels v (x fastest), as floats through `to_float`
+/// (monotone).  Separable: the rows' ranges per brick along x, then those along y, then z, so
+/// that each voxel is read about 1.5 times, not (6/4)^3 = 3.4 (a bake rebuilds the grid).
+template <class T, class ToFloat>
+BrickGrid build_bricks(const std::vector<T>& v, const Index3& n, ToFloat to_float) {
   BrickGrid g;
-  const Index3& n = v.dims();
   for (int a = 0; a < 3; ++a) g.count[a] = int((n[a] + brick_size - 1) / brick_size);
-  const std::size_t total =
-      std::size_t(g.count[0]) * std::size_t(g.count[1]) * std::size_t(g.count[2]);
+  const std::int64_t c0 = g.count[0], c1 = g.count[1], c2 = g.count[2];
+  // Brick b's voxel range along an axis of n voxels: [b * size - 1, (b + 1) * size] clamped.
+  auto lo = [](std::int64_t b) { return std::max<std::int64_t>(0, b * brick_size - 1); };
+  auto hi = [](std::int64_t b, std::int64_t m) {
+    return std::min<std::int64_t>(m - 1, (b + 1) * brick_size);
+  };
+  const T top = std::numeric_limits<T>::has_infinity ? std::numeric_limits<T>::infinity()
+                                                     : std::numeric_limits<T>::max();
+  const T bottom = std::numeric_limits<T>::has_infinity ? -std::numeric_limits<T>::infinity()
+                                                        : std::numeric_limits<T>::lowest();
+  // x: per row (j, k) and brick column bx.
+  std::vector<T> xmin(std::size_t(c0 * n[1] * n[2]), top), xmax(xmin.size(), bottom);
+  for (std::int64_t r = 0; r < n[1] * n[2]; ++r) {
+    const T* row = v.data() + r * n[0];
+    for (std::int64_t bx = 0; bx < c0; ++bx) {
+      T mn = top, mx = bottom;
+      for (std::int64_t i = lo(bx); i <= hi(bx, n[0]); ++i) {
+        mn = std::min(mn, row[i]);
+        mx = std::max(mx, row[i]);
+      }
+      xmin[std::size_t(bx + c0 * r)] = mn;
+      xmax[std::size_t(bx + c0 * r)] = mx;
+    }
+  }
+  // y: per slice k, brick (bx, by).
+  std::vector<T> ymin(std::size_t(c0 * c1 * n[2]), top), ymax(ymin.size(), bottom);
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t by = 0; by < c1; ++by)
+      for (std::int64_t j = lo(by); j <= hi(by, n[1]); ++j)
+        for (std::int64_t bx = 0; bx < c0; ++bx) {
+          const std::size_t from = std::size_t(bx + c0 * (j + n[1] * k));
+          const std::size_t to = std::size_t(bx + c0 * (by + c1 * k));
+          ymin[to] = std::min(ymin[to], xmin[from]);
+          ymax[to] = std::max(ymax[to], xmax[from]);
+        }
+  // z: the bricks.
+  const std::size_t total = std::size_t(c0 * c1 * c2);
   g.min.assign(total, std::numeric_limits<float>::infinity());
   g.max.assign(total, -std::numeric_limits<float>::infinity());
-  for (int bz = 0; bz < g.count[2]; ++bz)
-    for (int by = 0; by < g.count[1]; ++by)
-      for (int bx = 0; bx < g.count[0]; ++bx) {
-        const std::size_t b = std::size_t(bx + g.count[0] * (by + g.count[1] * bz));
-        for (std::int64_t k = std::max<std::int64_t>(0, bz * brick_size - 1);
-             k <= std::min<std::int64_t>(n[2] - 1, (bz + 1) * brick_size); ++k)
-          for (std::int64_t j = std::max<std::int64_t>(0, by * brick_size - 1);
-               j <= std::min<std::int64_t>(n[1] - 1, (by + 1) * brick_size); ++j)
-            for (std::int64_t i = std::max<std::int64_t>(0, bx * brick_size - 1);
-                 i <= std::min<std::int64_t>(n[0] - 1, (bx + 1) * brick_size); ++i) {
-              const float x = v(i, j, k);
-              g.min[b] = std::min(g.min[b], x);
-              g.max[b] = std::max(g.max[b], x);
-            }
+  for (std::int64_t bz = 0; bz < c2; ++bz)
+    for (std::int64_t k = lo(bz); k <= hi(bz, n[2]); ++k)
+      for (std::int64_t b = 0; b < c0 * c1; ++b) {
+        const std::size_t from = std::size_t(b + c0 * c1 * k), to = std::size_t(b + c0 * c1 * bz);
+        g.min[to] = std::min(g.min[to], to_float(ymin[from]));
+        g.max[to] = std::max(g.max[to], to_float(ymax[from]));
       }
   return g;
 }
@@ -211,21 +240,35 @@ void set_sampling(GLuint tex, GLint filter, GLint wrap) {
 /// difference of two 16-bit texels needs 17 bits; the 16-bit store halves its resolution, far
 /// below what shading can show.
 gl::Texture gradient_texture(const std::vector<std::uint16_t>& q, const Index3& n) {
-  const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
+  // round(d / 65535 * 32767), half away from zero as lround, by a truncating cast that
+  // vectorizes (lround is a library call); no d gives a tie, and double's rounding is far below
+  // the 1/131070 that separates d / 65535 * 32767 from one.  Row by row, so that the loops
+  // vectorize (a bake rebuilds this texture).
+  auto snorm = [](int d) {
+    const double x = double(d) * (32767.0 / 65535.0);
+    return std::int16_t(x + (x >= 0 ? 0.5 : -0.5));
+  };
   std::vector<std::int16_t> g(q.size() * 4, 0);
+  const std::int64_t nx = n[0];
   for (std::int64_t k = 0; k < n[2]; ++k)
-    for (std::int64_t j = 0; j < n[1]; ++j)
-      for (std::int64_t i = 0; i < n[0]; ++i) {
-        const std::int64_t idx[3] = {i, j, k};
-        const std::int64_t at = i + n[0] * (j + n[1] * k);
-        for (int a = 0; a < 3; ++a) {
-          const std::int64_t up = idx[a] + 1 < n[a] ? stride[a] : 0;
-          const std::int64_t down = idx[a] > 0 ? stride[a] : 0;
-          const int d = int(q[std::size_t(at + up)]) - int(q[std::size_t(at - down)]);
-          g[std::size_t(at) * 4 + std::size_t(a)] =
-              std::int16_t(std::lround(double(d) / 65535.0 * 32767.0));
-        }
+    for (std::int64_t j = 0; j < n[1]; ++j) {
+      const std::int64_t at = nx * (j + n[1] * k);
+      const std::uint16_t* row = q.data() + at;
+      // The neighbours along y and z, clamped at the border as the texture's addressing is.
+      const std::uint16_t* ym = q.data() + nx * (std::max<std::int64_t>(j - 1, 0) + n[1] * k);
+      const std::uint16_t* yp =
+          q.data() + nx * (std::min<std::int64_t>(j + 1, n[1] - 1) + n[1] * k);
+      const std::uint16_t* zm = q.data() + nx * (j + n[1] * std::max<std::int64_t>(k - 1, 0));
+      const std::uint16_t* zp =
+          q.data() + nx * (j + n[1] * std::min<std::int64_t>(k + 1, n[2] - 1));
+      std::int16_t* out = g.data() + at * 4;
+      for (std::int64_t i = 0; i < nx; ++i) {
+        const std::int64_t l = std::max<std::int64_t>(i - 1, 0), r = std::min(i + 1, nx - 1);
+        out[4 * i] = snorm(int(row[r]) - int(row[l]));
+        out[4 * i + 1] = snorm(int(yp[i]) - int(ym[i]));
+        out[4 * i + 2] = snorm(int(zp[i]) - int(zm[i]));
       }
+    }
   gl::Texture t = gl::make_texture(GL_TEXTURE_3D);
   glTextureStorage3D(t.id(), 1, GL_RGBA16_SNORM, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -326,6 +369,21 @@ struct Renderer::Impl {
   float bricks_displaced_lo = 0;  // the displaced layer's lower value the occupancy was built for
   int bricks_radius = -1;
   std::vector<std::uint16_t> dilated_brick_max;  // brick_maxima of the dilated volume
+  int bricks_source = -1;  // 0: the volume's grid built them, else that bake's generation
+  /// The displaced volume of DisplacementMode::baked (update_baked): what the frames sample
+  /// instead of the volume while the scene's displacement is baked.
+  struct Baked {
+    gl::Texture volume, gradient;
+    BrickGrid grid;
+    std::vector<std::uint16_t> quantized;
+    std::vector<double> key;  // what displace() read (bake_key)
+    int generation = 0;       // bakes so far: tells the bricks and the light volume apart
+    gl::Texture reach;        // valid_within_reach as R16UI: the voxels a bake must displace
+    int reach_inputs = -1;    // the inputs_generation `reach` was made for
+  } baked;
+  gl::Program bake_program;   // update_baked's, linked when first needed
+  int inputs_generation = 0;  // set_volume, set_uvw, set_textures: a bake is out of date
+  int light_source = 0;       // the volume (0) or the bake (its generation) the light saw
   std::vector<std::pair<ShaderFeatures, gl::Program>> programs;
   gl::Framebuffer fbo;
   gl::Texture color_rt, hit_rt, layer_rt;
@@ -415,7 +473,7 @@ struct Renderer::Impl {
   /// With displacement, a brick is also occupied where the dilated volume (update_dilated, run
   /// first) reaches the displaced layer's range: exactly the bricks that can hold the sample
   /// loop's displacement candidates (before: every brick next to a visible one).
-  void update_bricks(const RenderSettings& s, bool dilate) {
+  void update_bricks(const RenderSettings& s, bool dilate, const BrickGrid& from, int source) {
     float displaced_lo = 0;
     for (auto L = s.layers.rbegin(); L != s.layers.rend(); ++L)  // the first, as the shader's
       if (L->effects & effect_bit(Effect::displacement)) displaced_lo = L->value_lo;
@@ -427,10 +485,10 @@ struct Renderer::Impl {
           return false;
       return true;
     };
-    if (bricks_valid && dilate == bricks_dilated && same_tf() &&
+    if (bricks_valid && dilate == bricks_dilated && source == bricks_source && same_tf() &&
         (!dilate || (displaced_lo == bricks_displaced_lo && dilated_radius == bricks_radius)))
       return;
-    std::vector<std::uint8_t> occ = brick_occupancy(grid, s.tf);
+    std::vector<std::uint8_t> occ = brick_occupancy(from, s.tf);
     if (dilate) {
       // The shader compares min + span * texel / 65535 with the layer's lower value; a little
       // slack against rounding only adds bricks.
@@ -451,7 +509,128 @@ struct Renderer::Impl {
     bricks_dilated = dilate;
     bricks_displaced_lo = displaced_lo;
     bricks_radius = dilated_radius;
+    bricks_source = source;
     bricks_valid = true;
+  }
+
+  /// What displace() reads of the scene for the first displaced layer `L`, and the inputs'
+  /// generation: a bake is current while this is the same.
+  std::vector<double> bake_key(const RenderSettings& s, const TextureLayer& L) const {
+    return {double(inputs_generation),
+            L.value_lo,
+            L.value_hi,
+            L.w_lo,
+            L.w_hi,
+            double(L.texture),
+            double(L.w_layers),
+            L.scale_u,
+            L.scale_v,
+            L.rotation_deg,
+            L.offset_u,
+            L.offset_v,
+            L.repeat ? 1.0 : 0.0,
+            L.displacement,
+            double(int(s.filter)),
+            s.seam_tau};
+  }
+
+  /// DisplacementMode::baked: the displaced volume, displace() (effect_displacement.glsl) once
+  /// per voxel on the GPU into an R16 texture of the volume's quantization, read back for its
+  /// gradient texture and min-max bricks (as set_volume builds them).  The height texture is
+  /// filtered to a voxel's footprint: layer_coords' orthographic pixel is set to a voxel.
+  /// Returns the milliseconds spent, 0 when the bake was current.
+  double update_baked(const RenderSettings& s) {
+    const TextureLayer* layer = nullptr;
+    for (const auto& L : s.layers)
+      if (!layer && (L.effects & effect_bit(Effect::displacement))) layer = &L;
+    if (!layer) return 0;
+    std::vector<double> key = bake_key(s, *layer);
+    if (key == baked.key && baked.volume) return 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!bake_program) {
+      const ShaderSources src = assemble_displacement_bake();
+      bake_program = gl::link_program("displacement bake", src.vertex, src.fragment);
+    }
+    const GLuint prog = bake_program.id();
+    glUseProgram(prog);
+    auto loc = [&](const char* name) { return glGetUniformLocation(prog, name); };
+    const Index3& n = dims;
+    const Index3& nu = uvw_geom.dims;
+    const auto maxdim = float(std::max({n[0], n[1], n[2]}));
+    float voxel = 0;
+    for (int a = 0; a < 3; ++a) voxel = std::max(voxel, extent[std::size_t(a)] / float(n[a]));
+    glUniform3i(loc("u_dims"), GLint(n[0]), GLint(n[1]), GLint(n[2]));
+    glUniform3i(loc("u_uvw_dims"), GLint(nu[0]), GLint(nu[1]), GLint(nu[2]));
+    glUniform3fv(loc("u_extent"), 1, extent.data());
+    glUniform2f(loc("u_value_map"), value_min, value_span);
+    glUniform1i(loc("u_filter"), s.filter == UvwFilter::seam_aware ? 0 : 1);
+    glUniform1f(loc("u_tau"), s.seam_tau);
+    glUniform1f(loc("u_tex_size"), tex_size);
+    // layer_coords' footprint 2 u_ortho_half / u_viewport.y: one voxel.
+    glUniform1i(loc("u_ortho"), 1);
+    glUniform2f(loc("u_viewport"), float(n[0]), float(n[1]));
+    glUniform1f(loc("u_ortho_half"), 0.5f * voxel * float(n[1]));
+    const float rot = layer->rotation_deg * float(std::numbers::pi / 180);
+    glUniform1i(loc("u_layer_count"), 1);
+    glUniform4f(loc("u_layer_range[0]"), layer->value_lo, layer->value_hi, layer->w_lo,
+                layer->w_hi);
+    glUniform4i(loc("u_layer_tex[0]"), layer->texture, GLint(layer->effects), layer->w_layers,
+                layer->detail_texture);
+    glUniform4f(loc("u_layer_xform[0]"), layer->scale_u, layer->scale_v, std::cos(rot),
+                std::sin(rot));
+    glUniform4f(loc("u_layer_xform2[0]"), layer->offset_u, layer->offset_v,
+                layer->repeat ? 1.0f : 0.0f, 0.0f);
+    glUniform4f(loc("u_layer_fx[0]"), layer->bump_strength, layer->displacement / maxdim,
+                layer->alpha_strength, 0.0f);
+    // Most voxels are air far from the parametrized object: no uvw cell around them is valid,
+    // so the bake keeps their value without the nine lookups (2/3 of a cranium bake's time).
+    if (baked.reach_inputs != inputs_generation) {
+      const std::vector<std::uint16_t> near = valid_within_reach(uvw_valid, nu, n);
+      baked.reach = gl::make_texture(GL_TEXTURE_3D);
+      glTextureStorage3D(baked.reach.id(), 1, GL_R16UI, GLsizei(n[0]), GLsizei(n[1]),
+                         GLsizei(n[2]));
+      glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      glTextureSubImage3D(baked.reach.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
+                          GL_RED_INTEGER, GL_UNSIGNED_SHORT, near.data());
+      set_sampling(baked.reach.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
+      baked.reach_inputs = inputs_generation;
+    }
+    glBindTextureUnit(0, volume.id());
+    glBindTextureUnit(3, uvw.id());
+    glBindTextureUnit(4, textures.id());
+    glBindTextureUnit(13, baked.reach.id());
+    gl::Texture target = gl::make_texture(GL_TEXTURE_3D);
+    glTextureStorage3D(target.id(), 1, GL_R16, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]));
+    set_sampling(target.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
+    GLuint fb = 0;
+    glCreateFramebuffers(1, &fb);
+    const gl::Framebuffer slices(fb);
+    glNamedFramebufferDrawBuffer(fb, GL_COLOR_ATTACHMENT0);
+    glBindFramebuffer(GL_FRAMEBUFFER, fb);
+    glViewport(0, 0, GLsizei(n[0]), GLsizei(n[1]));
+    glBindVertexArray(vao.id());
+    const GLint slice = loc("u_bake_slice");
+    for (std::int64_t z = 0; z < n[2]; ++z) {
+      glNamedFramebufferTextureLayer(fb, GL_COLOR_ATTACHMENT0, target.id(), 0, GLint(z));
+      if (z == 0 && glCheckNamedFramebufferStatus(fb, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw std::runtime_error("displacement bake: framebuffer incomplete");
+      glUniform1i(slice, GLint(z));
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    std::vector<std::uint16_t> q(quantized.size());
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glGetTextureImage(target.id(), 0, GL_RED, GL_UNSIGNED_SHORT,
+                      GLsizei(q.size() * sizeof(std::uint16_t)), q.data());
+    gl::check("displacement bake");
+    baked.gradient = gradient_texture(q, n);
+    const float lo = value_min, step = value_span / 65535.0f;
+    baked.grid = build_bricks(q, n, [&](std::uint16_t x) { return lo + step * float(x); });
+    baked.quantized = std::move(q);
+    baked.volume = std::move(target);
+    baked.key = std::move(key);
+    ++baked.generation;
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
 };
 
@@ -525,7 +704,8 @@ void Renderer::set_volume(const Grid<float>& v) {
   set_sampling(impl_->volume.id(), GL_LINEAR, GL_CLAMP_TO_EDGE);
   gl::check("volume upload");
   impl_->gradient = gradient_texture(q, n);
-  impl_->grid = build_bricks(v);
+  impl_->grid = build_bricks(v.data, n, [](float x) { return x; });
+  ++impl_->inputs_generation;
   impl_->dilated_radius = -1;
   impl_->bricks_valid = false;
   impl_->light.invalidate();
@@ -576,6 +756,7 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
     impl_->uvw_valid[i] = uvw.data[i][3] > 0.5f ? 1 : 0;
   // A uvw of the volume's dims is taken as on the volume's grid, whatever geometry it carries.
   impl_->uvw_geom = uvw.geom.dims == impl_->dims ? impl_->geom : uvw.geom;
+  ++impl_->inputs_generation;
   impl_->dilated_radius = -1;
 }
 
@@ -596,6 +777,7 @@ void Renderer::set_textures(const std::vector<Image>& images, int texture_size) 
     impl_->texture_relief.push_back(h);
   }
   impl_->dilated_radius = -1;
+  ++impl_->inputs_generation;
   impl_->height_gradients = make_height_gradients(p, texture_size);
   impl_->tex_size = float(texture_size);
 }
@@ -661,6 +843,9 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   m.ctx->make_current();
   ShaderFeatures features = features_of(s, m.has_uvw());
   features.picking = picking;
+  // Baked displacement: the frame samples the displaced volume and compiles no displacement.
+  const bool baked = features.displacement && s.displacement_mode == DisplacementMode::baked;
+  if (baked) features.displacement = features.displaced_only = false;
   const GLuint prog = m.program_for(features);
   m.ensure_targets(s.width, s.height);
   if (features.displacement) m.update_dilated(s);
@@ -668,10 +853,20 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
     m.noise = noise_texture(noise_lattice_texels(), noise_lattice_size, "noise lattice upload");
     m.fbm = noise_texture(fbm_texels(), fbm_texture_size, "fbm texture upload");
   }
-  m.update_bricks(s, features.displacement);
+  const double bake_ms = baked ? m.update_baked(s) : 0.0;
+  const int source = baked ? m.baked.generation : 0;
+  const BrickGrid& grid = baked ? m.baked.grid : m.grid;
+  const std::vector<std::uint16_t>& quantized = baked ? m.baked.quantized : m.quantized;
+  const GLuint volume_tex = baked ? m.baked.volume.id() : m.volume.id();
+  const GLuint gradient_tex = baked ? m.baked.gradient.id() : m.gradient.id();
+  m.update_bricks(s, features.displacement, grid, source);
+  if (source != m.light_source) {
+    m.light.invalidate();
+    m.light_source = source;
+  }
   double light_ms = 0;
   if (s.illumination.mode == IlluminationMode::volumetric)
-    light_ms = m.light.update({m.quantized, m.dims, m.extent, m.value_min, m.value_span}, s.tf,
+    light_ms = m.light.update({quantized, m.dims, m.extent, m.value_min, m.value_span}, s.tf,
                               s.illumination);
   const std::vector<Rgba> table = tf_table(s.tf);
   glTextureSubImage1D(m.tf.id(), 0, 0, 256, GL_RGBA, GL_FLOAT, table.data());
@@ -742,8 +937,8 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
     glUniform4f(at("u_layer_solid"), float(int(l.solid)), l.solid_scale, l.solid_w0, l.solid_w1);
     glUniform1i(at("u_layer_paint"), l.paint);
   }
-  const GLuint units[] = {m.volume.id(), m.tf.id(),       m.bricks.id(),
-                          m.uvw.id(),    m.textures.id(), m.tam.id()};
+  const GLuint units[] = {volume_tex, m.tf.id(),       m.bricks.id(),
+                          m.uvw.id(), m.textures.id(), m.tam.id()};
   glBindTextures(0, 6, units);
   if (s.illumination.mode == IlluminationMode::volumetric) m.light.bind(prog, s.illumination);
   if (m.dilated) {  // displacement's candidates (unit 6)
@@ -764,7 +959,7 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
     glUseProgram(prog);
   }
   glBindTextureUnit(7, m.paint.id());
-  glBindTextureUnit(8, m.gradient.id());
+  glBindTextureUnit(8, gradient_tex);
   glBindTextureUnit(9, m.height_gradients.id());
   if (features.solid) {
     glBindTextureUnit(10, m.noise.id());
@@ -790,6 +985,7 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   Frame f;
   f.render_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
   f.light_ms = light_ms;
+  f.bake_ms = bake_ms;
   f.color = Image{s.width, s.height,
                   std::vector<std::uint8_t>(std::size_t(s.width) * std::size_t(s.height) * 4)};
   if (picking) {

@@ -18,6 +18,9 @@ struct Frame {
   FloatImage first_hit;  ///< u, v, w, valid of the first hit (tc, 0 without a uvw volume)
   double render_ms = 0;  ///< draw + glFinish, without readback
   double light_ms = 0;   ///< light volume update before the draw (0 when it was current)
+  /// Baked displacement (DisplacementMode::baked): the displaced volume's computation before
+  /// the draw, GPU pass, read-back, gradient and bricks (0 when it was current).
+  double bake_ms = 0;
   /// Texture layer (index into RenderSettings::layers) at the first hit, -1: none; row 0 at the
   /// top.  With first_hit, what the paint tools pick (paint.h).
   std::vector<std::int16_t> hit_layer;

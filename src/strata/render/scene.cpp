@@ -70,6 +70,21 @@ class Node {
     if (!j_.is_string()) fail("expected a string, got " + type_name());
     return j_.get<std::string>();
   }
+  /// The value of the option whose name the string is; else "expected "a", "b" or "c", got
+  /// "x"".
+  template <class T>
+  T choice(std::initializer_list<std::pair<const char*, T>> options) const {
+    const std::string v = string();
+    std::string names;
+    std::size_t k = 0;
+    for (const auto& [name, value] : options) {
+      if (v == name) return value;
+      if (k > 0) names += k + 1 == options.size() ? " or " : ", ";
+      names += std::string("\"") + name + "\"";
+      ++k;
+    }
+    fail("expected " + names + ", got \"" + v + "\"");
+  }
   template <std::size_t N>
   std::array<float, N> floats(double lo = -1e30, double hi = 1e30) const {
     require_array();
@@ -250,12 +265,7 @@ TextureLayer parse_layer(const Node& n, const std::filesystem::path& base,
     L.offset_v = o[1];
   }
   if (n.has("w_layers")) L.w_layers = n["w_layers"].integer(1, 64);
-  if (n.has("wrap")) {
-    const std::string w = n["wrap"].string();
-    if (w != "repeat" && w != "clamp")
-      n["wrap"].fail("expected \"repeat\" or \"clamp\", got \"" + w + "\"");
-    L.repeat = w == "repeat";
-  }
+  if (n.has("wrap")) L.repeat = n["wrap"].choice({std::pair{"repeat", true}, {"clamp", false}});
   if (n.has("bump_strength")) L.bump_strength = n["bump_strength"].f(-100, 100);
   if (n.has("displacement")) L.displacement = n["displacement"].f(-16, 16);
   if (n.has("alpha_strength")) L.alpha_strength = n["alpha_strength"].f(0, 1);
@@ -368,15 +378,9 @@ void parse_light(const Node& n, Light& l) {
 void parse_illumination(const Node& n, Illumination& il) {
   n.require_object({"mode", "direction", "occlusion", "cone_angle", "scattering", "scatter_angle",
                     "chroma", "resolution"});
-  if (n.has("mode")) {
-    const std::string m = n["mode"].string();
-    if (m == "phong")
-      il.mode = IlluminationMode::phong;
-    else if (m == "volumetric")
-      il.mode = IlluminationMode::volumetric;
-    else
-      n["mode"].fail("expected \"phong\" or \"volumetric\", got \"" + m + "\"");
-  }
+  if (n.has("mode"))
+    il.mode = n["mode"].choice({std::pair{"phong", IlluminationMode::phong},
+                                {"volumetric", IlluminationMode::volumetric}});
   if (n.has("direction")) {
     il.direction = n["direction"].floats<3>();
     if (il.direction == Vec3f{0, 0, 0}) n["direction"].fail("must not be [0, 0, 0]");
@@ -403,6 +407,7 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
                        "size",
                        "sample_distance",
                        "filter",
+                       "displacement_mode",
                        "seam_tau",
                        "debug",
                        "jitter",
@@ -441,26 +446,18 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
     r.height = sz[1].integer(1, 8192);
   }
   if (root.has("sample_distance")) r.sample_distance = root["sample_distance"].f(0.01, 16);
-  if (root.has("filter")) {
-    const std::string f = root["filter"].string();
-    if (f == "seam_aware")
-      r.filter = UvwFilter::seam_aware;
-    else if (f == "trilinear")
-      r.filter = UvwFilter::trilinear;
-    else
-      root["filter"].fail("expected \"seam_aware\" or \"trilinear\", got \"" + f + "\"");
-  }
+  if (root.has("filter"))
+    r.filter = root["filter"].choice(
+        {std::pair{"seam_aware", UvwFilter::seam_aware}, {"trilinear", UvwFilter::trilinear}});
+  if (root.has("displacement_mode"))
+    r.displacement_mode =
+        root["displacement_mode"].choice({std::pair{"per_sample", DisplacementMode::per_sample},
+                                          {"baked", DisplacementMode::baked}});
   if (root.has("seam_tau")) r.seam_tau = root["seam_tau"].f(1e-4, 1);
   if (root.has("debug")) {
-    const std::string d = root["debug"].string();
-    if (d == "none")
-      r.debug = DebugView::none;
-    else if (d == "uvw")
-      r.debug = DebugView::uvw;
-    else if (d == "checker")
-      r.debug = DebugView::checker;
-    else
-      root["debug"].fail("expected \"none\", \"uvw\" or \"checker\", got \"" + d + "\"");
+    r.debug = root["debug"].choice({std::pair{"none", DebugView::none},
+                                    {"uvw", DebugView::uvw},
+                                    {"checker", DebugView::checker}});
     if (r.debug != DebugView::none && !s.uvw)
       root["debug"].fail("debug views need a \"uvw\" volume");
   }

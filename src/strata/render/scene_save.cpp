@@ -108,6 +108,10 @@ void save_scene(const std::filesystem::path& path, const Scene& sc, const Render
                 {"specular", l.specular},
                 {"shininess", l.shininess}};
   j["size"] = {s.width, s.height};
+  if (s.displacement_mode == DisplacementMode::baked)
+    j["displacement_mode"] = "baked";
+  else
+    j.erase("displacement_mode");
   j.erase("paint");
   json images = json::array();
   for (std::size_t L = 0; L < paint.layers.size() && L < s.layers.size(); ++L) {

@@ -67,6 +67,16 @@ struct TextureLayer {
 };
 
 enum class UvwFilter { seam_aware, trilinear };
+
+/// How the displacement effect reaches the ray caster.  per_sample ([UBAT] §4): every sample
+/// looks up uvw and the height and fetches the volume a second time at the displaced position,
+/// so the relief has the texture's full detail at any zoom; on llvmpipe that costs 1.7-1.9x a
+/// plain frame.  baked: the displaced volume is computed once per displacement setting, one
+/// displace() per voxel into a second volume texture (Renderer::render reports it in
+/// Frame::bake_ms), and frames ray-cast it like an undisplaced volume, at the colour effect's
+/// cost; the relief is band-limited to a voxel (the height texture is filtered to a voxel's
+/// footprint) and shaded by the displaced data's own gradient.
+enum class DisplacementMode { per_sample, baked };
 enum class DebugView { none, uvw, checker };
 
 struct Light {
@@ -104,6 +114,7 @@ struct RenderSettings {
   Rgba background{0, 0, 0, 1};
   float sample_distance = 0.5f;  ///< in voxels of the longest axis
   UvwFilter filter = UvwFilter::seam_aware;
+  DisplacementMode displacement_mode = DisplacementMode::per_sample;
   float seam_tau = 0.25f;  ///< uv jump that marks corners as being on the other side (§7.1)
   DebugView debug = DebugView::none;
   bool jitter = true;  ///< deterministic per-pixel start offset

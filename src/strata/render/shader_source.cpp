@@ -53,4 +53,16 @@ ShaderSources assemble_raycaster(const ShaderFeatures& f) {
   return out;
 }
 
+ShaderSources assemble_displacement_bake() {
+  const std::string version = "#version 450 core\n";
+  ShaderSources out;
+  out.vertex = version + std::string(glsl_snippet("fullscreen_vs"));
+  std::string frag = version + "#define HAS_UVW 1\n#define EFFECT_DISPLACEMENT 1\n";
+  for (const char* name :
+       {"common", "sampling", "texture_coords", "effect_displacement", "bake_displacement"})
+    frag += std::string(glsl_snippet(name)) + "\n";
+  out.fragment = std::move(frag);
+  return out;
+}
+
 }  // namespace strata::render

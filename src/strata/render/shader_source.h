@@ -46,5 +46,8 @@ struct ShaderSources {
 };
 
 ShaderSources assemble_raycaster(const ShaderFeatures& f);
+/// The pass that bakes the displaced volume (DisplacementMode::baked): displace() of
+/// effect_displacement.glsl once per voxel, one slice per draw (glsl/bake_displacement.glsl).
+ShaderSources assemble_displacement_bake();
 
 }  // namespace strata::render

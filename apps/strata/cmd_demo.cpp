@@ -295,6 +295,7 @@ void fig2(Gallery& g, const Object& o) {
     const char* title;
     const char* caption;
     TextureLayer inner;
+    render::DisplacementMode mode = render::DisplacementMode::per_sample;
   };
   TextureLayer bump = layer(1500, 1e9f, brick, color_bit | effect_bit(Effect::bump), 3, 2);
   bump.bump_strength = 1.5f;
@@ -317,6 +318,12 @@ void fig2(Gallery& g, const Object& o) {
        "The leaf texture's height displaces the volume along grad w (modulated by w): the "
        "silhouette itself changes.",
        disp},
+      {"cylinder-displacement-baked.png", "Fig. 2d, baked: displacement computed once",
+       "The same displacement with \"displacement_mode\": \"baked\": the displaced volume is "
+       "computed once per setting (one displace() per voxel) and frames ray-cast it at the colour "
+       "effect's cost. The relief is filtered to a voxel and lit by its own gradient: detail "
+       "finer than a voxel softens, and the steps are shaded.",
+       disp, render::DisplacementMode::baked},
       {"cylinder-tam.png", "Fig. 2e: tonal art map hatching",
        "Six hatching tones chosen by the Phong intensity (Praun et al.), mapped through <u,v>.",
        tam},
@@ -339,6 +346,7 @@ void fig2(Gallery& g, const Object& o) {
     s.camera.azimuth_deg = 20;
     s.camera.elevation_deg = 30;
     s.layers.push_back(e.inner);
+    s.displacement_mode = e.mode;
     g.add(e.file, s, e.title, e.caption);
   }
 }

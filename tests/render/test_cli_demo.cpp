@@ -42,10 +42,10 @@ TEST(CliDemo, GalleryReferencesNonBlankImages) {
   const auto md_refs = references(md, std::regex(R"(\]\(([^)]+\.png)\))"));
   const auto html_refs = references(html, std::regex(R"re(<img src="([^"]+\.png)")re"));
   EXPECT_EQ(md_refs, html_refs);
-  // Figs. 12 (hand, onion), 7 (two filters), 2 b-g (six effects), 1.
-  EXPECT_GE(md_refs.size(), 11u);
-  for (const char* fig :
-       {"Fig. 12", "Fig. 7a", "Fig. 7b", "Fig. 2b", "Fig. 2g", "Fig. 1", "Fig. 9c"})
+  // Figs. 12 (hand, onion), 7 (two filters), 2 b-g (six effects and the baked displacement), 1.
+  EXPECT_GE(md_refs.size(), 12u);
+  for (const char* fig : {"Fig. 12", "Fig. 7a", "Fig. 7b", "Fig. 2b", "Fig. 2d, baked", "Fig. 2g",
+                          "Fig. 1", "Fig. 9c"})
     EXPECT_NE(md.find(fig), std::string::npos) << fig;
   for (const char* k : {"flipped fraction", "relative residual", "w = "})
     EXPECT_NE(md.find(k), std::string::npos) << k;

@@ -170,7 +170,7 @@ TEST(RenderCli, ABakedDisplacementSaysItsBakeAndIsSavedWithTheScene) {
   r = test::run_cli("render " + quoted(dir / "p.json") + " --turntable 2 -o " +
                     quoted(dir / "p.png"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(r.out.find("bake"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("displacement bake"), std::string::npos) << r.out;
   EXPECT_NE(test::read_file(dir / "p-001.png"), test::read_file(dir / "a-001.png"));
 }
 

@@ -379,10 +379,11 @@ struct Renderer::Impl {
     std::vector<double> key;  // what displace() read (bake_key)
     int generation = 0;       // bakes so far: tells the bricks and the light volume apart
     gl::Texture reach;        // valid_within_reach as R16UI: the voxels a bake must displace
-    int reach_inputs = -1;    // the inputs_generation `reach` was made for
+    int reach_grids = -1;     // the grids_generation `reach` was made for
   } baked;
   gl::Program bake_program;   // update_baked's, linked when first needed
   int inputs_generation = 0;  // set_volume, set_uvw, set_textures: a bake is out of date
+  int grids_generation = 0;   // set_volume, set_uvw: the reach texture is out of date
   int light_source = 0;       // the volume (0) or the bake (its generation) the light saw
   std::vector<std::pair<ShaderFeatures, gl::Program>> programs;
   gl::Framebuffer fbo;
@@ -531,7 +532,7 @@ struct Renderer::Impl {
             L.repeat ? 1.0 : 0.0,
             L.displacement,
             double(int(s.filter)),
-            s.seam_tau};
+            s.filter == UvwFilter::seam_aware ? s.seam_tau : 0.0};
   }
 
   /// DisplacementMode::baked: the displaced volume, displace() (effect_displacement.glsl) once
@@ -582,9 +583,10 @@ struct Renderer::Impl {
                 layer->repeat ? 1.0f : 0.0f, 0.0f);
     glUniform4f(loc("u_layer_fx[0]"), layer->bump_strength, layer->displacement / maxdim,
                 layer->alpha_strength, 0.0f);
-    // Most voxels are air far from the parametrized object: no uvw cell around them is valid,
-    // so the bake keeps their value without the nine lookups (2/3 of a cranium bake's time).
-    if (baked.reach_inputs != inputs_generation) {
+    // Voxels with no valid uvw cell around them keep their value without the nine lookups
+    // (on llvmpipe the pass took about as long without this: the lanes of a group wait for the
+    // slowest; a GPU's wider scheduling may gain more).
+    if (baked.reach_grids != grids_generation) {
       const std::vector<std::uint16_t> near = valid_within_reach(uvw_valid, nu, n);
       baked.reach = gl::make_texture(GL_TEXTURE_3D);
       glTextureStorage3D(baked.reach.id(), 1, GL_R16UI, GLsizei(n[0]), GLsizei(n[1]),
@@ -593,7 +595,7 @@ struct Renderer::Impl {
       glTextureSubImage3D(baked.reach.id(), 0, 0, 0, 0, GLsizei(n[0]), GLsizei(n[1]), GLsizei(n[2]),
                           GL_RED_INTEGER, GL_UNSIGNED_SHORT, near.data());
       set_sampling(baked.reach.id(), GL_NEAREST, GL_CLAMP_TO_EDGE);
-      baked.reach_inputs = inputs_generation;
+      baked.reach_grids = grids_generation;
     }
     glBindTextureUnit(0, volume.id());
     glBindTextureUnit(3, uvw.id());
@@ -706,6 +708,7 @@ void Renderer::set_volume(const Grid<float>& v) {
   impl_->gradient = gradient_texture(q, n);
   impl_->grid = build_bricks(v.data, n, [](float x) { return x; });
   ++impl_->inputs_generation;
+  ++impl_->grids_generation;
   impl_->dilated_radius = -1;
   impl_->bricks_valid = false;
   impl_->light.invalidate();
@@ -757,6 +760,7 @@ void Renderer::set_uvw(const UvwVolume& uvw) {
   // A uvw of the volume's dims is taken as on the volume's grid, whatever geometry it carries.
   impl_->uvw_geom = uvw.geom.dims == impl_->dims ? impl_->geom : uvw.geom;
   ++impl_->inputs_generation;
+  ++impl_->grids_generation;
   impl_->dilated_radius = -1;
 }
 

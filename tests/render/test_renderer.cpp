@@ -552,16 +552,22 @@ TEST(RendererDisplacement, PruningAtTheEdgeOfTheUvwChangesNoPixel) {
     UvwVolume uvw = analytic_uvw(PhantomKind::sphere, {.size = n});
     uvw.geom = regridded(volume.geom, uvw.geom.dims);
     r.set_uvw(uvw);
-    RenderSettings s = base_settings();
-    s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color) | effect_bit(Effect::displacement))};
-    s.layers[0].displacement = 3;
-    const Frame on = r.render(s);
-    s.empty_space_skipping = false;
-    const Frame off = r.render(s);
-    EXPECT_LE(compare(on.color, off.color).max, 1) << "uvw grid " << n;
-    s.layers[0].effects = effect_bit(Effect::color);
-    EXPECT_GT(compare(off.color, r.render(s).color).changed, 100)
-        << "uvw grid " << n << ": displacement moved nothing";
+    // Both modes: the bake looks uvw up on the coarse grid too (and its reach texture maps the
+    // coarse grid's valid voxels onto the volume's).
+    for (const DisplacementMode mode : {DisplacementMode::per_sample, DisplacementMode::baked}) {
+      RenderSettings s = base_settings();
+      s.layers = {
+          layer(400, 1e9f, 0, effect_bit(Effect::color) | effect_bit(Effect::displacement))};
+      s.layers[0].displacement = 3;
+      s.displacement_mode = mode;
+      const Frame on = r.render(s);
+      s.empty_space_skipping = false;
+      const Frame off = r.render(s);
+      EXPECT_LE(compare(on.color, off.color).max, 1) << "uvw grid " << n << ", mode " << int(mode);
+      s.layers[0].effects = effect_bit(Effect::color);
+      EXPECT_GT(compare(off.color, r.render(s).color).changed, 100)
+          << "uvw grid " << n << ", mode " << int(mode) << ": displacement moved nothing";
+    }
   }
 }
 

@@ -130,34 +130,6 @@ Object parametrize_phantom(PhantomKind kind, int size, const std::vector<std::st
   return o;
 }
 
-/// A scan as the renderer sees it in the demo: the cleaned outer mask at 1000 and the layers'
-/// regions at 2000, 3000 ..., smoothed by one 3^3 box pass so that the gradients (shading) are
-/// not those of voxel steps.  The masks, not the raw values, because --largest, --fill-cavities
-/// and --close changed what the object is (the airway sealed, the table removed).
-Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers) {
-  Grid<float> g;
-  g.geom = outer.geom;
-  g.data.assign(outer.data.size(), 0.0f);
-  for (std::size_t n = 0; n < g.data.size(); ++n) {
-    if (!outer.data[n]) continue;
-    float x = 1000;
-    for (const auto& l : layers) x += l.region.data[n] ? 1000.0f : 0.0f;
-    g.data[n] = x;
-  }
-  const auto& d = g.geom.dims;
-  Grid<float> s = g;
-  for (std::int64_t k = 1; k + 1 < d[2]; ++k)
-    for (std::int64_t j = 1; j + 1 < d[1]; ++j)
-      for (std::int64_t i = 1; i + 1 < d[0]; ++i) {
-        float sum = 0;
-        for (int c = -1; c <= 1; ++c)
-          for (int b = -1; b <= 1; ++b)
-            for (int a = -1; a <= 1; ++a) sum += g.data[g.geom.linear(i + a, j + b, k + c)];
-        s.data[g.geom.linear(i, j, k)] = sum / 27;
-      }
-  return s;
-}
-
 Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   Object o;

@@ -1,24 +1,28 @@
 // strata parametrize FILE --outer SPEC [--layer SPEC[@W] ...] -o NAME.uvw.nrrd: steps 1-5 of the
 // paper, the <u, v, w> of every object voxel (NAME.uvw.nrrd) and the report (NAME.uvw.json).
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "outer.h"
+#include "starter_scene.h"
 #include "strata/param/param_io.h"
 #include "strata/param/pipeline.h"
 #include "strata/skeleton/skeleton_tree.h"
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
+#include "strata/volume/morphology.h"
+#include "strata/volume/stats.h"
 
 namespace strata::cli {
 
 namespace {
 
 struct ParamArgs {
-  std::string file, output, keep_stages;
+  std::string file, output, keep_stages, scene;
   OuterArgs outer;
   std::vector<std::string> layers;
   PipelineOptions opt;
@@ -41,6 +45,11 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) &&
       !fs::is_directory(a.keep_stages, ec))
     throw InputError(a.keep_stages, "exists and is not a directory");
+  if (!a.scene.empty()) {  // before the work: a scene that cannot be written loses nothing
+    const fs::path dir = fs::absolute(a.scene, ec).parent_path();
+    if (!fs::is_directory(dir, ec))
+      throw InputError(a.scene, "its folder " + dir.string() + " does not exist");
+  }
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   const Volume v = read_volume(a.file);
   // With --downsample the object is classified and cleaned at the scan's resolution, then
@@ -54,6 +63,40 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.file, t, a.layer_close));
+  // The starter scene shows the scan's own values when every spec is an isovalue, else (masks,
+  // labels, ranges) the cleaned masks, as strata demo --scan does; either way at the scan's
+  // resolution and only the object: what --largest removed (a CT's table) does not show.
+  std::optional<StarterScene> scene;
+  std::optional<Volume> scene_volume;
+  if (!a.scene.empty()) {
+    scene.emplace();
+    scene->scene = a.scene;
+    scene->uvw = a.output;
+    if (const auto t = iso_thresholds(a.outer.spec, a.layers)) {
+      // Outside the object grown by 2 voxels (its surface's partial voxels stay), the scan's
+      // minimum.
+      const Mask keep = dilate(om.mask, 2);
+      scene_volume = v;
+      std::visit(
+          [&](auto& grid) {
+            if (grid.data.empty()) return;
+            const auto lo = *std::min_element(grid.data.begin(), grid.data.end());
+            for (std::size_t i = 0; i < grid.data.size(); ++i)
+              if (!keep.data[i]) grid.data[i] = lo;
+          },
+          scene_volume->grid);
+      const VolumeStats st = compute_stats(v);
+      scene->volume = fs::path(a.scene).replace_extension(".scan.nrrd");
+      scene->thresholds = *t;
+      scene->ramp = starter_ramp(*t, st.min, st.max);
+    } else {
+      scene_volume = Volume{mask_volume(om.mask, layers)};
+      scene->volume = fs::path(a.scene).replace_extension(".masks.nrrd");
+      for (std::size_t i = 0; i <= layers.size(); ++i)
+        scene->thresholds.push_back(500.0 + 1000.0 * double(i));
+      scene->ramp = 100;
+    }
+  }
   downsample_inputs(om, layers, a.outer, a.file);
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), om.downsample);
@@ -82,6 +125,10 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const nlohmann::ordered_json report = pipeline_report(r);
   for (const auto& item : report.items()) j[item.key()] = item.value();
   write_text_atomically(sidecar_path(a.output), j.dump(2) + "\n");
+  if (scene) {
+    write_volume(scene->volume, *scene_volume);
+    write_text_atomically(scene->scene, starter_scene_json(*scene).dump(2) + "\n");
+  }
   if (!a.keep_stages.empty()) {
     fs::create_directories(a.keep_stages, ec);
     if (ec) throw InputError(a.keep_stages, "cannot create the folder: " + ec.message());
@@ -108,6 +155,10 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   std::cout << "  quality: relative residual " << q.relative_residual << ", flipped fraction "
             << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels), w monotone "
             << q.w_monotone_fraction << "\n";
+  if (scene)
+    std::cout << "  scene: " << a.scene << " (the object's volume in " << scene->volume.string()
+              << "): strata render " << a.scene << " -o picture.png, or strata view " << a.scene
+              << "\n";
   return 0;
 }
 
@@ -136,6 +187,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
                   "Refuse (exit 2) if the potential field needs more than this many MiB (default: "
                   "the memory available)")
       ->check(CLI::Range(0.0, 1e9));
+  sub->add_option("--scene", a->scene,
+                  "Also write a scene for strata render / view of the result (NAME.json) and the "
+                  "object's volume beside it: the scan outside the object blanked (NAME.scan.nrrd) "
+                  "or, for mask, label or range specs, the cleaned masks (NAME.masks.nrrd)");
   sub->add_option("--keep-stages", a->keep_stages,
                   "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
   sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")

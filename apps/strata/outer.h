@@ -89,4 +89,9 @@ PipelineResult parametrize_with_hint(const Mask& outer, const std::vector<LayerO
                                      const PipelineOptions& opt, const ProgressFn& progress,
                                      int downsample);
 
+/// A scan as the renderer sees it in the demo and in a starter scene (parametrize --scene): the
+/// cleaned outer mask at 1000 and the layers' regions at 2000, 3000 ..., smoothed by one 3^3
+/// box pass (shading without voxel steps).
+Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers);
+
 }  // namespace strata::cli

@@ -2,9 +2,12 @@
 // key and the reason.
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "strata/render/image.h"
 #include "strata/render/scene.h"
 #include "strata/util/error.h"
+#include "strata/volume/io.h"
 #include "support/support.h"
 
 namespace strata::render {
@@ -172,6 +175,82 @@ TEST(RenderCli, ABakedDisplacementSaysItsBakeAndIsSavedWithTheScene) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out.find("displacement bake"), std::string::npos) << r.out;
   EXPECT_NE(test::read_file(dir / "p-001.png"), test::read_file(dir / "a-001.png"));
+}
+
+/// Pixels of `img` that are not the background `bg` (within 8 per channel), and its distinct
+/// colours.
+std::pair<int, std::size_t> coverage(const Image& img, const std::array<int, 3>& bg) {
+  int n = 0;
+  std::set<std::uint32_t> colours;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const std::uint8_t* p = img.at(x, y);
+      bool other = false;
+      for (int c = 0; c < 3; ++c) other = other || std::abs(int(p[c]) - bg[std::size_t(c)]) > 8;
+      n += other ? 1 : 0;
+      colours.insert(std::uint32_t(p[0]) << 16 | std::uint32_t(p[1]) << 8 | p[2]);
+    }
+  return {n, colours.size()};
+}
+
+TEST(RenderCli, ParametrizeWritesASceneThatShowsTheObject) {
+  // strata parametrize --scene: the scene renders straight away.  An onion with a bright cube
+  // beside it that --largest drops: the scene's volume keeps the scan's values on the object
+  // and blanks the cube (isovalue specs), or holds the cleaned masks (other specs).
+  test::ScratchDir dir;
+  ASSERT_EQ(test::run_cli("phantom onion --size 40 -o " + quoted(dir / "onion.nrrd")).exit_code, 0);
+  Volume v = read_volume(dir / "onion.nrrd");
+  auto& g = std::get<Grid<float>>(v.grid);
+  for (std::int64_t k = 1; k < 5; ++k)
+    for (std::int64_t j = 1; j < 5; ++j)
+      for (std::int64_t i = 1; i < 5; ++i) g(i, j, k) = 3000;
+  write_volume(dir / "scan.nrrd", v);
+  auto r = test::run_cli("parametrize " + quoted(dir / "scan.nrrd") +
+                         " --outer iso:500 --largest --layer iso:1500 -o " +
+                         quoted(dir / "onion.uvw.nrrd") + " --scene " + quoted(dir / "s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("strata render " + (dir / "s.json").string()), std::string::npos) << r.out;
+  const Scene sc = load_scene(dir / "s.json");
+  EXPECT_EQ(sc.json["volume"], "s.scan.nrrd");
+  EXPECT_EQ(sc.json["uvw"], "onion.uvw.nrrd");
+  ASSERT_EQ(sc.settings.layers.size(), 2u);
+  // Steps at the specs' isovalues, 2 % of the range wide (60) but at most a quarter of the gap.
+  ASSERT_EQ(sc.settings.tf.points.size(), 4u);
+  EXPECT_FLOAT_EQ(sc.settings.tf.points[0].value, 440);
+  EXPECT_FLOAT_EQ(sc.settings.tf.points[1].value, 560);
+  EXPECT_FLOAT_EQ(sc.settings.tf.points[3].value, 1560);
+  EXPECT_FLOAT_EQ(sc.settings.tf.points[3].rgba[3], 1);
+  EXPECT_LT(sc.settings.tf.points[1].rgba[3], 0.1f);  // the outer layer a haze
+  const auto shown = std::get<Grid<float>>(read_volume(dir / "s.scan.nrrd").grid);
+  EXPECT_EQ(shown(2, 2, 2), 0) << "the dropped cube shows";
+  EXPECT_EQ(shown(20, 20, 20), g(20, 20, 20));
+  EXPECT_EQ(shown(20, 20, 6), g(20, 20, 6));
+  r = test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "a.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto [n, colours] = coverage(load_image(dir / "a.png"), {20, 20, 26});
+  EXPECT_GT(n, 512 * 512 / 10);
+  EXPECT_GT(colours, 200u);  // textured, not flat shading
+  // A range spec: the cleaned masks at 1000 (outer) and 2000 (layer) behind the scene.
+  r = test::run_cli("parametrize " + quoted(dir / "scan.nrrd") +
+                    " --outer range:500:100000 --largest --layer iso:1500 -o " +
+                    quoted(dir / "m.uvw.nrrd") + " --scene " + quoted(dir / "m.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto masks = std::get<Grid<float>>(read_volume(dir / "m.masks.nrrd").grid);
+  EXPECT_EQ(masks(2, 2, 2), 0);
+  EXPECT_EQ(masks(20, 20, 20), 2000);  // inside the layer, away from its boundary
+  const Scene ms = load_scene(dir / "m.json");
+  EXPECT_FLOAT_EQ(ms.settings.tf.points[0].value, 400);
+  EXPECT_FLOAT_EQ(ms.settings.tf.points[3].value, 1600);
+  r = test::run_cli("render " + quoted(dir / "m.json") + " -o " + quoted(dir / "m.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(coverage(load_image(dir / "m.png"), {20, 20, 26}).first, 512 * 512 / 10);
+  // A scene in a folder that does not exist: said before the work, nothing written.
+  r = test::run_cli("parametrize " + quoted(dir / "scan.nrrd") + " --outer iso:500 -o " +
+                    quoted(dir / "x.uvw.nrrd") + " --scene " + quoted(dir / "no" / "x.json"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("x.json: its folder"), std::string::npos) << r.err;
+  EXPECT_EQ(test::line_count(r.err), 1u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
 }
 
 TEST(RenderCli, PhantomSizeOverrideTurntableAndUvwFile) {

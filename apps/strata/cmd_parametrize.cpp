@@ -7,15 +7,14 @@
 
 #include "commands.h"
 #include "outer.h"
-#include "starter_scene.h"
 #include "strata/param/param_io.h"
 #include "strata/param/pipeline.h"
+#include "strata/render/starter_scene.h"
 #include "strata/skeleton/skeleton_tree.h"
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
 #include "strata/volume/morphology.h"
-#include "strata/volume/stats.h"
 
 namespace strata::cli {
 
@@ -45,13 +44,39 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) &&
       !fs::is_directory(a.keep_stages, ec))
     throw InputError(a.keep_stages, "exists and is not a directory");
+  // The starter scene's object volume: the scan blanked outside the object when every spec is
+  // an isovalue above the outer one, else (masks, labels, ranges) the cleaned masks, as strata
+  // demo --scan shows.
+  bool scene_iso = false;
+  if (!a.scene.empty()) try {
+      scene_iso = render::iso_thresholds(a.outer.spec, a.layers).has_value();
+    } catch (const InputError&) {  // a bad spec: make_outer_mask says so, naming the file
+    }
+  const fs::path scene_volume_path =
+      a.scene.empty()
+          ? fs::path()
+          : fs::path(a.scene).replace_extension(scene_iso ? ".scan.nrrd" : ".masks.nrrd");
   if (!a.scene.empty()) {  // before the work: a scene that cannot be written loses nothing
     const fs::path dir = fs::absolute(a.scene, ec).parent_path();
     if (!fs::is_directory(dir, ec))
       throw InputError(a.scene, "its folder " + dir.string() + " does not exist");
+    if (fs::is_directory(a.scene, ec)) throw InputError(a.scene, "is a folder");
+    // Five files, five names: the scene must not overwrite the scan, the uvw or its report.
+    auto same = [](const fs::path& x, const fs::path& y) {
+      std::error_code ex, ey;
+      const fs::path cx = fs::weakly_canonical(fs::absolute(x, ex), ex);
+      const fs::path cy = fs::weakly_canonical(fs::absolute(y, ey), ey);
+      return !ex && !ey && cx == cy;
+    };
+    const fs::path others[] = {a.file, a.output, sidecar_path(a.output)};
+    for (const fs::path& mine : {fs::path(a.scene), scene_volume_path})
+      for (const fs::path& other : others)
+        if (same(mine, other))
+          throw InputError(a.scene, "its " + std::string(mine == a.scene ? "" : "volume ") +
+                                        mine.string() + " would overwrite " + other.string());
   }
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
-  const Volume v = read_volume(a.file);
+  Volume v = read_volume(a.file);  // not const: the starter scene blanks it at the end
   // With --downsample the object is classified and cleaned at the scan's resolution, then
   // parametrized on the coarse grid, whose topology is what the pipeline needs.
   OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback(),
@@ -63,39 +88,17 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   std::vector<LayerOfInterest> layers;
   for (const auto& t : a.layers)
     layers.push_back(make_layer_of_interest(v, a.file, t, a.layer_close));
-  // The starter scene shows the scan's own values when every spec is an isovalue, else (masks,
-  // labels, ranges) the cleaned masks, as strata demo --scan does; either way at the scan's
-  // resolution and only the object: what --largest removed (a CT's table) does not show.
-  std::optional<StarterScene> scene;
-  std::optional<Volume> scene_volume;
-  if (!a.scene.empty()) {
-    scene.emplace();
-    scene->scene = a.scene;
-    scene->uvw = a.output;
-    if (const auto t = iso_thresholds(a.outer.spec, a.layers)) {
-      // Outside the object grown by 2 voxels (its surface's partial voxels stay), the scan's
-      // minimum.
-      const Mask keep = dilate(om.mask, 2);
-      scene_volume = v;
-      std::visit(
-          [&](auto& grid) {
-            if (grid.data.empty()) return;
-            const auto lo = *std::min_element(grid.data.begin(), grid.data.end());
-            for (std::size_t i = 0; i < grid.data.size(); ++i)
-              if (!keep.data[i]) grid.data[i] = lo;
-          },
-          scene_volume->grid);
-      const VolumeStats st = compute_stats(v);
-      scene->volume = fs::path(a.scene).replace_extension(".scan.nrrd");
-      scene->thresholds = *t;
-      scene->ramp = starter_ramp(*t, st.min, st.max);
-    } else {
-      scene_volume = Volume{mask_volume(om.mask, layers)};
-      scene->volume = fs::path(a.scene).replace_extension(".masks.nrrd");
-      for (std::size_t i = 0; i <= layers.size(); ++i)
-        scene->thresholds.push_back(500.0 + 1000.0 * double(i));
-      scene->ramp = 100;
-    }
+  // What the starter scene needs of the scan's resolution, before downsample_inputs replaces
+  // the masks by the coarse ones: the object grown by 2 voxels (its surface's partial voxels
+  // stay; a uint8 mask, the scan itself is blanked in place at the end), or the masks.
+  Mask scene_keep;
+  std::vector<LayerOfInterest> scene_layers;
+  Mask scene_outer;
+  if (!a.scene.empty() && scene_iso)
+    scene_keep = dilate(om.mask, 2);
+  else if (!a.scene.empty()) {
+    scene_outer = om.mask;
+    scene_layers = layers;
   }
   downsample_inputs(om, layers, a.outer, a.file);
   const PipelineResult r =
@@ -103,6 +106,33 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
 
+  // The scene's volume first (the largest file: if it cannot be written, nothing else is), the
+  // scene itself last, when everything it refers to exists.
+  render::StarterScene scene;
+  if (!a.scene.empty()) {
+    scene.scene = a.scene;
+    scene.volume = scene_volume_path;
+    scene.uvw = a.output;
+    if (scene_iso) {
+      scene.thresholds = *render::iso_thresholds(a.outer.spec, a.layers);
+      std::visit(
+          [&](auto& grid) {
+            if (grid.data.empty()) return;
+            const auto [lo, hi] = std::minmax_element(grid.data.begin(), grid.data.end());
+            scene.ramp = render::starter_ramp(scene.thresholds, double(*lo), double(*hi));
+            const auto blank = *lo;
+            for (std::size_t i = 0; i < grid.data.size(); ++i)
+              if (!scene_keep.data[i]) grid.data[i] = blank;
+          },
+          v.grid);
+      write_volume(scene.volume, v);
+    } else {
+      for (std::size_t i = 0; i <= scene_layers.size(); ++i)
+        scene.thresholds.push_back(500.0 + 1000.0 * double(i));
+      scene.ramp = 100;
+      write_volume(scene.volume, mask_volume(scene_outer, scene_layers));
+    }
+  }
   write_param(a.output, r.param);
   nlohmann::ordered_json j;
   j["input"] = a.file;
@@ -125,10 +155,8 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const nlohmann::ordered_json report = pipeline_report(r);
   for (const auto& item : report.items()) j[item.key()] = item.value();
   write_text_atomically(sidecar_path(a.output), j.dump(2) + "\n");
-  if (scene) {
-    write_volume(scene->volume, *scene_volume);
-    write_text_atomically(scene->scene, starter_scene_json(*scene).dump(2) + "\n");
-  }
+  if (!a.scene.empty())
+    write_text_atomically(a.scene, render::starter_scene_json(scene).dump(2) + "\n");
   if (!a.keep_stages.empty()) {
     fs::create_directories(a.keep_stages, ec);
     if (ec) throw InputError(a.keep_stages, "cannot create the folder: " + ec.message());
@@ -155,8 +183,8 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   std::cout << "  quality: relative residual " << q.relative_residual << ", flipped fraction "
             << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels), w monotone "
             << q.w_monotone_fraction << "\n";
-  if (scene)
-    std::cout << "  scene: " << a.scene << " (the object's volume in " << scene->volume.string()
+  if (!a.scene.empty())
+    std::cout << "  scene: " << a.scene << " (the object's volume in " << scene.volume.string()
               << "): strata render " << a.scene << " -o picture.png, or strata view " << a.scene
               << "\n";
   return 0;
@@ -190,7 +218,8 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_option("--scene", a->scene,
                   "Also write a scene for strata render / view of the result (NAME.json) and the "
                   "object's volume beside it: the scan outside the object blanked (NAME.scan.nrrd) "
-                  "or, for mask, label or range specs, the cleaned masks (NAME.masks.nrrd)");
+                  "or, for mask, label or range specs (or layers not above the outer isovalue), "
+                  "the cleaned masks (NAME.masks.nrrd)");
   sub->add_option("--keep-stages", a->keep_stages,
                   "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
   sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")

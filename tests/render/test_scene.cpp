@@ -2,10 +2,13 @@
 // key and the reason.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include "strata/render/image.h"
+#include "strata/render/paint.h"
 #include "strata/render/scene.h"
+#include "strata/render/starter_scene.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
 #include "support/support.h"
@@ -214,11 +217,14 @@ TEST(RenderCli, ParametrizeWritesASceneThatShowsTheObject) {
   EXPECT_EQ(sc.json["volume"], "s.scan.nrrd");
   EXPECT_EQ(sc.json["uvw"], "onion.uvw.nrrd");
   ASSERT_EQ(sc.settings.layers.size(), 2u);
-  // Steps at the specs' isovalues, 2 % of the range wide (60) but at most a quarter of the gap.
+  // Steps at the specs' isovalues, 2 % of the value range either side, at most a quarter of
+  // the gap between them.
+  const auto [lo, hi] = std::minmax_element(g.data.begin(), g.data.end());
+  const float ramp = std::min(0.02f * (*hi - *lo), 0.25f * (1500 - 500));
   ASSERT_EQ(sc.settings.tf.points.size(), 4u);
-  EXPECT_FLOAT_EQ(sc.settings.tf.points[0].value, 440);
-  EXPECT_FLOAT_EQ(sc.settings.tf.points[1].value, 560);
-  EXPECT_FLOAT_EQ(sc.settings.tf.points[3].value, 1560);
+  const float steps[] = {500 - ramp, 500 + ramp, 1500 - ramp, 1500 + ramp};
+  for (std::size_t i = 0; i < 4; ++i)
+    EXPECT_FLOAT_EQ(sc.settings.tf.points[i].value, steps[i]) << i;
   EXPECT_FLOAT_EQ(sc.settings.tf.points[3].rgba[3], 1);
   EXPECT_LT(sc.settings.tf.points[1].rgba[3], 0.1f);  // the outer layer a haze
   const auto shown = std::get<Grid<float>>(read_volume(dir / "s.scan.nrrd").grid);
@@ -227,9 +233,23 @@ TEST(RenderCli, ParametrizeWritesASceneThatShowsTheObject) {
   EXPECT_EQ(shown(20, 20, 6), g(20, 20, 6));
   r = test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "a.png"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto [n, colours] = coverage(load_image(dir / "a.png"), {20, 20, 26});
-  EXPECT_GT(n, 512 * 512 / 10);
-  EXPECT_GT(colours, 200u);  // textured, not flat shading
+  const Image textured = load_image(dir / "a.png");
+  EXPECT_GT(coverage(textured, {20, 20, 26}).first, 512 * 512 / 10);
+  // The textures show: the same scene without its texture layers differs on much of the object.
+  json plain = json::parse(test::read_file(dir / "s.json"));
+  plain.erase("texture_layers");
+  test::write_file(dir / "plain.json", plain.dump());
+  r = test::run_cli("render " + quoted(dir / "plain.json") + " -o " + quoted(dir / "p.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image untextured = load_image(dir / "p.png");
+  int differ = 0;
+  for (std::size_t i = 0; i + 3 < textured.rgba.size(); i += 4)
+    for (std::size_t c = 0; c < 3; ++c)
+      if (std::abs(int(textured.rgba[i + c]) - int(untextured.rgba[i + c])) > 8) {
+        ++differ;
+        break;
+      }
+  EXPECT_GT(differ, 512 * 512 / 20);
   // A range spec: the cleaned masks at 1000 (outer) and 2000 (layer) behind the scene.
   r = test::run_cli("parametrize " + quoted(dir / "scan.nrrd") +
                     " --outer range:500:100000 --largest --layer iso:1500 -o " +
@@ -251,6 +271,54 @@ TEST(RenderCli, ParametrizeWritesASceneThatShowsTheObject) {
   EXPECT_NE(r.err.find("x.json: its folder"), std::string::npos) << r.err;
   EXPECT_EQ(test::line_count(r.err), 1u);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd"));
+  // A scene whose volume would overwrite the scan: refused, before the work.
+  std::filesystem::copy_file(dir / "scan.nrrd", dir / "c.scan.nrrd");
+  r = test::run_cli("parametrize " + quoted(dir / "c.scan.nrrd") + " --outer iso:500 -o " +
+                    quoted(dir / "c.uvw.nrrd") + " --scene " + quoted(dir / "c.json"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("would overwrite"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "c.uvw.nrrd"));
+}
+
+TEST(StarterScene, IsovaluesOnlyWhenEveryLayerLiesAboveTheOuterOne) {
+  EXPECT_EQ(iso_thresholds("iso:500", {"iso:2500@0.3", "iso:1500"}),
+            (std::vector<double>{500, 1500, 2500}));
+  EXPECT_EQ(iso_thresholds("iso:-142", {}), (std::vector<double>{-142}));
+  EXPECT_FALSE(iso_thresholds("range:500:900", {"iso:1500"}));
+  EXPECT_FALSE(iso_thresholds("iso:500", {"label:2"}));
+  EXPECT_FALSE(iso_thresholds("iso:500", {"iso:400"}));                   // below the outer one
+  EXPECT_FALSE(iso_thresholds("iso:500", {"iso:1500", "iso:1500@0.5"}));  // two at one value
+  EXPECT_DOUBLE_EQ(starter_ramp({500, 1500}, 0, 3000), 60);
+  EXPECT_DOUBLE_EQ(starter_ramp({500, 600}, 0, 3000), 25);  // a quarter of the gap
+}
+
+TEST(StarterScene, EveryLayerCountGivesASceneThatLoadsAndSavesAgain) {
+  // Up to 5 surfaces (4 layers of interest): at most max_layers texture layers; the transfer
+  // function in increasing order; saved (strata view, render --save-scene) and loaded again.
+  test::ScratchDir dir;
+  test::write_file(dir / "v.nrrd", "");
+  test::write_file(dir / "u.nrrd", "");
+  for (std::size_t n = 1; n <= 5; ++n) {
+    StarterScene st;
+    st.scene = dir / "s.json";
+    st.volume = dir / "v.nrrd";
+    st.uvw = dir / "u.nrrd";
+    for (std::size_t i = 0; i < n; ++i) st.thresholds.push_back(500.0 + 1000.0 * double(i));
+    st.ramp = 100;
+    const json j = json::parse(starter_scene_json(st).dump());
+    EXPECT_EQ(j["volume"], "v.nrrd");
+    const Scene sc = parse_scene(j, "s.json", dir.path());
+    EXPECT_EQ(sc.settings.layers.size(), std::min<std::size_t>(n, max_layers)) << n;
+    ASSERT_EQ(sc.settings.tf.points.size(), 2 * n);
+    for (std::size_t i = 1; i < sc.settings.tf.points.size(); ++i)
+      EXPECT_LT(sc.settings.tf.points[i - 1].value, sc.settings.tf.points[i].value) << n;
+    EXPECT_FLOAT_EQ(sc.settings.tf.points.back().rgba[3], 1) << n;  // the innermost opaque
+    if (n == 1) {
+      EXPECT_EQ(sc.textures[0].procedural, "checker");
+    }
+    save_scene(dir / "saved.json", sc, sc.settings, PaintSet{});
+    EXPECT_EQ(load_scene(dir / "saved.json").settings.layers.size(), sc.settings.layers.size());
+  }
 }
 
 TEST(RenderCli, PhantomSizeOverrideTurntableAndUvwFile) {

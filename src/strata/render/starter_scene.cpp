@@ -1,12 +1,13 @@
-#include "starter_scene.h"
+#include "strata/render/starter_scene.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 
+#include "strata/render/settings.h"
 #include "strata/volume/classify.h"
 
-namespace strata::cli {
+namespace strata::render {
 
 std::optional<std::vector<double>> iso_thresholds(const std::string& outer,
                                                   const std::vector<std::string>& layers) {
@@ -33,7 +34,7 @@ double starter_ramp(const std::vector<double>& thresholds, double value_min, dou
 namespace {
 
 /// A path as the scene refers to it: relative to the scene's folder when it can be.
-std::string scene_path(const std::filesystem::path& p, const std::filesystem::path& scene) {
+std::string scene_relative(const std::filesystem::path& p, const std::filesystem::path& scene) {
   std::error_code ec;
   const auto abs = std::filesystem::absolute(p, ec);
   const auto dir = std::filesystem::absolute(scene, ec).parent_path();
@@ -41,7 +42,7 @@ std::string scene_path(const std::filesystem::path& p, const std::filesystem::pa
   return ec || rel.empty() ? abs.string() : rel.generic_string();
 }
 
-nlohmann::ordered_json starter_point(double value, const std::array<double, 3>& rgb, double a) {
+nlohmann::ordered_json tf_point(double value, const std::array<double, 3>& rgb, double a) {
   return {{"value", value}, {"rgba", {rgb[0], rgb[1], rgb[2], a}}};
 }
 
@@ -49,48 +50,48 @@ nlohmann::ordered_json starter_point(double value, const std::array<double, 3>& 
 
 nlohmann::ordered_json starter_scene_json(const StarterScene& s) {
   using J = nlohmann::ordered_json;
-  // Skin-like for the outer surface, bone-like for the innermost layer, others between.
+  // Skin-like for the outer surface, bone-like for the innermost layer, others between; the
+  // surfaces above the innermost one are a haze it shows through.
   const std::array<double, 3> outer_rgb{0.9, 0.75, 0.65}, inner_rgb{0.95, 0.93, 0.88},
       middle_rgb{0.8, 0.45, 0.4};
-  const std::size_t n = s.thresholds.size();  // surfaces: the outer one and the layers
-  const char* middle_textures[] = {"grass", "wood", "marble", "leaf"};
+  constexpr double outer_alpha = 0.04, middle_alpha = 0.06;
+  const char* middle_textures[] = {"grass", "wood"};  // max_layers - 2 of them
+  const std::size_t n = s.thresholds.size();
   J tf = J::array(), layers = J::array();
   for (std::size_t i = 0; i < n; ++i) {
     const bool innermost = i + 1 == n;
-    const std::array<double, 3>& rgb = i == 0 ? outer_rgb : innermost ? inner_rgb : middle_rgb;
-    // With layers, the ones above the innermost are a haze it shows through.
-    const double alpha = innermost ? 1.0 : i == 0 ? 0.04 : 0.06;
+    const auto& rgb = i == 0 ? outer_rgb : innermost ? inner_rgb : middle_rgb;
+    const double alpha = innermost ? 1.0 : i == 0 ? outer_alpha : middle_alpha;
+    const auto& below_rgb = i <= 1 ? outer_rgb : middle_rgb;
+    const double below = i == 0 ? 0.0 : i == 1 ? outer_alpha : middle_alpha;
     const double t = s.thresholds[i];
-    const double below = i == 0 ? 0.0 : (i == 1 ? 0.04 : 0.06);
-    const auto& below_rgb = i == 0 ? rgb : (i == 1 ? outer_rgb : middle_rgb);
-    tf.push_back(starter_point(t - s.ramp, below_rgb, below));
-    tf.push_back(starter_point(t + s.ramp, rgb, alpha));
+    tf.push_back(tf_point(t - s.ramp, below_rgb, below));
+    tf.push_back(tf_point(t + s.ramp, rgb, alpha));
     J L;
-    const double hi = innermost ? 1e30 : s.thresholds[i + 1] - s.ramp;
-    L["range"] = {t - s.ramp, hi};
-    if (n == 1) {
-      L["texture"] = "checker";
+    // 1e9, not more: the range is stored as a float, and a saved scene must load again.
+    L["range"] = {t - s.ramp, innermost ? 1e9 : s.thresholds[i + 1] - s.ramp};
+    if (innermost) {
+      L["texture"] = n == 1 ? "checker" : "brick";
       L["effect"] = {"color", "bump"};
-      L["scale"] = {8, 4};
-    } else if (innermost) {
-      L["texture"] = "brick";
-      L["effect"] = {"color", "bump"};
-      L["scale"] = {6, 4};
-    } else if (i == 0) {  // on the outermost shell only, not through the haze
-      L["w_range"] = {0.95, 1};
+      L["scale"] = n == 1 ? J{8, 4} : J{6, 4};
+    } else if (i == 0) {
+      L["w_range"] = {0.95, 1};  // the outermost shell, not the whole haze
       L["texture"] = "checker";
       L["effect"] = {"color"};
       L["scale"] = {8, 4};
-    } else {
-      L["texture"] = middle_textures[(i - 1) % std::size(middle_textures)];
+    } else if (i - 1 < std::size(middle_textures)) {
+      L["texture"] = middle_textures[i - 1];
       L["effect"] = {"color"};
       L["scale"] = {6, 3};
+    } else {
+      continue;  // beyond max_layers texture layers: the transfer function shows it
     }
     layers.push_back(L);
   }
+  static_assert(max_layers == 4, "outer, two middle layers and the innermost");
   J j;
-  j["volume"] = scene_path(s.volume, s.scene);
-  j["uvw"] = scene_path(s.uvw, s.scene);
+  j["volume"] = scene_relative(s.volume, s.scene);
+  j["uvw"] = scene_relative(s.uvw, s.scene);
   j["size"] = {512, 512};
   j["transfer_function"] = tf;
   j["texture_layers"] = layers;
@@ -98,4 +99,4 @@ nlohmann::ordered_json starter_scene_json(const StarterScene& s) {
   return j;
 }
 
-}  // namespace strata::cli
+}  // namespace strata::render

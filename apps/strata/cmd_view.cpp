@@ -179,6 +179,7 @@ class Viewer {
     // The picking attachments only while a paint tool is active: orbiting frames are only looked
     // at (render(s, false) saves about a sixth of a frame on llvmpipe).
     frame_ = r_.render(s_, tool_ != Tool::orbit);
+    if (frame_.bake_ms > 0) last_bake_ms_ = frame_.bake_ms;
     release_egl();
     glfwMakeContextCurrent(win_);
     glBindTexture(GL_TEXTURE_2D, tex_);
@@ -355,6 +356,8 @@ class Viewer {
     ImGui::Begin("Strata");
     ImGui::Text("%dx%d, %.0f ms/frame%s", s_.width, s_.height, frame_.render_ms,
                 unsaved_ ? ", unsaved" : "");
+    if (s_.displacement_mode == render::DisplacementMode::baked && last_bake_ms_ > 0)
+      ImGui::Text("displacement baked in %.0f ms", last_bake_ms_);
     if (ImGui::Button("Save")) save(save_path_);
     ImGui::SameLine();
     if (ImGui::Button("Undo")) undo();
@@ -595,6 +598,7 @@ class Viewer {
   render::PaintSet paint_;
   std::vector<render::PaintSet> undo_;
   render::Frame frame_;
+  double last_bake_ms_ = 0;  // the last displacement bake's time (Frame::bake_ms)
   fs::path save_path_, screenshot_;
   GLFWwindow* win_ = nullptr;
   GLuint tex_ = 0;

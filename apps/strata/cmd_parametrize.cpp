@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -47,11 +48,12 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   // The starter scene's object volume: the scan blanked outside the object when every spec is
   // an isovalue above the outer one, else (masks, labels, ranges) the cleaned masks, as strata
   // demo --scan shows.
-  bool scene_iso = false;
+  std::optional<std::vector<double>> scene_thresholds;
   if (!a.scene.empty()) try {
-      scene_iso = render::iso_thresholds(a.outer.spec, a.layers).has_value();
+      scene_thresholds = render::iso_thresholds(a.outer.spec, a.layers);
     } catch (const InputError&) {  // a bad spec: make_outer_mask says so, naming the file
     }
+  const bool scene_iso = scene_thresholds.has_value();
   const fs::path scene_volume_path =
       a.scene.empty()
           ? fs::path()
@@ -114,7 +116,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     scene.volume = scene_volume_path;
     scene.uvw = a.output;
     if (scene_iso) {
-      scene.thresholds = *render::iso_thresholds(a.outer.spec, a.layers);
+      scene.thresholds = *scene_thresholds;
       std::visit(
           [&](auto& grid) {
             if (grid.data.empty()) return;

@@ -341,6 +341,23 @@ gl::Texture noise_texture(const std::vector<std::uint16_t>& v, int n, const char
   return t;
 }
 
+/// Texture layer `i`'s uniforms (common.glsl's u_layer_* arrays) in `prog`; the ray caster's and
+/// the displacement bake's (a uniform a program does not use has location -1, which GL ignores).
+void set_layer_uniforms(GLuint prog, std::size_t i, const TextureLayer& l, float maxdim) {
+  auto at = [&](const char* name) {
+    return glGetUniformLocation(prog, (std::string(name) + "[" + std::to_string(i) + "]").c_str());
+  };
+  const float rot = l.rotation_deg * float(std::numbers::pi / 180);
+  glUniform4f(at("u_layer_range"), l.value_lo, l.value_hi, l.w_lo, l.w_hi);
+  glUniform4i(at("u_layer_tex"), l.texture, GLint(l.effects), l.w_layers, l.detail_texture);
+  glUniform4f(at("u_layer_xform"), l.scale_u, l.scale_v, std::cos(rot), std::sin(rot));
+  glUniform4f(at("u_layer_xform2"), l.offset_u, l.offset_v, l.repeat ? 1.0f : 0.0f, 0.0f);
+  glUniform4f(at("u_layer_fx"), l.bump_strength, l.displacement / maxdim, l.alpha_strength, 0.0f);
+  glUniform4f(at("u_layer_detail"), l.detail_scale, l.detail_strength, 0.0f, 0.0f);
+  glUniform4f(at("u_layer_solid"), float(int(l.solid)), l.solid_scale, l.solid_w0, l.solid_w1);
+  glUniform1i(at("u_layer_paint"), l.paint);
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -571,18 +588,8 @@ struct Renderer::Impl {
     glUniform1i(loc("u_ortho"), 1);
     glUniform2f(loc("u_viewport"), float(n[0]), float(n[1]));
     glUniform1f(loc("u_ortho_half"), 0.5f * voxel * float(n[1]));
-    const float rot = layer->rotation_deg * float(std::numbers::pi / 180);
     glUniform1i(loc("u_layer_count"), 1);
-    glUniform4f(loc("u_layer_range[0]"), layer->value_lo, layer->value_hi, layer->w_lo,
-                layer->w_hi);
-    glUniform4i(loc("u_layer_tex[0]"), layer->texture, GLint(layer->effects), layer->w_layers,
-                layer->detail_texture);
-    glUniform4f(loc("u_layer_xform[0]"), layer->scale_u, layer->scale_v, std::cos(rot),
-                std::sin(rot));
-    glUniform4f(loc("u_layer_xform2[0]"), layer->offset_u, layer->offset_v,
-                layer->repeat ? 1.0f : 0.0f, 0.0f);
-    glUniform4f(loc("u_layer_fx[0]"), layer->bump_strength, layer->displacement / maxdim,
-                layer->alpha_strength, 0.0f);
+    set_layer_uniforms(prog, 0, *layer, maxdim);
     // Voxels with no valid uvw cell around them keep their value without the nine lookups
     // (on llvmpipe the pass took about as long without this: the lanes of a group wait for the
     // slowest; a GPU's wider scheduling may gain more).
@@ -926,21 +933,8 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   glUniform1f(loc("u_tex_size"), m.tex_size);
   glUniform1f(loc("u_tam_size"), m.tam_size);
   glUniform1i(loc("u_layer_count"), GLint(s.layers.size()));
-  for (std::size_t i = 0; i < s.layers.size(); ++i) {
-    const TextureLayer& l = s.layers[i];
-    auto at = [&](const char* name) {
-      return loc((std::string(name) + "[" + std::to_string(i) + "]").c_str());
-    };
-    const float rot = l.rotation_deg * float(std::numbers::pi / 180);
-    glUniform4f(at("u_layer_range"), l.value_lo, l.value_hi, l.w_lo, l.w_hi);
-    glUniform4i(at("u_layer_tex"), l.texture, GLint(l.effects), l.w_layers, l.detail_texture);
-    glUniform4f(at("u_layer_xform"), l.scale_u, l.scale_v, std::cos(rot), std::sin(rot));
-    glUniform4f(at("u_layer_xform2"), l.offset_u, l.offset_v, l.repeat ? 1.0f : 0.0f, 0.0f);
-    glUniform4f(at("u_layer_fx"), l.bump_strength, l.displacement / maxdim, l.alpha_strength, 0.0f);
-    glUniform4f(at("u_layer_detail"), l.detail_scale, l.detail_strength, 0.0f, 0.0f);
-    glUniform4f(at("u_layer_solid"), float(int(l.solid)), l.solid_scale, l.solid_w0, l.solid_w1);
-    glUniform1i(at("u_layer_paint"), l.paint);
-  }
+  for (std::size_t i = 0; i < s.layers.size(); ++i)
+    set_layer_uniforms(prog, i, s.layers[i], maxdim);
   const GLuint units[] = {volume_tex, m.tf.id(),       m.bricks.id(),
                           m.uvw.id(), m.textures.id(), m.tam.id()};
   glBindTextures(0, 6, units);

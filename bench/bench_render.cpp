@@ -3,12 +3,14 @@
 // its analytic uvw and, when present, on the cranium CT with its own parametrization (computed
 // first by the whole pipeline, about 20 s).  Prints a markdown table for
 // docs/benchmarks.md.  Run:  build/release/bench/strata_bench_render [SHARED_DATA_DIR [FILTER]]
-// FILTER keeps only the variants whose name contains it (plain DVR always runs); with
+// FILTER keeps only the variants whose name contains it or one of its '|'-separated parts, e.g.
+// "color + alpha|solid" (plain DVR always runs); with
 // $STRATA_BENCH_UVW set, the cranium's parametrization is read from that file when it exists
 // and written there otherwise (to time renderer changes without rerunning the pipeline).
 // For a GPU machine (the 1024^2 and 512^3): $STRATA_BENCH_FRAME sets the frame's side
 // (default 512) and $STRATA_BENCH_VOXELS=N renders an N^3 sphere phantom and the cranium
 // resampled to N^3 (intensities trilinear, uvw through the seam-aware filter, bench_resample.h).
+// $STRATA_BENCH_FRAMES (default 11) frames per variant, more for a finer A/B of one change.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -35,7 +37,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFrames = 11;
+int g_frames = 11;  // frames per variant ($STRATA_BENCH_FRAMES)
 
 struct Timing {
   double ms;     ///< median ms per frame of the variant
@@ -49,7 +51,7 @@ Timing time_against(Renderer& r, const RenderSettings& s, const RenderSettings& 
   r.render(s, false);
   r.render(base, false);
   std::vector<double> t, q;
-  for (int i = 0; i < kFrames; ++i) {
+  for (int i = 0; i < g_frames; ++i) {
     const double a = r.render(s, false).render_ms, b = r.render(base, false).render_ms;
     t.push_back(a);
     q.push_back(a / b);
@@ -87,9 +89,18 @@ struct Variant {
   DisplacementMode mode = DisplacementMode::per_sample;
 };
 
-std::string g_filter;  // variants whose name contains it
-int g_frame = 512;     // frame side ($STRATA_BENCH_FRAME)
-int g_voxels = 0;      // resample to this^3 ($STRATA_BENCH_VOXELS), 0: as read
+std::string g_filter;  // variants whose name contains it or one of its '|'-separated parts
+
+bool selected(const std::string& name) {
+  for (std::size_t a = 0;;) {
+    const std::size_t b = g_filter.find('|', a);
+    if (name.find(g_filter.substr(a, b - a)) != std::string::npos) return true;
+    if (b == std::string::npos) return false;
+    a = b + 1;
+  }
+}
+int g_frame = 512;  // frame side ($STRATA_BENCH_FRAME)
+int g_voxels = 0;   // resample to this^3 ($STRATA_BENCH_VOXELS), 0: as read
 
 int env_int(const char* name, int fallback, int lo, int hi) {
   const char* e = std::getenv(name);
@@ -124,7 +135,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
       {"color + 3D marble solid", effect_bit(Effect::color), SolidKind::marble},
   };
   for (const auto& v : variants) {
-    if (std::string(v.name).find(g_filter) == std::string::npos) continue;
+    if (!selected(v.name)) continue;
     RenderSettings t = s;
     TextureLayer L;
     L.value_lo = layer_lo;
@@ -148,7 +159,7 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
     const Timing m = time_against(r, t, s);
     std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, m.ms, m.ratio);
   }
-  if (std::string("no empty-space skipping").find(g_filter) == std::string::npos) return;
+  if (!selected("no empty-space skipping")) return;
   RenderSettings nos = s;
   nos.empty_space_skipping = false;
   const Timing m = time_against(r, nos, s);
@@ -162,10 +173,11 @@ int main(int argc, char** argv) {
   if (argc > 2) g_filter = argv[2];
   g_frame = env_int("STRATA_BENCH_FRAME", 512, 16, 8192);
   g_voxels = env_int("STRATA_BENCH_VOXELS", 0, 0, 1024);
+  g_frames = env_int("STRATA_BENCH_FRAMES", 11, 1, 1001);
   std::printf(
       "renderer: %s; %dx%d, sample distance 0.5 voxel, median of %d frames, each variant's "
       "interleaved with plain frames (ratio)\n\n",
-      gl::Context::shared().renderer().c_str(), g_frame, g_frame, kFrames);
+      gl::Context::shared().renderer().c_str(), g_frame, g_frame, g_frames);
   std::printf("| volume | variant | ms/frame | ratio to plain |\n|---|---|---|---|\n");
   {
     const PhantomOptions opt{.size = g_voxels > 0 ? g_voxels : 128};

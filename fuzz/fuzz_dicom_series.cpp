@@ -36,7 +36,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (p.multiframe.empty()) {
       const strata::Geometry& g = p.geom;
       bool ok = p.slices.size() == static_cast<std::size_t>(g.dims[2]) &&
-                p.slopes.size() == p.slices.size() && p.intercepts.size() == p.slices.size();
+                p.slopes.size() == p.slices.size() && p.intercepts.size() == p.slices.size() &&
+                p.padding.size() == p.slices.size();
+      for (const strata::dicom::Padding& pad : p.padding) ok = ok && pad.lo <= pad.hi;
       for (int a = 0; a < 3; ++a)
         ok = ok && g.dims[a] >= 1 && std::isfinite(g.spacing[a]) && g.spacing[a] > 0 &&
              std::isfinite(g.origin[a]);

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <functional>
 #include <numeric>
+#include <optional>
 #include <random>
 
 #include "strata/util/error.h"
@@ -44,7 +45,21 @@ struct SeriesSpec {
   std::function<std::int64_t(std::int64_t, std::int64_t, std::int64_t)> stored =
       [](std::int64_t i, std::int64_t j, std::int64_t k) { return i + 10 * j + 100 * k; };
   std::vector<int> skip;  ///< slices not written
+  /// PixelPaddingValue and PixelPaddingRangeLimit, written with the VR `padding_vr` (SS or US;
+  /// the file in explicit VR then, so that the VR is in it).
+  std::optional<std::int64_t> padding, padding_limit;
+  gdcm::VR::VRType padding_vr = gdcm::VR::SS;
 };
+
+/// A US or SS element of one 16-bit value.
+gdcm::DataElement element16(std::uint16_t group, std::uint16_t element, gdcm::VR::VRType vr,
+                            std::int64_t value) {
+  const auto bits = static_cast<std::uint16_t>(value);
+  gdcm::DataElement e(gdcm::Tag(group, element));
+  e.SetVR(vr);
+  e.SetByteValue(reinterpret_cast<const char*>(&bits), 2);
+  return e;
+}
 
 /// Writes one file per slice, named in a shuffled order (so that file names say nothing about
 /// the slice order); returns the files by slice.
@@ -93,6 +108,7 @@ std::vector<fs::path> write_series(const fs::path& dir, SeriesSpec spec, unsigne
     im.SetSpacing(sp);
     im.SetIntercept(spec.intercept);
     im.SetSlope(spec.slope);
+    if (spec.padding) im.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
     gdcm::DataSet& ds = w.GetFile().GetDataSet();
     const gdcm::MediaStorage ms(gdcm::MediaStorage::CTImageStorage);
     gdcm::DataElement sop(gdcm::Tag(0x0008, 0x0016));
@@ -116,6 +132,11 @@ std::vector<fs::path> write_series(const fs::path& dir, SeriesSpec spec, unsigne
                                             spec.origin[1] + kk * spec.step[1],
                                             spec.origin[2] + kk * spec.step[2]}};
     r.GetFile().GetDataSet().Replace(ipp.GetAsDataElement());
+    if (spec.padding)
+      r.GetFile().GetDataSet().Replace(element16(0x0028, 0x0120, spec.padding_vr, *spec.padding));
+    if (spec.padding_limit)
+      r.GetFile().GetDataSet().Replace(
+          element16(0x0028, 0x0121, spec.padding_vr, *spec.padding_limit));
     gdcm::Writer again;
     again.SetFile(r.GetFile());
     again.SetFileName(f.c_str());
@@ -231,6 +252,77 @@ TEST(Dicom, OnlyTheStoredBitsCountAndSignedOnesAreSignExtended) {
     differ += v.value(m) != static_cast<double>(real(p[0], p[1], p[2]));
   }
   EXPECT_EQ(differ, 0u);
+}
+
+// PixelPaddingValue: a CT's pixels outside its reconstruction circle (stored -2000, -3024 HU
+// after the rescale) read as the lowest value of the others, whether the padding value is
+// written as SS or, as some exporters do, as US (63536); the others keep their values, and a
+// series without the tag keeps its padding as stored.
+TEST(Dicom, PaddingOutsideTheReconstructionCircleReadsAsTheLowestRealValue) {
+  ScratchDir dir;
+  SeriesSpec spec;
+  spec.dims = {12, 10, 4};
+  spec.intercept = -1024;
+  const auto outside = [](std::int64_t i, std::int64_t j) {  // doubled: integers throughout
+    return (2 * i - 11) * (2 * i - 11) + (2 * j - 9) * (2 * j - 9) > 100;
+  };
+  const auto real = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return 20 + 3 * i + 5 * j + 7 * k;  // stored; the lowest inside the circle is 20 + 3 + 7*0
+  };
+  spec.stored = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return outside(i, j) ? -2000 : real(i, j, k);
+  };
+  spec.padding = -2000;
+  std::int64_t lowest = 1 << 20;
+  for (std::int64_t k = 0; k < spec.dims[2]; ++k)
+    for (std::int64_t j = 0; j < spec.dims[1]; ++j)
+      for (std::int64_t i = 0; i < spec.dims[0]; ++i)
+        if (!outside(i, j)) lowest = std::min(lowest, real(i, j, k));
+  for (const gdcm::VR::VRType vr : {gdcm::VR::SS, gdcm::VR::US}) {
+    spec.padding_vr = vr;
+    const fs::path d = dir / (vr == gdcm::VR::SS ? "ss" : "us");
+    write_series(d, spec);
+    const Volume v = read_volume(d);
+    EXPECT_EQ(v.type(), VoxelType::i16);
+    std::size_t padded = 0, wrong = 0;
+    for (std::size_t m = 0; m < v.size(); ++m) {
+      const Index3 p = v.geom().unlinear(m);
+      const bool out = outside(p[0], p[1]);
+      padded += out;
+      const std::int64_t expect = (out ? lowest : real(p[0], p[1], p[2])) - 1024;
+      wrong += v.value(m) != static_cast<double>(expect);
+    }
+    EXPECT_GT(padded, v.size() / 4);
+    EXPECT_EQ(wrong, 0u) << (vr == gdcm::VR::SS ? "SS" : "US");
+  }
+  spec.padding.reset();
+  write_series(dir / "none", spec);
+  const Volume v = read_volume(dir / "none");
+  EXPECT_EQ(v.value(0), -2000.0 - 1024.0);  // a corner, outside the circle, as stored
+}
+
+// PixelPaddingRangeLimit: every stored value from the padding value to the limit is padding
+// (unsigned 12 bits here, 0..10 padded, 11 not).
+TEST(Dicom, APaddingRangeCoversEveryValueBetweenItsEnds) {
+  ScratchDir dir;
+  SeriesSpec spec;
+  spec.is_signed = false;
+  spec.bits_stored = 12;
+  spec.padding_vr = gdcm::VR::US;
+  spec.padding = 10;
+  spec.padding_limit = 0;  // the limit below the value: the range is still 0..10
+  spec.stored = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (i + 8 * j + 48 * k) % 40;  // 0..39, each a few times
+  };
+  write_series(dir / "s", spec);
+  const Volume v = read_volume(dir / "s");
+  std::size_t wrong = 0;
+  for (std::size_t m = 0; m < v.size(); ++m) {
+    const Index3 p = v.geom().unlinear(m);
+    const std::int64_t stored = spec.stored(p[0], p[1], p[2]);
+    wrong += v.value(m) != static_cast<double>(stored <= 10 ? 11 : stored);
+  }
+  EXPECT_EQ(wrong, 0u);
 }
 
 // A folder with two series names both and reads neither; one file of a series picks it.
@@ -420,4 +512,19 @@ TEST(Dicom, AMultiFrameFileIsOneVolume) {
   for (int e = 0; e < 9; ++e) EXPECT_NEAR(g.direction[e], expected[e], 1e-9) << e;
   for (std::size_t n = 0; n < v.size(); ++n)
     ASSERT_EQ(v.value(n), 2.0 * (static_cast<double>(n) * 10 - 100) + 5) << n;
+
+  // With PixelPaddingValue -100 (the first pixel's), as an enhanced CT's top-level element:
+  // that pixel reads as the lowest of the others, 2 * -90 + 5.
+  gdcm::DataElement pad(gdcm::Tag(0x0028, 0x0120));
+  const std::int16_t minus100 = -100;
+  pad.SetVR(gdcm::VR::SS);
+  pad.SetByteValue(reinterpret_cast<const char*>(&minus100), 2);
+  w.GetFile().GetDataSet().Replace(pad);
+  fs::create_directories(dir / "padded");
+  const fs::path padded = dir / "padded/enhanced.dcm";
+  w.SetFileName(padded.c_str());
+  ASSERT_TRUE(w.Write());
+  const Volume p = read_volume(padded);
+  EXPECT_EQ(p.value(0), -175.0);
+  for (std::size_t n = 1; n < p.size(); ++n) ASSERT_EQ(p.value(n), v.value(n)) << n;
 }

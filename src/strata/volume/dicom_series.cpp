@@ -88,7 +88,8 @@ const std::vector<std::uint32_t>& scanned_tags() {
   static const std::vector<std::uint32_t> tags = {
       kSeriesUid,   kSeriesDescription,   kSeriesNumber,   kRows,      kColumns, kPosition,
       kOrientation, kPixelSpacing,        kSliceThickness, kFrames,    kSamples, kBitsAllocated,
-      kBitsStored,  kPixelRepresentation, kSlope,          kIntercept, kHighBit};
+      kBitsStored,  kPixelRepresentation, kSlope,          kIntercept, kHighBit, kPaddingValue,
+      kPaddingLimit};
   return tags;
 }
 
@@ -97,6 +98,26 @@ const char* Headers::value(const std::string& file, std::uint32_t t) const {
   if (f == files.end()) return nullptr;
   const auto v = f->second.find(t);
   return v == f->second.end() ? nullptr : v->second.c_str();
+}
+
+Padding padding_of(const char* value, const char* limit, int bits_allocated, bool is_signed) {
+  const auto integer = [&](const char* s, std::int64_t& out) {
+    const std::vector<double> x = numbers(s);
+    if (x.size() != 1 || x[0] != std::floor(x[0])) return false;
+    const double wrap = std::ldexp(1.0, bits_allocated);
+    double v = x[0];
+    if (is_signed && v >= wrap / 2 && v < wrap) v -= wrap;  // an SS value read as US
+    out = static_cast<std::int64_t>(v);
+    return true;
+  };
+  Padding p;
+  std::int64_t a = 0, b = 0;
+  if (!integer(value, a)) return p;
+  if (!integer(limit, b)) b = a;
+  p.on = true;
+  p.lo = std::min(a, b);
+  p.hi = std::max(a, b);
+  return p;
 }
 
 VoxelType output_type(const std::string& subject, int bits_stored, bool is_signed,
@@ -312,6 +333,9 @@ SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std
     plan.slices.push_back(sl.file);
     plan.slopes.push_back(rescale(h, sl.file, kSlope, 1.0));
     plan.intercepts.push_back(rescale(h, sl.file, kIntercept, 0.0));
+    plan.padding.push_back(padding_of(h.value(sl.file, kPaddingValue),
+                                      h.value(sl.file, kPaddingLimit), plan.bits_allocated,
+                                      plan.is_signed));
     if (numbers(h.value(sl.file, kPixelSpacing)) != ps)
       throw InputError(sl.file,
                        "PixelSpacing differs from the series' first slice (" + first + ")");

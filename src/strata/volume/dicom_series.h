@@ -29,7 +29,8 @@ inline constexpr std::uint32_t kSeriesUid = tag(0x0020, 0x000e),
                                kBitsStored = tag(0x0028, 0x0101),
                                kPixelRepresentation = tag(0x0028, 0x0103),
                                kSlope = tag(0x0028, 0x1053), kIntercept = tag(0x0028, 0x1052),
-                               kHighBit = tag(0x0028, 0x0102);
+                               kHighBit = tag(0x0028, 0x0102), kPaddingValue = tag(0x0028, 0x0120),
+                               kPaddingLimit = tag(0x0028, 0x0121);
 
 /// The tags plan_series reads, in a fixed order.
 const std::vector<std::uint32_t>& scanned_tags();
@@ -41,6 +42,21 @@ struct Headers {
   const char* value(const std::string& file, std::uint32_t t) const;
 };
 
+/// PixelPaddingValue (0028,0120) and PixelPaddingRangeLimit (0028,0121): the stored values
+/// (sign-extended) that mark a pixel as not part of the image, e.g. outside a CT's
+/// reconstruction circle. `on` false when the file has no usable PixelPaddingValue.
+struct Padding {
+  bool on = false;
+  std::int64_t lo = 0, hi = 0;  ///< padded: lo <= stored value <= hi
+  bool contains(std::int64_t stored) const { return on && stored >= lo && stored <= hi; }
+};
+
+/// The padding of a file from its header strings (nullptr when absent). Both tags are US or SS
+/// as the pixels are; a signed pixel's value written as unsigned (65535 for -1) is read back as
+/// signed. A value that is not one integer counts as absent: padding left in place shows as
+/// the very low values it is, nothing is lost.
+Padding padding_of(const char* value, const char* limit, int bits_allocated, bool is_signed);
+
 /// How to read the series: the files in order and what their pixels become.
 struct SeriesPlan {
   std::string subject;     ///< what errors about the whole series name
@@ -49,6 +65,7 @@ struct SeriesPlan {
   Geometry geom;
   VoxelType type = VoxelType::i16;
   std::vector<double> slopes, intercepts;  ///< the rescale of each slice
+  std::vector<Padding> padding;            ///< the padding of each slice
   int bits_allocated = 16, bits_stored = 16;
   bool is_signed = false;
 };

@@ -15,6 +15,7 @@
 #include <gdcmPixelFormat.h>
 #include <gdcmScanner.h>
 #include <gdcmSequenceOfItems.h>
+#include <gdcmStringFilter.h>
 #include <gdcmTag.h>
 #include <gdcmTrace.h>
 #include <gdcmTransferSyntax.h>
@@ -123,14 +124,28 @@ std::vector<Vec3> frame_positions(const gdcm::DataSet& ds) {
   return out;
 }
 
+/// `positions` and `padding`, when given, get a multi-frame file's frame positions and padding.
 gdcm::Image read_image(const std::string& file, const Parsing& parsing,
-                       std::vector<Vec3>* positions = nullptr) {
+                       std::vector<Vec3>* positions = nullptr, dicom::Padding* padding = nullptr) {
   parsing(file, 'P');
   gdcm::ImageReader r;
   r.SetFileName(file.c_str());
   if (!r.Read()) throw InputError(file, "cannot read as a DICOM image (corrupt or truncated?)");
   const gdcm::File& f = r.GetFile();
   if (positions) *positions = frame_positions(f.GetDataSet());
+  if (padding) {
+    gdcm::StringFilter sf;
+    sf.SetFile(f);
+    const auto value = [&](std::uint32_t t) {
+      const gdcm::Tag tag(static_cast<std::uint16_t>(t >> 16), static_cast<std::uint16_t>(t));
+      return f.GetDataSet().FindDataElement(tag) ? sf.ToString(tag) : std::string();
+    };
+    const std::string pv = value(dicom::kPaddingValue), pl = value(dicom::kPaddingLimit);
+    const gdcm::PixelFormat& pf = r.GetImage().GetPixelFormat();
+    *padding =
+        dicom::padding_of(pv.empty() ? nullptr : pv.c_str(), pl.empty() ? nullptr : pl.c_str(),
+                          pf.GetBitsAllocated(), pf.GetPixelRepresentation() == 1);
+  }
   // GDCM reads a file cut short inside its last element (the pixel data) without complaint, the
   // missing bytes zero: compare the file with the length of what was parsed.  Only for files
   // with the preamble (GDCM counts its 132 bytes in any case) and not deflated (the parsed
@@ -154,8 +169,10 @@ gdcm::Image read_image(const std::string& file, const Parsing& parsing,
 /// Decodes `im` (count pixels, all its frames) into v's voxels from `offset`: BitsStored bits,
 /// sign-extended where PixelRepresentation says signed (the bits above are not part of the
 /// pixel: old files keep overlays there), times the slope plus the intercept.
+/// Pixels whose stored value is `padding`'s are flagged in `padded` (allocated on the first).
 void decode(const std::string& file, const gdcm::Image& im, std::size_t count, int bits_stored,
-            bool is_signed, double slope, double intercept, Volume& v, std::size_t offset) {
+            bool is_signed, double slope, double intercept, const dicom::Padding& padding,
+            Volume& v, std::size_t offset, std::vector<std::uint8_t>& padded) {
   const gdcm::PixelFormat& pf = im.GetPixelFormat();
   if (pf.GetSamplesPerPixel() != 1)
     throw InputError(file, "has " + std::to_string(pf.GetSamplesPerPixel()) +
@@ -197,7 +214,34 @@ void decode(const std::string& file, const gdcm::Image& im, std::size_t count, i
           std::int64_t s = static_cast<std::int64_t>(raw);
           if (is_signed && (raw >> (bits - 1)) & 1u) s -= static_cast<std::int64_t>(1ull << bits);
           g.data[offset + i] = static_cast<T>(static_cast<double>(s) * slope + intercept);
+          if (padding.contains(s)) {
+            if (padded.empty()) padded.assign(v.size(), 0);
+            padded[offset + i] = 1;
+          }
         }
+      },
+      v.grid);
+}
+
+/// The padded voxels (decode) set to the lowest value of the others: padding (-2000 or -3024 HU
+/// outside a CT's reconstruction circle, 0 around an MR) is no part of the scan, and left as it
+/// is it would stretch the value range that statistics, transfer functions and the renderer's
+/// 16-bit quantization span. The lowest real value (air in a CT) looks the same in a picture.
+void replace_padding(Volume& v, const std::vector<std::uint8_t>& padded) {
+  if (padded.empty()) return;
+  std::visit(
+      [&](auto& g) {
+        using T = typename std::decay_t<decltype(g)>::value_type;
+        bool any = false;
+        T lo{};
+        for (std::size_t n = 0; n < g.data.size(); ++n)
+          if (!padded[n] && (!any || g.data[n] < lo)) {
+            lo = g.data[n];
+            any = true;
+          }
+        if (!any) return;  // nothing but padding: kept as stored
+        for (std::size_t n = 0; n < g.data.size(); ++n)
+          if (padded[n]) g.data[n] = lo;
       },
       v.grid);
 }
@@ -224,7 +268,8 @@ Volume narrowed(Volume v) {
 /// frames' common geometry.
 Volume read_multiframe(const std::string& file, const ReadOptions& opt, const Parsing& parsing) {
   std::vector<Vec3> positions;
-  const gdcm::Image im = read_image(file, parsing, &positions);
+  dicom::Padding padding;
+  const gdcm::Image im = read_image(file, parsing, &positions, &padding);
   if (im.GetNumberOfDimensions() != 3)
     throw InputError(file, "multi-frame file without a 3D geometry");
   Geometry g;
@@ -237,8 +282,9 @@ Volume read_multiframe(const std::string& file, const ReadOptions& opt, const Pa
   const VoxelType t =
       dicom::output_type(file, bits, is_signed, {im.GetSlope()}, {im.GetIntercept()});
   const std::size_t count = checked_voxel_count(g.dims, 1, file);
-  // The volume, GDCM's decoded buffer and the parent's copy (read_dicom).
-  check_fits_in_memory(file, count * (pf.GetBitsAllocated() / 8 + 2 * bytes_of(t)), opt);
+  // The volume, GDCM's decoded buffer, the parent's copy (read_dicom), the padding's flags.
+  check_fits_in_memory(
+      file, count * (pf.GetBitsAllocated() / 8 + 2 * bytes_of(t) + (padding.on ? 1 : 0)), opt);
   const double* dc = im.GetDirectionCosines();
   const double row[3] = {dc[0], dc[1], dc[2]}, col[3] = {dc[3], dc[4], dc[5]};
   double n[3] = {row[1] * col[2] - row[2] * col[1], row[2] * col[0] - row[0] * col[2],
@@ -271,7 +317,9 @@ Volume read_multiframe(const std::string& file, const ReadOptions& opt, const Pa
     g.direction[3 * a + 2] = step[a];
   }
   Volume v = make_volume(t, g);
-  decode(file, im, count, bits, is_signed, im.GetSlope(), im.GetIntercept(), v, 0);
+  std::vector<std::uint8_t> padded;
+  decode(file, im, count, bits, is_signed, im.GetSlope(), im.GetIntercept(), padding, v, 0, padded);
+  replace_padding(v, padded);
   return narrowed(std::move(v));
 }
 
@@ -292,20 +340,25 @@ Volume read_dicom_here(const fs::path& path, const ReadOptions& opt, const Parsi
 
   const Geometry& g = plan.geom;
   const std::size_t per_slice = static_cast<std::size_t>(g.dims[0] * g.dims[1]);
-  // The volume twice (the child's and the parent's copy, read_dicom) and a slice's buffers.
-  check_fits_in_memory(
-      plan.subject,
-      2 * checked_voxel_count(g.dims, bytes_of(plan.type), plan.subject) * bytes_of(plan.type) +
-          2 * per_slice * static_cast<std::size_t>(plan.bits_allocated / 8),
-      opt);
+  // The volume twice (the child's and the parent's copy, read_dicom), a slice's buffers, and a
+  // byte per voxel where there is padding.
+  const std::size_t voxels = checked_voxel_count(g.dims, bytes_of(plan.type), plan.subject);
+  const bool padding = std::any_of(plan.padding.begin(), plan.padding.end(),
+                                   [](const dicom::Padding& p) { return p.on; });
+  check_fits_in_memory(plan.subject,
+                       2 * voxels * bytes_of(plan.type) + (padding ? voxels : 0) +
+                           2 * per_slice * static_cast<std::size_t>(plan.bits_allocated / 8),
+                       opt);
   Volume v = make_volume(plan.type, g);
+  std::vector<std::uint8_t> padded;  // a byte per voxel, once a slice has padding
   for (std::size_t k = 0; k < plan.slices.size(); ++k) {
     const gdcm::Image im = read_image(plan.slices[k], parsing);
     if (im.GetDimension(0) != g.dims[0] || im.GetDimension(1) != g.dims[1])
       throw InputError(plan.slices[k], "pixel data does not match the header's rows and columns");
     decode(plan.slices[k], im, per_slice, plan.bits_stored, plan.is_signed, plan.slopes[k],
-           plan.intercepts[k], v, k * per_slice);
+           plan.intercepts[k], plan.padding[k], v, k * per_slice, padded);
   }
+  replace_padding(v, padded);
   return narrowed(std::move(v));
 }
 

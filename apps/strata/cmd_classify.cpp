@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "outer.h"
+#include "strata/util/atomic_file.h"
 #include "strata/volume/io.h"
 
 namespace strata::cli {
@@ -19,6 +20,7 @@ struct ClassifyArgs {
 
 int run_classify(const ClassifyArgs& a, const Globals& g) {
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
+  check_writable(a.output);  // before the work
   const Volume v = read_volume(a.file);
   const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
   bar.finish();

@@ -29,6 +29,7 @@ int run_cut(const CutArgs& a, const Globals& g) {
   if (fs::exists(a.output, ec) && !fs::is_directory(a.output, ec))
     throw InputError(a.output, "exists and is not a directory");
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
+  check_writable_folder(a.output);  // before the work
   const Volume v = read_volume(a.file);
   const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
   const SkeletonResult s = curve_skeleton(om.mask, a.skeleton, bar.callback());

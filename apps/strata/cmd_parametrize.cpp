@@ -76,7 +76,14 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
         if (same(mine, other))
           throw InputError(a.scene, "its " + std::string(mine == a.scene ? "" : "volume ") +
                                         mine.string() + " would overwrite " + other.string());
+    check_writable(a.scene);
+    check_writable(scene_volume_path);
   }
+  // Every output before the work (minutes on a clinical CT): a name that cannot be written
+  // fails at once, and nothing is written when one of them would fail at the end.
+  check_writable(a.output);
+  check_writable(sidecar_path(a.output));
+  if (!a.keep_stages.empty()) check_writable_folder(a.keep_stages);
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   Volume v = read_volume(a.file);  // not const: the starter scene blanks it at the end
   // With --downsample the object is classified and cleaned at the scan's resolution, then

@@ -1,5 +1,6 @@
 // strata render SCENE.json -o out.png: the textured volume ray caster ([UBAT] §4), headless
 // through EGL (Mesa llvmpipe without a GPU).  --phantom KIND renders a built-in scene instead.
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -9,6 +10,7 @@
 #include "strata/render/renderer.h"
 #include "strata/render/scene.h"
 #include "strata/render/textures.h"
+#include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
 #include "strata/util/progress.h"
 
@@ -34,6 +36,12 @@ std::filesystem::path frame_path(const std::filesystem::path& out, int i) {
 int run_render(const RenderArgs& a, const Globals& g) {
   if (a.scene.empty() == a.phantom.empty())
     throw InputError("render", "give either SCENE.json or --phantom KIND");
+  // Only PNG is written: a picture named .jpg holding PNG bytes would mislead whatever opens it.
+  std::string ext = std::filesystem::path(a.output).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".png")
+    throw InputError(a.output, "strata render writes PNG images: name the output NAME.png");
+  check_writable(a.output);
   render::Scene scene;
   if (!a.phantom.empty()) {
     const auto kind = parse_phantom_kind(a.phantom);
@@ -88,9 +96,14 @@ int run_render(const RenderArgs& a, const Globals& g) {
                       f.color);
   }
   bar.finish();
-  std::cout << a.output << ": " << frames << " frame" << (frames > 1 ? "s" : "") << " of "
-            << scene.settings.width << "x" << scene.settings.height << ", "
-            << std::lround(total_ms / frames) << " ms/frame";
+  if (a.turntable > 0)
+    std::cout << frame_path(a.output, 0).string() << " .. "
+              << frame_path(a.output, frames - 1).filename().string() << ": ";
+  else
+    std::cout << a.output << ": ";
+  std::cout << frames << " frame" << (frames > 1 ? "s" : "") << " of " << scene.settings.width
+            << "x" << scene.settings.height << ", " << std::lround(total_ms / frames)
+            << " ms/frame";
   if (bakes > 0)
     std::cout << " (displacement bake: " << std::lround(bake_ms) << " ms"
               << (bakes > 1 ? ", " + std::to_string(bakes) + " bakes" : std::string()) << ")";
@@ -111,7 +124,8 @@ Run add_render(CLI::App& app, const Globals& g) {
                   "Render N frames around the object (out-000.png ...)")
       ->check(CLI::Range(1, 3600));
   sub->add_option("--phantom", a->phantom,
-                  "Built-in scene: this phantom with its analytic uvw and a brick texture");
+                  "Built-in scene: this phantom; sphere, onion and cylinder with their "
+                  "analytic uvw and a brick texture, the others untextured");
   sub->add_option("--save-uvw", a->save_uvw,
                   "Also write the scene's uvw volume (e.g. an analytic one) as a NRRD file");
   sub->add_option("--save-scene", a->save_scene,

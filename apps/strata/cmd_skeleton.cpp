@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "outer.h"
 #include "strata/skeleton/curve_skeleton.h"
+#include "strata/util/atomic_file.h"
 #include "strata/volume/io.h"
 
 namespace strata::cli {
@@ -41,6 +42,7 @@ nlohmann::ordered_json summary(const SkeletonResult& r) {
 
 int run_skeleton(SkeletonArgs& a, const Globals& g) {
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
+  check_writable(a.output);  // before the work
   const Volume v = read_volume(a.file);
   const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
   a.opt.use_fft = !a.direct;

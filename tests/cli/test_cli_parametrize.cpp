@@ -90,6 +90,13 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
       {"parametrize " + q(dir / "t.nrrd") + " --outer iso:500" + out, "t.nrrd"},
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --skeleton-from-layer" + out,
        "--skeleton-from-layer"},
+      // Outputs that cannot be written: refused before the work, so --keep-stages under a
+      // file no longer leaves the uvw and its report behind.
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 -o " + q(dir / "no/x.uvw.nrrd"),
+       "no/x.uvw.nrrd: its folder"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --keep-stages " +
+           q(dir / "s.nrrd" / "stages") + out,
+       "s.nrrd is not a folder"},
   };
   for (const auto& c : cases) {
     const auto r = run_cli(c.args);

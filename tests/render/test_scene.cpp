@@ -366,6 +366,16 @@ TEST(RenderCli, BadScenesExit2WithOneLine) {
       {"--phantom sphere --size 12by3", "--size: expected WxH"},
       {"--phantom blob", "--phantom: unknown kind \"blob\""},
   };
+  // Only PNG is written, and an output that cannot be written is said before the rendering.
+  for (const std::string out : {"o.jpg", "o", "missing/o.png"}) {
+    const auto r =
+        test::run_cli("render --phantom sphere --phantom-size 16 -o " + quoted(dir / out));
+    EXPECT_EQ(r.exit_code, 2) << out << ": " << r.err;
+    EXPECT_NE(r.err.find(out.find('/') == std::string::npos ? "NAME.png" : "does not exist"),
+              std::string::npos)
+        << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / out)) << out;
+  }
   for (const auto& c : cases) {
     const auto r = test::run_cli("render " + c.args + " -o " + quoted(dir / "o.png"));
     EXPECT_EQ(r.exit_code, 2) << c.args << ": " << r.err;

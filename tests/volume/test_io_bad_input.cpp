@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
 #include "support/support.h"
@@ -44,6 +45,51 @@ TEST(BadInput, NoSuchFileDirectoryAndEmptyFile) {
   expect_input_error(dir / "empty.nrrd", "empty");
   write_file(dir / "mystery.bin", "hello, not a volume");
   expect_input_error(dir / "mystery.bin", "unknown file format");
+}
+
+// An output that cannot be written is refused before anything is written, naming the file the
+// user gave (never the temporary), and why: a missing folder, a file where the folder should be,
+// a folder where the file should be; /proc takes no new file, not even as root.  An output
+// folder may be missing (it is created) but not be under a file.
+TEST(BadOutput, RefusedUpFrontNamingTheFileAndTheReason) {
+  ScratchDir dir;
+  write_file(dir / "file", "x");
+  std::filesystem::create_directory(dir / "folder.nrrd");
+  const Volume v = make_volume(VoxelType::u8, Geometry{{2, 2, 2}});
+  struct Case {
+    std::filesystem::path path;
+    std::string reason;
+  } cases[] = {
+      {dir / "missing/out.nrrd", "its folder " + (dir / "missing").string() + " does not exist"},
+      {dir / "file/out.nrrd", "its folder " + (dir / "file").string() + " is not a folder"},
+      {dir / "folder.nrrd", "is a directory"},
+      {"/proc/out.nrrd", "its folder /proc takes no new file ("},
+  };
+  for (const Case& c : cases) {
+    for (const bool up_front : {true, false}) {
+      try {
+        if (up_front)
+          check_writable(c.path);
+        else
+          write_volume(c.path, v);
+        ADD_FAILURE() << c.path << " was accepted";
+      } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), c.path.string());
+        EXPECT_NE(e.reason().find(c.reason), std::string::npos) << e.what();
+        EXPECT_EQ(std::string(e.what()).find(".tmp-"), std::string::npos) << e.what();
+      }
+    }
+  }
+  EXPECT_NO_THROW(check_writable(dir / "new.nrrd"));
+  EXPECT_NO_THROW(check_writable_folder(dir / "a/b/c"));  // created later, under dir
+  EXPECT_NO_THROW(check_writable_folder(dir / "folder.nrrd"));
+  EXPECT_THROW(check_writable_folder(dir / "file"), InputError);
+  EXPECT_THROW(check_writable_folder(dir / "file/sub"), InputError);
+  EXPECT_THROW(check_writable_folder("/proc/strata-report"), InputError);
+  // The probes leave nothing behind: the two files made above and nothing else.
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path())) ++entries;
+  EXPECT_EQ(entries, 2u);
 }
 
 TEST(BadInput, NrrdTruncatedAndOversizedRaw) {

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "strata/eval/evaluate.h"
+#include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
 
 namespace strata::eval {
@@ -238,6 +239,12 @@ fs::path check_report_dir(const fs::path& dir_arg) {
     if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "exists and is not a folder");
     if (!fs::is_empty(dir, ec) && !fs::exists(dir / "report.json", ec))
       throw InputError(dir.string(), "exists, is not empty and holds no report.json");
+  }
+  // The report is written beside it first (NAME.tmp-report), then moved into place.
+  try {
+    check_writable_folder(dir.has_parent_path() ? dir.parent_path() : fs::path("."));
+  } catch (const InputError& e) {
+    throw InputError(dir.string(), e.reason());
   }
   return dir;
 }

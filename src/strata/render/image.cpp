@@ -4,6 +4,7 @@
 #include <stb_image_write.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -28,8 +29,10 @@ Image load_image(const std::filesystem::path& path) {
 
 void write_png(const std::filesystem::path& path, const Image& img) {
   write_atomically(path, [&](const std::filesystem::path& tmp) {
+    errno = 0;
     if (!stbi_write_png(tmp.c_str(), img.width, img.height, 4, img.rgba.data(), img.width * 4))
-      throw InputError(path.string(), "cannot write PNG");
+      throw InputError(path.string(), std::string("cannot write PNG: ") +
+                                          (errno ? std::strerror(errno) : "out of memory?"));
   });
 }
 

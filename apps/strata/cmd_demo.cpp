@@ -647,7 +647,8 @@ Run add_demo(CLI::App& app, const Globals& g) {
       ->check(CLI::Range(16, 2048));
   sub->add_option("--scan", a->scan, "Also parametrize and render this volume (needs --outer)");
   add_outer_options(sub, a->outer, false);
-  sub->add_option("--layer", a->layers, "Layer of interest of the scan (as for parametrize)");
+  sub->add_option("--layer", a->layers, "Layer of interest of the scan (as for parametrize)")
+      ->check(layer_spec_check());
   sub->add_option("--layer-close", a->layer_close, "Close the scan's layers by this radius")
       ->check(CLI::Range(0, 64));
   sub->add_option("--skeleton-open", a->skeleton_open,

@@ -211,7 +211,8 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   add_outer_options(sub, a->outer);
   sub->add_option("--layer", a->layers,
                   "Layer of interest: iso:V, range:A:B, label:N or mask:FILE, optionally @W to "
-                  "give its w (else d_f / d_o); repeatable");
+                  "give its w (else d_f / d_o); repeatable")
+      ->check(layer_spec_check());
   sub->add_option("--layer-close", a->layer_close,
                   "Close the layers' regions by this radius (voxels) before filling their "
                   "cavities: a layer of interest must be a closed genus-0 surface")

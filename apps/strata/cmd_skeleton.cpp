@@ -71,7 +71,7 @@ Run add_skeleton(CLI::App& app, const Globals& g) {
       "skeleton", "Step 1: potential-field curve-skeleton and skeleton tree of the outer object");
   sub->add_option("FILE", a->file, "Volume")->required();
   sub->add_option("-o,--output", a->output, "Skeleton tree as VTK polydata (.vtp)")->required();
-  add_outer_options(sub, a->outer);
+  add_outer_options(sub, a->outer, true, true);
   sub->add_option("--order", a->opt.order, "Potential field order m (1..10, paper: 6 or 10)")
       ->check(CLI::Range(1, 10));
   sub->add_option("--divergence", a->opt.divergence_percent,

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
       "strata"};
   app.set_version_flag("--version", "strata 0.1.0");
   app.require_subcommand(1);
+  app.fallthrough();  // --quiet after the subcommand too
   strata::cli::Globals globals;
   app.add_flag("-q,--quiet", globals.quiet, "No progress bars on stderr");
 
@@ -39,8 +40,17 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // One line, as every other error: CLI11's own adds "Run with --help ..." on a second.
+    CLI::App* sub = &app;
+    for (auto* s : app.get_subcommands()) sub = s;
+    std::string message = e.what();
+    for (char& c : message)
+      if (c == '\n') c = ' ';
+    const std::string hint = strata::cli::option_hint(*sub, argc, argv);
+    std::fprintf(stderr, "strata: error: %s%s (strata%s%s --help)\n", message.c_str(), hint.c_str(),
+                 sub == &app ? "" : " ", sub == &app ? "" : sub->get_name().c_str());
+    return 2;
   }
   try {
     for (auto* sub : app.get_subcommands())

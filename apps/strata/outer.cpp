@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
+#include <optional>
+#include <utility>
 
 #include "strata/skeleton/potential_field.h"
 #include "strata/util/error.h"
@@ -12,18 +15,55 @@
 
 namespace strata::cli {
 
-void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required) {
+namespace {
+
+/// "iso:1500@0.4" -> {"iso:1500", 0.4}; "iso:1500" -> {"iso:1500", none}.
+std::pair<std::string, std::optional<double>> split_layer_spec(const std::string& text) {
+  const auto at = text.rfind('@');
+  if (at == std::string::npos) return {text, std::nullopt};
+  const std::string tail = text.substr(at + 1);
+  char* end = nullptr;
+  const double x = std::strtod(tail.c_str(), &end);
+  if (tail.empty() || end != tail.c_str() + tail.size() || !(x > 0 && x < 1))
+    throw InputError(text, "the layer's w after '@' must be a number strictly between 0 and 1");
+  return {text.substr(0, at), x};
+}
+
+/// CLI11 validator around a throwing parse: the InputError's message, or "" when it parses.
+CLI::Validator parses(const char* what, std::function<void(const std::string&)> parse) {
+  return CLI::Validator(
+      [parse](std::string& s) -> std::string {
+        try {
+          parse(s);
+          return "";
+        } catch (const InputError& e) {
+          return e.what();
+        }
+      },
+      what);
+}
+
+}  // namespace
+
+CLI::Validator layer_spec_check() {
+  return parses("SPEC[@W]", [](const std::string& s) { parse_spec(split_layer_spec(s).first); });
+}
+
+void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required, bool any_topology) {
   sub->add_option("--outer", a.spec,
                   "Outer object: iso:V (value >= V), range:A:B, label:N or mask:FILE")
-      ->required(outer_required);
+      ->required(outer_required)
+      ->check(parses("SPEC", [](const std::string& s) { parse_spec(s); }));
   sub->add_flag("--largest", a.clean.largest, "Keep only the largest connected component");
   sub->add_flag("--fill-cavities", a.clean.fill_cavities, "Fill enclosed background cavities");
   sub->add_option("--open", a.clean.open_radius, "Morphological opening, ball radius in voxels")
       ->check(CLI::Range(0, 64));
   sub->add_option("--close", a.clean.close_radius, "Morphological closing, ball radius in voxels")
       ->check(CLI::Range(0, 64));
-  sub->add_flag("--any-topology", a.any_topology,
-                "Do not require genus 0 (the parametrization needs it; classify can skip it)");
+  if (any_topology)
+    sub->add_flag("--any-topology", a.any_topology,
+                  "Do not require genus 0 (the skeleton tree, the cut and the parametrization "
+                  "need it)");
 }
 
 namespace {
@@ -116,18 +156,7 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
 
 LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
                                        const std::string& text, int close_radius) {
-  std::string spec_text = text;
-  std::optional<double> w;
-  const auto at = text.rfind('@');
-  if (at != std::string::npos) {
-    const std::string tail = text.substr(at + 1);
-    char* end = nullptr;
-    const double x = std::strtod(tail.c_str(), &end);
-    if (tail.empty() || end != tail.c_str() + tail.size() || !(x > 0 && x < 1))
-      throw InputError(text, "the layer's w after '@' must be a number strictly between 0 and 1");
-    w = x;
-    spec_text = text.substr(0, at);
-  }
+  const auto [spec_text, w] = split_layer_spec(text);
   const OuterSpec spec = parse_spec(spec_text);
   LayerOfInterest l;
   l.name = spec_text;

@@ -19,9 +19,15 @@ struct OuterArgs {
   bool any_topology = false;
 };
 
-/// Adds --outer, --largest, --fill-cavities, --open, --close and --any-topology to `sub`;
-/// --outer is required unless `outer_required` is false (strata demo: only with --scan).
-void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required = true);
+/// Adds --outer, --largest, --fill-cavities, --open, --close to `sub`, and --any-topology where
+/// `any_topology` (classify, skeleton: what needs no genus 0); --outer is required unless
+/// `outer_required` is false (strata demo: only with --scan).  The spec's syntax is checked as
+/// the options are parsed, before any scan is read.
+void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required = true,
+                       bool any_topology = false);
+
+/// A validator for --layer: SPEC or SPEC@W, its syntax (as make_layer_of_interest reads it).
+CLI::Validator layer_spec_check();
 
 /// What --downsample asks of make_outer_mask.
 struct DownsampleRequest {

@@ -88,6 +88,18 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:99999" + out,
        "iso:99999"},
       {"parametrize " + q(dir / "t.nrrd") + " --outer iso:500" + out, "t.nrrd"},
+      // A layer below the outer isovalue holds the whole object: its surface is the outer one,
+      // with or without a w of its own.
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:300@0.5" + out,
+       "iso:300: the layer's surface is the outer surface"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:300" + out,
+       "iso:300: the layer's surface is the outer surface"},
+      // Spec syntax and options parametrize does not have: said before the scan is read.
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso: " + out, "--outer: iso:"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --any-topology" + out,
+       "--any-topology"},
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --downsampel 2" + out,
+       "did you mean --downsample?"},
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --skeleton-from-layer" + out,
        "--skeleton-from-layer"},
       // Outputs that cannot be written: refused before the work, so --keep-stages under a

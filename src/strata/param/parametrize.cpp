@@ -232,13 +232,31 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
       }
     if (lr.shell_voxels == 0)
       throw InputError(l.name, "the layer of interest has no voxel inside the outer object");
+    // A layer whose region holds the whole outer object (an isovalue below the outer one) has
+    // the outer surface as its surface: its w could only be 1, and a w given with @W would be
+    // reported but hold nowhere (the outer surface's voxels keep w = 1).
+    std::size_t inner = 0;
+    for (std::size_t n = 0; n < shell.data.size(); ++n)
+      if (shell.data[n]) {
+        const std::int32_t m = lat.mass_of_voxel[n];
+        inner += m >= 0 && !on_outer[static_cast<std::size_t>(m)];
+      }
+    if (double(inner) < 0.1 * double(lr.shell_voxels))
+      throw InputError(l.name,
+                       "the layer's surface is the outer surface (" +
+                           std::to_string(lr.shell_voxels - inner) + " of its " +
+                           std::to_string(lr.shell_voxels) +
+                           " voxels): a layer of interest lies inside the outer object, e.g. an "
+                           "isovalue above the outer one");
     lr.d_f = dsum / static_cast<double>(lr.shell_voxels);
     lr.user_w = l.w.has_value();
     lr.w = l.w ? *l.w : (d_o > 0 ? lr.d_f / d_o : 0.0);
     if (!(lr.w > 0 && lr.w < 1))
       throw InputError(l.name, "the layer's w = d_f / d_o = " + std::to_string(lr.w) +
                                    " is not inside (0, 1): the layer is not nested between the "
-                                   "skeleton and the outer surface; give its w (SPEC@W)");
+                                   "skeleton and the outer surface (it reaches the skeleton, or "
+                                   "lies mostly on the outer surface); give its w (SPEC@W) if it "
+                                   "is nested");
     const double target = opt.adapt_w ? lr.w * lr.w : lr.w;
     for (std::size_t n = 0; n < shell.data.size(); ++n) {
       if (!shell.data[n]) continue;

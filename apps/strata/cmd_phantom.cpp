@@ -1,4 +1,4 @@
-// strata phantom KIND -o FILE: synthetic volumes with known answers (and FILE's .json sidecar with
+// strata phantom KIND -o FILE: synthetic volumes with known answers (and FILE's .facts.json sidecar with
 // the analytic facts), standing in for CT scans in tests, benchmarks and the demo.
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -20,10 +20,11 @@ struct PhantomArgs {
   bool json = false;
 };
 
-/// hand.nrrd -> hand.json, head.nii.gz -> head.json.
+/// hand.nrrd -> hand.facts.json, head.nii.gz -> head.facts.json (not hand.json: that is the
+/// name a user gives a scene, parametrize --scene).
 std::filesystem::path sidecar_of(std::filesystem::path p) {
   while (p.has_extension()) p.replace_extension();
-  return p.string() + ".json";
+  return p.string() + ".facts.json";
 }
 
 int run_phantom(const PhantomArgs& a, const Globals& g) {

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "strata 0.1.0");
   app.require_subcommand(1);
   app.fallthrough();  // --quiet after the subcommand too
+  // Every option's default in --help ("[64]"); the subcommands inherit it.
+  app.option_defaults()->always_capture_default();
   strata::cli::Globals globals;
   app.add_flag("-q,--quiet", globals.quiet, "No progress bars on stderr");
 

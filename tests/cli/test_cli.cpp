@@ -100,7 +100,7 @@ TEST(Cli, PhantomClassifyInfoChain) {
   auto r = run_cli("phantom sphere --size 40 -o " + q(vol));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << "no progress bar when stderr is not a terminal: " << r.err;
-  const auto facts = nlohmann::json::parse(strata::test::read_file(dir / "sphere.json"));
+  const auto facts = nlohmann::json::parse(strata::test::read_file(dir / "sphere.facts.json"));
   const double radius = facts["layers"][0]["radius"].get<double>();
   r = run_cli("classify " + q(vol) + " --outer iso:500 --json -o " + q(mask));
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -307,7 +307,7 @@ TEST(PotentialField, RejectsBadOrderEmptyMaskAndMemory) {
   } catch (const InputError& e) {
     const std::string w = e.what();
     EXPECT_NE(w.find("needs "), std::string::npos) << w;
-    EXPECT_NE(w.find("GiB available"), std::string::npos) << w;
+    EXPECT_NE(w.find("over the limit of 1 MiB"), std::string::npos) << w;
   }
   // potential_field_need is the figure the limit is checked against: exactly it passes, a byte
   // less is refused; an empty mask needs nothing.

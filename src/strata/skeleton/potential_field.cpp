@@ -441,11 +441,14 @@ PotentialField potential_field(const Mask& mask, const FieldOptions& opt,
   const std::size_t need = field_need(mask, box, opt.use_fft);
   const std::size_t limit = opt.max_bytes ? opt.max_bytes : available_memory_bytes();
   if (need > limit)
-    throw MemoryLimitError(kSubject, "needs " + gib(need) + " GiB of memory, only " + gib(limit) +
-                                         " GiB available (object bounding box " +
-                                         std::to_string(cg.dims[0]) + "x" +
-                                         std::to_string(cg.dims[1]) + "x" +
-                                         std::to_string(cg.dims[2]) + " with padding)");
+    throw MemoryLimitError(
+        kSubject,
+        "needs " + gib(need) + " GiB of memory, " +
+            (opt.max_bytes
+                 ? "over the limit of " + std::to_string(limit >> 20) + " MiB (--max-memory)"
+                 : "only " + gib(limit) + " GiB available") +
+            " (object bounding box " + std::to_string(cg.dims[0]) + "x" +
+            std::to_string(cg.dims[1]) + "x" + std::to_string(cg.dims[2]) + " with padding)");
 
   Mask crop(cg);
   for (std::int64_t k = 0; k < cg.dims[2]; ++k)

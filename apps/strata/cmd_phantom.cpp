@@ -1,5 +1,5 @@
-// strata phantom KIND -o FILE: synthetic volumes with known answers (and FILE's .facts.json sidecar with
-// the analytic facts), standing in for CT scans in tests, benchmarks and the demo.
+// strata phantom KIND -o FILE: synthetic volumes with known answers (and FILE's .facts.json sidecar
+// with the analytic facts), standing in for CT scans in tests, benchmarks and the demo.
 #include <iostream>
 #include <nlohmann/json.hpp>
 

@@ -45,6 +45,9 @@ int run_eval(EvalArgs& a, const Globals& g) {
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   eval::EvalReport r = eval::evaluate(scan, uvw, a.opt, bar.callback());
   bar.finish();
+  // A surface without its baselines is a table with empty rows: say why where it is seen.
+  for (const std::string& w : eval::baseline_warnings(r.json))
+    std::cerr << "warning: " << w << "\n";
   nlohmann::ordered_json j;
   j["input"] = a.file;
   j["param"] = a.param;

@@ -159,3 +159,27 @@ TEST(Baselines, TableIsIdenticalAcrossRuns) {
 
 }  // namespace
 }  // namespace strata::eval
+
+namespace strata::eval {
+namespace {
+
+// The table's empty rows explained on stderr: a surface that is no disc after the cut, and a
+// method that failed, each get their line naming the surface; a surface with every baseline
+// gets none.
+TEST(BaselineWarnings, OneLinePerSurfaceWithoutItsRows) {
+  nlohmann::ordered_json r;
+  r["surfaces"]["iso:500"] = {{"is_disc", true}};
+  EXPECT_TRUE(baseline_warnings(r).empty());
+  r["surfaces"]["iso:226:3"] = {{"is_disc", false},
+                                {"baselines_error", "Euler characteristic -223, a disc has 1"}};
+  r["surfaces"]["iso:750"] = {{"is_disc", true}, {"error_lscm", "the solver failed"}};
+  const std::vector<std::string> w = baseline_warnings(r);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0],
+            "iso:226:3: the cut surface is not a disc (Euler characteristic -223, a disc has 1); "
+            "no baseline rows");
+  EXPECT_EQ(w[1], "iso:750: lscm failed: the solver failed");
+}
+
+}  // namespace
+}  // namespace strata::eval

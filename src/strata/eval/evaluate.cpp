@@ -168,8 +168,8 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
   info["seconds_mesh_readback"] = seconds_since(t0);
   if (!opt.baselines) return out;
   if (!disc.is_disc) {
-    info["baselines_error"] =
-        "the cut surface is not a disc (Euler characteristic " + std::to_string(disc.euler) + ")";
+    info["baselines_error"] = "Euler characteristic " + std::to_string(disc.euler) +
+                              ", a disc has 1: CGAL's parametrizations need a disc";
     return out;
   }
   for (const BaselineUv& b : cgal_parametrizations(world)) {
@@ -397,6 +397,21 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   j["seconds"] = seconds;
   report("done", 1);
   return r;
+}
+
+std::vector<std::string> baseline_warnings(const nlohmann::ordered_json& report) {
+  std::vector<std::string> out;
+  if (!report.contains("surfaces")) return out;
+  for (const auto& s : report["surfaces"].items()) {
+    if (s.value().contains("baselines_error"))
+      out.push_back(s.key() + ": the cut surface is not a disc (" +
+                    s.value()["baselines_error"].get<std::string>() + "); no baseline rows");
+    for (const auto& e : s.value().items())
+      if (e.key().rfind("error_", 0) == 0)
+        out.push_back(s.key() + ": " + e.key().substr(6) +
+                      " failed: " + e.value().get<std::string>());
+  }
+  return out;
 }
 
 std::string stretch_table_markdown(const nlohmann::ordered_json& report) {

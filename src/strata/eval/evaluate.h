@@ -93,6 +93,10 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
 /// normalised L2 and Linf, flipped triangles.
 std::string stretch_table_markdown(const nlohmann::ordered_json& report);
 
+/// One line per surface whose CGAL baselines are missing from the table, and why (the cut
+/// surface is no disc, or a method failed): the table's empty rows explained where it is printed.
+std::vector<std::string> baseline_warnings(const nlohmann::ordered_json& report);
+
 /// REPORT_DIR/report.json, index.md, index.html and the PNGs, written into a temporary folder
 /// beside `dir` and renamed into place, so a failure leaves no partial report.  An existing `dir`
 /// is replaced only when it is empty or holds a previous report (report.json); otherwise

@@ -251,8 +251,9 @@ void fig7(Gallery& g, const Object& o) {
   s.layers.push_back(layer(400, 1e9f, checker, color_bit, 4, 4));
   g.add(o.name + "-seam-aware.png", s, "Fig. 7b: seam-aware uvw filtering",
         "A checker texture across the seam of the " + o.name +
-            " (the camera looks at the seam the pipeline cut): the seam-aware filter drops the "
-            "corners on the other side of the cut, so the texture stays sharp across it.");
+            " (the camera looks at the seam the pipeline cut): the seam-aware filter takes the "
+            "corners on the other side of the cut one period away (u = 1 against u = 0), so the "
+            "checker runs on across the seam as if there were none.");
   s.filter = render::UvwFilter::trilinear;
   g.add(o.name + "-trilinear.png", s, "Fig. 7a: plain trilinear uvw filtering",
         "The same view with plain trilinear interpolation of <u,v,w>: at the seam u jumps from 1 "

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "strata/render/analytic_uvw.h"
@@ -69,6 +70,41 @@ TEST(SeamAwareFilter, KeepsOneSideAtTheSeamWhereTrilinearSmears) {
   const Vec3f tc = tc_of(c - 10.3, c + 3.2, c + 1.7);
   const UvwSample a = sample_uvw(u, tc, UvwFilter::seam_aware, 0.25f);
   const UvwSample b = sample_uvw(u, tc, UvwFilter::trilinear, 0.25f);
+  for (int m = 0; m < 3; ++m) EXPECT_FLOAT_EQ(a.uvw[m], b.uvw[m]);
+}
+
+// In the seam's cells of a single seam (the sphere's u = 0 against u = 1 at the same v), the
+// corners one period away are unwrapped: u continues the analytic azimuth linearly through the
+// cell (taken modulo 1), where dropping them held it at the nearer side's value, off by up to
+// half a voxel's step of u.  Off the seam the unwrap changes nothing.
+TEST(SeamAwareFilter, ContinuesASingleSeamsMapThroughItsCell) {
+  const UvwVolume& u = sphere_uvw();
+  const double c = (kSize - 1) / 2.0;
+  const auto circular = [](double a, double b) {
+    const double d = std::abs(a - b);
+    return std::min(d, 1.0 - d);
+  };
+  double worst_unwrapped = 0, worst_dropped = 0;
+  for (int s = 0; s <= 20; ++s) {
+    const double x = c + 10, y = c - 0.5 + s * 0.05, z = c + 0.3;
+    const Vec3f tc = tc_of(x, y, z);
+    const double truth = std::fmod(std::atan2(y - c, x - c) / (2 * std::numbers::pi) + 1, 1);
+    const UvwSample a = sample_uvw(u, tc, UvwFilter::seam_aware, 0.25f);
+    const UvwSample b = sample_uvw(u, tc, UvwFilter::seam_aware, 0.25f, /*unwrap=*/false);
+    ASSERT_TRUE(a.valid && b.valid);
+    EXPECT_FLOAT_EQ(a.weight_used, a.weight_valid) << "every corner used, unwrapped";
+    EXPECT_GT(a.uvw[0], -0.02f);
+    EXPECT_LT(a.uvw[0], 1.02f);
+    worst_unwrapped = std::max(worst_unwrapped, circular(std::fmod(a.uvw[0] + 1.0, 1.0), truth));
+    worst_dropped = std::max(worst_dropped, circular(b.uvw[0], truth));
+  }
+  RecordProperty("worst_unwrapped", std::to_string(worst_unwrapped));
+  RecordProperty("worst_dropped", std::to_string(worst_dropped));
+  EXPECT_LT(worst_unwrapped, 0.002);
+  EXPECT_GT(worst_dropped, 3 * worst_unwrapped);
+  const Vec3f off = tc_of(c - 10.3, c + 3.2, c + 1.7);
+  const UvwSample a = sample_uvw(u, off, UvwFilter::seam_aware, 0.25f);
+  const UvwSample b = sample_uvw(u, off, UvwFilter::seam_aware, 0.25f, false);
   for (int m = 0; m < 3; ++m) EXPECT_FLOAT_EQ(a.uvw[m], b.uvw[m]);
 }
 

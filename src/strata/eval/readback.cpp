@@ -60,7 +60,10 @@ SurfaceUv read_back_uv(const TriMesh& mesh, const render::UvwVolume& volume, flo
   for (std::size_t v = 0; v < mesh.points.size(); ++v) {
     render::Vec3f tc;
     for (int a = 0; a < 3; ++a) tc[a] = float((mesh.points[v][a] + 0.5) / double(n[a]));
-    const render::UvwSample r = render::sample_uvw(uvw, tc, render::UvwFilter::seam_aware, tau);
+    // Not unwrapped: a vertex in a seam cell is flagged (weight_used < 1) and its triangles go
+    // with the seam band, as docs/eval.md's tables were measured.
+    const render::UvwSample r =
+        render::sample_uvw(uvw, tc, render::UvwFilter::seam_aware, tau, /*unwrap=*/false);
     s.vertex_valid[v] = r.valid;
     if (r.weight_valid < kFull)
       partial[v] = 1;

@@ -118,7 +118,8 @@ float sample_volume(const Grid<float>& v, const Vec3f& tc) {
   return sum;
 }
 
-UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau) {
+UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau,
+                     bool unwrap) {
   const Index3& n = uvw.geom.dims;
   const auto [i0, f] = cell_of(tc, n);
   std::array<std::array<float, 4>, 8> c{};
@@ -152,7 +153,13 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
   for (int k = 0; k < 8; ++k) {
     bool use = c[k][3] > 0.5f;
     if (filter == UvwFilter::seam_aware)
-      use = use && std::abs(c[k][0] - c[ref][0]) < tau && std::abs(c[k][1] - c[ref][1]) < tau;
+      for (int m = 0; m < 2; ++m) {
+        const float d = c[k][m] - c[ref][m];
+        // One period away: unwrapped (as the shader does: sampling.glsl).
+        const float s = unwrap && std::abs(d) >= tau ? (d > 0 ? 1.0f : -1.0f) : 0.0f;
+        use = use && std::abs(d - s) < tau;
+        c[k][m] -= s;
+      }
     if (!use) continue;
     W += w[k];
     for (int m = 0; m < 3; ++m) {

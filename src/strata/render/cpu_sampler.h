@@ -51,8 +51,15 @@ struct UvwSample {
 
 /// The uvw lookup of §7.1: the 8 corners with their trilinear weights; only valid corners, and
 /// with `UvwFilter::seam_aware` only those on the reference corner's side of the seam (|du| and
-/// |dv| < tau; the reference is the valid corner with the largest weight), normalised.
-UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau);
+/// |dv| < tau; the reference is the valid corner with the largest weight), normalised.  With
+/// `unwrap`, a corner one period away (|du - 1| or |du + 1| < tau, the same for v) is used with
+/// that period taken off: the two sides of a single seam path are u = 0 and u = 1 at the same v,
+/// and the unwrapped corner continues the reference side's map linearly into the seam's cell
+/// where dropping it would hold the map constant there, a one-voxel band of one texel's colour
+/// (Fig. 7b); the result may then lie up to a voxel's uv step outside [0, 1].  Corners of other
+/// jumps (the sides of a forked seam tree's walls) are still dropped.
+UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau,
+                     bool unwrap = true);
 
 /// The threshold of RenderSettings::hit_threshold (resolved when NaN).
 float hit_threshold(const RenderSettings& s);

@@ -59,10 +59,19 @@ Uvw sample_uvw(vec3 tc) {
   // (A, W), the weighted sum and the weight of the used corners, and its derivatives come from
   // the same lerps (seven for the value, nine more for the three partial derivatives) instead
   // of eight weights and their gradients accumulated corner by corner.
+  // Seam aware: a corner one period away (u = 0 against u = 1 at the same v: the two sides of
+  // a single seam path) is used with the period taken off, so that the reference side's map
+  // continues linearly into the seam's cell instead of holding still there (a one-voxel band of
+  // one texel's colour); a corner of any other jump is dropped (cpu_sampler.h).
   vec4 m[8];
   for (int k = 0; k < 8; ++k) {
     bool use = c[k].a > 0.5;
-    if (u_filter == 0) use = use && abs(c[k].x - r.x) < u_tau && abs(c[k].y - r.y) < u_tau;
+    if (u_filter == 0) {
+      vec2 d = c[k].xy - r.xy;
+      vec2 s = mix(vec2(0), sign(d), greaterThanEqual(abs(d), vec2(u_tau)));
+      use = use && all(lessThan(abs(d - s), vec2(u_tau)));
+      c[k].xy -= s;
+    }
     m[k] = use ? vec4(c[k].xyz, 1.0) : vec4(0);
   }
   vec4 x00 = mix(m[0], m[1], f.x), x10 = mix(m[2], m[3], f.x);

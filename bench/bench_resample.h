@@ -50,7 +50,9 @@ inline render::UvwVolume resample_uvw(const render::UvwVolume& uvw, const Index3
   r.geom = regridded(uvw.geom, dims);
   r.data.resize(r.geom.voxel_count());
   for_each_voxel_parallel(dims, [&](auto i, auto j, auto k, const render::Vec3f& tc) {
-    const render::UvwSample q = render::sample_uvw(uvw, tc, render::UvwFilter::seam_aware, tau);
+    // Not unwrapped: the resampled values stay in [0, 1], as the uvw file's must.
+    const render::UvwSample q =
+        render::sample_uvw(uvw, tc, render::UvwFilter::seam_aware, tau, /*unwrap=*/false);
     r.data[r.geom.linear(i, j, k)] = q.valid
                                          ? std::array<float, 4>{q.uvw[0], q.uvw[1], q.uvw[2], 1.0f}
                                          : std::array<float, 4>{0, 0, 0, 0};

@@ -42,6 +42,8 @@ int run_render(const RenderArgs& a, const Globals& g) {
   if (ext != ".png")
     throw InputError(a.output, "strata render writes PNG images: name the output NAME.png");
   check_writable(a.output);
+  if (!a.save_scene.empty()) check_writable(a.save_scene);
+  if (!a.save_uvw.empty()) check_writable(a.save_uvw);
   render::Scene scene;
   if (!a.phantom.empty()) {
     const auto kind = parse_phantom_kind(a.phantom);

@@ -62,8 +62,8 @@ void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required, bool an
       ->check(CLI::Range(0, 64));
   if (any_topology)
     sub->add_flag("--any-topology", a.any_topology,
-                  "Do not require genus 0 (the skeleton tree, the cut and the parametrization "
-                  "need it)");
+                  "Do not require genus 0 (strata cut and parametrize need it; a skeleton of "
+                  "another genus has loops)");
 }
 
 namespace {

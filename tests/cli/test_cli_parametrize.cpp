@@ -91,9 +91,9 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
       // A layer below the outer isovalue holds the whole object: its surface is the outer one,
       // with or without a w of its own.
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:300@0.5" + out,
-       "iso:300: the layer's surface is the outer surface"},
+       "iso:300: the layer's surface is (almost all) the outer surface"},
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --layer iso:300" + out,
-       "iso:300: the layer's surface is the outer surface"},
+       "iso:300: the layer's surface is (almost all) the outer surface"},
       // Spec syntax and options parametrize does not have: said before the scan is read.
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso: " + out, "--outer: iso:"},
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --any-topology" + out,

@@ -183,3 +183,63 @@ TEST(BaselineWarnings, OneLinePerSurfaceWithoutItsRows) {
 
 }  // namespace
 }  // namespace strata::eval
+
+namespace strata::eval {
+namespace {
+
+/// Pixels of `img` in the box [x0, x1) x [y0, y1) darker than 128 in every channel (text ink).
+int dark_pixels(const render::Image& img, int x0, int y0, int x1, int y1) {
+  int n = 0;
+  for (int y = std::max(0, y0); y < std::min(img.height, y1); ++y)
+    for (int x = std::max(0, x0); x < std::min(img.width, x1); ++x) {
+      const std::uint8_t* p = img.at(x, y);
+      n += p[0] < 128 && p[1] < 128 && p[2] < 128;
+    }
+  return n;
+}
+
+// A plot reads on its own: the line runs where its values map in the plot area, in its colour; the
+// tick values, the axes' names and the title put ink in the margins, which stay white without them;
+// the legend shows the series' colour in the top right corner.
+TEST(LinePlot, AxesTicksTitleAndLegendWhereTheyBelong) {
+  // y = 2x on [0, 1], plotted up to y = 8: the line stays in the lower quarter.
+  const Series s{{0, 0.5, 1}, {0, 1, 2}, {}, Rgb{200, 30, 30}, "measured"};
+  const PlotText text{"A title", "w", "fraction"};
+  const render::Image img = line_plot({s}, 0, 1, 0, 8, text);
+  const PlotArea a = plot_area(text, img.width, img.height);
+  const auto is_red = [&](double fx, double fy) {
+    const int x = int(std::lround(a.left + fx * (a.right - a.left)));
+    const int y = int(std::lround(a.bottom - fy * (a.bottom - a.top)));
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const std::uint8_t* p = img.at(x + dx, y + dy);
+        if (p[0] > 150 && p[1] < 80 && p[2] < 80) return true;
+      }
+    return false;
+  };
+  EXPECT_TRUE(is_red(0.25, 0.0625));
+  EXPECT_TRUE(is_red(0.5, 0.125));
+  EXPECT_TRUE(is_red(0.75, 0.1875));
+  EXPECT_FALSE(is_red(0.25, 0.5));
+  // Margins: ticks left of and below the area, the x name under them, the title above.
+  EXPECT_GT(dark_pixels(img, 0, a.top, a.left - 2, a.bottom), 100);
+  EXPECT_GT(dark_pixels(img, a.left, a.bottom + 2, a.right, img.height), 60);
+  EXPECT_GT(dark_pixels(img, a.left, 0, a.right, a.top - 2), 30);
+  const render::Image bare = line_plot({s}, 0, 1, 0, 8);
+  const PlotArea b = plot_area({}, bare.width, bare.height);
+  EXPECT_GT(b.top, 0);
+  EXPECT_EQ(dark_pixels(bare, b.left, 0, b.right, b.top - 2), 0);  // no title, no ink above
+  // The legend: red and ink in the top right corner of the area, not in the top left.
+  int red = 0, left_red = 0;
+  for (int y = a.top + 2; y < a.top + 30; ++y)
+    for (int x = a.left + 2; x < a.right - 2; ++x) {
+      const std::uint8_t* p = img.at(x, y);
+      const bool r = p[0] > 150 && p[1] < 80 && p[2] < 80;
+      (x > (a.left + a.right) / 2 ? red : left_red) += r;
+    }
+  EXPECT_GT(red, 10);
+  EXPECT_EQ(left_red, 0);
+}
+
+}  // namespace
+}  // namespace strata::eval

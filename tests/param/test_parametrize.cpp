@@ -308,6 +308,23 @@ TEST(Parametrize, SkeletonFromTheInnermostLayer) {
   EXPECT_LT(inner.param.quality.relative_residual, 1e-8);
   EXPECT_DOUBLE_EQ(inner.param.layers[0].w, 0.4);
   EXPECT_THROW(parametrize_volume(outer, {}, {.skeleton_from_layer = true}), InputError);
+
+  // A layer that is a shell, a ball's opened on one side (as a skull open at the foramen
+  // magnum): the skeleton runs outside it too, but the warning does not
+  // send the user to --skeleton-from-layer, which would compute the skeleton in the shell.
+  Mask shell = outer;
+  for (std::size_t n = 0; n < shell.data.size(); ++n) {
+    const Index3 v = shell.geom.unlinear(n);
+    const double dx = static_cast<double>(v[0]) - 24, dy = static_cast<double>(v[1]) - c,
+                 dz = static_cast<double>(v[2]) - c;
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    shell.data[n] = outer.data[n] && r2 >= 30 && r2 <= 42 && dz < 3;
+  }
+  const PipelineResult open = parametrize_volume(outer, {{"shell", shell, 0.5}});
+  EXPECT_GT(open.skeleton_outside_innermost, 0.3);
+  ASSERT_EQ(open.warnings.size(), 1u);
+  EXPECT_NE(open.warnings[0].find("the layer is a shell"), std::string::npos) << open.warnings[0];
+  EXPECT_EQ(open.warnings[0].find("--skeleton-from-layer"), std::string::npos);
 }
 
 // The mixed cubic law (relax.h) in the <u, v> relaxation: still a valid map.  Its IRLS does not

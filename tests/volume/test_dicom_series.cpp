@@ -121,23 +121,24 @@ TEST(DicomSeries, AStackRunningAgainstTheNormalKeepsItsOrientation) {
 // only; a limit below the value still gives the range between them; a value that is not one
 // integer, or no value, is no padding (a limit alone is none either).
 TEST(DicomSeries, PaddingValuesAsScannersWriteThem) {
-  Padding p = padding_of("-2000", nullptr, 16, true);
+  Padding p = padding_of("-2000", nullptr, true);
   EXPECT_TRUE(p.on);
   EXPECT_TRUE(p.contains(-2000));
   EXPECT_FALSE(p.contains(-1999));
   EXPECT_FALSE(p.contains(-2001));
-  EXPECT_TRUE(padding_of("63536", nullptr, 16, true).contains(-2000));
-  EXPECT_TRUE(padding_of("63536", nullptr, 16, false).contains(63536));
-  EXPECT_FALSE(padding_of("63536", nullptr, 16, false).contains(-2000));
-  p = padding_of("10", "0", 16, false);
+  EXPECT_TRUE(padding_of("63536", nullptr, true).contains(-2000));
+  EXPECT_TRUE(padding_of("63536", nullptr, false).contains(63536));
+  EXPECT_FALSE(padding_of("63536", nullptr, false).contains(-2000));
+  EXPECT_TRUE(padding_of("200", nullptr, true).contains(200));  // the tags are 16 bits wide
+  p = padding_of("10", "0", false);
   EXPECT_TRUE(p.contains(0) && p.contains(5) && p.contains(10));
   EXPECT_FALSE(p.contains(11));
-  p = padding_of("-3024", "x", 16, true);
+  p = padding_of("-3024", "x", true);
   EXPECT_TRUE(p.contains(-3024));
   EXPECT_FALSE(p.contains(-3023));
-  EXPECT_FALSE(padding_of("1.5", nullptr, 16, true).on);
-  EXPECT_FALSE(padding_of("1\\2", nullptr, 16, true).on);
-  EXPECT_FALSE(padding_of("", nullptr, 16, true).on);
-  EXPECT_FALSE(padding_of(nullptr, "5", 16, true).on);
-  EXPECT_FALSE(padding_of(nullptr, nullptr, 16, true).contains(0));
+  EXPECT_FALSE(padding_of("1.5", nullptr, true).on);
+  EXPECT_FALSE(padding_of("1\\2", nullptr, true).on);
+  EXPECT_FALSE(padding_of("", nullptr, true).on);
+  EXPECT_FALSE(padding_of(nullptr, "5", true).on);
+  EXPECT_FALSE(padding_of(nullptr, nullptr, true).contains(0));
 }

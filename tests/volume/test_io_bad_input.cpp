@@ -65,7 +65,9 @@ TEST(BadOutput, RefusedUpFrontNamingTheFileAndTheReason) {
       {dir / "folder.nrrd", "is a directory"},
       {"/proc/out.nrrd", "its folder /proc takes no new file ("},
   };
+  const bool proc = std::filesystem::is_directory("/proc/self");
   for (const Case& c : cases) {
+    if (!proc && c.path.string().rfind("/proc", 0) == 0) continue;  // no /proc mounted here
     for (const bool up_front : {true, false}) {
       try {
         if (up_front)
@@ -85,7 +87,10 @@ TEST(BadOutput, RefusedUpFrontNamingTheFileAndTheReason) {
   EXPECT_NO_THROW(check_writable_folder(dir / "folder.nrrd"));
   EXPECT_THROW(check_writable_folder(dir / "file"), InputError);
   EXPECT_THROW(check_writable_folder(dir / "file/sub"), InputError);
-  EXPECT_THROW(check_writable_folder("/proc/strata-report"), InputError);
+  if (proc) {
+    EXPECT_THROW(check_writable_folder("/proc/strata-report"), InputError);
+  }
+  EXPECT_THROW(check_writable(dir / "folder.nrrd/"), InputError);  // a folder's name
   // The probes leave nothing behind: the two files made above and nothing else.
   std::size_t entries = 0;
   for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path())) ++entries;

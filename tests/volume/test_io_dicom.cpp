@@ -49,6 +49,7 @@ struct SeriesSpec {
   /// the file in explicit VR then, so that the VR is in it).
   std::optional<std::int64_t> padding, padding_limit;
   gdcm::VR::VRType padding_vr = gdcm::VR::SS;
+  bool implicit_vr = false;  ///< with padding: GDCM's default implicit VR after all
 };
 
 /// A US or SS element of one 16-bit value.
@@ -108,7 +109,8 @@ std::vector<fs::path> write_series(const fs::path& dir, SeriesSpec spec, unsigne
     im.SetSpacing(sp);
     im.SetIntercept(spec.intercept);
     im.SetSlope(spec.slope);
-    if (spec.padding) im.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
+    if (spec.padding && !spec.implicit_vr)
+      im.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
     gdcm::DataSet& ds = w.GetFile().GetDataSet();
     const gdcm::MediaStorage ms(gdcm::MediaStorage::CTImageStorage);
     gdcm::DataElement sop(gdcm::Tag(0x0008, 0x0016));
@@ -295,6 +297,23 @@ TEST(Dicom, PaddingOutsideTheReconstructionCircleReadsAsTheLowestRealValue) {
     EXPECT_GT(padded, v.size() / 4);
     EXPECT_EQ(wrong, 0u) << (vr == gdcm::VR::SS ? "SS" : "US");
   }
+  // Implicit VR (no VR in the file: the value comes as unsigned, 63536) with 12 signed bits
+  // stored, as Siemens CTs store them.
+  spec.implicit_vr = true;
+  spec.bits_stored = 12;
+  write_series(dir / "implicit12", spec);
+  {
+    const Volume v = read_volume(dir / "implicit12");
+    std::size_t wrong = 0;
+    for (std::size_t m = 0; m < v.size(); ++m) {
+      const Index3 p = v.geom().unlinear(m);
+      const std::int64_t expect = (outside(p[0], p[1]) ? lowest : real(p[0], p[1], p[2])) - 1024;
+      wrong += v.value(m) != static_cast<double>(expect);
+    }
+    EXPECT_EQ(wrong, 0u) << "implicit VR, 12 bits";
+  }
+  spec.implicit_vr = false;
+  spec.bits_stored = 16;
   spec.padding.reset();
   write_series(dir / "none", spec);
   const Volume v = read_volume(dir / "none");

@@ -241,8 +241,8 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   const DeltaProfile input_profile = delta_profile(uvw, opt.bins, opt.tau);
   nlohmann::ordered_json dp;
   dp["input"] = profile_json(input_profile);
-  std::vector<Series> series{
-      {input_profile.w_center, input_profile.mean, input_profile.stddev, Rgb{200, 30, 30}}};
+  std::vector<Series> series{{input_profile.w_center, input_profile.mean, input_profile.stddev,
+                              Rgb{200, 30, 30}, "this parametrization"}};
   if (opt.phantom_size > 0) {
     const auto t0 = std::chrono::steady_clock::now();
     const PhantomOptions po{.size = opt.phantom_size};
@@ -255,8 +255,10 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     const PipelineResult pr = parametrize_volume(outer, {});
     const DeltaProfile cyl = delta_profile(render::to_uvw(pr.param), opt.bins, opt.tau);
     dp["cylinder_strata"] = profile_json(cyl);
-    series.push_back({nat.w_center, nat.mean, nat.stddev, Rgb{30, 30, 200}});
-    series.push_back({cyl.w_center, cyl.mean, cyl.stddev, Rgb{30, 150, 30}});
+    series.push_back(
+        {nat.w_center, nat.mean, nat.stddev, Rgb{30, 30, 200}, "cylinder phantom, natural"});
+    series.push_back(
+        {cyl.w_center, cyl.mean, cyl.stddev, Rgb{30, 150, 30}, "cylinder phantom, the pipeline"});
     seconds["cylinder_phantom"] = seconds_since(t0);
   }
   double ymax = 0;
@@ -264,7 +266,9 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     for (std::size_t i = 0; i < s.y.size(); ++i) ymax = std::max(ymax, s.y[i] + s.err[i]);
   dp["plot_y_max"] = ymax;
   j["delta_profile"] = dp;
-  r.images["delta_profile.png"] = line_plot(series, 0, 1, 0, ymax > 0 ? ymax : 1);
+  r.images["delta_profile.png"] =
+      line_plot(series, 0, 1, 0, ymax > 0 ? ymax : 1,
+                {"Fig. 18: delta profile", "w", "|delta uv| / |delta p| (mean, 1 s.d. band)"});
 
   // Fig. 17: w of the pipeline against harmonic w, histograms and mid slices.
   report("harmonic w", 0);
@@ -287,7 +291,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   };
   std::vector<double> centers;
   for (int b = 0; b < opt.bins; ++b) centers.push_back((b + 0.5) / opt.bins);
-  std::vector<Series> hist{{centers, to_fraction(hs), {}, Rgb{200, 30, 30}}};
+  std::vector<Series> hist{{centers, to_fraction(hs), {}, Rgb{200, 30, 30}, "the pipeline's w"}};
   r.images["w_strata_z.png"] = slice_image(w_shown, d, 2, d[2] / 2);
   r.images["w_strata_y.png"] = slice_image(w_shown, d, 1, d[1] / 2);
   if (opt.harmonic) {
@@ -298,7 +302,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
                             {"surface_voxels", h.surface_voxels},
                             {"relative_residual", h.relative_residual}};
     seconds["harmonic"] = h.seconds;
-    hist.push_back({centers, to_fraction(hh), {}, Rgb{30, 30, 200}});
+    hist.push_back({centers, to_fraction(hh), {}, Rgb{30, 30, 200}, "harmonic w"});
     r.images["w_harmonic_z.png"] = slice_image(h.w, d, 2, d[2] / 2);
     r.images["w_harmonic_y.png"] = slice_image(h.w, d, 1, d[1] / 2);
   }
@@ -307,7 +311,9 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     for (double y : s.y) hmax = std::max(hmax, y);
   wh["plot_y_max"] = hmax;
   j["w_histogram"] = wh;
-  r.images["w_histogram.png"] = line_plot(hist, 0, 1, 0, hmax > 0 ? hmax * 1.05 : 1);
+  r.images["w_histogram.png"] =
+      line_plot(hist, 0, 1, 0, hmax > 0 ? hmax * 1.05 : 1,
+                {"Fig. 17: w against harmonic w", "w", "fraction of the voxels"});
   // Fig. 13: the torus segment from nearly open to nearly closed, each parametrized by the
   // pipeline, and the share of the parameter cube it reaches.
   if (opt.phantom_size > 0 && !opt.torus_closures.empty()) {
@@ -337,8 +343,10 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     }
     j["torus_series"] = ts;
     seconds["torus_series"] = seconds_since(t0);
-    r.images["torus_series.png"] = line_plot(
-        {{xs, ys_uvw, {}, Rgb{200, 30, 30}}, {xs, ys_uv, {}, Rgb{30, 30, 200}}}, 0, 1, 0, 1);
+    r.images["torus_series.png"] =
+        line_plot({{xs, ys_uvw, {}, Rgb{200, 30, 30}, "parameter cube cells reached"},
+                   {xs, ys_uv, {}, Rgb{30, 30, 200}, "uv square cells reached"}},
+                  0, 1, 0, 1, {"Fig. 13: the torus series", "closure", "coverage"});
   }
   // Fig. 11: the paper's skeleton settings on an elongated and a branching phantom.
   if (opt.phantom_size > 0 && !opt.sweep_settings.empty()) {
@@ -403,6 +411,8 @@ std::vector<std::string> baseline_warnings(const nlohmann::ordered_json& report)
   std::vector<std::string> out;
   if (!report.contains("surfaces")) return out;
   for (const auto& s : report["surfaces"].items()) {
+    if (s.value().contains("error"))
+      out.push_back(s.key() + ": " + s.value()["error"].get<std::string>() + "; no rows");
     if (s.value().contains("baselines_error"))
       out.push_back(s.key() + ": the cut surface is not a disc (" +
                     s.value()["baselines_error"].get<std::string>() + "); no baseline rows");

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+
+#include "strata/render/annotation.h"
+#include "strata/util/error.h"
 
 namespace strata::eval {
 
@@ -25,7 +29,33 @@ void line(render::Image& img, double xa, double ya, double xb, double yb, const 
   }
 }
 
+/// `s` in `c` at `size` pixels per em, its box's point (ax, ay) (0 left/top, 1 right/bottom) at
+/// (x, y); `vertical`: turned a quarter counter-clockwise, reading upwards.
+void draw_text(render::Image& img, const std::string& s, int size, double x, double y, double ax,
+               double ay, const Rgb& c, bool vertical = false) {
+  if (s.empty()) return;
+  const render::TextBitmap t = render::rasterize_text(s, size);
+  const int w = vertical ? t.height : t.width, h = vertical ? t.width : t.height;
+  const int x0 = int(std::lround(x - ax * w)), y0 = int(std::lround(y - ay * h));
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      const std::uint8_t a = vertical ? t.at(t.width - 1 - j, i) : t.at(i, j);
+      if (a) blend(img, x0 + i, y0 + j, c, a / 255.0);
+    }
+}
+
+std::string tick(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", std::abs(v) < 1e-12 ? 0.0 : v);
+  return buf;
+}
+
 }  // namespace
+
+PlotArea plot_area(const PlotText& text, int width, int height) {
+  return {text.y.empty() ? 52 : 70, width - 16, text.title.empty() ? 16 : 36,
+          height - (text.x.empty() ? 30 : 50)};
+}
 
 Rgb rainbow(double t) {
   t = std::clamp(std::isfinite(t) ? t : 0.0, 0.0, 1.0);
@@ -53,16 +83,16 @@ Rgb rainbow(double t) {
 }
 
 render::Image line_plot(const std::vector<Series>& series, double x0, double x1, double y0,
-                        double y1, int width, int height) {
+                        double y1, const PlotText& text, int width, int height) {
   render::Image img{width, height, std::vector<std::uint8_t>(std::size_t(width) * height * 4, 255)};
-  const int m = 20;
-  const double pw = width - 2 * m, ph = height - 2 * m;
-  auto px = [&](double x) { return m + (x - x0) / (x1 - x0) * pw; };
-  auto py = [&](double y) { return height - m - (y - y0) / (y1 - y0) * ph; };
+  const PlotArea a = plot_area(text, width, height);
+  const double pw = a.right - a.left, ph = a.bottom - a.top;
+  auto px = [&](double x) { return a.left + (x - x0) / (x1 - x0) * pw; };
+  auto py = [&](double y) { return a.bottom - (y - y0) / (y1 - y0) * ph; };
   for (int g = 0; g <= 10; ++g) {
     const Rgb grid = g == 0 || g == 10 ? Rgb{0, 0, 0} : Rgb{225, 225, 225};
-    line(img, m + g * pw / 10, m, m + g * pw / 10, height - m, grid);
-    line(img, m, m + g * ph / 10, width - m, m + g * ph / 10, grid);
+    line(img, a.left + g * pw / 10, a.top, a.left + g * pw / 10, a.bottom, grid);
+    line(img, a.left, a.top + g * ph / 10, a.right, a.top + g * ph / 10, grid);
   }
   for (const auto& s : series) {
     if (!s.err.empty())
@@ -72,10 +102,36 @@ render::Image line_plot(const std::vector<Series>& series, double x0, double x1,
           const double yc = s.y[i] + t * (s.y[i + 1] - s.y[i]);
           const double e = s.err[i] + t * (s.err[i + 1] - s.err[i]);
           for (int y = int(py(yc + e)); y <= int(py(yc - e)); ++y)
-            if (y > m && y < height - m) blend(img, x, y, s.color, 0.15);
+            if (y > a.top && y < a.bottom) blend(img, x, y, s.color, 0.15);
         }
     for (std::size_t i = 0; i + 1 < s.x.size(); ++i)
       line(img, px(s.x[i]), py(s.y[i]), px(s.x[i + 1]), py(s.y[i + 1]), s.color);
+  }
+  try {
+    const Rgb ink{40, 40, 40};
+    for (int g = 0; g <= 10; g += 2) {
+      draw_text(img, tick(x0 + (x1 - x0) * g / 10), 13, px(x0 + (x1 - x0) * g / 10), a.bottom + 5,
+                0.5, 0, ink);
+      draw_text(img, tick(y0 + (y1 - y0) * g / 10), 13, a.left - 6, py(y0 + (y1 - y0) * g / 10), 1,
+                0.5, ink);
+    }
+    draw_text(img, text.x, 15, (a.left + a.right) / 2.0, height - 6, 0.5, 1, ink);
+    draw_text(img, text.y, 15, 6, (a.top + a.bottom) / 2.0, 0, 0.5, ink, true);
+    draw_text(img, text.title, 16, (a.left + a.right) / 2.0, 8, 0.5, 0, ink);
+    // The legend: a short line in the series' colour and its name, top right, on white.
+    int row = a.top + 10;
+    for (const auto& s : series) {
+      if (s.name.empty()) continue;
+      const render::TextBitmap t = render::rasterize_text(s.name, 13);
+      const int x = a.right - 12 - t.width;
+      for (int y = row - 8; y <= row + t.height - 6; ++y)
+        for (int xx = x - 30; xx <= a.right - 6; ++xx) blend(img, xx, y, {255, 255, 255}, 0.85);
+      line(img, x - 26, row + t.height / 2.0 - 1, x - 6, row + t.height / 2.0 - 1, s.color);
+      draw_text(img, s.name, 13, x, row, 0, 0, ink);
+      row += t.height + 6;
+    }
+  } catch (const InputError&) {
+    // No label font (fonts-dejavu-core missing, or $STRATA_FONT wrong): the plot without words.
   }
   return img;
 }

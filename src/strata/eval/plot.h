@@ -1,8 +1,10 @@
 #pragma once
-// Plots and slices of the evaluation report, drawn into RGBA images (no text: the report's
-// captions give the axes and their ranges).
+// Plots and slices of the evaluation report, drawn into RGBA images; the plots with their axes'
+// names, tick values, a legend and a title (FreeType, render/annotation.h), so that a figure
+// reads on its own, outside the report.
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "strata/render/image.h"
@@ -16,12 +18,27 @@ struct Series {
   std::vector<double> x, y;
   std::vector<double> err;  ///< optional half-width of a band around y (e.g. one std deviation)
   Rgb color{0, 0, 0};
+  std::string name;  ///< its legend entry; none when empty
+};
+
+/// A plot's words: each left out when empty.
+struct PlotText {
+  std::string title, x, y;  ///< the title above, the axes' names
 };
 
 /// Lines (and translucent bands) of every series on [x0, x1] x [y0, y1], white background, a
-/// frame and a light grid of 10 x 10 divisions.
+/// frame and a light grid of 10 x 10 divisions, the values at every other grid line, the axes'
+/// names, the title and a legend of the named series (top right).  Without the label font
+/// (render::label_font) the plot is drawn without its words.
 render::Image line_plot(const std::vector<Series>& series, double x0, double x1, double y0,
-                        double y1, int width = 480, int height = 320);
+                        double y1, const PlotText& text = {}, int width = 560, int height = 380);
+
+/// Where line_plot puts the plot area's edges in its image (pixels): x of x0 and x1, y of y1
+/// (top) and y0 (bottom).
+struct PlotArea {
+  int left, right, top, bottom;
+};
+PlotArea plot_area(const PlotText& text, int width, int height);
 
 /// The rainbow map of Fig. 17 ([UBAT] after Li et al.): 0 red, through yellow, green and cyan,
 /// to 1 blue.

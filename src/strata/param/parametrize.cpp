@@ -241,9 +241,9 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
         const std::int32_t m = lat.mass_of_voxel[n];
         inner += m >= 0 && !on_outer[static_cast<std::size_t>(m)];
       }
-    if (double(inner) < 0.1 * double(lr.shell_voxels))
+    if (double(inner) < 0.02 * double(lr.shell_voxels))
       throw InputError(l.name,
-                       "the layer's surface is the outer surface (" +
+                       "the layer's surface is (almost all) the outer surface (" +
                            std::to_string(lr.shell_voxels - inner) + " of its " +
                            std::to_string(lr.shell_voxels) +
                            " voxels): a layer of interest lies inside the outer object, e.g. an "

@@ -54,9 +54,32 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
     if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * r.skeleton_outside_innermost);
-      r.warnings.push_back("the skeleton tree leaves the innermost layer of interest (" +
-                           inner->name + ") at " + buf +
-                           " of its voxels; --skeleton-from-layer computes it from that layer");
+      // A layer that fills little of its own bounding box is a shell, open (a skull open at
+      // the foramen magnum or the scan's edge) or thin: no skeleton lies inside it, and one
+      // computed from its voxels (--skeleton-from-layer) runs through the shell itself.  A
+      // ball fills 52 % of its box, an open skull about a tenth.
+      Index3 lo{outer.geom.dims}, hi{-1, -1, -1};
+      for (std::size_t n = 0; n < inner_region.data.size(); ++n)
+        if (inner_region.data[n]) {
+          const Index3 v = outer.geom.unlinear(n);
+          for (std::size_t a = 0; a < 3; ++a)
+            lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+        }
+      double box = 1;
+      for (std::size_t a = 0; a < 3; ++a)
+        box *= double(std::max<std::int64_t>(0, hi[a] - lo[a] + 1));
+      const bool open_shell = double(inner_count) < 0.25 * box;
+      if (open_shell)
+        r.warnings.push_back("the curve-skeleton lies outside the innermost layer of interest (" +
+                             inner->name + ") for " + buf +
+                             " of its voxels: the layer is a shell (open, or thin; it fills "
+                             "little of its bounding box), so no skeleton lies inside it; it "
+                             "still holds its w");
+      else
+        r.warnings.push_back("the curve-skeleton lies outside the innermost layer of interest (" +
+                             inner->name + ") for " + buf +
+                             " of its voxels, so w is not monotone through that layer; "
+                             "--skeleton-from-layer computes the skeleton inside it");
     }
   }
   t0 = Clock::now();

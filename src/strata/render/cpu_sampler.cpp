@@ -156,7 +156,8 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
       for (int m = 0; m < 2; ++m) {
         const float d = c[k][m] - c[ref][m];
         // One period away: unwrapped (as the shader does: sampling.glsl).
-        const float s = unwrap && std::abs(d) >= tau ? (d > 0 ? 1.0f : -1.0f) : 0.0f;
+        // (tau above 0.5 would call every jump one period: no unwrap then.)
+        const float s = unwrap && tau <= 0.5f && std::abs(d) >= tau ? (d > 0 ? 1.0f : -1.0f) : 0.0f;
         use = use && std::abs(d - s) < tau;
         c[k][m] -= s;
       }

@@ -57,7 +57,8 @@ struct UvwSample {
 /// and the unwrapped corner continues the reference side's map linearly into the seam's cell
 /// where dropping it would hold the map constant there, a one-voxel band of one texel's colour
 /// (Fig. 7b); the result may then lie up to a voxel's uv step outside [0, 1].  Corners of other
-/// jumps (the sides of a forked seam tree's walls) are still dropped.
+/// jumps (the sides of a forked seam tree's walls) are still dropped.  Only for tau <= 0.5: above,
+/// every jump would be within tau of a period.
 UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, float tau,
                      bool unwrap = true);
 

@@ -299,6 +299,12 @@ std::vector<Vec3> direct_force(const Mask& charges, int m, const Mask* where, in
   return out;
 }
 
+std::string mib(std::size_t b) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3g", static_cast<double>(b) / (1024.0 * 1024.0));
+  return buf;
+}
+
 std::string gib(std::size_t b) {
   char buf[64];
   const double g = static_cast<double>(b) / (1024.0 * 1024.0 * 1024.0);
@@ -442,13 +448,12 @@ PotentialField potential_field(const Mask& mask, const FieldOptions& opt,
   const std::size_t limit = opt.max_bytes ? opt.max_bytes : available_memory_bytes();
   if (need > limit)
     throw MemoryLimitError(
-        kSubject,
-        "needs " + gib(need) + " GiB of memory, " +
-            (opt.max_bytes
-                 ? "over the limit of " + std::to_string(limit >> 20) + " MiB (--max-memory)"
-                 : "only " + gib(limit) + " GiB available") +
-            " (object bounding box " + std::to_string(cg.dims[0]) + "x" +
-            std::to_string(cg.dims[1]) + "x" + std::to_string(cg.dims[2]) + " with padding)");
+        kSubject, "needs " + gib(need) + " GiB of memory, " +
+                      (opt.max_bytes ? "over the limit of " + mib(limit) + " MiB (--max-memory)"
+                                     : "only " + gib(limit) + " GiB available") +
+                      " (object bounding box " + std::to_string(cg.dims[0]) + "x" +
+                      std::to_string(cg.dims[1]) + "x" + std::to_string(cg.dims[2]) +
+                      " with padding)");
 
   Mask crop(cg);
   for (std::int64_t k = 0; k < cg.dims[2]; ++k)

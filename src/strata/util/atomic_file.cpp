@@ -22,17 +22,18 @@ std::string folder_problem(const fs::path& dir) {
   std::error_code ec;
   if (!fs::exists(dir, ec)) return "does not exist";
   if (!fs::is_directory(dir, ec)) return "is not a folder";
-  const fs::path probe = dir / (".tmp-" + std::to_string(::getpid()) + "-probe");
-  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
-  if (fd < 0) {
-    // EEXIST: a probe of this process left behind cannot be; another writer's file is there,
-    // so the folder takes files.
-    if (errno == EEXIST) return "";
-    return std::string("takes no new file (") + std::strerror(errno) + ")";
+  // A name no file has: another process of this PID (a container's) may have left a probe.
+  for (int attempt = 0; attempt < 16; ++attempt) {
+    const fs::path probe =
+        dir / (".tmp-" + std::to_string(::getpid()) + "-probe-" + std::to_string(attempt));
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0 && errno == EEXIST) continue;
+    if (fd < 0) return std::string("takes no new file (") + std::strerror(errno) + ")";
+    ::close(fd);
+    ::unlink(probe.c_str());
+    return "";
   }
-  ::close(fd);
-  ::unlink(probe.c_str());
-  return "";
+  return "";  // 16 probes there: files are made in it
 }
 
 std::string replaced(std::string s, const std::string& from, const std::string& to) {
@@ -48,6 +49,7 @@ void check_writable(const fs::path& path) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw InputError(path.string(), "is a directory");
+  if (!path.has_filename()) throw InputError(path.string(), "names a folder, not a file");
   const std::string why = folder_problem(dir);
   if (!why.empty()) throw InputError(path.string(), "its folder " + dir.string() + " " + why);
 }

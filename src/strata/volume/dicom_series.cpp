@@ -100,13 +100,13 @@ const char* Headers::value(const std::string& file, std::uint32_t t) const {
   return v == f->second.end() ? nullptr : v->second.c_str();
 }
 
-Padding padding_of(const char* value, const char* limit, int bits_allocated, bool is_signed) {
+Padding padding_of(const char* value, const char* limit, bool is_signed) {
   const auto integer = [&](const char* s, std::int64_t& out) {
     const std::vector<double> x = numbers(s);
     if (x.size() != 1 || x[0] != std::floor(x[0])) return false;
-    const double wrap = std::ldexp(1.0, bits_allocated);
     double v = x[0];
-    if (is_signed && v >= wrap / 2 && v < wrap) v -= wrap;  // an SS value read as US
+    // Both tags are 16 bits (US or SS) whatever the pixels' width: an SS value read as US.
+    if (is_signed && v >= 32768 && v < 65536) v -= 65536;
     out = static_cast<std::int64_t>(v);
     return true;
   };
@@ -334,8 +334,7 @@ SeriesPlan plan_series(const std::filesystem::path& path, bool folder, const std
     plan.slopes.push_back(rescale(h, sl.file, kSlope, 1.0));
     plan.intercepts.push_back(rescale(h, sl.file, kIntercept, 0.0));
     plan.padding.push_back(padding_of(h.value(sl.file, kPaddingValue),
-                                      h.value(sl.file, kPaddingLimit), plan.bits_allocated,
-                                      plan.is_signed));
+                                      h.value(sl.file, kPaddingLimit), plan.is_signed));
     if (numbers(h.value(sl.file, kPixelSpacing)) != ps)
       throw InputError(sl.file,
                        "PixelSpacing differs from the series' first slice (" + first + ")");

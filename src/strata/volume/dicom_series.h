@@ -51,11 +51,11 @@ struct Padding {
   bool contains(std::int64_t stored) const { return on && stored >= lo && stored <= hi; }
 };
 
-/// The padding of a file from its header strings (nullptr when absent). Both tags are US or SS
-/// as the pixels are; a signed pixel's value written as unsigned (65535 for -1) is read back as
-/// signed. A value that is not one integer counts as absent: padding left in place shows as
-/// the very low values it is, nothing is lost.
-Padding padding_of(const char* value, const char* limit, int bits_allocated, bool is_signed);
+/// The padding of a file from its header strings (nullptr when absent). Both tags are 16 bits,
+/// US or SS as the pixels are; for signed pixels a value written as unsigned (65535 for -1) is
+/// read back as signed. A value that is not one integer counts as absent: padding left in place
+/// shows as the very low values it is, nothing is lost.
+Padding padding_of(const char* value, const char* limit, bool is_signed);
 
 /// How to read the series: the files in order and what their pixels become.
 struct SeriesPlan {

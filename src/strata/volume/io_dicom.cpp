@@ -144,7 +144,7 @@ gdcm::Image read_image(const std::string& file, const Parsing& parsing,
     const gdcm::PixelFormat& pf = r.GetImage().GetPixelFormat();
     *padding =
         dicom::padding_of(pv.empty() ? nullptr : pv.c_str(), pl.empty() ? nullptr : pl.c_str(),
-                          pf.GetBitsAllocated(), pf.GetPixelRepresentation() == 1);
+                          pf.GetPixelRepresentation() == 1);
   }
   // GDCM reads a file cut short inside its last element (the pixel data) without complaint, the
   // missing bytes zero: compare the file with the length of what was parsed.  Only for files
@@ -214,6 +214,8 @@ void decode(const std::string& file, const gdcm::Image& im, std::size_t count, i
           std::int64_t s = static_cast<std::int64_t>(raw);
           if (is_signed && (raw >> (bits - 1)) & 1u) s -= static_cast<std::int64_t>(1ull << bits);
           g.data[offset + i] = static_cast<T>(static_cast<double>(s) * slope + intercept);
+          // A padding value outside BitsStored's range (-3024 in 12 bits) matches nothing: GDCM
+          // hands over the stored bits only, and those bits alone would alias real values.
           if (padding.contains(s)) {
             if (padded.empty()) padded.assign(v.size(), 0);
             padded[offset + i] = 1;

@@ -7,11 +7,14 @@
 #include <numbers>
 #include <random>
 
+#include "strata/param/pipeline.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/cpu_sampler.h"
 #include "strata/render/renderer.h"
 #include "strata/render/textures.h"
+#include "strata/render/uvw.h"
 #include "strata/util/error.h"
+#include "strata/volume/classify.h"
 #include "support/support.h"
 
 namespace strata::render {
@@ -106,6 +109,45 @@ TEST(SeamAwareFilter, ContinuesASingleSeamsMapThroughItsCell) {
   const UvwSample a = sample_uvw(u, off, UvwFilter::seam_aware, 0.25f);
   const UvwSample b = sample_uvw(u, off, UvwFilter::seam_aware, 0.25f, false);
   for (int m = 0; m < 3; ++m) EXPECT_FLOAT_EQ(a.uvw[m], b.uvw[m]);
+}
+
+// A forked seam tree (the hand's fingers): the two sides of its walls map to different places on
+// the square's boundary, not one period apart.  In a cell whose corners jump like that (and by
+// no period), the unwrap leaves them dropped: the lookup is the same with and without it.
+TEST(SeamAwareFilter, AForkedSeamsWallCornersStayDropped) {
+  const Phantom ph = make_phantom(PhantomKind::hand, {.size = 48});
+  const Mask outer = clean_mask(classify(Volume{ph.volume}, parse_spec("iso:500")),
+                                {.largest = true, .fill_cavities = true});
+  const PipelineResult pr = parametrize_volume(outer, {});
+  ASSERT_GT(pr.cut.seam.paths.size(), 1u) << "the hand's seam tree forks";
+  const UvwVolume u = to_uvw(pr.param);
+  const Index3& n = u.geom.dims;
+  const float tau = 0.25f;
+  std::size_t walls = 0, differ = 0;
+  for (std::int64_t k = 0; k + 1 < n[2]; ++k)
+    for (std::int64_t j = 0; j + 1 < n[1]; ++j)
+      for (std::int64_t i = 0; i + 1 < n[0]; ++i) {
+        const auto& r = u(i, j, k);  // the reference: the corner nearest the lookup below
+        if (r[3] < 0.5f) continue;
+        bool wall = false, period = false;
+        for (int c = 1; c < 8; ++c) {
+          const auto& q = u(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
+          if (q[3] < 0.5f) continue;
+          for (int m = 0; m < 2; ++m) {
+            const float d = std::abs(q[m] - r[m]);
+            wall = wall || (d >= tau && std::abs(d - 1.0f) >= tau);
+            period = period || (d >= tau && std::abs(d - 1.0f) < tau);
+          }
+        }
+        if (!wall || period) continue;
+        ++walls;
+        const Vec3f tc = tc_of(double(i) + 0.3, double(j) + 0.3, double(k) + 0.3, int(n[0]));
+        const UvwSample a = sample_uvw(u, tc, UvwFilter::seam_aware, tau);
+        const UvwSample b = sample_uvw(u, tc, UvwFilter::seam_aware, tau, /*unwrap=*/false);
+        for (int m = 0; m < 3; ++m) differ += a.uvw[m] != b.uvw[m];
+      }
+  EXPECT_GT(walls, 20u);
+  EXPECT_EQ(differ, 0u);
 }
 
 TEST(SeamAwareFilter, GradientOfWIsRadialOverTheRadius) {

@@ -156,8 +156,9 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
       for (int m = 0; m < 2; ++m) {
         const float d = c[k][m] - c[ref][m];
         // One period away: unwrapped (as the shader does: sampling.glsl).
-        // (tau above 0.5 would call every jump one period: no unwrap then.)
-        const float s = unwrap && tau <= 0.5f && std::abs(d) >= tau ? (d > 0 ? 1.0f : -1.0f) : 0.0f;
+        // The nearest period, as the shader takes it (tau above 0.5 would call every jump one
+        // period: no unwrap then).
+        const float s = unwrap && tau <= 0.5f ? std::round(d) : 0.0f;
         use = use && std::abs(d - s) < tau;
         c[k][m] -= s;
       }

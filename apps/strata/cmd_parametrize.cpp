@@ -42,9 +42,6 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   a.opt.param.boundary.threads = a.opt.skeleton.threads;
   a.opt.skeleton.max_bytes = static_cast<std::size_t>(a.max_memory_mib * 1024.0 * 1024.0);
   std::error_code ec;
-  if (!a.keep_stages.empty() && fs::exists(a.keep_stages, ec) &&
-      !fs::is_directory(a.keep_stages, ec))
-    throw InputError(a.keep_stages, "exists and is not a directory");
   // The starter scene's object volume: the scan blanked outside the object when every spec is
   // an isovalue above the outer one, else (masks, labels, ranges) the cleaned masks, as strata
   // demo --scan shows.

@@ -26,6 +26,19 @@ std::size_t edits(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
+/// "; did you mean NAME?" for the name within two edits of `word` (the first of the closest), or
+/// "" when none is.
+std::string closest(const std::string& word, const std::vector<std::string>& names) {
+  std::string best;
+  std::size_t best_edits = 3;
+  for (const std::string& name : names)
+    if (const std::size_t d = edits(word, name); d < best_edits) {
+      best_edits = d;
+      best = name;
+    }
+  return best.empty() ? std::string() : "; did you mean " + best + "?";
+}
+
 }  // namespace
 
 std::string option_hint(const CLI::App& sub, int argc, const char* const* argv) {
@@ -35,16 +48,9 @@ std::string option_hint(const CLI::App& sub, int argc, const char* const* argv) 
     for (int i = 1; i < argc; ++i) {
       const std::string word = argv[i];
       if (word.empty() || word[0] == '-') continue;
-      std::string best;
-      std::size_t best_edits = 3;
-      for (const CLI::App* s : top->get_subcommands({})) {
-        const std::size_t d = edits(word, s->get_name());
-        if (d < best_edits) {
-          best_edits = d;
-          best = s->get_name();
-        }
-      }
-      return best.empty() ? std::string() : "; did you mean " + best + "?";
+      std::vector<std::string> names;
+      for (const CLI::App* s : top->get_subcommands({})) names.push_back(s->get_name());
+      return closest(word, names);
     }
     return "";
   }
@@ -53,17 +59,10 @@ std::string option_hint(const CLI::App& sub, int argc, const char* const* argv) 
     if (arg.size() < 3 || arg.compare(0, 2, "--") != 0) continue;
     arg = arg.substr(0, arg.find('='));
     if (sub.get_option_no_throw(arg) || top->get_option_no_throw(arg)) continue;
-    std::string best;
-    std::size_t best_edits = 3;  // at most two edits away
+    std::vector<std::string> names;
     for (const CLI::Option* o : sub.get_options())
-      for (const std::string& name : o->get_lnames()) {
-        const std::size_t d = edits(arg.substr(2), name);
-        if (d < best_edits) {
-          best_edits = d;
-          best = "--" + name;
-        }
-      }
-    return best.empty() ? std::string() : "; did you mean " + best + "?";
+      for (const std::string& name : o->get_lnames()) names.push_back("--" + name);
+    return closest(arg, names);
   }
   return "";
 }

@@ -155,7 +155,6 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
     if (filter == UvwFilter::seam_aware)
       for (int m = 0; m < 2; ++m) {
         const float d = c[k][m] - c[ref][m];
-        // One period away: unwrapped (as the shader does: sampling.glsl).
         // The nearest period, as the shader takes it (tau above 0.5 would call every jump one
         // period: no unwrap then).
         const float s = unwrap && tau <= 0.5f ? std::round(d) : 0.0f;

@@ -69,8 +69,8 @@ Uvw sample_uvw(vec3 tc) {
     if (u_filter == 0) {
       vec2 d = c[k].xy - r.xy;
       // The nearest period: 0 within tau, +-1 one period away; a jump it leaves at tau or more
-      // is dropped below (for tau <= 0.5 as round() is 0 below 0.5.  Tau above 0.5 would call
-      // every jump one period: no unwrap then).
+      // is dropped below (with tau <= 0.5, round() is 0 wherever |d| < tau).  Tau above 0.5
+      // would call every jump one period: no unwrap then.
       vec2 s = u_tau <= 0.5 ? round(d) : vec2(0);
       use = use && all(lessThan(abs(d - s), vec2(u_tau)));
       c[k].xy -= s;

@@ -21,6 +21,7 @@
 #include "strata/render/cpu_sampler.h"
 #include "strata/render/paint.h"
 #include "strata/render/renderer.h"
+#include "strata/render/scene.h"
 #include "strata/render/textures.h"
 #include "strata/render/uvw.h"
 #include "strata/util/atomic_file.h"
@@ -152,6 +153,7 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   bar.finish();
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
   o.uvw = render::to_uvw(r.param);
+  render::orient_for_display(o.volume, &o.uvw);  // the patient upright, as strata render shows it
   o.report = pipeline_report(r);
   return o;
 }

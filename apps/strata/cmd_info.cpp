@@ -12,6 +12,7 @@
 #include "strata/param/param_io.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
+#include "strata/volume/orientation.h"
 #include "strata/volume/stats.h"
 
 namespace strata::cli {
@@ -29,6 +30,27 @@ void add_geometry(nlohmann::ordered_json& j, const Geometry& g) {
   j["spacing"] = g.spacing;
   j["origin"] = g.origin;
   j["direction"] = g.direction;
+  // Null when the file names no patient axes (a raw volume's identity says nothing).
+  j["orientation"] = g.anatomical ? nlohmann::ordered_json(orientation_code(g.direction))
+                                  : nlohmann::ordered_json();
+}
+
+/// "LPS: its axes run towards the patient's left, posterior, superior".
+std::string orientation_text(const Geometry& g) {
+  if (!g.anatomical) return "not in the file (strata render shows the third axis up)";
+  const std::string code = orientation_code(g.direction);
+  std::string s = code + ": its axes run towards the patient's ";
+  for (std::size_t a = 0; a < 3; ++a) {
+    const char c = code[a];
+    s += c == 'L'   ? "left"
+         : c == 'R' ? "right"
+         : c == 'P' ? "posterior"
+         : c == 'A' ? "anterior"
+         : c == 'S' ? "superior"
+                    : "inferior";
+    s += a < 2 ? ", " : "";
+  }
+  return s;
 }
 
 void print_geometry(const Geometry& g) {
@@ -37,6 +59,7 @@ void print_geometry(const Geometry& g) {
   std::printf("  direction %g %g %g / %g %g %g / %g %g %g\n", g.direction[0], g.direction[3],
               g.direction[6], g.direction[1], g.direction[4], g.direction[7], g.direction[2],
               g.direction[5], g.direction[8]);
+  std::printf("  patient   %s\n", orientation_text(g).c_str());
 }
 
 /// A parametrization volume (strata parametrize's NAME.uvw.nrrd): its grid, the parametrized

@@ -33,6 +33,21 @@ struct ParamArgs {
   double max_memory_mib = 0;
 };
 
+/// The starter scene's camera on the object (framing_camera of the mask's voxels' box).
+render::Camera starter_camera(const Mask& m, bool anatomical) {
+  Index3 lo = m.geom.dims, hi{-1, -1, -1};
+  for (std::size_t n = 0; n < m.data.size(); ++n)
+    if (m.data[n]) {
+      const Index3 p = m.geom.unlinear(n);
+      for (std::size_t a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+    }
+  if (hi[0] < 0) return {};  // no object: the pipeline refuses it before the scene is written
+  return render::framing_camera(render::display_box(m.geom, lo, hi), anatomical);
+}
+
 int run_parametrize(ParamArgs& a, const Globals& g) {
   namespace fs = std::filesystem;
   if (a.springs == "cubic") a.opt.param.relax.law = SpringLaw::cubic;
@@ -106,6 +121,8 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     scene_outer = om.mask;
     scene_layers = layers;
   }
+  render::StarterScene scene;
+  if (!a.scene.empty()) scene.camera = starter_camera(om.mask, v.geom().anatomical);
   downsample_inputs(om, layers, a.outer, a.file);
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), om.downsample);
@@ -114,7 +131,6 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
 
   // The scene's volume first (the largest file: if it cannot be written, nothing else is), the
   // scene itself last, when everything it refers to exists.
-  render::StarterScene scene;
   if (!a.scene.empty()) {
     scene.scene = a.scene;
     scene.volume = scene_volume_path;

@@ -63,11 +63,12 @@ int run_render(const RenderArgs& a, const Globals& g) {
     if (scene.settings.width < 1 || scene.settings.height < 1)
       throw InputError("--size", "width and height must be positive");
   }
-  const render::SceneData data = render::load_scene_data(scene);
+  render::SceneData data = render::load_scene_data(scene);
   if (!a.save_uvw.empty()) {
     if (!data.uvw) throw InputError("--save-uvw", "the scene has no uvw volume");
     render::write_uvw(a.save_uvw, *data.uvw);
   }
+  render::orient_for_display(data);
   render::Renderer r;
   r.set_volume(data.volume);
   if (data.uvw) r.set_uvw(*data.uvw);

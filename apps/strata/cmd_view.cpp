@@ -97,6 +97,7 @@ class Viewer {
         scene_.textures.push_back(src);
     }
     data_ = render::load_scene_data(scene_);
+    render::orient_for_display(data_);
     s_ = scene_.settings;
     r_.set_volume(data_.volume);
     if (data_.uvw) r_.set_uvw(*data_.uvw);

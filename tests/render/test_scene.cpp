@@ -5,12 +5,15 @@
 #include <algorithm>
 #include <set>
 
+#include "strata/render/cpu_sampler.h"
 #include "strata/render/image.h"
 #include "strata/render/paint.h"
 #include "strata/render/scene.h"
 #include "strata/render/starter_scene.h"
+#include "strata/render/uvw.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
+#include "strata/volume/orientation.h"
 #include "support/support.h"
 
 namespace strata::render {
@@ -394,6 +397,132 @@ TEST(RenderCli, BadTextureImageExits2) {
   const auto r = test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "o.png"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("junk.png: cannot read image"), std::string::npos) << r.err;
+}
+
+namespace {
+
+/// The voxels of `v` (float) and of its parametrization stored in another axis order, as a
+/// scanner might: their world positions kept, the direction a signed permutation.
+void write_scrambled(const Grid<float>& v, const UvwVolume& uvw, const AxisOrder& order,
+                     const std::filesystem::path& volume_path,
+                     const std::filesystem::path& uvw_path) {
+  Grid<float> sv;
+  sv.data = reordered(v.geom, v.data, order);
+  sv.geom = reordered(v.geom, order);
+  write_volume(volume_path, sv);
+  UvwVolume su;
+  su.data = reordered(uvw.geom, uvw.data, order);
+  su.geom = reordered(uvw.geom, order);
+  write_uvw(uvw_path, su);
+}
+
+}  // namespace
+
+TEST(RenderCli, AScanStoredInAnotherAxisOrderIsShownAsThePatientStands) {
+  // The ray caster works in the grid's index space; strata render first turns the grid to the
+  // patient's axes (orient_for_display), so a scan stored sagittally or mirrored (a NIfTI in
+  // radiological order) shows as the same scan stored LPS does: pixel for pixel.  The hand is
+  // asymmetric (fingers one side, wrist the other), so a wrong turn shows.
+  test::ScratchDir dir;
+  ASSERT_EQ(test::run_cli("phantom hand --size 40 -o " + quoted(dir / "hand.nrrd")).exit_code, 0);
+  auto r = test::run_cli("parametrize " + quoted(dir / "hand.nrrd") + " --outer iso:500 -o " +
+                         quoted(dir / "hand.uvw.nrrd"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Volume v = read_volume(dir / "hand.nrrd");
+  Grid<float> hand = std::get<Grid<float>>(v.grid);
+  const UvwVolume uvw = read_uvw(dir / "hand.uvw.nrrd");
+  ASSERT_EQ(hand.geom.direction, identity3());
+  json scene = json::parse(R"({
+    "size": [96, 96],
+    "camera": {"azimuth": 20, "elevation": 25},
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 0]}, {"value": 600, "rgba": [1, 1, 1, 1]}],
+    "texture_layers": [{"range": [400, 5000], "texture": "checker", "effect": ["color"]}]
+  })");
+  const auto render = [&](const std::string& name) {
+    scene["volume"] = name + ".nrrd";
+    scene["uvw"] = name + ".uvw.nrrd";
+    test::write_file(dir / (name + ".json"), scene.dump());
+    const auto rr = test::run_cli("render " + quoted(dir / (name + ".json")) + " -o " +
+                                  quoted(dir / (name + ".png")));
+    EXPECT_EQ(rr.exit_code, 0) << rr.err;
+    return load_image(dir / (name + ".png"));
+  };
+  const Image upright = render("hand");
+  // Stored with its axes (z, x, y) reversed in two: what orient_for_display undoes.
+  const AxisOrder sagittal{{2, 0, 1}, {true, false, true}};
+  write_scrambled(hand, uvw, sagittal, dir / "sag.nrrd", dir / "sag.uvw.nrrd");
+  EXPECT_NE(read_volume(dir / "sag.nrrd").geom().direction, identity3());
+  const Image sag = render("sag");
+  // Mirrored: one axis reversed (determinant -1).
+  write_scrambled(hand, uvw, AxisOrder{{0, 1, 2}, {true, false, false}}, dir / "mir.nrrd",
+                  dir / "mir.uvw.nrrd");
+  const Image mir = render("mir");
+  EXPECT_EQ(sag.rgba, upright.rgba);
+  EXPECT_EQ(mir.rgba, upright.rgba);
+  // The same voxels with the direction forgotten (as the renderer saw them before): another
+  // picture, so the equalities above are the turn's doing.
+  Grid<float> lost = std::get<Grid<float>>(read_volume(dir / "sag.nrrd").grid);
+  lost.geom.direction = identity3();
+  write_volume(dir / "lost.nrrd", lost);
+  UvwVolume lost_uvw = read_uvw(dir / "sag.uvw.nrrd");
+  lost_uvw.geom.direction = identity3();
+  write_uvw(dir / "lost.uvw.nrrd", lost_uvw);
+  const Image wrong = render("lost");
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < wrong.rgba.size(); ++i)
+    differ += std::abs(int(wrong.rgba[i]) - int(upright.rgba[i])) > 16 ? 1 : 0;
+  EXPECT_GT(differ, wrong.rgba.size() / 20);
+}
+
+TEST(StarterScene, TheCameraFramesTheObjectAllRoundAndFacesAKnownFront) {
+  // A small object off the volume's centre: the camera looks at its centre and every corner of
+  // its box stays inside the picture whatever the azimuth (a turntable, the viewer's orbit).
+  Geometry g;
+  g.dims = {100, 80, 60};
+  g.spacing = {1, 1, 2};
+  const auto box = display_box(g, {10, 40, 30}, {29, 59, 44});
+  // Model space: the box centred at 0, longest side 1 (x: 100 mm of 120 for z).
+  EXPECT_NEAR(box[0][0], (10.0 / 100 - 0.5) * 100 / 120, 1e-6);
+  EXPECT_NEAR(box[1][2], (45.0 / 60 - 0.5) * 1.0, 1e-6);
+  for (const bool anatomical : {false, true}) {
+    const Camera c = framing_camera(box, anatomical);
+    for (std::size_t a = 0; a < 3; ++a)
+      EXPECT_NEAR(c.target[a], 0.5f * (box[0][a] + box[1][a]), 1e-6);
+    EXPECT_LT(c.distance, Camera{}.distance / 2) << "a small object is seen from close by";
+    for (int step = 0; step < 72; ++step) {
+      Camera turned = c;
+      turned.azimuth_deg += 5.0f * float(step);
+      const CameraBasis b = camera_basis(turned);
+      const float t = std::tan(0.5f * turned.fov_deg * 3.14159265f / 180);
+      for (int k = 0; k < 8; ++k) {
+        float rel[3], x = 0, y = 0, z = 0;
+        for (std::size_t a = 0; a < 3; ++a) {
+          rel[a] = box[std::size_t(k >> a & 1)][a] - b.eye[a];
+          x += rel[a] * b.right[a];
+          y += rel[a] * b.up[a];
+          z += rel[a] * b.forward[a];
+        }
+        ASSERT_GT(z, 0);
+        EXPECT_LE(std::abs(x) / z, t) << step << " " << k;
+        EXPECT_LE(std::abs(y) / z, t) << step << " " << k;
+      }
+    }
+    // LPS: the patient's front is -y; the default's angles where the front is unknown.
+    const CameraBasis b = camera_basis(c);
+    if (anatomical)
+      EXPECT_LT(b.eye[1] - c.target[1], -0.5f * c.distance);
+    else
+      EXPECT_EQ(c.azimuth_deg, Camera{}.azimuth_deg);
+  }
+  // A grid stored sagittally: its box is turned as the renderer turns the grid.
+  Geometry sag = g;
+  sag.direction = {0, 0, -1, 1, 0, 0, 0, -1, 0};
+  const auto turned = display_box(sag, {0, 0, 0}, {99, 79, 29});
+  // Shown x is the third axis reversed (60 voxels of 2 mm, the lower half), y the first, z the
+  // second reversed.
+  EXPECT_NEAR(turned[0][0], 0.0, 1e-6);
+  EXPECT_NEAR(turned[1][0], 0.5, 1e-6);
+  EXPECT_NEAR(turned[1][1] - turned[0][1], 100.0 / 120, 1e-6);
 }
 
 }  // namespace

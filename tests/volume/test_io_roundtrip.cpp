@@ -155,19 +155,24 @@ TEST(Nrrd, DataFileList) {
             (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8}));
 }
 
-TEST(Nrrd, RasSpaceBecomesLps) {
-  ScratchDir dir;
-  write_file(dir / "ras.nrrd",
-             "NRRD0004\ntype: uchar\ndimension: 3\nspace: RAS\nsizes: 2 1 1\n"
-             "space directions: (2,0,0) (0,3,0) (0,0,4)\nspace origin: (10,20,30)\n"
-             "encoding: raw\n\n" +
-                 std::string("\x01\x02", 2));
-  const Volume v = read_volume(dir / "ras.nrrd");
-  EXPECT_EQ(v.geom().spacing, (Vec3{2, 3, 4}));
-  EXPECT_EQ(v.geom().origin, (Vec3{-10, -20, 30}));
-  EXPECT_EQ(v.geom().direction[0], -1);
-  EXPECT_EQ(v.geom().direction[4], -1);
-  EXPECT_EQ(v.geom().direction[8], 1);
+TEST(Nrrd, RasAndLasSpacesBecomeLps) {
+  // RAS negates x and y; Analyze's left-anterior-superior only y.
+  for (const std::string space : {"RAS", "left-anterior-superior"}) {
+    SCOPED_TRACE(space);
+    const double x = space == "RAS" ? -1 : 1;
+    ScratchDir dir;
+    write_file(dir / "a.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nspace: " + space +
+                                   "\nsizes: 2 1 1\nspace directions: (2,0,0) (0,3,0) (0,0,4)\n"
+                                   "space origin: (10,20,30)\nencoding: raw\n\n" +
+                                   std::string("\x01\x02", 2));
+    const Volume v = read_volume(dir / "a.nrrd");
+    EXPECT_EQ(v.geom().spacing, (Vec3{2, 3, 4}));
+    EXPECT_EQ(v.geom().origin, (Vec3{10 * x, -20, 30}));
+    EXPECT_EQ(v.geom().direction[0], x);
+    EXPECT_EQ(v.geom().direction[4], -1);
+    EXPECT_EQ(v.geom().direction[8], 1);
+    EXPECT_TRUE(v.geom().anatomical);
+  }
 }
 
 namespace {
@@ -227,4 +232,28 @@ TEST(Nifti, SclSlopeAndInterceptAreApplied) {
   for (int n = 0; n < 24; ++n)
     EXPECT_FLOAT_EQ(static_cast<float>(v.value(static_cast<std::size_t>(n))),
                     static_cast<float>(n * 10 - 100) * 0.5f - 1024.0f);
+}
+
+TEST(Orientation, WhetherAFileNamesThePatientsAxesSurvivesItsWriter) {
+  // A raw volume's identity direction says nothing of the anatomy, a scanner's does; strata
+  // info and the starter scene's camera tell them apart.
+  for (const bool anatomical : {false, true})
+    for (const char* ext : {".nrrd", ".nhdr", ".mha", ".mhd", ".nii.gz"}) {
+      SCOPED_TRACE(std::string(ext) + (anatomical ? " anatomical" : " raw"));
+      ScratchDir dir;
+      Grid<std::uint8_t> g(odd_geometry(), 7);
+      g.geom.anatomical = anatomical;
+      write_volume(dir / (std::string("v") + ext), g);
+      const Volume back = read_volume(dir / (std::string("v") + ext));
+      // NIfTI has no placed-but-not-anatomical transform: its sform is always the scanner's.
+      EXPECT_EQ(back.geom().anatomical, anatomical || std::string(ext) == ".nii.gz");
+      expect_same_geometry(back.geom(), g.geom, std::string(ext) == ".nii.gz" ? 1e-6 : 1e-12);
+    }
+  ScratchDir dir;
+  write_file(dir / "plain.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 1 1\nspacings: 1 1 1\n"
+             "encoding: raw\n\n" +
+                 std::string("\x01\x02", 2));
+  EXPECT_FALSE(read_volume(dir / "plain.nrrd").geom().anatomical);
+  EXPECT_TRUE(read_volume(nifti_fixture(dir, "q.nii", DT_INT16, 1.0f, 0.0f)).geom().anatomical);
 }

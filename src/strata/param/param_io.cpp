@@ -58,7 +58,8 @@ void write_param(const std::filesystem::path& path, const ParamVolume& p) {
                        static_cast<size_t>(g.dims[2])};
     if (nrrdWrap_nva(nr.get(), data.data(), nrrdTypeFloat, 4, sizes))
       throw InputError(path.string(), teem_message());
-    nr->space = nrrdSpaceLeftPosteriorSuperior;
+    // As the scan's own file said: patient axes (LPS) or none (volume/io.h).
+    nr->space = g.anatomical ? nrrdSpaceLeftPosteriorSuperior : nrrdSpace3DRightHanded;
     nr->spaceDim = 3;
     nr->axis[0].kind = nrrdKindVector;
     nr->axis[0].label = airStrdup("u v w valid");
@@ -90,6 +91,7 @@ ParamVolume read_param(const std::filesystem::path& path) {
   ParamVolume p;
   Geometry& g = p.geom;
   const bool ras = nr->space == nrrdSpaceRightAnteriorSuperior;
+  g.anatomical = ras || nr->space == nrrdSpaceLeftPosteriorSuperior;
   for (int a = 0; a < 3; ++a) {
     g.dims[a] = static_cast<std::int64_t>(nr->axis[a + 1].size);
     const double* d = nr->axis[a + 1].spaceDirection;

@@ -8,6 +8,7 @@
 #include "strata/render/textures.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
+#include "strata/volume/orientation.h"
 #include "strata/volume/resample.h"
 
 namespace strata::render {
@@ -532,6 +533,17 @@ SceneData load_scene_data(const Scene& scene) {
   }
   if (paint_size > 0) d.paint.size = paint_size;
   return d;
+}
+
+void orient_for_display(Grid<float>& volume, UvwVolume* uvw) {
+  const AxisOrder order = nearest_world_axes(volume.geom.direction);
+  if (order.identity()) return;
+  volume.data = reordered(volume.geom, volume.data, order);
+  volume.geom = reordered(volume.geom, order);
+  if (uvw) {
+    uvw->data = reordered(uvw->geom, uvw->data, order);
+    uvw->geom = reordered(uvw->geom, order);
+  }
 }
 
 Scene phantom_scene(PhantomKind kind, int size) {

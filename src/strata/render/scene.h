@@ -72,6 +72,17 @@ struct SceneData {
 };
 SceneData load_scene_data(const Scene& scene);
 
+/// Turns the volume and its uvw to the patient's axes: both reordered by the volume's
+/// nearest_world_axes (volume/orientation.h, no resampling).  The ray caster's model space is
+/// the grid's index space, so this puts the patient's superior up and the patient's left where
+/// a viewer expects it (a NIfTI in radiological order is not mirrored, a sagittal series does
+/// not lie on its side).  Nothing moves for a volume whose direction is the identity (raw data,
+/// the phantoms).  load_scene_data keeps the files' order (--save-uvw writes the uvw as read).
+void orient_for_display(Grid<float>& volume, UvwVolume* uvw);
+inline void orient_for_display(SceneData& d) {
+  orient_for_display(d.volume, d.uvw ? &*d.uvw : nullptr);
+}
+
 /// A built-in scene for a phantom: its analytic uvw (sphere, onion, cylinder), a brick texture
 /// with color and bump mapping on the outer layer.
 Scene phantom_scene(PhantomKind kind, int size);

@@ -3,9 +3,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
+#include <tuple>
+#include <utility>
 
+#include "strata/render/cpu_sampler.h"
 #include "strata/render/settings.h"
 #include "strata/volume/classify.h"
+#include "strata/volume/orientation.h"
 
 namespace strata::render {
 
@@ -29,6 +34,56 @@ double starter_ramp(const std::vector<double>& thresholds, double value_min, dou
   for (std::size_t i = 1; i < thresholds.size(); ++i)
     r = std::min(r, 0.25 * (thresholds[i] - thresholds[i - 1]));
   return r;
+}
+
+std::array<Vec3f, 2> display_box(const Geometry& g, const Index3& lo, const Index3& hi) {
+  const AxisOrder order = nearest_world_axes(g.direction);
+  const Geometry shown = reordered(g, order);
+  const Vec3f extent = model_extent(shown);
+  std::array<Vec3f, 2> box;
+  for (std::size_t a = 0; a < 3; ++a) {
+    // The shown axis a is the grid's axis order.from[a], reversed or not; voxel i spans
+    // [i, i + 1] / dims of the texture's [0, 1].
+    const auto from = std::size_t(order.from[a]);
+    const double n = double(g.dims[from]);
+    double t0 = double(lo[from]) / n, t1 = double(hi[from] + 1) / n;
+    if (order.reversed[a]) std::tie(t0, t1) = std::pair(1 - t1, 1 - t0);
+    box[0][a] = float((t0 - 0.5) * extent[a]);
+    box[1][a] = float((t1 - 0.5) * extent[a]);
+  }
+  return box;
+}
+
+Camera framing_camera(const std::array<Vec3f, 2>& box, bool anatomical) {
+  Camera c;
+  if (anatomical) {
+    c.azimuth_deg = -60;  // in front (-y) and towards the patient's left (+x)
+    c.elevation_deg = 15;
+  }
+  for (std::size_t a = 0; a < 3; ++a) c.target[a] = 0.5f * (box[0][a] + box[1][a]);
+  // The nearest distance at which every corner of the box lies within 90 % of the field of
+  // view, for the camera turned all round (a turntable, the viewer's orbit): a corner at x
+  // across and z along the view (from the target) needs |x| <= T (d + z).
+  const float T = 0.9f * std::tan(0.5f * c.fov_deg * float(std::numbers::pi / 180));
+  const auto dot = [](const Vec3f& a, const Vec3f& b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  };
+  float d = 0;
+  for (int step = 0; step < 24; ++step) {
+    Camera turned = c;
+    turned.azimuth_deg += 15.0f * float(step);
+    turned.target = {0, 0, 0};
+    turned.distance = 1;
+    const CameraBasis b = camera_basis(turned);
+    for (int k = 0; k < 8; ++k) {
+      Vec3f p;
+      for (std::size_t a = 0; a < 3; ++a) p[a] = box[(k >> a) & 1][a] - c.target[a];
+      const float x = std::abs(dot(p, b.right)), y = std::abs(dot(p, b.up)), z = dot(p, b.forward);
+      d = std::max({d, x / T - z, y / T - z, 1.5f * std::sqrt(dot(p, p))});
+    }
+  }
+  c.distance = std::max(d, 0.05f);
+  return c;
 }
 
 namespace {
@@ -93,6 +148,13 @@ nlohmann::ordered_json starter_scene_json(const StarterScene& s) {
   j["volume"] = scene_relative(s.volume, s.scene);
   j["uvw"] = scene_relative(s.uvw, s.scene);
   j["size"] = {512, 512};
+  const Camera& c = s.camera;
+  // To a thousandth of the longest side: the file is for people to read and edit.
+  const auto r = [](float x) { return std::round(double(x) * 1000) / 1000; };
+  j["camera"] = {{"azimuth", r(c.azimuth_deg)},
+                 {"elevation", r(c.elevation_deg)},
+                 {"distance", r(c.distance)},
+                 {"target", {r(c.target[0]), r(c.target[1]), r(c.target[2])}}};
   j["transfer_function"] = tf;
   j["texture_layers"] = layers;
   j["background"] = {0.08, 0.08, 0.1, 1};

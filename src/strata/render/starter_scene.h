@@ -2,11 +2,15 @@
 // A starter scene for a parametrization just written (strata parametrize --scene): the scene a
 // user renders or opens in the viewer first, so that a scan is one command away from a textured
 // picture.  Built from the outer and layer specs' isovalues, or from the masks' fixed values.
+#include <array>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "strata/render/settings.h"
+#include "strata/volume/grid.h"
 
 namespace strata::render {
 
@@ -21,6 +25,18 @@ std::optional<std::vector<double>> iso_thresholds(const std::string& outer,
 /// closest gap between thresholds (so that the steps do not overlap).
 double starter_ramp(const std::vector<double>& thresholds, double value_min, double value_max);
 
+/// The box of voxels lo..hi (inclusive) of grid `g`, in the model space the renderer shows `g`
+/// in (the grid turned by orient_for_display, its box centred at 0, longest side 1): its
+/// lowest and highest corners.
+std::array<Vec3f, 2> display_box(const Geometry& g, const Index3& lo, const Index3& hi);
+
+/// A camera that looks at the centre of `box` (model space) from as far as the default camera
+/// stands for a whole unit cube, scaled by the box's size, so that a small object in a large
+/// scan fills the picture.  Where the scan names its patient axes (`anatomical`) it faces the
+/// patient from the front and a little from the patient's left (LPS: anterior is -y), else it
+/// keeps the default angles (a raw volume's anterior is unknown).
+Camera framing_camera(const std::array<Vec3f, 2>& box, bool anatomical);
+
 struct StarterScene {
   std::filesystem::path scene;   ///< where the scene is written (paths are relative to it)
   std::filesystem::path volume;  ///< the object's volume: the blanked scan, or the masks
@@ -28,13 +44,14 @@ struct StarterScene {
   /// Outer threshold first, then one per layer, strictly increasing.
   std::vector<double> thresholds;
   double ramp = 1;  ///< starter_ramp
+  Camera camera;    ///< framing_camera of the object
 };
 
 /// The scene (docs/render.md): with no layer, the outer surface opaque with a bump-mapped
 /// checker (the parametrization at a glance); with layers, the outer one a haze with the checker
 /// on its outermost shell (w >= 0.95), the innermost opaque with bump-mapped brick, up to two
 /// between them translucent with grass and wood (a scene holds max_layers texture layers: the
-/// ones beyond are shown by the transfer function alone).  Camera and light at their defaults,
+/// ones beyond are shown by the transfer function alone).  `s.camera`, the default light,
 /// 512 x 512.
 nlohmann::ordered_json starter_scene_json(const StarterScene& s);
 

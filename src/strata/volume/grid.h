@@ -31,6 +31,10 @@ struct Geometry {
   Vec3 spacing{1, 1, 1};
   Vec3 origin{0, 0, 0};
   Mat3 direction = identity3();
+  /// Whether the file said where the patient is (NRRD's anatomical "space", a NIfTI qform or
+  /// sform, a DICOM series): then the world axes are the patient's L, P and S.  Otherwise the
+  /// direction is the identity by convention and says nothing of the anatomy (a raw volume).
+  bool anatomical = false;
 
   std::size_t voxel_count() const { return checked_voxel_count(dims); }
   bool contains(std::int64_t i, std::int64_t j, std::int64_t k) const {

@@ -513,6 +513,7 @@ Volume read_dicom(const fs::path& path, const ReadOptions& opt) {
         g.origin[a] = h.origin[a];
       }
       for (int e = 0; e < 9; ++e) g.direction[e] = h.direction[e];
+      g.anatomical = true;  // patient coordinates: every image carries its orientation
       Volume v = make_volume(static_cast<VoxelType>(h.type), g);
       void* bytes = std::visit([](auto& grid) -> void* { return grid.data.data(); }, v.grid);
       if (len - sizeof h != v.size() * bytes_of(v.type()) ||

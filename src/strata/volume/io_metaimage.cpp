@@ -168,6 +168,9 @@ Volume read_metaimage(const fs::path& path, const ReadOptions& opt) {
     const auto off = numbers(path, "Offset", *o, nd);
     for (std::size_t a = 0; a < nd; ++a) g.origin[a] = off[a];
   }
+  // ITK writes the LPS convention as "RAI" (the directions its axes come from); a file without
+  // the field names no patient axes.
+  g.anatomical = field(h, {"AnatomicalOrientation"}) != nullptr;
   if (auto* m = field(h, {"TransformMatrix", "Rotation", "Orientation"})) {
     // MetaIO lists the direction of each axis in turn (ITK's MetaImageIO reads it so).
     const auto tm = numbers(path, "TransformMatrix", *m, nd * nd);
@@ -298,6 +301,7 @@ void write_metaimage(const fs::path& final_path, const fs::path& tmp, const Volu
   h << "TransformMatrix =";
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 3; ++r) h << ' ' << g.direction[3 * r + c];
+  if (g.anatomical) h << "\nAnatomicalOrientation = RAI";
   h << "\nOffset = " << g.origin[0] << ' ' << g.origin[1] << ' ' << g.origin[2] << "\n";
   h << "ElementSpacing = " << g.spacing[0] << ' ' << g.spacing[1] << ' ' << g.spacing[2] << "\n";
   h << "DimSize = " << g.dims[0] << ' ' << g.dims[1] << ' ' << g.dims[2] << "\n";

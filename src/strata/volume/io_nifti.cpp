@@ -97,6 +97,7 @@ Volume read_nifti(const fs::path& path, const ReadOptions& opt) {
   // Geometry: sform if given, else qform, else pixdim only (NIfTI's "method 1").  NIfTI world
   // coordinates are RAS; negate x and y for LPS.
   mat44 m{};
+  g.anatomical = h.sform_code > 0 || h.qform_code > 0;
   if (h.sform_code > 0) {
     for (int c = 0; c < 4; ++c) {
       m.m[0][c] = h.srow_x[c];

@@ -115,10 +115,17 @@ Geometry geometry_of(const Nrrd* n, const fs::path& path) {
     if (n->spaceDim != 3)
       throw InputError(path.string(), "space dimension " + std::to_string(n->spaceDim) +
                                           " is not supported (need a 3D space)");
-    // RAS-like spaces are flipped into LPS, the convention of DICOM and ITK.
+    // Anatomical spaces are turned into LPS, the convention of DICOM and ITK: RAS negates x
+    // and y, LAS (Analyze's) y.  "3D-right-handed" and the like place the grid but name no
+    // patient axes.
     const bool ras = n->space == nrrdSpaceRightAnteriorSuperior ||
                      n->space == nrrdSpaceRightAnteriorSuperiorTime;
-    const double flip[3] = {ras ? -1.0 : 1.0, ras ? -1.0 : 1.0, 1.0};
+    const bool las =
+        n->space == nrrdSpaceLeftAnteriorSuperior || n->space == nrrdSpaceLeftAnteriorSuperiorTime;
+    const double flip[3] = {ras ? -1.0 : 1.0, ras || las ? -1.0 : 1.0, 1.0};
+    g.anatomical = ras || las || n->space == nrrdSpaceLeftPosteriorSuperior ||
+                   n->space == nrrdSpaceLeftPosteriorSuperiorTime ||
+                   n->space == nrrdSpaceScannerXYZ || n->space == nrrdSpaceScannerXYZTime;
     for (unsigned a = 0; a < n->dim; ++a) {
       const double* d = n->axis[a].spaceDirection;
       const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
@@ -270,7 +277,9 @@ void write_nrrd(const fs::path& final_path, const fs::path& tmp, const Volume& v
       v.grid);
   if (nrrdWrap_nva(n.get(), data, teem_type(v.type()), 3, sizes))
     throw InputError(final_path.string(), teem_error());
-  n->space = nrrdSpaceLeftPosteriorSuperior;
+  // A grid that names no patient axes stays so when it is read again (strata info, the
+  // starter scene's camera).
+  n->space = g.anatomical ? nrrdSpaceLeftPosteriorSuperior : nrrdSpace3DRightHanded;
   n->spaceDim = 3;
   for (int a = 0; a < 3; ++a) {
     for (int r = 0; r < 3; ++r)

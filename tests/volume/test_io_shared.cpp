@@ -87,6 +87,20 @@ TEST(SharedData, HeadsqExampleHeaderReadsTheSlices) {
             static_cast<std::int16_t>(b(2 * (31 + 64 * 17)) | (b(2 * (31 + 64 * 17) + 1) << 8)));
 }
 
+TEST(SharedData, HeadsqOwnHeaderReadsLikeTheExample) {
+  STRATA_REQUIRE_SHARED_DATA();
+  // The shared header names a space ("3D-left-handed") but no space directions, beside its
+  // spacings: the spacings place the grid (it once failed as "space direction ... zero").
+  const Volume own = read_volume(shared_data() / "headsq-ct/quarter.nhdr");
+  const Volume example =
+      read_volume(std::filesystem::path(STRATA_SOURCE_DIR) / "examples/headsq-ct.nhdr");
+  EXPECT_EQ(own.geom().dims, (Index3{64, 64, 93}));
+  expect_spacing(own.geom(), {3.2, 3.2, 1.5});
+  EXPECT_FALSE(own.geom().anatomical);
+  EXPECT_EQ(std::get<Grid<std::int16_t>>(own.grid).data,
+            std::get<Grid<std::int16_t>>(example.grid).data);
+}
+
 TEST(SharedData, BrainSkullLabelsGzipWithSpaceDirections) {
   STRATA_REQUIRE_SHARED_DATA();
   for (const char* name : {"Brain.nrrd", "Skull.nrrd", "BrainSkull.nrrd"}) {

@@ -111,7 +111,12 @@ Geometry geometry_of(const Nrrd* n, const fs::path& path) {
   Geometry g;
   for (unsigned a = 0; a < 3; ++a)
     g.dims[a] = a < n->dim ? static_cast<std::int64_t>(n->axis[a].size) : 1;
-  if (n->spaceDim > 0) {
+  // A "space" with no "space directions" (VTK's headsq header: "space: 3D-left-handed" beside
+  // "spacings") places nothing: its spacings are the geometry.
+  bool directions = false;
+  for (unsigned a = 0; a < n->dim; ++a)
+    directions = directions || std::isfinite(n->axis[a].spaceDirection[0]);
+  if (n->spaceDim > 0 && directions) {
     if (n->spaceDim != 3)
       throw InputError(path.string(), "space dimension " + std::to_string(n->spaceDim) +
                                           " is not supported (need a 3D space)");

@@ -180,8 +180,7 @@ class Gallery {
     tex.push_back(holes_texture(256));
     tex.push_back(tinted("marble", 256, {0.96f, 0.78f, 0.66f}));
     tex.push_back(tinted("leaf", 256, {0.85f, 0.32f, 0.28f}));
-    // Last, so that a layer spread over w layers (TextureLayer::w_layers, the cutaways of Figs.
-    // 10 and 14) samples it at every depth: the array index is clamped.
+    // cut_skin: the skin of the cutaways of Figs. 10 and 14 (its paint spread over 4 w layers).
     tex.push_back(*render::procedural_texture("marble", 256));
     r_.set_textures(tex, 256);
     r_.set_tam(render::hatching_tam(256));

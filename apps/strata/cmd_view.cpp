@@ -90,6 +90,10 @@ class Viewer {
   Viewer(const ViewArgs& a) : args_(a) {
     scene_ = render::load_scene(a.scene);
     save_path_ = a.save_as.empty() ? fs::path(a.scene) : fs::path(a.save_as);
+    // Autosaves never rewrite the scene the user opened (a hand-written file, its keys in the
+    // user's order): they go beside it, unless --save-as names where to write.
+    autosave_path_ = a.save_as.empty() ? fs::path(a.scene).replace_extension(".autosave.json")
+                                       : fs::path(a.save_as);
     // Every built-in texture is offered for every layer: append those the scene lacks.
     for (const auto name : render::procedural_texture_names()) {
       const render::TextureSource src{std::string(name), {}};
@@ -154,9 +158,12 @@ class Viewer {
       if (!script_.empty() || wait_frames_ > 0) step_script();
       if (unsaved_ && args_.autosave > 0 &&
           std::chrono::duration<double>(Clock::now() - last_change_).count() > args_.autosave)
-        save(save_path_);
+        save(autosave_path_);
     }
-    if (unsaved_ && args_.autosave > 0) save(save_path_);  // nothing lost on quit
+    if (unsaved_ && args_.autosave > 0) save(autosave_path_);  // nothing lost on quit
+    if (autosaved_ && autosave_path_ != save_path_)
+      std::cout << "view: the changes since the last save are in " << autosave_path_.string()
+                << " (Ctrl+S or the script's save writes " << save_path_.string() << ")\n";
     std::cout << "view: " << frames_ << " frames\n";
     return 0;
   }
@@ -286,6 +293,7 @@ class Viewer {
     saved.height = scene_.settings.height;
     render::save_scene(p, scene_, saved, paint_);
     unsaved_ = false;
+    autosaved_ = p == autosave_path_ && p != save_path_;
     last_save_ = Clock::now();
     std::cout << "view: saved " << p.string() << "\n";
   }
@@ -600,7 +608,8 @@ class Viewer {
   std::vector<render::PaintSet> undo_;
   render::Frame frame_;
   double last_bake_ms_ = 0;  // the last displacement bake's time (Frame::bake_ms)
-  fs::path save_path_, screenshot_;
+  fs::path save_path_, autosave_path_, screenshot_;
+  bool autosaved_ = false;  ///< the last save went to the autosave file, not the scene
   GLFWwindow* win_ = nullptr;
   GLuint tex_ = 0;
   bool dirty_ = true, paint_changed_ = false, unsaved_ = false, quit_ = false;
@@ -624,7 +633,9 @@ Run add_view(CLI::App& app, const Globals&) {
   sub->add_option("SCENE", a->scene, "Scene file (.json, see docs/render.md)")->required();
   sub->add_option("--script", a->script,
                   "Run scripted events (frames, tool, stroke, label, save, screenshot, quit)");
-  sub->add_option("--save-as", a->save_as, "Save (and autosave) here instead of SCENE");
+  sub->add_option("--save-as", a->save_as,
+                  "Save and autosave here (else saves go to SCENE, autosaves to "
+                  "SCENE.autosave.json)");
   sub->add_option("--window-size", a->window, "Window size WxH (default 1024x768)");
   sub->add_option("--render-scale", a->render_scale,
                   "Rendered pixels per window pixel (llvmpipe: 0.5 keeps it interactive)")

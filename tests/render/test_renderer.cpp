@@ -352,9 +352,13 @@ TEST_F(RendererTest, TextureCoordinateTransforms) {
   RenderSettings s = base_settings();
   s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color))};
   const Image plain = sphere().renderer.render(s).color;
-  // w density: the visible surface has w near 1, so with 2 layers along w it shows texture 0 + 1.
-  s.layers[0].w_layers = 2;
+  // w density: the visible surface has w near 1, so with 2 textures along w it shows texture
+  // 0 + 1.  The paint's w layers alone change no texture.
+  s.layers[0].w_textures = 2;
   const Image dense = sphere().renderer.render(s).color;
+  s.layers[0].w_textures = 1;
+  s.layers[0].w_layers = 4;
+  EXPECT_EQ(sphere().renderer.render(s).color.rgba, plain.rgba);
   s.layers[0].w_layers = 1;
   s.layers[0].texture = 1;
   const Image next = sphere().renderer.render(s).color;

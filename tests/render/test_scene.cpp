@@ -66,6 +66,34 @@ TEST(Scene, ParsesLayersAndTextures) {
   EXPECT_EQ(parse_scene(j, "scene.json", ".").settings.displacement_mode, DisplacementMode::baked);
 }
 
+TEST(Scene, ATextureListIsOneTexturePerDepthSlab) {
+  // "texture": [...] puts a run of array layers along w (brick again, though the first layer
+  // has it: the run must be consecutive); a single texture with w_layers (the paint's depth
+  // slabs) stays one texture.  Saved and loaded again, the list is the same.
+  json j = minimal();
+  j["texture_layers"][1]["texture"] = json::array({"grass", "brick", "wood"});
+  j["texture_layers"][0]["w_layers"] = 4;
+  const Scene s = parse_scene(j, "scene.json", ".");
+  const TextureLayer& L = s.settings.layers[1];
+  EXPECT_EQ(L.w_textures, 3);
+  ASSERT_EQ(s.textures.size(), 4u);
+  EXPECT_EQ(s.textures[std::size_t(L.texture)].procedural, "grass");
+  EXPECT_EQ(s.textures[std::size_t(L.texture) + 1].procedural, "brick");
+  EXPECT_EQ(s.textures[std::size_t(L.texture) + 2].procedural, "wood");
+  EXPECT_EQ(s.settings.layers[0].w_textures, 1);
+  EXPECT_EQ(s.settings.layers[0].w_layers, 4);
+  test::ScratchDir dir;
+  save_scene(dir / "saved.json", s, s.settings, PaintSet{});
+  const Scene back = load_scene(dir / "saved.json");
+  EXPECT_EQ(back.json["texture_layers"][1]["texture"], j["texture_layers"][1]["texture"]);
+  EXPECT_EQ(back.json["texture_layers"][0]["texture"], "brick");
+  EXPECT_EQ(back.settings.layers[1].w_textures, 3);
+  j["texture_layers"][1]["texture"] = json::array();
+  EXPECT_NE(error_of(j).find("texture_layers[1].texture: expected 1 to 16 textures"),
+            std::string::npos)
+      << error_of(j);
+}
+
 TEST(Scene, ErrorsNameTheKey) {
   struct Case {
     std::function<void(json&)> edit;
@@ -94,6 +122,14 @@ TEST(Scene, ErrorsNameTheKey) {
        "scene.json: transfer_function[0].rgba[1]: 2 is outside [0, 1]"},
       {[](json& j) { j.erase("transfer_function"); },
        "scene.json: missing key \"transfer_function\""},
+      {[](json& j) {
+         j["texture_layers"][0]["range"] = {150, -300};
+       },
+       "scene.json: texture_layers[0].range: expected [lo, hi] with lo <= hi"},
+      {[](json& j) {
+         j["texture_layers"][1]["w_range"] = {1, 0.9};
+       },
+       "scene.json: texture_layers[1].w_range: expected [lo, hi] with lo <= hi"},
       {[](json& j) { j["texture_layers"][0]["texture"] = "velvet"; },
        "scene.json: texture_layers[0].texture: unknown texture \"velvet\""},
       {[](json& j) {

@@ -3,6 +3,7 @@
 // exits cleanly; the saved scene renders with the paint.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -63,6 +64,30 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
     for (std::size_t i = 0; i < img.rgba.size(); i += 4) labelled += img.rgba[i + 3] > 0 ? 1 : 0;
   EXPECT_GT(cut, 50);
   EXPECT_GT(labelled, 10);
+}
+
+TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
+  // Looking at a hand-written scene and quitting must not rewrite it (its keys, its numbers):
+  // the unsaved orbit goes to SCENE.autosave.json, with the numbers as typed (no float noise).
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run missing";
+  test::ScratchDir dir;
+  const std::string text = R"({"volume": {"phantom": "sphere", "size": 24},
+    "light": {"ambient": 0.3},
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}]})";
+  test::write_file(dir / "scene.json", text);
+  test::write_file(dir / "script.txt", "frames 1\norbit 10 0\nframes 2\nquit\n");
+  const std::string cmd = "cd " + test::quoted(dir.path()) +
+                          " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
+                          " view scene.json --script script.txt --window-size 128x128"
+                          " > out.txt 2> err.txt";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  EXPECT_EQ(test::read_file(dir / "scene.json"), text);
+  const std::string autosaved = test::read_file(dir / "scene.autosave.json");
+  EXPECT_NE(autosaved.find("\"ambient\": 0.3,"), std::string::npos) << autosaved;
+  EXPECT_FLOAT_EQ(std::abs(load_scene(dir / "scene.autosave.json").settings.camera.azimuth_deg -
+                           Camera{}.azimuth_deg),
+                  10);
+  EXPECT_NE(test::read_file(dir / "out.txt").find("scene.autosave.json"), std::string::npos);
 }
 
 TEST(Viewer, BadScriptCommandExits2) {

@@ -351,7 +351,8 @@ void set_layer_uniforms(GLuint prog, std::size_t i, const TextureLayer& l, float
   glUniform4f(at("u_layer_range"), l.value_lo, l.value_hi, l.w_lo, l.w_hi);
   glUniform4i(at("u_layer_tex"), l.texture, GLint(l.effects), l.w_layers, l.detail_texture);
   glUniform4f(at("u_layer_xform"), l.scale_u, l.scale_v, std::cos(rot), std::sin(rot));
-  glUniform4f(at("u_layer_xform2"), l.offset_u, l.offset_v, l.repeat ? 1.0f : 0.0f, 0.0f);
+  glUniform4f(at("u_layer_xform2"), l.offset_u, l.offset_v, l.repeat ? 1.0f : 0.0f,
+              float(std::max(l.w_textures, 1)));
   glUniform4f(at("u_layer_fx"), l.bump_strength, l.displacement / maxdim, l.alpha_strength, 0.0f);
   glUniform4f(at("u_layer_detail"), l.detail_scale, l.detail_strength, 0.0f, 0.0f);
   glUniform4f(at("u_layer_solid"), float(int(l.solid)), l.solid_scale, l.solid_w0, l.solid_w1);
@@ -456,7 +457,7 @@ struct Renderer::Impl {
     for (const auto& L : s.layers) {
       if (!(L.effects & effect_bit(Effect::displacement))) continue;
       float h = 0;
-      for (int t = L.texture; t < L.texture + std::max(L.w_layers, 1); ++t)
+      for (int t = L.texture; t < L.texture + std::max(L.w_textures, 1); ++t)
         h = std::max(h, t >= 0 && std::size_t(t) < texture_relief.size()
                             ? texture_relief[std::size_t(t)]
                             : 1.0f);
@@ -540,7 +541,7 @@ struct Renderer::Impl {
             L.w_lo,
             L.w_hi,
             double(L.texture),
-            double(L.w_layers),
+            double(L.w_textures),
             L.scale_u,
             L.scale_v,
             L.rotation_deg,
@@ -920,7 +921,7 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
   glUniform1f(loc("u_tau"), s.seam_tau);
   glUniform4fv(loc("u_background"), 1, s.background.data());
   Vec3f L = s.light.direction;
-  if (L == Vec3f{0, 0, 0}) L = {0.3f, 0.4f, 1.0f};  // headlight, a little above and right
+  if (L == Vec3f{0, 0, 0}) L = Light{}.direction;  // older scenes' headlight
   Vec3f Lw{};
   for (int a = 0; a < 3; ++a)
     Lw[a] = L[0] * cam.right[a] + L[1] * cam.up[a] - L[2] * cam.forward[a];

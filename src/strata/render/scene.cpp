@@ -244,15 +244,33 @@ TextureLayer parse_layer(const Node& n, const std::filesystem::path& base,
   TextureLayer L;
   if (!n.has("range")) n.fail("missing key \"range\" ([lo, hi] intensities)");
   const auto r = n["range"].floats<2>();
+  // A reversed range holds nothing: the layer would silently never show.
+  if (r[0] > r[1]) n["range"].fail("expected [lo, hi] with lo <= hi");
   L.value_lo = r[0];
   L.value_hi = r[1];
   if (n.has("w_range")) {
     const auto w = n["w_range"].floats<2>(0, 1);
+    if (w[0] > w[1]) n["w_range"].fail("expected [lo, hi] with lo <= hi");
     L.w_lo = w[0];
     L.w_hi = w[1];
   }
-  L.texture = n.has("texture") ? texture_index(n["texture"], base, list)
-                               : add_texture({"checker", {}}, list);
+  if (!n.has("texture")) {
+    L.texture = add_texture({"checker", {}}, list);
+  } else if (n["texture"].raw().is_array()) {
+    // One texture per depth slab, outermost last (w = 1): consecutive array layers, so each is
+    // added anew (add_texture would reuse an earlier one out of the run).
+    const Node t = n["texture"];
+    if (t.size() < 1 || t.size() > 16) t.fail("expected 1 to 16 textures, one per depth slab");
+    L.w_textures = int(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      std::vector<TextureSource> one;
+      texture_index(t[i], base, one);
+      list.push_back(one[0]);
+      if (i == 0) L.texture = int(list.size() - 1);
+    }
+  } else {
+    L.texture = texture_index(n["texture"], base, list);
+  }
   if (n.has("effect")) L.effects = parse_effects(n["effect"]);
   if (n.has("scale")) {
     const auto s = n["scale"].floats<2>(1e-3, 1e3);

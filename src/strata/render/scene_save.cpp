@@ -1,5 +1,9 @@
 // save_scene (scene.h): the scene as edited in the viewer, with its paint baked into images.
 #include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <string>
 
 #include "strata/render/scene.h"
 #include "strata/util/atomic_file.h"
@@ -9,6 +13,22 @@ namespace strata::render {
 namespace {
 
 using nlohmann::json;
+
+/// Every number of `j` that a float holds (all that a scene's settings keep) as the shortest
+/// decimal that reads back as that float: 0.3, not the 0.30000001192092896 that the float
+/// widened to a double prints.
+void tidy_floats(json& j) {
+  if (j.is_structured()) {
+    for (auto& e : j) tidy_floats(e);
+  } else if (j.is_number_float()) {
+    const double d = j.get<double>();
+    const float f = float(d);
+    if (double(f) != d || !std::isfinite(f)) return;  // a double the scene holds as one
+    char buf[32];
+    const auto end = std::to_chars(buf, buf + sizeof buf, f).ptr;
+    j = std::strtod(std::string(buf, end).c_str(), nullptr);
+  }
+}
 
 /// `p` as the saved scene refers to it: relative to the saved file's folder when that is the
 /// original's folder (so a scene folder stays movable), else absolute.
@@ -42,8 +62,13 @@ json layer_json(const TextureLayer& L, const Scene& sc, const std::filesystem::p
   json j;
   j["range"] = {L.value_lo, L.value_hi};
   j["w_range"] = {L.w_lo, L.w_hi};
-  if (L.texture >= 0 && L.texture < int(sc.textures.size()))
+  if (L.w_textures > 1 && L.texture >= 0 && L.texture + L.w_textures <= int(sc.textures.size())) {
+    j["texture"] = json::array();
+    for (int t = L.texture; t < L.texture + L.w_textures; ++t)
+      j["texture"].push_back(texture_name(sc.textures[std::size_t(t)], dir, same_dir));
+  } else if (L.texture >= 0 && L.texture < int(sc.textures.size())) {
     j["texture"] = texture_name(sc.textures[std::size_t(L.texture)], dir, same_dir);
+  }
   j["effect"] = effects_json(L.effects);
   j["scale"] = {L.scale_u, L.scale_v};
   j["rotation"] = L.rotation_deg;
@@ -125,6 +150,7 @@ void save_scene(const std::filesystem::path& path, const Scene& sc, const Render
     j.erase("paint_images");
   else
     j["paint_images"] = images;
+  tidy_floats(j);
   write_text_atomically(path, j.dump(2) + "\n");
 }
 

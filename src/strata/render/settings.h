@@ -51,7 +51,10 @@ struct TextureLayer {
   unsigned effects = effect_bit(Effect::color);
   // texture coordinate transform: uv' = R(rotation) * (scale .* uv) + offset
   float scale_u = 1, scale_v = 1, rotation_deg = 0, offset_u = 0, offset_v = 0;
-  int w_layers = 1;           ///< density along w: layer texture + floor(w * w_layers) (clamped)
+  /// Textures along w: array layer texture + floor(w * w_textures) (clamped), one per depth
+  /// slab (the paper's w density; a scene's "texture" as a list).  1: the same at every depth.
+  int w_textures = 1;
+  int w_layers = 1;           ///< depth slabs of the paint overlay (cutaway bevels, brush depth)
   bool repeat = true;         ///< else clamp to the edge
   float bump_strength = 1;    ///< scale of the height gradient (§9.2)
   float displacement = 1.5f;  ///< in voxels at w = 1 (displacement is modulated by w)
@@ -80,8 +83,10 @@ enum class DisplacementMode { per_sample, baked };
 enum class DebugView { none, uvw, checker };
 
 struct Light {
-  Vec3f direction{0, 0,
-                  0};  ///< towards the light, in view space (x right, y up, z back); 0 = headlight
+  /// Towards the light, in view space (x to the right of the picture, y up, z towards the
+  /// viewer): a headlight a little above and to the right.  [0, 0, 0] means the same (scenes
+  /// saved before it was written out).
+  Vec3f direction{0.3f, 0.4f, 1.0f};
   float ambient = 0.25f, diffuse = 0.75f, specular = 0.3f, shininess = 24;
 };
 

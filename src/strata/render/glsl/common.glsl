@@ -43,9 +43,9 @@ uniform float u_tex_size, u_tam_size;
 const int MAX_LAYERS = 4;
 uniform int u_layer_count;
 uniform vec4 u_layer_range[MAX_LAYERS];   // value lo, hi, w lo, hi
-uniform ivec4 u_layer_tex[MAX_LAYERS];    // texture, effect bits, w layers, detail texture
+uniform ivec4 u_layer_tex[MAX_LAYERS];    // texture, effect bits, paint w layers, detail texture
 uniform vec4 u_layer_xform[MAX_LAYERS];   // scale u, scale v, cos, sin
-uniform vec4 u_layer_xform2[MAX_LAYERS];  // offset u, offset v, repeat, -
+uniform vec4 u_layer_xform2[MAX_LAYERS];  // offset u, offset v, repeat, w_textures
 uniform vec4 u_layer_fx[MAX_LAYERS];      // bump strength, displacement (model), alpha strength, -
 uniform vec4 u_layer_detail[MAX_LAYERS];  // detail scale, strength, -, -
 uniform vec4 u_layer_solid[MAX_LAYERS];   // kind, scale, w0, w1

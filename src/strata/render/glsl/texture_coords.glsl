@@ -31,7 +31,7 @@ LayerCoords layer_coords(int L, Uvw q, Sample s) {
   c.gut = X.z * X.x * q.gu - X.w * X.y * q.gv;
   c.gvt = X.w * X.x * q.gu + X.z * X.y * q.gv;
   if (X2.z < 0.5) c.uv = clamp(c.uv, vec2(0.5 / u_tex_size), vec2(1.0 - 0.5 / u_tex_size));
-  int wl = max(u_layer_tex[L].z, 1);
+  int wl = int(X2.w);  // w_textures, at least 1
   c.layer = float(u_layer_tex[L].x + min(int(q.uvw.z * float(wl)), wl - 1));
   float pix = (u_ortho != 0 ? 2.0 * u_ortho_half : 2.0 * s.t * u_tan_half_fov) / u_viewport.y;
   float rate = max(length(c.gut), length(c.gvt)) * pix * u_tex_size;

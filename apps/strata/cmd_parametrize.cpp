@@ -122,7 +122,9 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     scene_layers = layers;
   }
   render::StarterScene scene;
-  if (!a.scene.empty()) scene.camera = starter_camera(om.mask, v.geom().anatomical);
+  if (!a.scene.empty()) {
+    scene.camera = starter_camera(om.mask, v.geom().anatomical);
+  }
   downsample_inputs(om, layers, a.outer, a.file);
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), om.downsample);
@@ -132,6 +134,18 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   // The scene's volume first (the largest file: if it cannot be written, nothing else is), the
   // scene itself last, when everything it refers to exists.
   if (!a.scene.empty()) {
+    // The outermost layer of interest: its w, and the outer shell's thickness above it, the
+    // mean skeleton distance of the outer surface less the layer's (voxels of the scan).
+    double layer_w = 0, layer_d = -1;
+    for (const auto& l : r.param.layers)
+      if (l.w < 1 && l.d_f > layer_d) {
+        layer_w = l.w;
+        layer_d = l.d_f;
+      }
+    scene.checker_w0 = render::starter_checker_w0(layer_w);
+    if (layer_d >= 0)
+      scene.outer_alpha =
+          render::starter_haze_alpha((r.param.d_o - layer_d) * double(om.downsample));
     scene.scene = a.scene;
     scene.volume = scene_volume_path;
     scene.uvw = a.output;

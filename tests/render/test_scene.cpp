@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "strata/render/cpu_sampler.h"
@@ -510,6 +511,21 @@ TEST(RenderCli, AScanStoredInAnotherAxisOrderIsShownAsThePatientStands) {
   EXPECT_GT(differ, wrong.rgba.size() / 20);
 }
 
+TEST(StarterScene, TheHazeShowsWhatIsBeneathAThinShellAsAThickOne) {
+  // A ray straight through the outer shell keeps about 70 % of what lies beneath, whatever the
+  // shell's thickness (the tooth's 2 voxels of enamel, the scalp's 8), within the clamps.
+  for (const double t : {2.0, 4.0, 8.0, 16.0}) {
+    const double a = starter_haze_alpha(t);
+    EXPECT_NEAR(std::pow(1 - a, t), 0.7, 1e-9) << t;
+  }
+  EXPECT_DOUBLE_EQ(starter_haze_alpha(0), starter_haze_alpha(1));  // no layer: one voxel
+  EXPECT_DOUBLE_EQ(starter_haze_alpha(1000), 0.02);
+  // The checker lies on the outer shell, above the outermost layer's w.
+  EXPECT_DOUBLE_EQ(starter_checker_w0(0.5), 0.95);
+  EXPECT_GT(starter_checker_w0(0.9516), 0.9516);
+  EXPECT_LT(starter_checker_w0(0.9516), 1);
+}
+
 TEST(StarterScene, TheCameraFramesTheObjectAllRoundAndFacesAKnownFront) {
   // A small object off the volume's centre: the camera looks at its centre and every corner of
   // its box stays inside the picture whatever the azimuth (a turntable, the viewer's orbit).
@@ -529,7 +545,7 @@ TEST(StarterScene, TheCameraFramesTheObjectAllRoundAndFacesAKnownFront) {
       Camera turned = c;
       turned.azimuth_deg += 5.0f * float(step);
       const CameraBasis b = camera_basis(turned);
-      const float t = std::tan(0.5f * turned.fov_deg * 3.14159265f / 180);
+      const float t = std::tan(0.5f * turned.fov_deg * 3.14159265f / 180) * 1.0001f;
       for (int k = 0; k < 8; ++k) {
         float rel[3], x = 0, y = 0, z = 0;
         for (std::size_t a = 0; a < 3; ++a) {

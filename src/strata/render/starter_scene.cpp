@@ -36,6 +36,14 @@ double starter_ramp(const std::vector<double>& thresholds, double value_min, dou
   return r;
 }
 
+double starter_haze_alpha(double thickness) {
+  return std::clamp(1 - std::pow(0.7, 1 / std::max(thickness, 1.0)), 0.02, 0.3);
+}
+
+double starter_checker_w0(double layer_w) {
+  return std::max(0.95, 0.5 * (1 + std::clamp(layer_w, 0.0, 1.0)));
+}
+
 std::array<Vec3f, 2> display_box(const Geometry& g, const Index3& lo, const Index3& hi) {
   const AxisOrder order = nearest_world_axes(g.direction);
   const Geometry shown = reordered(g, order);
@@ -61,10 +69,11 @@ Camera framing_camera(const std::array<Vec3f, 2>& box, bool anatomical) {
     c.elevation_deg = 15;
   }
   for (std::size_t a = 0; a < 3; ++a) c.target[a] = 0.5f * (box[0][a] + box[1][a]);
-  // The nearest distance at which every corner of the box lies within 90 % of the field of
-  // view, for the camera turned all round (a turntable, the viewer's orbit): a corner at x
-  // across and z along the view (from the target) needs |x| <= T (d + z).
-  const float T = 0.9f * std::tan(0.5f * c.fov_deg * float(std::numbers::pi / 180));
+  // The nearest distance at which every corner of the box lies within the field of view, for
+  // the camera turned all round (a turntable, the viewer's orbit): a corner at x across and z
+  // along the view (from the target) needs |x| <= T (d + z).  The box's corners are margin
+  // enough: a scan's object is rounder than its box.
+  const float T = std::tan(0.5f * c.fov_deg * float(std::numbers::pi / 180));
   const auto dot = [](const Vec3f& a, const Vec3f& b) {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
   };
@@ -109,7 +118,10 @@ nlohmann::ordered_json starter_scene_json(const StarterScene& s) {
   // surfaces above the innermost one are a haze it shows through.
   const std::array<double, 3> outer_rgb{0.9, 0.75, 0.65}, inner_rgb{0.95, 0.93, 0.88},
       middle_rgb{0.8, 0.45, 0.4};
-  constexpr double outer_alpha = 0.04, middle_alpha = 0.06;
+  // To a thousandth: the file is for people to read and edit.
+  const auto r = [](double x) { return std::round(x * 1000) / 1000; };
+  const double outer_alpha = r(s.outer_alpha);
+  constexpr double middle_alpha = 0.06;
   const char* middle_textures[] = {"grass", "wood"};  // max_layers - 2 of them
   const std::size_t n = s.thresholds.size();
   J tf = J::array(), layers = J::array();
@@ -130,7 +142,7 @@ nlohmann::ordered_json starter_scene_json(const StarterScene& s) {
       L["effect"] = {"color", "bump"};
       L["scale"] = n == 1 ? J{8, 4} : J{6, 4};
     } else if (i == 0) {
-      L["w_range"] = {0.95, 1};  // the outermost shell, not the whole haze
+      L["w_range"] = {r(s.checker_w0), 1};  // the outermost shell, not the whole haze
       L["texture"] = "checker";
       L["effect"] = {"color"};
       L["scale"] = {8, 4};
@@ -149,8 +161,6 @@ nlohmann::ordered_json starter_scene_json(const StarterScene& s) {
   j["uvw"] = scene_relative(s.uvw, s.scene);
   j["size"] = {512, 512};
   const Camera& c = s.camera;
-  // To a thousandth of the longest side: the file is for people to read and edit.
-  const auto r = [](float x) { return std::round(double(x) * 1000) / 1000; };
   j["camera"] = {{"azimuth", r(c.azimuth_deg)},
                  {"elevation", r(c.elevation_deg)},
                  {"distance", r(c.distance)},

@@ -45,7 +45,20 @@ struct StarterScene {
   std::vector<double> thresholds;
   double ramp = 1;  ///< starter_ramp
   Camera camera;    ///< framing_camera of the object
+  /// With layers: the haze's opacity per voxel (starter_haze_alpha) and the lowest w of the
+  /// checker's outermost shell (starter_checker_w0).
+  double outer_alpha = 0.04, checker_w0 = 0.95;
 };
+
+/// The outer haze's opacity per voxel of ray: a ray straight through the shell between the outer
+/// surface and the outermost layer (`thickness` voxels on average) keeps about 70 % of what lies
+/// beneath, so a thin enamel shows as well as a thick scalp (0.04 for the cranium's ~8 voxels
+/// of soft tissue, 0.16 for a tooth's 2 of enamel); within [0.02, 0.3].
+double starter_haze_alpha(double thickness);
+
+/// The checker's shell: the outer half of the w between the outermost layer (`layer_w`) and the
+/// surface, at least w >= 0.95, so that it lies on the outer layer and not on the one below.
+double starter_checker_w0(double layer_w);
 
 /// The scene (docs/render.md): with no layer, the outer surface opaque with a bump-mapped
 /// checker (the parametrization at a glance); with layers, the outer one a haze with the checker

@@ -32,8 +32,9 @@ void make_onion(const ScratchDir& dir) {
 TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   ScratchDir dir;
   make_onion(dir);
-  const std::string args = "eval " + q(dir / "onion.nrrd") + " " + q(dir / "onion.uvw.nrrd") +
-                           " --iso 500 --iso 1500:0 --iso 2500 --phantom-size 32 -o ";
+  const std::string args =
+      "eval " + q(dir / "onion.nrrd") + " " + q(dir / "onion.uvw.nrrd") +
+      " --iso 500 --iso 1500:0 --iso iso:2500 --phantom-size 32 -o ";  // iso:V as --outer writes it
   const auto r = run_cli(args + q(dir / "report"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"report.json", "index.md", "index.html", "delta_profile.png",

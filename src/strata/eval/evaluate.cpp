@@ -62,8 +62,10 @@ std::string iso_name(float iso) {
 
 }  // namespace
 
-SurfaceSpec parse_surface_spec(const std::string& text) {
+SurfaceSpec parse_surface_spec(const std::string& given) {
   SurfaceSpec s;
+  // "iso:500" as --outer and --layer write it: the same surface as "500".
+  const std::string text = given.rfind("iso:", 0) == 0 ? given.substr(4) : given;
   const auto colon = text.rfind(':');
   try {
     std::size_t used = 0;
@@ -76,8 +78,9 @@ SurfaceSpec parse_surface_spec(const std::string& text) {
       if (used != r.size() || s.close < 0 || s.close > 64) throw std::invalid_argument("radius");
     }
   } catch (const std::exception&) {
-    throw InputError("--iso " + text,
-                     "expected V (an isovalue) or V:R (sealed, closing radius R in 0..64)");
+    throw InputError("--iso " + given,
+                     "expected V or iso:V (an isovalue) or V:R (sealed, "
+                     "closing radius R in 0..64)");
   }
   return s;
 }
@@ -242,7 +245,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   nlohmann::ordered_json dp;
   dp["input"] = profile_json(input_profile);
   std::vector<Series> series{{input_profile.w_center, input_profile.mean, input_profile.stddev,
-                              Rgb{200, 30, 30}, "this parametrization"}};
+                              Rgb{200, 30, 30}, "this parametrization (world units)"}};
   if (opt.phantom_size > 0) {
     const auto t0 = std::chrono::steady_clock::now();
     const PhantomOptions po{.size = opt.phantom_size};
@@ -256,9 +259,9 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     const DeltaProfile cyl = delta_profile(render::to_uvw(pr.param), opt.bins, opt.tau);
     dp["cylinder_strata"] = profile_json(cyl);
     series.push_back(
-        {nat.w_center, nat.mean, nat.stddev, Rgb{30, 30, 200}, "cylinder phantom, natural"});
-    series.push_back(
-        {cyl.w_center, cyl.mean, cyl.stddev, Rgb{30, 150, 30}, "cylinder phantom, the pipeline"});
+        {nat.w_center, nat.mean, nat.stddev, Rgb{30, 30, 200}, "phantom, natural (per voxel)"});
+    series.push_back({cyl.w_center, cyl.mean, cyl.stddev, Rgb{30, 150, 30},
+                      "phantom, the pipeline (per voxel)"});
     seconds["cylinder_phantom"] = seconds_since(t0);
   }
   double ymax = 0;

@@ -1,4 +1,5 @@
 // REPORT_DIR: report.json, index.md and index.html, and the PNGs they show.
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <utility>
@@ -21,6 +22,53 @@ std::string fixed(double x, int digits) {
   return s.str();
 }
 
+/// Per surface, Strata's read-back uv against the best of CGAL's maps of the same cut mesh, in
+/// words: what a reader who never read the paper needs from Table 1.
+std::string reading_guide(const nlohmann::ordered_json& j) {
+  std::ostringstream md;
+  md << "## How to read this report\n\n"
+     << "Stretch says how much a texture is stretched on each surface: 1 means none, lower is "
+        "better. Strata's row reads the uv of the volume's parametrization back on the "
+        "isosurface; CGAL's methods (Floater, conformal, ...) parametrize that same cut mesh "
+        "directly, so they are the references a surface-only method would give. The median is "
+        "the robust figure; raw L2 can be decided by a few near-degenerate triangles. Flipped "
+        "triangles are where the texture is mirrored: in Strata's read-back they sit where thin "
+        "parts fold on the voxel grid (ears, nostrils) and next to the seam band, while CGAL's "
+        "maps "
+        "of the mesh flip few or none (Floater's and the barycentric map, with their convex "
+        "boundary, none in exact arithmetic). Figs. 18 and 17 describe "
+        "this parametrization's interior; Figs. 13 and 11 (and the phantom curves of Fig. 18) "
+        "are the paper's own experiments on built-in phantoms, not on this scan "
+        "(`--phantom-size 0` leaves them out).\n\n";
+  if (!j.contains("stretch")) return md.str();
+  for (const auto& s : j["stretch"].items()) {
+    const auto& m = s.value();
+    if (!m.contains("strata")) continue;
+    const double ours = m["strata"]["l2_median"].get<double>();
+    std::string best;
+    double theirs = 0;
+    for (const char* key : {"floater", "conformal", "barycentric", "authalic", "lscm"})
+      if (m.contains(key) && (best.empty() || m[key]["l2_median"].get<double>() < theirs)) {
+        best = key;
+        theirs = m[key]["l2_median"].get<double>();
+      }
+    const double tri = std::max(1.0, double(m["strata"]["triangles"].get<std::size_t>()));
+    md << "* `" << s.key() << "`: Strata's median stretch " << fixed(ours, 3);
+    if (!best.empty()) {
+      md << " against " << fixed(theirs, 3) << " for " << best << ", the best of CGAL's: ";
+      md << (ours <= theirs         ? "lower"
+             : ours <= 1.1 * theirs ? "within 10 %"
+                                    : fixed(ours / theirs, 2) + " times as much");
+    } else {
+      md << " (no CGAL reference on this surface: see its line below the table)";
+    }
+    md << "; " << fixed(100 * double(m["strata"]["flipped"].get<std::size_t>()) / tri, 1)
+       << " % of its triangles flipped.\n";
+  }
+  md << "\n";
+  return md.str();
+}
+
 std::string index_markdown(const EvalReport& r) {
   const auto& j = r.json;
   std::ostringstream md;
@@ -28,6 +76,7 @@ std::string index_markdown(const EvalReport& r) {
   if (j.contains("input"))
     md << "Scan `" << j["input"].get<std::string>() << "`, parametrization `"
        << j["param"].get<std::string>() << "`.\n\n";
+  md << reading_guide(j);
   md << "## Table 1: Sander et al.'s stretch\n\n"
      << "Each isosurface (marching tetrahedra, every " << j["options"]["step"].get<int>()
      << " voxel(s)) is cut along the seam (the triangles whose read-back uv jumps by tau = "
@@ -83,8 +132,10 @@ std::string index_markdown(const EvalReport& r) {
      << "Mean of |delta uv| / |delta p| (p in the scan's world units) between face-adjacent "
         "voxels per w bin, with a band of one standard deviation; x: w from 0 to 1, y: 0 to "
      << fixed(j["delta_profile"]["plot_y_max"].get<double>(), 4)
-     << ". Red: the input; blue: the capped-cylinder phantom's natural parametrization; green: "
-        "the same phantom parametrized by the pipeline (voxel units).\n\n";
+     << ". Red: the input, per world unit of the scan (mm for a scanner's file); blue: the "
+        "capped-cylinder phantom's natural parametrization; green: the same phantom parametrized "
+        "by the pipeline (both per "
+        "voxel of the phantom): compare the curves' shapes, not their heights.\n\n";
   md << "## Fig. 17: w against harmonic w\n\n"
      << "![w histogram](w_histogram.png)\n\n"
      << "Fraction of the object's voxels per w bin (x: w from 0 to 1, y: 0 to "

@@ -79,13 +79,17 @@ int run_render(const RenderArgs& a, const Globals& g) {
       break;
     }
   render::PaintSet paint = data.paint;
-  render::apply_paint(paint, r, paint_settings, scene.paint);
+  try {
+    render::apply_paint(paint, r, paint_settings, scene.paint);
+  } catch (const InputError& e) {
+    throw InputError(a.phantom.empty() ? a.scene : "--phantom", e.subject() + ": " + e.reason());
+  }
   const std::vector<render::Image> overlays = render::paint_array(paint, scene.settings.layers);
   if (!overlays.empty()) r.set_paint(overlays, paint.size);
   if (!a.save_scene.empty()) render::save_scene(a.save_scene, scene, scene.settings, paint);
   const int frames = std::max(1, a.turntable);
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
-  double total_ms = 0, bake_ms = 0;
+  double total_ms = 0, bake_ms = 0, light_ms = 0;
   int bakes = 0;  // the camera is not baked: a turntable bakes once
   for (int i = 0; i < frames; ++i) {
     render::RenderSettings s = scene.settings;
@@ -94,6 +98,7 @@ int run_render(const RenderArgs& a, const Globals& g) {
     const render::Frame f = r.render(s, /*picking=*/false);
     total_ms += f.render_ms;
     bake_ms += f.bake_ms;
+    light_ms += f.light_ms;
     bakes += f.bake_ms > 0 ? 1 : 0;
     render::write_png(a.turntable > 0 ? frame_path(a.output, i) : std::filesystem::path(a.output),
                       f.color);
@@ -110,6 +115,7 @@ int run_render(const RenderArgs& a, const Globals& g) {
   if (bakes > 0)
     std::cout << " (displacement bake: " << std::lround(bake_ms) << " ms"
               << (bakes > 1 ? ", " + std::to_string(bakes) + " bakes" : std::string()) << ")";
+  if (light_ms > 0) std::cout << " (light volume: " << std::lround(light_ms) << " ms)";
   std::cout << "\n";
   return 0;
 }

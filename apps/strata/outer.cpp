@@ -112,7 +112,13 @@ void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file
   std::string subject = std::string(file).append(" (").append(a.spec);
   if (factor > 1) subject.append(", --downsample ").append(std::to_string(factor));
   try {
-    require_genus0(t, subject.append(")"), a.clean.close_radius);
+    // What else closes a handle depends on the spec: a threshold moves, a segmentation is
+    // mended (holes through a skull's segmentation are handles).
+    const std::string& s = a.spec;
+    const std::string otherwise = s.rfind("iso:", 0) == 0     ? "another isovalue"
+                                  : s.rfind("range:", 0) == 0 ? "another range"
+                                                              : "a mask with its holes filled";
+    require_genus0(t, subject.append(")"), a.clean.close_radius, otherwise);
   } catch (const InputError& e) {
     // On the coarse grid the vote can close a gap or cut a bridge the scan's grid has.
     if (factor <= 1) throw;

@@ -299,8 +299,11 @@ TEST(Parametrize, SkeletonFromTheInnermostLayer) {
   const std::vector<LayerOfInterest> layers{{"ball", ball, 0.4}};
   const PipelineResult plain = parametrize_volume(outer, layers);
   EXPECT_GT(plain.skeleton_outside_innermost, 0.3);
-  ASSERT_EQ(plain.warnings.size(), 1u);
+  // The skeleton's warning, and the ball's uv covering a corner of the square (seen from a
+  // skeleton outside it): both true of this map.
+  ASSERT_EQ(plain.warnings.size(), 2u);
   EXPECT_NE(plain.warnings[0].find("--skeleton-from-layer"), std::string::npos);
+  EXPECT_NE(plain.warnings[1].find("the uv of layer ball covers"), std::string::npos);
   const PipelineResult inner = parametrize_volume(outer, layers, {.skeleton_from_layer = true});
   EXPECT_EQ(inner.skeleton_source, "ball");
   EXPECT_LE(inner.skeleton_outside_innermost, 0.02);
@@ -322,9 +325,29 @@ TEST(Parametrize, SkeletonFromTheInnermostLayer) {
   }
   const PipelineResult open = parametrize_volume(outer, {{"shell", shell, 0.5}});
   EXPECT_GT(open.skeleton_outside_innermost, 0.3);
-  ASSERT_EQ(open.warnings.size(), 1u);
+  // (and its uv covers part of the square: a half shell)
+  ASSERT_EQ(open.warnings.size(), 2u);
+  EXPECT_NE(open.warnings[1].find("the uv of layer shell covers"), std::string::npos);
   EXPECT_NE(open.warnings[0].find("the layer is a shell"), std::string::npos) << open.warnings[0];
   EXPECT_EQ(open.warnings[0].find("--skeleton-from-layer"), std::string::npos);
+}
+
+TEST(Pipeline, QualityFarFromTheScansIsAWarningThatSaysWhatItMeans) {
+  // The real runs (the sphere above, the scans' figures in docs/param.md) give none; a map with
+  // many flipped voxels or a layer whose uv covers a corner of the square gives one each.
+  const PipelineResult good = parametrize_volume(ellipsoid(16, 8), {});
+  EXPECT_TRUE(quality_warnings(good.param).empty());
+  ParamVolume bad = good.param;
+  bad.quality.flipped_fraction = 0.29;
+  bad.quality.outer_uv_coverage = 0.9;
+  bad.layers.push_back({.name = "iso:750", .w = 0.9, .uv_coverage = 0.3});
+  bad.layers.push_back({.name = "iso:900", .w = 0.7, .uv_coverage = 0.8});
+  const auto w = quality_warnings(bad);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0].rfind("29 % of the voxels' uvw frames are flipped", 0), 0u) << w[0];
+  EXPECT_NE(w[1].find("layer iso:750 covers 30 %"), std::string::npos) << w[1];
+  bad.quality.flipped_fraction = 0.15;  // at the limit: no warning
+  EXPECT_EQ(quality_warnings(bad).size(), 1u);
 }
 
 // The mixed cubic law (relax.h) in the <u, v> relaxation: still a valid map.  Its IRLS does not

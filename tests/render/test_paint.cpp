@@ -344,6 +344,19 @@ TEST(Paint, BadPaintKeysExit2NamingTheKey) {
   EXPECT_NE(r.err.find("paint[0].txt: unknown key"), std::string::npos) << r.err;
   EXPECT_EQ(test::line_count(r.err), 1u);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+  // A label where the picture has no surface: the scene file and the operation's key named.
+  test::write_file(dir / "off.json", R"({"volume": {"phantom": "onion", "size": 24},
+    "uvw": {"analytic": "onion"}, "size": [64, 64],
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}],
+    "texture_layers": [{"range": [400, 1e9]}],
+    "paint": [{"op": "brush", "polyline": [[32, 32]]}, {"op": "label", "at": [2, 2], "text": "x"}]})");
+  const auto off = test::run_cli("render " + test::quoted(dir / "off.json") + " -o " +
+                                 test::quoted(dir / "x.png"));
+  EXPECT_EQ(off.exit_code, 2);
+  EXPECT_NE(off.err.find("off.json: paint[1]: label \"x\" at [2, 2]: no parametrized surface"),
+            std::string::npos)
+      << off.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
 }
 
 }  // namespace

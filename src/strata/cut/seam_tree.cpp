@@ -469,7 +469,8 @@ SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOp
       throw InputError(subject, "cannot connect seam nodes " + str(s.vox[from]) + " and " +
                                     str(s.vox[to]) +
                                     " without crossing the seam tree (the outer surface is too "
-                                    "narrow there; try another start leaf or smooth the mask)");
+                                    "narrow there; try a larger --skeleton-open for a simpler "
+                                    "skeleton tree, or a larger --close for a smoother surface)");
     for (const auto& v : p) blocked[s.id_of(v)] = 1;
     return p;
   };

@@ -187,7 +187,10 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
     if (!closed)
       throw InputError("boundary uv", "the Euler tour of the seam tree does not close (" +
                                           std::to_string(tours.size()) + " walks for " +
-                                          std::to_string(P) + " paths)");
+                                          std::to_string(P) +
+                                          " paths: its paths touch on the outer surface); try a "
+                                          "larger --skeleton-open for a simpler skeleton tree, or "
+                                          "a larger --close for a smoother surface");
   }
 
   // Perimeter positions by chord length along the tour.

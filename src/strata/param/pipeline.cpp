@@ -2,6 +2,7 @@
 #include "strata/param/pipeline.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 #include "strata/cut/seam_tree.h"
@@ -88,7 +89,33 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
   t0 = Clock::now();
   r.param = parametrize(outer, r.skeleton.tree, r.cut, layers, opt.param, progress);
   r.seconds_param = seconds_since(t0);
+  for (auto& w : quality_warnings(r.param)) r.warnings.push_back(std::move(w));
   return r;
+}
+
+std::vector<std::string> quality_warnings(const ParamVolume& p) {
+  std::vector<std::string> out;
+  // What the quality figures mean for the picture, where they are far from what the shared
+  // scans and the phantoms give (flipped 0.2-6 %, every layer's uv covering the square).
+  const ParamQuality& q = p.quality;
+  if (q.flipped_fraction > 0.15) {
+    char pct[16];
+    std::snprintf(pct, sizeof pct, "%.0f %%", 100 * q.flipped_fraction);
+    out.push_back(std::string(pct) +
+                  " of the voxels' uvw frames are flipped (the shared scans give 1-6 %): "
+                  "textures fold there; a smoother object (--close, a smaller --open) "
+                  "or a finer grid (--downsample 1) usually helps");
+  }
+  if (q.outer_uv_coverage < 0.5)
+    out.push_back("the uv of the outer surface covers " +
+                  std::to_string(int(std::lround(100 * q.outer_uv_coverage))) +
+                  " % of the texture square: a texture on it shows only that part");
+  for (const auto& l : p.layers)
+    if (l.uv_coverage < 0.5)
+      out.push_back("the uv of layer " + l.name + " covers " +
+                    std::to_string(int(std::lround(100 * l.uv_coverage))) +
+                    " % of the texture square: a texture on it shows only that part");
+  return out;
 }
 
 nlohmann::ordered_json pipeline_report(const PipelineResult& r) {

@@ -40,6 +40,11 @@ struct PipelineResult {
 PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers,
                                   const PipelineOptions& opt = {}, const ProgressFn& progress = {});
 
+/// Warnings for quality figures far from what the shared scans and the phantoms give, saying
+/// what they mean for the picture: over 15 % flipped voxels, a layer's uv covering under half
+/// of the texture square.  parametrize_volume adds them to its warnings.
+std::vector<std::string> quality_warnings(const ParamVolume& p);
+
 /// The report of NAME.uvw.json (everything but the caller's options): the layers' w, the seam
 /// tree, the skeleton, the quality report and the seconds of each stage.
 nlohmann::ordered_json pipeline_report(const PipelineResult& r);

@@ -276,7 +276,12 @@ void apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
                  const std::vector<PaintOp>& ops) {
   if (ops.empty()) return;
   const Frame f = r.render(s);
-  for (const PaintOp& op : ops) apply_paint(p, s, f, op);
+  for (std::size_t i = 0; i < ops.size(); ++i) try {
+      apply_paint(p, s, f, ops[i]);
+    } catch (const InputError& e) {
+      // The scene's key, as its parse errors name it.
+      throw InputError("paint[" + std::to_string(i) + "]", e.reason());
+    }
 }
 
 void write_layer_paint(const std::filesystem::path& path, const LayerPaint& lp, int w_layers) {

@@ -82,7 +82,8 @@ Topology analyze_topology(const Mask& m) {
   return t;
 }
 
-void require_genus0(const Topology& t, const std::string& subject, int close_radius) {
+void require_genus0(const Topology& t, const std::string& subject, int close_radius,
+                    const std::string& otherwise) {
   if (t.components == 0)
     throw InputError(subject,
                      "mask is empty: no voxel is inside the object; choose another isovalue, "
@@ -102,7 +103,7 @@ void require_genus0(const Topology& t, const std::string& subject, int close_rad
                                   ? "a --close larger than " + std::to_string(close_radius) + " or "
                                   : std::string("--close 2 or ");
     add("object has genus " + std::to_string(t.handles) + " (" + what + "); try " + close +
-        "another isovalue");
+        otherwise);
   }
   if (reason.empty()) return;
   throw InputError(subject, reason +

@@ -34,7 +34,9 @@ Topology analyze_topology(const Mask& m);
 
 /// Throws InputError(subject, reason) unless t is genus 0 (one component, no cavity, no handle);
 /// the reason lists every problem found and the CLI option that addresses it (`close_radius`:
-/// the --close already applied, so that the hint asks for more).
-void require_genus0(const Topology& t, const std::string& subject, int close_radius = 0);
+/// the --close already applied, so that the hint asks for more; `otherwise`: what else to try
+/// for a handle, after --close).
+void require_genus0(const Topology& t, const std::string& subject, int close_radius = 0,
+                    const std::string& otherwise = "another isovalue");
 
 }  // namespace strata

@@ -212,7 +212,11 @@ int run_info(const InfoArgs& a) {
   std::printf("  quantiles");
   for (auto it = q.begin(); it != q.end(); ++it)
     std::printf(" %s=%g", it.key().c_str(), it.value().get<double>());
-  std::printf("\n  histogram");
+  // The bins' edges, so that a count can be read as a range of values (where the air ends, where
+  // bone begins) without the JSON.
+  const double width =
+      s.histogram.empty() ? 0 : (s.max - s.min) / static_cast<double>(s.histogram.size());
+  std::printf("\n  histogram %zu bins of %g from %g:", s.histogram.size(), width, s.min);
   for (auto c : s.histogram) std::printf(" %zu", c);
   std::printf("\n");
   return 0;

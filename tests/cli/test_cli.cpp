@@ -58,6 +58,17 @@ TEST(Cli, InfoJsonOnSharedScans) {
     const auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["type"], "uint8");
     EXPECT_NEAR(j["origin"][2].get<double>(), 403.624, 1e-9);
+    EXPECT_EQ(j["orientation"], "LPS");  // its header's space is left-posterior-superior
+  }
+  {
+    // The text: where the patient is (the cranium's raw header says nothing) and the
+    // histogram's bins, 16 of (2986 + 1024) / 16 = 250.625 from -1024.
+    const auto r = run_cli("info " + q(d / "cranium-ct/cranium.nhdr"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("patient   not in the file"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("histogram 16 bins of 250.625 from -1024: "), std::string::npos) << r.out;
+    EXPECT_TRUE(run_cli("info --json " + q(d / "cranium-ct/cranium.nhdr"))
+                    .out.find("\"orientation\": null") != std::string::npos);
   }
 }
 

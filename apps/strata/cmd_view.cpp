@@ -101,15 +101,20 @@ class Viewer {
         scene_.textures.push_back(src);
     }
     data_ = render::load_scene_data(scene_);
-    render::orient_for_display(data_);
+    if (scene_.patient_orientation) render::orient_for_display(data_);
     s_ = scene_.settings;
     r_.set_volume(data_.volume);
     if (data_.uvw) r_.set_uvw(*data_.uvw);
     r_.set_textures(data_.textures, scene_.texture_size);
     r_.set_tam(render::hatching_tam(256));
     paint_ = data_.paint;
-    render::apply_paint(paint_, r_, scene_.settings, scene_.paint);
-    unsaved_ = !scene_.paint.empty();
+    try {
+      render::apply_paint(paint_, r_, scene_.settings, scene_.paint);
+    } catch (const InputError& e) {
+      throw InputError(a.scene, e.subject() + ": " + e.reason());  // as strata render says it
+    }
+    // The scene's own paint operations baked into the overlays change nothing the file says:
+    // opening and closing it leaves no autosave behind.
     upload_paint();
     if (!a.script.empty()) script_ = read_script(a.script);
     release_egl();
@@ -240,7 +245,7 @@ class Viewer {
 
   void changed() {
     dirty_ = true;
-    unsaved_ = true;
+    unsaved_ = edited_ = true;
     last_change_ = Clock::now();
   }
 
@@ -294,6 +299,7 @@ class Viewer {
     render::save_scene(p, scene_, saved, paint_);
     unsaved_ = false;
     autosaved_ = p == autosave_path_ && p != save_path_;
+    if (!autosaved_) edited_ = false;
     last_save_ = Clock::now();
     std::cout << "view: saved " << p.string() << "\n";
   }
@@ -364,7 +370,7 @@ class Viewer {
     ImGui::SetNextWindowSize(ImVec2(330, 560), ImGuiCond_FirstUseEver);
     ImGui::Begin("Strata");
     ImGui::Text("%dx%d, %.0f ms/frame%s", s_.width, s_.height, frame_.render_ms,
-                unsaved_ ? ", unsaved" : "");
+                edited_ ? (autosaved_ ? ", autosaved" : ", unsaved") : "");
     if (s_.displacement_mode == render::DisplacementMode::baked && last_bake_ms_ > 0)
       ImGui::Text("displacement baked in %.0f ms", last_bake_ms_);
     if (ImGui::Button("Save")) save(save_path_);
@@ -494,7 +500,7 @@ class Viewer {
         L.scale_v = sc[1];
         ch = true;
       }
-      if (ImGui::SliderInt("w layers", &L.w_layers, 1, 8)) {
+      if (ImGui::SliderInt("paint w layers", &L.w_layers, 1, 8)) {
         paint_changed_ = true;
         ch = true;
       }
@@ -613,6 +619,7 @@ class Viewer {
   GLFWwindow* win_ = nullptr;
   GLuint tex_ = 0;
   bool dirty_ = true, paint_changed_ = false, unsaved_ = false, quit_ = false;
+  bool edited_ = false;  ///< changed since the last save to the scene (autosaves do not count)
   Tool tool_ = Tool::orbit;
   render::PaintOp op_;
   std::string text_ = "label", status_;

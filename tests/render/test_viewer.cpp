@@ -69,7 +69,11 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
 TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
   // Looking at a hand-written scene and quitting must not rewrite it (its keys, its numbers):
   // the unsaved orbit goes to SCENE.autosave.json, with the numbers as typed (no float noise).
-  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run missing";
+  if (!have_xvfb()) {
+    if (std::getenv("CI") && std::string(std::getenv("CI")) == "true")
+      FAIL() << "xvfb-run missing (scripts/setup installs xvfb and xauth)";
+    GTEST_SKIP() << "xvfb-run missing";
+  }
   test::ScratchDir dir;
   const std::string text = R"({"volume": {"phantom": "sphere", "size": 24},
     "light": {"ambient": 0.3},

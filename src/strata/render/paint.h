@@ -3,7 +3,7 @@
 // and text labels, all written in a layer's own <u,v> space, so that what is painted stays on the
 // surface point under any camera and, because <u,v> is synchronized across nested layers, a
 // cutaway of an outer layer lines up with the layer beneath.  Each layer spreads its paint over
-// w_layers images by w (as TextureLayer::w_layers does for textures): a brush footprint shrinks
+// TextureLayer::w_layers images by w (its depth slabs): a brush footprint shrinks
 // in the deeper w layers, and a cutaway's opening narrows with depth (a bevelled, volumetric cut
 // edge instead of a paper-thin hole).
 //

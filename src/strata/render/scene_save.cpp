@@ -26,7 +26,9 @@ void tidy_floats(json& j) {
     if (double(f) != d || !std::isfinite(f)) return;  // a double the scene holds as one
     char buf[32];
     const auto end = std::to_chars(buf, buf + sizeof buf, f).ptr;
-    j = std::strtod(std::string(buf, end).c_str(), nullptr);
+    double shortest = d;
+    std::from_chars(buf, end, shortest);  // locale-free, as to_chars
+    j = shortest;
   }
 }
 

@@ -37,7 +37,11 @@ void add_geometry(nlohmann::ordered_json& j, const Geometry& g) {
 
 /// "LPS: its axes run towards the patient's left, posterior, superior".
 std::string orientation_text(const Geometry& g) {
-  if (!g.anatomical) return "not in the file (strata render shows the third axis up)";
+  if (!g.anatomical)
+    return g.direction == identity3()
+               ? "not in the file (strata render shows the axes as stored, the third one up)"
+               : "not in the file (strata render turns the axes as the file's directions place "
+                 "them)";
   const std::string code = orientation_code(g.direction);
   std::string s = code + ": its axes run towards the patient's ";
   for (std::size_t a = 0; a < 3; ++a) {

@@ -475,8 +475,8 @@ TEST(RenderCli, AScanStoredInAnotherAxisOrderIsShownAsThePatientStands) {
     "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 0]}, {"value": 600, "rgba": [1, 1, 1, 1]}],
     "texture_layers": [{"range": [400, 5000], "texture": "checker", "effect": ["color"]}]
   })");
-  const auto render = [&](const std::string& name) {
-    scene["volume"] = name + ".nrrd";
+  const auto render = [&](const std::string& name, const std::string& ext = ".nrrd") {
+    scene["volume"] = name + ext;
     scene["uvw"] = name + ".uvw.nrrd";
     test::write_file(dir / (name + ".json"), scene.dump());
     const auto rr = test::run_cli("render " + quoted(dir / (name + ".json")) + " -o " +
@@ -494,8 +494,14 @@ TEST(RenderCli, AScanStoredInAnotherAxisOrderIsShownAsThePatientStands) {
   write_scrambled(hand, uvw, AxisOrder{{0, 1, 2}, {true, false, false}}, dir / "mir.nrrd",
                   dir / "mir.uvw.nrrd");
   const Image mir = render("mir");
+  // A NIfTI in its usual storage order (RAS: x and y the other way round from LPS).
+  write_scrambled(hand, uvw, AxisOrder{{0, 1, 2}, {true, true, false}}, dir / "ras.nii.gz",
+                  dir / "ras.uvw.nrrd");
+  EXPECT_EQ(read_volume(dir / "ras.nii.gz").geom().direction[0], -1);
+  const Image ras = render("ras", ".nii.gz");
   EXPECT_EQ(sag.rgba, upright.rgba);
   EXPECT_EQ(mir.rgba, upright.rgba);
+  EXPECT_EQ(ras.rgba, upright.rgba);
   // The same voxels with the direction forgotten (as the renderer saw them before): another
   // picture, so the equalities above are the turn's doing.
   Grid<float> lost = std::get<Grid<float>>(read_volume(dir / "sag.nrrd").grid);
@@ -509,6 +515,9 @@ TEST(RenderCli, AScanStoredInAnotherAxisOrderIsShownAsThePatientStands) {
   for (std::size_t i = 0; i < wrong.rgba.size(); ++i)
     differ += std::abs(int(wrong.rgba[i]) - int(upright.rgba[i])) > 16 ? 1 : 0;
   EXPECT_GT(differ, wrong.rgba.size() / 20);
+  // "orientation": "stored" draws the sagittal file as stored: the forgotten direction's picture.
+  scene["orientation"] = "stored";
+  EXPECT_EQ(render("sag").rgba, wrong.rgba);
 }
 
 TEST(StarterScene, TheHazeShowsWhatIsBeneathAThinShellAsAThickOne) {

@@ -14,9 +14,11 @@
 #include "strata/param/pipeline.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/renderer.h"
+#include "strata/render/scene.h"
 #include "strata/util/error.h"
 #include "strata/util/timing.h"
 #include "strata/volume/classify.h"
+#include "strata/volume/orientation.h"
 #include "strata/volume/phantom.h"
 
 namespace strata::eval {
@@ -390,8 +392,18 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     report("ray-cast checkerboards", 0);
     const auto t0 = std::chrono::steady_clock::now();
     render::Renderer ren;
-    ren.set_volume(scan);
-    ren.set_uvw(uvw);
+    // Shown as strata render shows the scan: the patient upright (a copy only when the scan's
+    // axes need reordering).
+    if (nearest_world_axes(scan.geom.direction).identity()) {
+      ren.set_volume(scan);
+      ren.set_uvw(uvw);
+    } else {
+      Grid<float> shown = scan;
+      render::UvwVolume shown_uvw = uvw;
+      render::orient_for_display(shown, &shown_uvw);
+      ren.set_volume(shown);
+      ren.set_uvw(shown_uvw);
+    }
     const auto [mn, mx] = std::minmax_element(scan.data.begin(), scan.data.end());
     const float ramp = 1e-3f * std::max(1.0f, *mx - *mn);
     for (std::size_t i = 0; i < opt.surfaces.size(); ++i) {

@@ -96,7 +96,8 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
 std::vector<std::string> quality_warnings(const ParamVolume& p) {
   std::vector<std::string> out;
   // What the quality figures mean for the picture, where they are far from what the shared
-  // scans and the phantoms give (flipped 0.2-6 %, every layer's uv covering the square).
+  // scans and the phantoms give (flipped: the phantoms 0.2 %, the shared scans 1-6 %; every
+  // layer's uv covering the square).
   const ParamQuality& q = p.quality;
   if (q.flipped_fraction > 0.15) {
     char pct[16];

@@ -436,9 +436,13 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
                        "texture_size",
                        "illumination",
                        "paint",
-                       "paint_images"});
+                       "paint_images",
+                       "orientation"});
   Scene s;
   RenderSettings& r = s.settings;
+  if (root.has("orientation"))
+    s.patient_orientation =
+        root["orientation"].choice({std::pair{"patient", true}, {"stored", false}});
   if (!root.has("volume")) root.fail("missing key \"volume\"");
   s.volume = parse_volume(root["volume"], base);
   if (root.has("uvw")) s.uvw = parse_uvw(root["uvw"], base);

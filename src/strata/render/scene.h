@@ -53,6 +53,9 @@ struct Scene {
   };
   /// Saved overlays (key "paint_images"; write_layer_paint's format).
   std::vector<PaintImage> paint_images;
+  /// Key "orientation": "patient" (default) turns the volume to the patient's axes before it is
+  /// drawn (orient_for_display); "stored" draws the storage order, as scenes did before.
+  bool patient_orientation = true;
   nlohmann::json json;             ///< the parsed document, rewritten by save_scene
   std::filesystem::path base_dir;  ///< what its relative paths are relative to
 };

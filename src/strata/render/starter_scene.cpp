@@ -78,9 +78,11 @@ Camera framing_camera(const std::array<Vec3f, 2>& box, bool anatomical) {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
   };
   float d = 0;
-  for (int step = 0; step < 24; ++step) {
+  // Degree by degree: each corner's need is a sinusoid in the azimuth, whose peak 1 degree
+  // steps miss by at most 1 - cos(0.5 deg), a 4e-5 of the distance.
+  for (int step = 0; step < 360; ++step) {
     Camera turned = c;
-    turned.azimuth_deg += 15.0f * float(step);
+    turned.azimuth_deg += float(step);
     turned.target = {0, 0, 0};
     turned.distance = 1;
     const CameraBasis b = camera_basis(turned);

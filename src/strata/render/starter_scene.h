@@ -30,9 +30,10 @@ double starter_ramp(const std::vector<double>& thresholds, double value_min, dou
 /// lowest and highest corners.
 std::array<Vec3f, 2> display_box(const Geometry& g, const Index3& lo, const Index3& hi);
 
-/// A camera that looks at the centre of `box` (model space) from as far as the default camera
-/// stands for a whole unit cube, scaled by the box's size, so that a small object in a large
-/// scan fills the picture.  Where the scan names its patient axes (`anatomical`) it faces the
+/// A camera that looks at the centre of `box` (model space) from the nearest distance at which
+/// the box's corners stay within the (vertical, square-picture) field of view at every azimuth
+/// of this elevation, so that a small object in a large scan fills the picture and a turntable
+/// does not clip it.  Where the scan names its patient axes (`anatomical`) it faces the
 /// patient from the front and a little from the patient's left (LPS: anterior is -y), else it
 /// keeps the default angles (a raw volume's anterior is unknown).
 Camera framing_camera(const std::array<Vec3f, 2>& box, bool anatomical);
@@ -52,8 +53,8 @@ struct StarterScene {
 
 /// The outer haze's opacity per voxel of ray: a ray straight through the shell between the outer
 /// surface and the outermost layer (`thickness` voxels on average) keeps about 70 % of what lies
-/// beneath, so a thin enamel shows as well as a thick scalp (0.04 for the cranium's ~8 voxels
-/// of soft tissue, 0.16 for a tooth's 2 of enamel); within [0.02, 0.3].
+/// beneath, so a thin enamel shows as well as a thick scalp (0.044 for 8 voxels, 0.16 for 2; the
+/// cranium's scalp gives 0.025, the tooth's enamel 0.22); within [0.02, 0.3].
 double starter_haze_alpha(double thickness);
 
 /// The checker's shell: the outer half of the w between the outermost layer (`layer_w`) and the
@@ -62,7 +63,7 @@ double starter_checker_w0(double layer_w);
 
 /// The scene (docs/render.md): with no layer, the outer surface opaque with a bump-mapped
 /// checker (the parametrization at a glance); with layers, the outer one a haze with the checker
-/// on its outermost shell (w >= 0.95), the innermost opaque with bump-mapped brick, up to two
+/// on its outermost shell (w >= checker_w0), the innermost opaque with bump-mapped brick, up to two
 /// between them translucent with grass and wood (a scene holds max_layers texture layers: the
 /// ones beyond are shown by the transfer function alone).  `s.camera`, the default light,
 /// 512 x 512.

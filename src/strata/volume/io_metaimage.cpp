@@ -12,6 +12,7 @@
 
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
+#include "strata/volume/orientation.h"
 
 namespace strata::detail {
 
@@ -301,7 +302,14 @@ void write_metaimage(const fs::path& final_path, const fs::path& tmp, const Volu
   h << "TransformMatrix =";
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 3; ++r) h << ' ' << g.direction[3 * r + c];
-  if (g.anatomical) h << "\nAnatomicalOrientation = RAI";
+  if (g.anatomical) {
+    // ITK's letters name where each axis comes from, the opposite of where it points: the
+    // identity (LPS) is "RAI".
+    std::string from = orientation_code(g.direction);
+    for (char& c : from)
+      c = c == 'L' ? 'R' : c == 'R' ? 'L' : c == 'P' ? 'A' : c == 'A' ? 'P' : c == 'S' ? 'I' : 'S';
+    h << "\nAnatomicalOrientation = " << from;
+  }
   h << "\nOffset = " << g.origin[0] << ' ' << g.origin[1] << ' ' << g.origin[2] << "\n";
   h << "ElementSpacing = " << g.spacing[0] << ' ' << g.spacing[1] << ' ' << g.spacing[2] << "\n";
   h << "DimSize = " << g.dims[0] << ' ' << g.dims[1] << ' ' << g.dims[2] << "\n";

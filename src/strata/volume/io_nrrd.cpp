@@ -128,9 +128,9 @@ Geometry geometry_of(const Nrrd* n, const fs::path& path) {
     const bool las =
         n->space == nrrdSpaceLeftAnteriorSuperior || n->space == nrrdSpaceLeftAnteriorSuperiorTime;
     const double flip[3] = {ras ? -1.0 : 1.0, ras || las ? -1.0 : 1.0, 1.0};
+    // (scanner-xyz is the scanner's own frame, ACR-NEMA's, not the patient's.)
     g.anatomical = ras || las || n->space == nrrdSpaceLeftPosteriorSuperior ||
-                   n->space == nrrdSpaceLeftPosteriorSuperiorTime ||
-                   n->space == nrrdSpaceScannerXYZ || n->space == nrrdSpaceScannerXYZTime;
+                   n->space == nrrdSpaceLeftPosteriorSuperiorTime;
     for (unsigned a = 0; a < n->dim; ++a) {
       const double* d = n->axis[a].spaceDirection;
       const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
@@ -147,6 +147,10 @@ Geometry geometry_of(const Nrrd* n, const fs::path& path) {
       const double s = n->axis[a].spacing;
       g.spacing[a] = std::isfinite(s) && s != 0 ? std::abs(s) : 1.0;
     }
+    // A space's origin still places the grid (no directions: the axes are the space's).
+    if (n->spaceDim == 3)
+      for (int r = 0; r < 3; ++r)
+        if (std::isfinite(n->spaceOrigin[r])) g.origin[r] = n->spaceOrigin[r];
   }
   return g;
 }

@@ -26,17 +26,14 @@ AxisOrder nearest_world_axes(const Mat3& direction) {
 }
 
 std::string orientation_code(const Mat3& direction) {
-  // LPS world: +x is the patient's left, +y posterior, +z superior.
+  // LPS world: +x is the patient's left, +y posterior, +z superior.  The letters follow
+  // nearest_world_axes' one-to-one assignment (what the renderer does), so an oblique scan
+  // near 45 degrees never gets two axes along one world axis.
   static constexpr char positive[3] = {'L', 'P', 'S'}, negative[3] = {'R', 'A', 'I'};
-  std::string code;
-  for (int c = 0; c < 3; ++c) {
-    int best = 0;
-    for (int r = 1; r < 3; ++r)
-      if (std::abs(direction[std::size_t(3 * r + c)]) >
-          std::abs(direction[std::size_t(3 * best + c)]))
-        best = r;
-    code += direction[std::size_t(3 * best + c)] < 0 ? negative[best] : positive[best];
-  }
+  const AxisOrder o = nearest_world_axes(direction);
+  std::string code(3, '?');
+  for (std::size_t w = 0; w < 3; ++w)
+    code[std::size_t(o.from[w])] = o.reversed[w] ? negative[w] : positive[w];
   return code;
 }
 

@@ -27,9 +27,9 @@ struct AxisOrder {
 /// identity direction (a raw volume's, whose anatomy is unknown).
 AxisOrder nearest_world_axes(const Mat3& direction);
 
-/// The patient direction each index axis points to most, as three letters of L/R, P/A, S/I:
-/// "LPS" for the identity direction, "RAS" for a NIfTI in its usual storage order, "LIP" for a
-/// coronal slab.  A letter for each axis, from the largest component of its direction.
+/// The patient direction each index axis points to, as three letters of L/R, P/A, S/I: "LPS"
+/// for the identity direction, "RAS" for a NIfTI in its usual storage order, "LIP" for a
+/// coronal slab.  The axes as nearest_world_axes pairs them with the world's, one to one.
 std::string orientation_code(const Mat3& direction);
 
 /// The geometry of the reordered grid: its voxels sit where they sat (index_to_world of a voxel's

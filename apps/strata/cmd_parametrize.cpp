@@ -35,17 +35,9 @@ struct ParamArgs {
 
 /// The starter scene's camera on the object (framing_camera of the mask's voxels' box).
 render::Camera starter_camera(const Mask& m, bool anatomical) {
-  Index3 lo = m.geom.dims, hi{-1, -1, -1};
-  for (std::size_t n = 0; n < m.data.size(); ++n)
-    if (m.data[n]) {
-      const Index3 p = m.geom.unlinear(n);
-      for (std::size_t a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], p[a]);
-        hi[a] = std::max(hi[a], p[a]);
-      }
-    }
-  if (hi[0] < 0) return {};  // no object: the pipeline refuses it before the scene is written
-  return render::framing_camera(render::display_box(m.geom, lo, hi), anatomical);
+  const VoxelBox b = voxel_box(m);
+  if (b.empty()) return {};  // no object: the pipeline refuses it before the scene is written
+  return render::framing_camera(render::display_box(m.geom, b.lo, b.hi), anatomical);
 }
 
 int run_parametrize(ParamArgs& a, const Globals& g) {

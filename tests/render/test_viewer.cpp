@@ -18,12 +18,18 @@ namespace {
 
 bool have_xvfb() { return std::system("command -v xvfb-run > /dev/null 2>&1") == 0; }
 
+/// Skips without Xvfb, except under CI=true, where scripts/setup has installed it.
+#define REQUIRE_XVFB()                                                        \
+  do {                                                                        \
+    if (!have_xvfb()) {                                                       \
+      if (std::getenv("CI") && std::string(std::getenv("CI")) == "true")      \
+        FAIL() << "xvfb-run missing (scripts/setup installs xvfb and xauth)"; \
+      GTEST_SKIP() << "xvfb-run missing";                                     \
+    }                                                                         \
+  } while (0)
+
 TEST(Viewer, ScriptedSessionUnderXvfb) {
-  if (!have_xvfb()) {
-    if (std::getenv("CI") && std::string(std::getenv("CI")) == "true")
-      FAIL() << "xvfb-run missing (scripts/setup installs xvfb and xauth)";
-    GTEST_SKIP() << "xvfb-run missing";
-  }
+  REQUIRE_XVFB();
   test::ScratchDir dir;
   test::write_file(dir / "scene.json", R"({
     "volume": {"phantom": "onion", "size": 32}, "uvw": {"analytic": "onion"}, "size": [64, 64],
@@ -69,11 +75,7 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
 TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
   // Looking at a hand-written scene and quitting must not rewrite it (its keys, its numbers):
   // the unsaved orbit goes to SCENE.autosave.json, with the numbers as typed (no float noise).
-  if (!have_xvfb()) {
-    if (std::getenv("CI") && std::string(std::getenv("CI")) == "true")
-      FAIL() << "xvfb-run missing (scripts/setup installs xvfb and xauth)";
-    GTEST_SKIP() << "xvfb-run missing";
-  }
+  REQUIRE_XVFB();
   test::ScratchDir dir;
   const std::string text = R"({"volume": {"phantom": "sphere", "size": 24},
     "light": {"ambient": 0.3},

@@ -59,16 +59,10 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
       // the foramen magnum or the scan's edge) or thin: no skeleton lies inside it, and one
       // computed from its voxels (--skeleton-from-layer) runs through the shell itself.  A
       // ball fills 52 % of its box, an open skull about a tenth.
-      Index3 lo{outer.geom.dims}, hi{-1, -1, -1};
-      for (std::size_t n = 0; n < inner_region.data.size(); ++n)
-        if (inner_region.data[n]) {
-          const Index3 v = outer.geom.unlinear(n);
-          for (std::size_t a = 0; a < 3; ++a)
-            lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
-        }
+      const VoxelBox vb = voxel_box(inner_region);
       double box = 1;
       for (std::size_t a = 0; a < 3; ++a)
-        box *= double(std::max<std::int64_t>(0, hi[a] - lo[a] + 1));
+        box *= double(std::max<std::int64_t>(0, vb.hi[a] - vb.lo[a] + 1));
       const bool open_shell = double(inner_count) < 0.25 * box;
       if (open_shell)
         r.warnings.push_back("the curve-skeleton lies outside the innermost layer of interest (" +

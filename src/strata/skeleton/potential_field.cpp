@@ -403,20 +403,10 @@ struct FieldBox {
 };
 
 FieldBox field_box(const Mask& mask) {
-  const Index3 n = mask.dims();
-  Index3 lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
-  for (std::int64_t k = 0; k < n[2]; ++k)
-    for (std::int64_t j = 0; j < n[1]; ++j)
-      for (std::int64_t i = 0; i < n[0]; ++i)
-        if (mask(i, j, k)) {
-          const Index3 p{i, j, k};
-          for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], p[a]);
-            hi[a] = std::max(hi[a], p[a]);
-          }
-        }
+  const VoxelBox vb = voxel_box(mask);
+  const Index3 &lo = vb.lo, &hi = vb.hi;
   FieldBox b;
-  if (hi[0] < 0) return b;
+  if (vb.empty()) return b;
   constexpr std::int64_t margin = 2;
   b.empty = false;
   for (int a = 0; a < 3; ++a) {

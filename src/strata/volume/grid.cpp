@@ -1,5 +1,6 @@
 #include "strata/volume/grid.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -45,6 +46,25 @@ Vec3 Geometry::world_to_index(const Vec3& xyz) const {
   for (int r = 0; r < 3; ++r)
     out[r] = inv[3 * r] * d[0] + inv[3 * r + 1] * d[1] + inv[3 * r + 2] * d[2];
   return out;
+}
+
+VoxelBox voxel_box(const Mask& mask) {
+  VoxelBox b;
+  b.lo = mask.dims();
+  const Index3 n = mask.dims();
+  std::size_t at = 0;
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i, ++at)
+        if (mask.data[at]) {
+          const Index3 p{i, j, k};
+          for (std::size_t a = 0; a < 3; ++a) {
+            b.lo[a] = std::min(b.lo[a], p[a]);
+            b.hi[a] = std::max(b.hi[a], p[a]);
+          }
+        }
+  if (b.empty()) b.lo = {0, 0, 0};
+  return b;
 }
 
 std::string dims_text(const Index3& d) {

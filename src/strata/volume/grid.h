@@ -85,6 +85,13 @@ struct Grid {
 /// A binary object mask: 1 inside, 0 outside.
 using Mask = Grid<std::uint8_t>;
 
+/// The inclusive index box of a mask's nonzero voxels; hi[0] < 0 when it has none.
+struct VoxelBox {
+  Index3 lo{0, 0, 0}, hi{-1, -1, -1};
+  bool empty() const { return hi[0] < 0; }
+};
+VoxelBox voxel_box(const Mask& mask);
+
 enum class VoxelType { u8, i8, u16, i16, u32, i32, f32, f64 };
 
 std::string_view to_string(VoxelType t);

@@ -37,10 +37,12 @@ if(STRATA_SANITIZE OR STRATA_FUZZ)
   set(STRATA_SANITIZER_DEFAULTS ${CMAKE_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
 endif()
 
+include(GNUInstallDirs)
 include(cmake/StrataDependencies.cmake)
 
 add_subdirectory(src)
 add_subdirectory(apps/strata)
+include(cmake/StrataInstall.cmake)
 
 if(STRATA_TESTS)
   enable_testing()

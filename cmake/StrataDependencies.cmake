@@ -10,7 +10,7 @@ find_library(TEEM_LIBRARY teem REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 add_library(strata_teem INTERFACE)
 target_link_libraries(strata_teem INTERFACE ${TEEM_LIBRARY})
-target_include_directories(strata_teem SYSTEM INTERFACE ${TEEM_INCLUDE_DIR})
+target_include_directories(strata_teem SYSTEM INTERFACE $<BUILD_INTERFACE:${TEEM_INCLUDE_DIR}>)
 
 # niftilib: Debian's NIFTIConfig.cmake names a libznz path that does not exist, so find it directly.
 find_library(NIFTIIO_LIBRARY niftiio REQUIRED)
@@ -18,13 +18,13 @@ find_library(ZNZ_LIBRARY znz REQUIRED)
 find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 add_library(strata_nifti INTERFACE)
 target_link_libraries(strata_nifti INTERFACE ${NIFTIIO_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB m)
-target_include_directories(strata_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
+target_include_directories(strata_nifti SYSTEM INTERFACE $<BUILD_INTERFACE:${NIFTI_INCLUDE_DIR}>)
 
 # DICOM through GDCM: its CMake config gives imported targets (gdcmMSFF: images and scanning).
 find_package(GDCM 3.0 REQUIRED)
 add_library(strata_gdcm INTERFACE)
 target_link_libraries(strata_gdcm INTERFACE gdcmMSFF gdcmDSED gdcmCommon)
-target_include_directories(strata_gdcm SYSTEM INTERFACE ${GDCM_INCLUDE_DIRS})
+target_include_directories(strata_gdcm SYSTEM INTERFACE "$<BUILD_INTERFACE:${GDCM_INCLUDE_DIRS}>")
 
 # Step 1: FFT convolution of the potential field (double precision, threads) and 3x3 eigen-analysis.
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
@@ -46,7 +46,7 @@ add_custom_command(
   COMMAND ${GLAD_EXE} --quiet --reproducible --api gl:core=4.5 --extensions= --out-path ${STRATA_GLAD_DIR} c
   COMMENT "Generating the glad GL 4.5 core loader")
 add_library(strata_glad STATIC ${STRATA_GLAD_DIR}/src/gl.c)
-target_include_directories(strata_glad SYSTEM PUBLIC ${STRATA_GLAD_DIR}/include)
+target_include_directories(strata_glad SYSTEM PUBLIC $<BUILD_INTERFACE:${STRATA_GLAD_DIR}/include>)
 set_target_properties(strata_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Labels (Fig. 14): text rasterized with FreeType into a layer's paint overlay.

@@ -4,7 +4,8 @@ file(GLOB_RECURSE STRATA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/s
 list(FILTER STRATA_SOURCES EXCLUDE REGEX "/strata/render/")
 list(FILTER STRATA_SOURCES EXCLUDE REGEX "/strata/eval/")
 add_library(strata STATIC ${STRATA_SOURCES})
-target_include_directories(strata PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(strata PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(strata PRIVATE ${STRATA_WARNINGS})
 target_link_libraries(strata PUBLIC nlohmann_json::nlohmann_json Threads::Threads
                       PRIVATE strata_teem strata_nifti strata_gdcm ZLIB::ZLIB PkgConfig::FFTW3 ${FFTW3_THREADS_LIBRARY} Eigen3::Eigen)

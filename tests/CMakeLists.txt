@@ -29,6 +29,13 @@ foreach(src ${STRATA_TEST_SOURCES})
   if(name STREQUAL "test_io_dicom")
     target_link_libraries(${target} PRIVATE strata_gdcm)  # writes the series it reads
   endif()
+  if(name STREQUAL "test_install")
+    # installs this build tree and builds examples/library against it
+    target_link_libraries(${target} PRIVATE strata_render)
+    target_compile_definitions(${target} PRIVATE STRATA_CMAKE="${CMAKE_COMMAND}"
+      STRATA_BINARY_DIR="${CMAKE_BINARY_DIR}" STRATA_GENERATOR="${CMAKE_GENERATOR}"
+      STRATA_SANITIZED=$<BOOL:${STRATA_SANITIZE}>)
+  endif()
   if(module STREQUAL "eval")
     target_link_libraries(${target} PRIVATE strata_eval)
   endif()

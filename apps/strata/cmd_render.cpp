@@ -80,7 +80,8 @@ int run_render(const RenderArgs& a, const Globals& g) {
     }
   render::PaintSet paint = data.paint;
   try {
-    render::apply_paint(paint, r, paint_settings, scene.paint);
+    for (const std::string& w : render::apply_paint(paint, r, paint_settings, scene.paint))
+      std::cerr << "warning: " << (a.phantom.empty() ? a.scene : "--phantom") << ": " << w << "\n";
   } catch (const InputError& e) {
     throw InputError(a.phantom.empty() ? a.scene : "--phantom", e.subject() + ": " + e.reason());
   }

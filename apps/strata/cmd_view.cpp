@@ -109,7 +109,8 @@ class Viewer {
     r_.set_tam(render::hatching_tam(256));
     paint_ = data_.paint;
     try {
-      render::apply_paint(paint_, r_, scene_.settings, scene_.paint);
+      for (const std::string& w : render::apply_paint(paint_, r_, scene_.settings, scene_.paint))
+        std::cerr << "warning: " << a.scene << ": " << w << "\n";
     } catch (const InputError& e) {
       throw InputError(a.scene, e.subject() + ": " + e.reason());  // as strata render says it
     }
@@ -272,7 +273,8 @@ class Viewer {
     op.bevel = op_.bevel;
     op.text_size = op_.text_size;
     if (frame_.first_hit.rgba.empty()) render_frame();  // the tool was just chosen: pickable frame
-    render::apply_paint(paint_, s_, frame_, op);
+    for (const std::string& w : render::apply_paint(paint_, s_, frame_, op))
+      status_ = "warning: " + w;
     paint_changed_ = true;
     changed();
   }

@@ -276,6 +276,45 @@ TEST(Paint, LabelWithoutSurfaceIsAnInputError) {
   EXPECT_THROW(apply_paint(p, s, f, op), InputError);
 }
 
+TEST(Paint, ALabelInsideACutawaySaysItWillNotShowAndShowsOnTheLayerBeneath) {
+  const RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  PaintSet p;
+  PaintOp cut;
+  cut.kind = PaintKind::cutaway;
+  cut.layer = 0;
+  cut.polyline = {{48, 48}};
+  cut.radius = 22;
+  EXPECT_TRUE(apply_paint(p, s, f, cut).empty());
+  const Frame opened = render_painted(p, s);
+  PaintOp label;
+  label.kind = PaintKind::label;
+  label.at = {48.5f, 48.5f};
+  label.text = "H";
+  label.text_size = 22;
+  label.color = {0, 0, 1, 1};
+  PaintSet on_skin = p;
+  const auto warnings = apply_paint(on_skin, s, f, label);  // picked: the outer shell, cut away
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("texture layer 0"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("\"layer\""), std::string::npos) << warnings[0];
+  // The warning is true: the picture does not change.
+  EXPECT_EQ(changed_centroid(opened.color, render_painted(on_skin, s).color).n, 0);
+  // As it suggests, on the layer beneath (the middle shell, seen through the opening).
+  PaintSet beneath = p;
+  label.layer = 1;
+  EXPECT_TRUE(apply_paint(beneath, s, f, label).empty());
+  const Centroid c = changed_centroid(opened.color, render_painted(beneath, s).color);
+  EXPECT_GT(c.n, 20);
+  EXPECT_NEAR(c.x, 48.5, 3.0);
+  EXPECT_NEAR(c.y, 48.5, 3.0);
+  // A label beside the opening says nothing.
+  label.layer = -1;
+  label.at = {48.5f, 14.5f};
+  PaintSet beside = p;
+  EXPECT_TRUE(apply_paint(beside, s, f, label).empty());
+}
+
 TEST(Paint, ProjectInvertsTheCameraRay) {
   Camera c;
   c.azimuth_deg = 70;

@@ -197,7 +197,28 @@ float bilinear(const TextBitmap& b, float x, float y) {
          255.0f;
 }
 
-void apply_label(PaintSet& p, const RenderSettings& s, const Frame& f, const PaintOp& op) {
+/// A warning when most of a label's texels lie where an earlier cutaway left its layer no
+/// opacity at any depth: the label is written, but nothing of it can show.
+std::vector<std::string> hidden_label_warning(const LayerPaint& lp, const std::vector<float>& cover,
+                                              int size, int L, bool layer_picked,
+                                              const std::string& where) {
+  std::size_t covered = 0, hidden = 0;
+  for (std::size_t i = 0; i < cover.size(); ++i) {
+    if (cover[i] < 0.5f) continue;
+    ++covered;
+    const std::size_t tx = i % std::size_t(size), ty = i / std::size_t(size);
+    bool seen = false;
+    for (const Image& img : lp.opacity) seen = seen || img.at(int(tx), int(ty))[0] > 12;
+    hidden += seen ? 0 : 1;
+  }
+  if (covered == 0 || 2 * hidden <= covered) return {};
+  return {where + ": on texture layer " + std::to_string(L) +
+          ", which an earlier cutaway removed there, so the label will not show" +
+          (layer_picked ? "; give \"layer\" to write it on the layer beneath" : "")};
+}
+
+std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const Frame& f,
+                                     const PaintOp& op) {
   const int x = int(std::floor(op.at[0])), y = int(std::floor(op.at[1]));
   const std::string where =
       "label \"" + op.text + "\" at [" + std::to_string(x) + ", " + std::to_string(y) + "]";
@@ -240,6 +261,7 @@ void apply_label(PaintSet& p, const RenderSettings& s, const Frame& f, const Pai
       if (a > 0)
         for (Image& img : lp.color) blend_over(img.at(tx, ty), op.color, a * op.color[3]);
     }
+  return hidden_label_warning(lp, cover, p.size, L, op.layer < 0, where);
 }
 
 }  // namespace
@@ -262,26 +284,29 @@ std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& lay
   return out;
 }
 
-void apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks, const PaintOp& op) {
+std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks,
+                                     const PaintOp& op) {
   if (op.layer >= int(s.layers.size()))
     throw InputError("paint", "layer " + std::to_string(op.layer) + " does not exist (" +
                                   std::to_string(s.layers.size()) + " texture layers)");
-  if (op.kind == PaintKind::label)
-    apply_label(p, s, picks, op);
-  else
-    apply_stroke(p, s, picks, op);
+  if (op.kind == PaintKind::label) return apply_label(p, s, picks, op);
+  apply_stroke(p, s, picks, op);
+  return {};
 }
 
-void apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
-                 const std::vector<PaintOp>& ops) {
-  if (ops.empty()) return;
+std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
+                                     const std::vector<PaintOp>& ops) {
+  if (ops.empty()) return {};
   const Frame f = r.render(s);
+  std::vector<std::string> warnings;
   for (std::size_t i = 0; i < ops.size(); ++i) try {
-      apply_paint(p, s, f, ops[i]);
-    } catch (const InputError& e) {
       // The scene's key, as its parse errors name it.
+      for (const std::string& w : apply_paint(p, s, f, ops[i]))
+        warnings.push_back("paint[" + std::to_string(i) + "]: " + w);
+    } catch (const InputError& e) {
       throw InputError("paint[" + std::to_string(i) + "]", e.reason());
     }
+  return warnings;
 }
 
 void write_layer_paint(const std::filesystem::path& path, const LayerPaint& lp, int w_layers) {

@@ -57,13 +57,17 @@ struct PaintOp {
 std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& layers);
 
 /// Applies one operation, picking through `picks` (a frame rendered with `s`).  InputError when a
-/// label's pixel has no surface or layer to write on; strokes skip pixels without one.
-void apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks, const PaintOp& op);
+/// label's pixel has no surface or layer to write on; strokes skip pixels without one.  Returns
+/// warnings: a label written where an earlier cutaway removed its layer (the pick is where the
+/// intensity crosses, whatever the paint, so it lands on the layer that no longer shows).
+std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks,
+                                     const PaintOp& op);
 
 /// Renders the picking frame of `s` and applies `ops` in order (picking does not depend on the
-/// paint: the first hit is where the intensity crosses the hit threshold).
-void apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
-                 const std::vector<PaintOp>& ops);
+/// paint: the first hit is where the intensity crosses the hit threshold).  Warnings start with
+/// the operation's key, "paint[i]: ".
+std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
+                                     const std::vector<PaintOp>& ops);
 
 /// One PNG per painted layer: its colour images, then its opacity images, stacked vertically
 /// (size x 2 * w_layers * size; re-spread by nearest image if the layer's w_layers changed since

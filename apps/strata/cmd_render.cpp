@@ -96,7 +96,10 @@ int run_render(const RenderArgs& a, const Globals& g) {
     render::RenderSettings s = scene.settings;
     s.camera.azimuth_deg += 360.0f * float(i) / float(frames);
     bar.update("render", double(i) / frames);
-    const render::Frame f = r.render(s, /*picking=*/false);
+    // A huge frame is drawn in bands, each one moving the bar.
+    const render::Frame f = r.render(s, /*picking=*/false, [&](std::string_view, double done) {
+      bar.update("render", (double(i) + done) / frames);
+    });
     total_ms += f.render_ms;
     bake_ms += f.bake_ms;
     light_ms += f.light_ms;

@@ -268,6 +268,33 @@ TEST_F(RendererTest, FramesWithoutPickingShowTheSamePicture) {
   }
 }
 
+TEST_F(RendererTest, AFrameDrawnInBandsIsTheSameFrameAndReportsEachBand) {
+  // render() draws a frame of more than band_pixels() in bands of rows (progress, no long
+  // draw): no row may be missed or drawn twice, and the picking attachments come out whole.
+  RenderSettings s = base_settings();
+  s.layers = {layer(400, 1e9f, 0, effect_bit(Effect::color) | effect_bit(Effect::bump))};
+  const Frame whole = sphere().renderer.render(s);
+  RenderSettings other = s;  // another picture left in the framebuffer: a missed row shows
+  other.camera.azimuth_deg += 90;
+  other.layers.clear();
+  sphere().renderer.render(other);
+  sphere().renderer.set_band_pixels(std::size_t(kPx) * 13);  // 13 rows: the last band is short
+  std::vector<double> reports;
+  const Frame banded =
+      sphere().renderer.render(s, true, [&](std::string_view, double f) { reports.push_back(f); });
+  sphere().renderer.set_band_pixels(std::size_t(1) << 21);
+  EXPECT_EQ(banded.color.rgba, whole.color.rgba);
+  EXPECT_EQ(banded.first_hit.rgba, whole.first_hit.rgba);
+  EXPECT_EQ(banded.hit_layer, whole.hit_layer);
+  ASSERT_EQ(reports.size(), std::size_t((kPx + 12) / 13));
+  for (std::size_t i = 1; i < reports.size(); ++i) EXPECT_GT(reports[i], reports[i - 1]);
+  EXPECT_DOUBLE_EQ(reports.back(), 1.0);
+  // A frame within one band reports nothing (it is one draw).
+  reports.clear();
+  sphere().renderer.render(s, false, [&](std::string_view, double f) { reports.push_back(f); });
+  EXPECT_TRUE(reports.empty());
+}
+
 TEST_F(RendererTest, EntryPassChangesNoPixelFromAnyCamera) {
   // The proxy-geometry start (entry_pass.h) leaves out only samples in invisible bricks: every
   // camera gives the image of no skipping at all, including orthographic views, grazing views

@@ -369,10 +369,11 @@ struct Renderer::Impl {
   gl::Texture height_gradients;  // the bump effect's (make_height_gradients)
   gl::Texture paint;             // paint overlays (paint.h), a 1-texel stand-in until set_paint
   std::array<int, 4> region{0, 0, 0, 0};  // x, y (GL rows), w, h of the picking pass; w 0: all
-  float value_min = 0, value_span = 1;    // the R16 volume texture stores (v - min) / span
-  std::vector<std::uint16_t> quantized;   // the volume texture's texels
-  gl::Texture dilated;                    // max over a (2r+1)^3 cube: displacement's candidates
-  gl::Texture gradient;                   // voxel central differences (sampling.glsl)
+  std::size_t band_pixels = std::size_t(1) << 21;  // larger frames are drawn in bands of rows
+  float value_min = 0, value_span = 1;             // the R16 volume texture stores (v - min) / span
+  std::vector<std::uint16_t> quantized;            // the volume texture's texels
+  gl::Texture dilated;     // max over a (2r+1)^3 cube: displacement's candidates
+  gl::Texture gradient;    // voxel central differences (sampling.glsl)
   gl::Texture noise, fbm;  // the solid textures' noise lattice and baked fbm, made when first used
   int dilated_radius = -1;
   std::vector<float> texture_relief;     // per texture, max |2 luminance - 1| (update_dilated)
@@ -671,6 +672,10 @@ Renderer::~Renderer() = default;
 
 int Renderer::light_volume_updates() const { return impl_->light.updates(); }
 
+void Renderer::set_band_pixels(std::size_t pixels) {
+  impl_->band_pixels = std::max<std::size_t>(1, pixels);
+}
+
 namespace {
 
 /// A 3D texture of x * y * z texels must fit this GL's limit (GL_MAX_3D_TEXTURE_SIZE: 2048 and
@@ -844,7 +849,7 @@ Pick Renderer::pick(const RenderSettings& s, int x, int y) {
   return pick_at(f, x, y);
 }
 
-Frame Renderer::render(const RenderSettings& s, bool picking) {
+Frame Renderer::render(const RenderSettings& s, bool picking, const ProgressFn& progress) {
   Impl& m = *impl_;
   if (!m.volume) throw std::logic_error("Renderer::render before set_volume");
   if (s.width < 1 || s.height < 1 || s.width > 8192 || s.height > 8192)
@@ -975,8 +980,24 @@ Frame Renderer::render(const RenderSettings& s, bool picking) {
     glScissor(rx, ry, rw, rh);
   }
   glBindVertexArray(m.vao.id());
-  glDrawArrays(GL_TRIANGLES, 0, 3);
-  glFinish();
+  const int band_rows =
+      part ? rh : int(std::clamp<std::size_t>(m.band_pixels / std::size_t(s.width), 1, rh));
+  if (band_rows >= rh) {
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glFinish();
+  } else {
+    // Bands from the top of the picture (GL's rows count from the bottom); each finished
+    // before the next, so that the progress is the work done.
+    glEnable(GL_SCISSOR_TEST);
+    for (int top = rh; top > 0; top -= band_rows) {
+      const int y0 = std::max(0, top - band_rows);
+      glScissor(0, y0, rw, top - y0);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glFinish();
+      if (progress) progress("render", double(rh - y0) / double(rh));
+    }
+    glDisable(GL_SCISSOR_TEST);
+  }
   const auto t1 = std::chrono::steady_clock::now();
   if (part) glDisable(GL_SCISSOR_TEST);
   gl::check("ray casting");

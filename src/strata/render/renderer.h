@@ -9,6 +9,7 @@
 #include "strata/render/image.h"
 #include "strata/render/settings.h"
 #include "strata/render/uvw.h"
+#include "strata/util/progress.h"
 #include "strata/volume/grid.h"
 
 namespace strata::render {
@@ -67,7 +68,14 @@ class Renderer {
   /// One frame.  With `picking` false, Frame::first_hit and hit_layer are left empty and the
   /// shader does not compute them (the first hit's refinement and uvw cost about a sixth of a
   /// plain frame on llvmpipe): for frames that are only looked at.
-  Frame render(const RenderSettings& s, bool picking = true);
+  /// A frame of more than band_pixels() pixels is drawn in bands of rows, one draw each, with
+  /// `progress("render", fraction)` after each: a huge frame (8000 x 8000 on llvmpipe takes
+  /// minutes) shows how far it is, and no single draw runs long enough for a GPU's watchdog.
+  /// The pixels are the same as in one draw.
+  Frame render(const RenderSettings& s, bool picking, const ProgressFn& progress);
+  Frame render(const RenderSettings& s, bool picking = true) { return render(s, picking, {}); }
+  /// Pixels per band (default 2^21, a 1448^2 frame in one draw).
+  void set_band_pixels(std::size_t pixels);
 
   /// How many times the volumetric illumination's light volume was computed: only when the
   /// volume, the transfer function, the light direction or the cone parameters change.

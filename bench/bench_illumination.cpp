@@ -249,7 +249,13 @@ void bench_one(const char* label, const Grid<float>& g, RenderSettings s) {
 
 }  // namespace
 
+constexpr const char* kUsage = R"(usage: strata_bench_illumination [SHARED_DATA_DIR]
+The volumetric illumination's light volume update (1 thread and all, and the renderer's whole
+update) and ms per 512x512 frame with Phong and with volumetric illumination, on the cranium
+CT (default: ../shared/data). See docs/benchmarks.md.)";
+
 int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   const fs::path shared = argc > 1 ? fs::path(argv[1]) : fs::path(STRATA_SHARED_DATA);
   std::printf(
       "renderer: %s; %u hardware threads; 512x512, sample distance 0.5 voxel, median of %d\n\n",

@@ -8,6 +8,7 @@
 #include <functional>
 #include <vector>
 
+#include "bench_util.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/render/gl/context.h"
 #include "strata/render/paint.h"
@@ -35,7 +36,13 @@ double median_ms(int n, const std::function<void()>& f) {
 
 }  // namespace
 
-int main() {
+constexpr const char* kUsage = R"(usage: strata_bench_paint
+The one-pixel picking pass against a full frame, and a cutaway stroke, a brush stroke, a label
+and the overlay upload, at 512x512 on the 128^3 onion phantom.
+See docs/benchmarks.md.)";
+
+int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   const int size = 128, px = 512;
   Renderer r;
   const Grid<float> volume = make_phantom(PhantomKind::onion, {.size = size}).volume;

@@ -64,7 +64,12 @@ void row(const std::filesystem::path& shared, const Scan& s) {
 
 }  // namespace
 
+constexpr const char* kUsage = R"(usage: strata_bench_pipeline [SHARED_DATA_DIR]
+Steps 1-5 on the shared scans (default: ../shared/data): seconds per stage and peak memory.
+See docs/benchmarks.md.)";
+
 int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   strata::keep_freed_memory();  // util/memory.h: no fresh page faults for reused arrays
   const std::filesystem::path shared = argc > 1 ? argv[1] : STRATA_SHARED_DATA;
   std::printf(

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_util.h"
 #include "strata/skeleton/potential_field.h"
 #include "strata/volume/classify.h"
 #include "strata/volume/io.h"
@@ -97,7 +98,12 @@ void compare(const char* name, const Mask& m, int order, double fraction) {
 
 }  // namespace
 
+constexpr const char* kUsage = R"(usage: strata_bench_potential_field [SHARED_DATA_DIR]
+Step 1's potential field: FFT convolution vs the direct sum, on phantoms and the shared scans
+(default: ../shared/data). See docs/benchmarks.md.)";
+
 int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   const fs::path shared = argc > 1 ? fs::path(argv[1]) : fs::path(STRATA_SHARED_DATA);
   std::printf("| benchmark | fast | reference | ratio |\n|---|---|---|---|\n");
 

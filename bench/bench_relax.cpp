@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "bench_util.h"
 #include "strata/cut/spring_lattice.h"
 #include "strata/param/relax.h"
 #include "strata/util/memory.h"
@@ -216,7 +217,12 @@ void cubic() {
 
 }  // namespace
 
-int main() {
+constexpr const char* kUsage = R"(usage: strata_bench_relax
+Step 4's solvers (multigrid-preconditioned CG, Eigen's CG, Gauss-Seidel) on a 128^3 ball with
+a cut and smaller uncut balls, then Hooke against the mixed cubic law (about a minute). See docs/benchmarks.md.)";
+
+int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   strata::keep_freed_memory();  // util/memory.h: no fresh page faults for reused arrays
   headline();
   small_balls();

@@ -40,8 +40,10 @@ namespace {
 int g_frames = 11;  // frames per variant ($STRATA_BENCH_FRAMES)
 
 struct Timing {
-  double ms;     ///< median ms per frame of the variant
-  double ratio;  ///< median over the pairs of the variant's frame / the plain frame next to it
+  double ms;        ///< median ms per frame of the variant
+  double plain_ms;  ///< median ms of the plain frames it was paired with
+  double ratio;     ///< median over the pairs of the variant's frame / the plain frame next to it
+  double ratio_lo, ratio_hi;  ///< the middle half of the pairs' ratios (quartiles)
 };
 
 /// The variant `s` against `base`, their frames interleaved (after one frame each that
@@ -50,15 +52,16 @@ struct Timing {
 Timing time_against(Renderer& r, const RenderSettings& s, const RenderSettings& base) {
   r.render(s, false);
   r.render(base, false);
-  std::vector<double> t, q;
+  std::vector<double> t, p, q;
   for (int i = 0; i < g_frames; ++i) {
     const double a = r.render(s, false).render_ms, b = r.render(base, false).render_ms;
     t.push_back(a);
+    p.push_back(b);
     q.push_back(a / b);
   }
-  std::sort(t.begin(), t.end());
-  std::sort(q.begin(), q.end());
-  return {t[t.size() / 2], q[q.size() / 2]};
+  for (auto* v : {&t, &p, &q}) std::sort(v->begin(), v->end());
+  const std::size_t n = q.size();
+  return {t[n / 2], p[n / 2], q[n / 2], q[n / 4], q[(3 * n) / 4]};
 }
 
 /// The cranium's own parametrization, by the whole pipeline with the README's options (skin as
@@ -121,8 +124,9 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
   r.set_textures({*procedural_texture("brick", 256), *procedural_texture("grass", 256)});
   r.set_tam(hatching_tam(256));
   s.width = s.height = g_frame;
-  const double plain = time_against(r, s, s).ms;
-  std::printf("| %s | plain DVR | %.0f | 1.00 |\n", label, plain);
+  const Timing plain = time_against(r, s, s);
+  std::printf("| %s | plain DVR | %.0f | %.0f | 1.00 | %.2f-%.2f |\n", label, plain.ms,
+              plain.plain_ms, plain.ratio_lo, plain.ratio_hi);
   const Variant variants[] = {
       {"color", effect_bit(Effect::color)},
       {"color + bump", effect_bit(Effect::color) | effect_bit(Effect::bump)},
@@ -154,21 +158,33 @@ void bench_one(const char* label, const Grid<float>& volume, const UvwVolume& uv
       t.layers[0].scale_u = 4.002f;
       const double bake = r.render(t, false).bake_ms;
       t.layers[0].scale_u = 4;
-      std::printf("| %s | displacement bake (once per setting) | %.0f | |\n", label, bake);
+      std::printf("| %s | displacement bake (once per setting) | %.0f | | | |\n", label, bake);
     }
     const Timing m = time_against(r, t, s);
-    std::printf("| %s | %s | %.0f | %.2f |\n", label, v.name, m.ms, m.ratio);
+    std::printf("| %s | %s | %.0f | %.0f | %.2f | %.2f-%.2f |\n", label, v.name, m.ms, m.plain_ms,
+                m.ratio, m.ratio_lo, m.ratio_hi);
   }
   if (!selected("no empty-space skipping")) return;
   RenderSettings nos = s;
   nos.empty_space_skipping = false;
   const Timing m = time_against(r, nos, s);
-  std::printf("| %s | plain DVR, no empty-space skipping | %.0f | %.2f |\n", label, m.ms, m.ratio);
+  std::printf("| %s | plain DVR, no empty-space skipping | %.0f | %.0f | %.2f | %.2f-%.2f |\n",
+              label, m.ms, m.plain_ms, m.ratio, m.ratio_lo, m.ratio_hi);
 }
 
 }  // namespace
 
+constexpr const char* kUsage = R"(usage: strata_bench_render [SHARED_DATA_DIR [FILTER]]
+ms per frame of plain DVR and of each texturing effect, and their ratio (frames interleaved
+with plain ones), on a sphere phantom and the cranium CT (default: ../shared/data). FILTER
+keeps the variants whose name contains it or one of its '|'-separated parts, e.g.
+"color + alpha|solid".
+Environment: STRATA_BENCH_FRAMES (frames per variant, 11), STRATA_BENCH_FRAME (frame side,
+512), STRATA_BENCH_VOXELS (resample to N^3), STRATA_BENCH_UVW (a cache of the cranium's
+parametrization). See docs/benchmarks.md.)";
+
 int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   const fs::path shared = argc > 1 ? fs::path(argv[1]) : fs::path(STRATA_SHARED_DATA);
   if (argc > 2) g_filter = argv[2];
   g_frame = env_int("STRATA_BENCH_FRAME", 512, 16, 8192);
@@ -178,7 +194,11 @@ int main(int argc, char** argv) {
       "renderer: %s; %dx%d, sample distance 0.5 voxel, median of %d frames, each variant's "
       "interleaved with plain frames (ratio)\n\n",
       gl::Context::shared().renderer().c_str(), g_frame, g_frame, g_frames);
-  std::printf("| volume | variant | ms/frame | ratio to plain |\n|---|---|---|---|\n");
+  // The plain frames' ms beside each variant's: the machine's speed drifts between variants,
+  // so a variant's ms divided by the first row's need not be its ratio.
+  std::printf(
+      "| volume | variant | ms/frame | its plain frames, ms | ratio to plain (median of pairs) | "
+      "middle half of the pairs' ratios |\n|---|---|---|---|---|---|\n");
   {
     const PhantomOptions opt{.size = g_voxels > 0 ? g_voxels : 128};
     RenderSettings s;

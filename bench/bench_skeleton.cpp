@@ -30,7 +30,12 @@ void row(const std::string& what, const Mask& m) {
 
 }  // namespace
 
+constexpr const char* kUsage = R"(usage: strata_bench_skeleton [SHARED_DATA_DIR]
+Step 1 end to end (each stage timed, peak memory) on phantoms and the cranium CT's head
+mask (default: ../shared/data). See docs/benchmarks.md.)";
+
 int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   const std::filesystem::path shared = argc > 1 ? argv[1] : STRATA_SHARED_DATA;
   std::printf(
       "| object | voxels | nodes / leaves / forks | field s | critical s | pathlines s | "

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_util.h"
 #include "strata/volume/io.h"
 #include "strata/volume/morphology.h"
 #include "strata/volume/topology.h"
@@ -70,7 +71,13 @@ void row(const char* what, double a, const char* a_name, double b, const char* b
 
 }  // namespace
 
+constexpr const char* kUsage = R"(usage: strata_bench_volume [SHARED_DATA_DIR]
+The readers by encoding, the distance-transform morphology against the brute-force ball it
+replaces, and the topology check, on SHARED_DATA_DIR/cranium-ct (default: the repository's
+../shared/data). See docs/benchmarks.md.)";
+
 int main(int argc, char** argv) {
+  if (const int rc = strata::bench::start(argc, argv, kUsage); rc >= 0) return rc;
   const fs::path shared = argc > 1 ? fs::path(argv[1]) : fs::path(STRATA_SHARED_DATA);
   const fs::path tmp = fs::temp_directory_path() / "strata-bench";
   fs::create_directories(tmp);

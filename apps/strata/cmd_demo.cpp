@@ -595,8 +595,7 @@ int run_demo(const DemoArgs& a, const Globals& globals) {
   if (a.scan.empty() && parse_downsample(a.downsample) != 1)
     throw InputError("--downsample", "parametrizes the --scan FILE coarser; give --scan too");
   std::error_code ec;
-  if (fs::exists(a.output, ec) && !fs::is_directory(a.output, ec))
-    throw InputError(a.output, "exists and is not a directory");
+  check_writable_folder(a.output);
   // The scan first: a bad file or spec fails before any work, and before any output.
   std::optional<Object> scan;
   if (!a.scan.empty()) scan = parametrize_scan(a, globals);

@@ -1,6 +1,7 @@
 // strata parametrize FILE --outer SPEC [--layer SPEC[@W] ...] -o NAME.uvw.nrrd: steps 1-5 of the
 // paper, the <u, v, w> of every object voxel (NAME.uvw.nrrd) and the report (NAME.uvw.json).
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -85,6 +86,10 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   }
   // Every output before the work (minutes on a clinical CT): a name that cannot be written
   // fails at once, and nothing is written when one of them would fail at the end.
+  std::string ext = fs::path(a.output).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".nrrd")
+    throw InputError(a.output, "the parametrization is a NRRD volume: name it NAME.uvw.nrrd");
   check_writable(a.output);
   check_writable(sidecar_path(a.output));
   if (!a.keep_stages.empty()) check_writable_folder(a.keep_stages);

@@ -106,6 +106,9 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
       // file no longer leaves the uvw and its report behind.
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 -o " + q(dir / "no/x.uvw.nrrd"),
        "no/x.uvw.nrrd: its folder"},
+      // The uvw is a NRRD whatever the name says: a .png name would hold NRRD bytes.
+      {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 -o " + q(dir / "x.png"),
+       "x.png: the parametrization is a NRRD volume: name it NAME.uvw.nrrd"},
       {"parametrize " + q(dir / "s.nrrd") + " --outer iso:500 --keep-stages " +
            q(dir / "s.nrrd" / "stages") + out,
        "s.nrrd is not a folder"},
@@ -117,6 +120,7 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
     EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.nrrd")) << c.args;
     EXPECT_FALSE(std::filesystem::exists(dir / "x.uvw.json")) << c.args;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.png")) << c.args;
   }
 }
 

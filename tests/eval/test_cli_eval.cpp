@@ -41,7 +41,7 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
                         "w_histogram.png", "w_strata_z.png", "w_harmonic_z.png"})
     EXPECT_TRUE(std::filesystem::exists(dir / "report" / f)) << f;
   const auto j = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
-  for (const char* s : {"iso:500", "iso:1500"}) {  // 1500 sealed (:0)
+  for (const char* s : {"iso:500", "iso:1500:0"}) {  // a sealed surface keeps its radius
     ASSERT_TRUE(j["stretch"].contains(s)) << s;
     for (const char* m : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
       ASSERT_TRUE(j["stretch"][s].contains(m)) << s << " " << m << ": " << j["surfaces"][s];
@@ -120,6 +120,23 @@ TEST(CliEval, BadInputIsOneLineAndExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(line_count(r.err), 1u) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "r3"));
+  // A value the scan never reaches, and one surface twice: no report of empty rows.
+  for (const char* isos : {" --iso 5000", " --iso 500 --iso iso:500"}) {
+    r = run_cli(base + isos + " -o " + q(dir / "r4"));
+    EXPECT_EQ(r.exit_code, 2) << isos;
+    EXPECT_EQ(line_count(r.err), 1u) << r.err;
+    EXPECT_NE(
+        r.err.find(std::string(isos).find("5000") != std::string::npos ? "values run from 0 to 3000"
+                                                                       : "given twice"),
+        std::string::npos)
+        << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "r4"));
+  }
+  // A report folder is made, not the folders above it (a mistyped path).
+  r = run_cli(base + " --iso 500 -o " + q(dir / "no" / "such" / "r5"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "no"));
   // The current folder is never a report folder.
   r = run_cli(base + " --iso 500 --no-baselines --phantom-size 0 -o .");
   EXPECT_EQ(r.exit_code, 2);

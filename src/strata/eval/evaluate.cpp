@@ -56,9 +56,12 @@ std::vector<Vec2> unit_box(const std::vector<Vec2>& uv) {
   return out;
 }
 
-std::string iso_name(float iso) {
+/// The surface's key in the report: "iso:500", sealed "iso:750:3" (two --iso of one value and
+/// different sealing are two surfaces).
+std::string surface_name(const SurfaceSpec& sp) {
   std::ostringstream s;
-  s << "iso:" << iso;
+  s << "iso:" << sp.iso;
+  if (sp.close >= 0) s << ":" << sp.close;
   return s.str();
 }
 
@@ -113,7 +116,7 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
                              const Mask* outer) {
   SurfaceEval out;
   const float iso = surface.iso;
-  out.name = iso_name(iso);
+  out.name = surface_name(surface);
   auto& info = out.info;
   const auto t0 = std::chrono::steady_clock::now();
   const TriMesh mesh =
@@ -198,12 +201,19 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   auto report = [&](std::string_view stage, double f) {
     if (progress) progress(stage, f);
   };
+  float value_lo = scan.data.empty() ? 0 : scan.data[0], value_hi = value_lo;
+  for (float x : scan.data) value_lo = std::min(value_lo, x), value_hi = std::max(value_hi, x);
   std::vector<std::string> specs;
   for (const auto& sp : opt.surfaces) {
-    std::ostringstream t;
-    t << iso_name(sp.iso);
-    if (sp.close >= 0) t << ":" << sp.close;
-    specs.push_back(t.str());
+    specs.push_back(surface_name(sp));
+    if (std::count(specs.begin(), specs.end(), specs.back()) > 1)
+      throw InputError("--iso " + specs.back(), "given twice");
+    // Inside is value >= iso: no surface unless some voxels are below and some reach it.
+    if (!(sp.iso > value_lo && sp.iso <= value_hi)) {
+      std::ostringstream why;
+      why << "no isosurface there: the scan's values run from " << value_lo << " to " << value_hi;
+      throw InputError("--iso " + specs.back(), why.str());
+    }
   }
   j["options"] = {{"surfaces", specs}, {"step", opt.step},
                   {"tau", opt.tau},    {"baselines", opt.baselines},

@@ -293,6 +293,7 @@ fs::path check_report_dir(const fs::path& dir_arg) {
   }
   // The report is written beside it first (NAME.tmp-report), then moved into place.
   try {
+    check_writable_folder(dir);
     check_writable_folder(dir.has_parent_path() ? dir.parent_path() : fs::path("."));
   } catch (const InputError& e) {
     throw InputError(dir.string(), e.reason());

@@ -56,17 +56,18 @@ void check_writable(const fs::path& path) {
 
 void check_writable_folder(const fs::path& dir) {
   std::error_code ec;
-  fs::path at = dir.empty() ? fs::path(".") : dir;
-  if (fs::exists(at, ec) && !fs::is_directory(at, ec))
-    throw InputError(dir.string(), "exists and is not a folder");
-  // The nearest folder that exists: the one the missing ones will be created in.
-  while (!fs::exists(at, ec) && at.has_parent_path() && at.parent_path() != at)
-    at = at.parent_path();
-  if (!fs::exists(at, ec)) at = ".";
-  const std::string why = folder_problem(at);
-  if (!why.empty())
-    throw InputError(dir.string(),
-                     (at == dir ? "the folder " : "its folder ") + at.string() + " " + why);
+  const fs::path at = dir.empty() ? fs::path(".") : dir;
+  if (fs::exists(at, ec)) {
+    if (!fs::is_directory(at, ec)) throw InputError(dir.string(), "exists and is not a folder");
+    const std::string why = folder_problem(at);
+    if (!why.empty()) throw InputError(dir.string(), "the folder " + why);
+    return;
+  }
+  // Created, but not the folders above it: a mistyped path (/data/sacn/out) is an error, not a
+  // new tree.
+  const fs::path parent = at.has_parent_path() ? at.parent_path() : fs::path(".");
+  const std::string why = folder_problem(parent);
+  if (!why.empty()) throw InputError(dir.string(), "its folder " + parent.string() + " " + why);
 }
 
 void write_atomically(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {

@@ -13,8 +13,9 @@ namespace strata {
 /// write_atomically.
 void check_writable(const std::filesystem::path& path);
 
-/// The same for an output folder that is created if missing: it, or the nearest folder above it
-/// that exists, is a folder that takes a new file.
+/// The same for an output folder that is created if missing: it is a folder that takes a new
+/// file, or it does not exist and the folder above it does and takes a new file (the folders
+/// above are never created: a mistyped path fails instead of making a new tree).
 void check_writable_folder(const std::filesystem::path& dir);
 
 /// Calls `write(tmp_path)`, then renames tmp_path to `path`.  If `write` throws, the temporary

@@ -7,6 +7,8 @@ add_library(strata STATIC ${STRATA_SOURCES})
 target_include_directories(strata PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(strata PRIVATE ${STRATA_WARNINGS})
+set_source_files_properties(strata/util/version.cpp PROPERTIES
+                            COMPILE_DEFINITIONS STRATA_VERSION="${PROJECT_VERSION}")
 target_link_libraries(strata PUBLIC nlohmann_json::nlohmann_json Threads::Threads
                       PRIVATE strata_teem strata_nifti strata_gdcm ZLIB::ZLIB PkgConfig::FFTW3 ${FFTW3_THREADS_LIBRARY} Eigen3::Eigen)
 

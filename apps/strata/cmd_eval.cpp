@@ -1,11 +1,15 @@
 // strata eval FILE NAME.uvw.nrrd --iso A [--iso B ...] -o REPORT_DIR: the evaluation of §5.2
 // (Table 1, Figs. 17 and 18) as one report; see docs/eval.md.
+#include <fstream>
 #include <iostream>
 
 #include "commands.h"
+#include "strata/eval/baselines.h"
 #include "strata/eval/evaluate.h"
+#include "strata/param/param_io.h"
 #include "strata/util/error.h"
 #include "strata/util/progress.h"
+#include "strata/util/version.h"
 #include "strata/volume/io.h"
 #include "strata/volume/resample.h"
 
@@ -51,6 +55,18 @@ int run_eval(EvalArgs& a, const Globals& g) {
   nlohmann::ordered_json j;
   j["input"] = a.file;
   j["param"] = a.param;
+  // How the report was made: what a reader needs to reproduce it (no clock time, so that the
+  // same input and options give the same report).
+  j["made_by"] = {{"strata", version()}, {"cgal", eval::cgal_version()}};
+  const std::filesystem::path sidecar = sidecar_path(a.param);
+  if (std::ifstream in(sidecar); in) {
+    const auto pj = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (pj.is_object() && pj.contains("options"))
+      j["param_options"] = pj["options"];
+    else
+      std::cerr << "warning: " << sidecar.string()
+                << ": not a parametrization report (its options are not in the report)\n";
+  }
   if (resampled) j["scan_resampled_to"] = dims_text(uvw.geom.dims);
   for (const auto& item : r.json.items()) j[item.key()] = item.value();
   r.json = std::move(j);
@@ -65,14 +81,15 @@ int run_eval(EvalArgs& a, const Globals& g) {
 Run add_eval(CLI::App& app, const Globals& g) {
   auto a = std::make_shared<EvalArgs>();
   auto* sub = app.add_subcommand(
-      "eval", "§5.2: stretch of Strata and CGAL's parametrizations (Table 1), Figs. 17 and 18");
+      "eval", "§5: stretch of Strata and CGAL's parametrizations (Table 1), Figs. 11, 13, 15-18");
   sub->add_option("FILE", a->file, "The scan")->required();
   sub->add_option("PARAM", a->param, "Its parametrization, NAME.uvw.nrrd")->required();
   sub->add_option("--iso", a->isos,
                   "Surface to measure: V (the isosurface of value V) or V:R (sealed: the largest "
                   "component of value >= V closed by R voxels, cavities filled); repeatable")
       ->required();
-  sub->add_option("-o,--output", a->output, "Report folder (report.json, index.md, index.html)")
+  sub->add_option("-o,--output", a->output,
+                  "Report folder (report.json, index.md, index.html, table1.csv)")
       ->required();
   sub->add_option("--step", a->opt.step, "Extract the isosurfaces every N voxels")
       ->check(CLI::Range(1, 16));

@@ -3,10 +3,12 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <string>
 
 #include "commands.h"
 #include "strata/util/error.h"
 #include "strata/util/memory.h"
+#include "strata/util/version.h"
 
 int main(int argc, char** argv) {
   strata::keep_freed_memory();  // util/memory.h: no fresh page faults for reused arrays
@@ -14,7 +16,7 @@ int main(int argc, char** argv) {
       "Strata: boundary-aware texturing of volume data (Unified Boundary-Aware Texturing for "
       "Interactive Volume Rendering)",
       "strata"};
-  app.set_version_flag("--version", "strata 0.1.0");
+  app.set_version_flag("--version", std::string("strata ") + strata::version());
   app.require_subcommand(1);
   app.fallthrough();  // --quiet after the subcommand too
   // Every option's default in --help ("[64]"); the subcommands inherit it.

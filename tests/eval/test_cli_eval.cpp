@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "strata/render/image.h"
@@ -83,7 +84,34 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
     EXPECT_GT(light, 500) << f;
     EXPECT_GT(blue, 500) << f;
   }
+  // How it was made, and Table 1 as CSV: one row per surface and method, the JSON's figures.
+  EXPECT_FALSE(j["made_by"]["strata"].get<std::string>().empty());
+  EXPECT_FALSE(j["made_by"]["cgal"].get<std::string>().empty());
+  EXPECT_EQ(j["param_options"]["outer"], "iso:500");
+  EXPECT_EQ(j["param_options"]["layers"][0], "iso:1500");
+  std::istringstream csv(read_file(dir / "report" / "table1.csv"));
+  std::string row;
+  std::getline(csv, row);
+  EXPECT_EQ(row.rfind("surface,method,l2_raw,l2,", 0), 0u) << row;
+  std::size_t rows = 0, expected = 0;
+  for (const auto& s : j["stretch"].items()) expected += s.value().size();
+  while (std::getline(csv, row)) {
+    ++rows;
+    std::istringstream fields(row);
+    std::string surface, method, l2_raw;
+    std::getline(fields, surface, ',');
+    std::getline(fields, method, ',');
+    std::getline(fields, l2_raw, ',');
+    ASSERT_TRUE(j["stretch"].contains(surface)) << row;
+    const double want = j["stretch"][surface][method]["l2_raw"].get<double>();
+    EXPECT_NEAR(std::stod(l2_raw), want, 1e-7 * std::max(1.0, want)) << row;
+  }
+  EXPECT_EQ(rows, expected);
   const std::string md = read_file(dir / "report" / "index.md");
+  EXPECT_NE(md.find("Made by Strata"), std::string::npos);
+  EXPECT_NE(md.find("raw L2 (Table 1's figure)"), std::string::npos);
+  // The onion's skeleton is a point: the harmonic histogram's pile-up is explained.
+  EXPECT_NE(md.find("a point (a ball's)"), std::string::npos);
   EXPECT_NE(md.find("| Floater (MVC) |"), std::string::npos);
   EXPECT_NE(md.find("## Fig. 11"), std::string::npos);
   EXPECT_NE(md.find("## Fig. 15"), std::string::npos);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "strata/eval/plot.h"
 #include "strata/eval/volume_metrics.h"
 #include "strata/render/analytic_uvw.h"
 #include "strata/volume/phantom.h"
@@ -121,6 +122,35 @@ TEST(CubeCoverage, CountsTheCellsReached) {
   // The natural cylinder reaches the whole uv square.
   EXPECT_DOUBLE_EQ(cube_coverage(render::analytic_uvw(PhantomKind::cylinder, {.size = 32})).uv,
                    1.0);
+}
+
+TEST(Plot, AxisTopsAreShortNumbers) {
+  EXPECT_DOUBLE_EQ(nice_ceiling(0.6066), 0.8);
+  EXPECT_DOUBLE_EQ(nice_ceiling(0.98), 1.0);
+  EXPECT_DOUBLE_EQ(nice_ceiling(1.0), 1.0);
+  EXPECT_DOUBLE_EQ(nice_ceiling(1.3), 1.5);
+  EXPECT_DOUBLE_EQ(nice_ceiling(0.0213), 0.025);
+  EXPECT_DOUBLE_EQ(nice_ceiling(0), 1.0);
+  for (double v = 0.011; v < 300; v *= 1.37) {
+    EXPECT_GE(nice_ceiling(v), v);
+    EXPECT_LE(nice_ceiling(v), 1.34 * v);  // 8 -> 10 is the widest step
+  }
+}
+
+TEST(Plot, TheLegendStaysOffTheCurves) {
+  // A curve along the top (the torus series' uv coverage at 1): the legend moves to a bottom
+  // corner, where no curve is; its white box then hides none of the curve's pixels.
+  const Series top{{0, 0.5, 1}, {1, 1, 1}, {}, Rgb{30, 30, 200}, "along the top"};
+  const Series rise{{0, 1}, {0.5, 0.9}, {}, Rgb{200, 30, 30}, "rising"};
+  const render::Image img = line_plot({top, rise}, 0, 1, 0, 1, {"t", "x", "y"}, 560, 380);
+  const PlotArea a = plot_area({"t", "x", "y"}, 560, 380);
+  int blue_top = 0, blue_total = 0;
+  for (int x = int(a.left) + 2; x < int(a.right) - 2; ++x) {
+    const std::uint8_t* p = img.at(x, int(a.top));
+    blue_total += 1;
+    blue_top += p[2] > 150 && p[0] < 100 ? 1 : 0;
+  }
+  EXPECT_GT(blue_top, blue_total * 9 / 10) << "the curve along the top is covered";
 }
 
 }  // namespace

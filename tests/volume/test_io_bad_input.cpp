@@ -83,7 +83,14 @@ TEST(BadOutput, RefusedUpFrontNamingTheFileAndTheReason) {
     }
   }
   EXPECT_NO_THROW(check_writable(dir / "new.nrrd"));
-  EXPECT_NO_THROW(check_writable_folder(dir / "a/b/c"));  // created later, under dir
+  EXPECT_NO_THROW(check_writable_folder(dir / "a"));  // created later, in dir
+  // Not the folders above it: a mistyped path is an error, not a new tree.
+  try {
+    check_writable_folder(dir / "a/b/c");
+    ADD_FAILURE() << "a/b/c was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.reason().find("a/b does not exist"), std::string::npos) << e.what();
+  }
   EXPECT_NO_THROW(check_writable_folder(dir / "folder.nrrd"));
   EXPECT_THROW(check_writable_folder(dir / "file"), InputError);
   EXPECT_THROW(check_writable_folder(dir / "file/sub"), InputError);

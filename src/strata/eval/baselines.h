@@ -28,4 +28,7 @@ struct BaselineUv {
 /// points in world units.  One result per baseline_methods() entry, in that order.
 std::vector<BaselineUv> cgal_parametrizations(const TriMesh& disc);
 
+/// CGAL's version, e.g. "5.5.1" (the report's provenance).
+std::string cgal_version();
+
 }  // namespace strata::eval

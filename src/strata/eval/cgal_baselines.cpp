@@ -9,6 +9,7 @@
 #include <CGAL/Surface_mesh_parameterization/Mean_value_coordinates_parameterizer_3.h>
 #include <CGAL/Surface_mesh_parameterization/Two_vertices_parameterizer_3.h>
 #include <CGAL/Surface_mesh_parameterization/parameterize.h>
+#include <CGAL/version.h>
 
 #include <chrono>
 
@@ -79,5 +80,7 @@ std::vector<BaselineUv> cgal_parametrizations(const TriMesh& disc) {
       "lscm", disc));
   return out;
 }
+
+std::string cgal_version() { return CGAL_VERSION_STR; }
 
 }  // namespace strata::eval

@@ -279,10 +279,10 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   double ymax = 0;
   for (const auto& s : series)
     for (std::size_t i = 0; i < s.y.size(); ++i) ymax = std::max(ymax, s.y[i] + s.err[i]);
-  dp["plot_y_max"] = ymax;
+  dp["plot_y_max"] = nice_ceiling(ymax);  // the axis' top, as the caption gives it
   j["delta_profile"] = dp;
   r.images["delta_profile.png"] =
-      line_plot(series, 0, 1, 0, ymax > 0 ? ymax : 1,
+      line_plot(series, 0, 1, 0, nice_ceiling(ymax),
                 {"Fig. 18: delta profile", "w", "|delta uv| / |delta p| (mean, 1 s.d. band)"});
 
   // Fig. 17: w of the pipeline against harmonic w, histograms and mid slices.
@@ -324,10 +324,10 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   double hmax = 0;
   for (const auto& s : hist)
     for (double y : s.y) hmax = std::max(hmax, y);
-  wh["plot_y_max"] = hmax;
+  wh["plot_y_max"] = nice_ceiling(hmax * 1.05);
   j["w_histogram"] = wh;
   r.images["w_histogram.png"] =
-      line_plot(hist, 0, 1, 0, hmax > 0 ? hmax * 1.05 : 1,
+      line_plot(hist, 0, 1, 0, nice_ceiling(hmax * 1.05),
                 {"Fig. 17: w against harmonic w", "w", "fraction of the voxels"});
   // Fig. 13: the torus segment from nearly open to nearly closed, each parametrized by the
   // pipeline, and the share of the parameter cube it reaches.
@@ -478,6 +478,24 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
     md << "\n";
   }
   return md.str();
+}
+
+std::string stretch_table_csv(const nlohmann::ordered_json& report) {
+  std::ostringstream csv;
+  csv << "surface,method,l2_raw,l2,l2_trimmed,l2_median,linf,linf_raw,flipped,degenerate,"
+         "triangles\n";
+  csv.precision(9);
+  for (const auto& s : report.at("stretch").items())
+    for (const char* key : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
+      if (!s.value().contains(key)) continue;
+      const auto& v = s.value()[key];
+      csv << s.key() << "," << key << "," << v["l2_raw"].get<double>() << ","
+          << v["l2"].get<double>() << "," << v["l2_trimmed"].get<double>() << ","
+          << v["l2_median"].get<double>() << "," << v["linf"].get<double>() << ","
+          << v["linf_raw"].get<double>() << "," << v["flipped"].get<std::size_t>() << ","
+          << v["degenerate"].get<std::size_t>() << "," << v["triangles"].get<std::size_t>() << "\n";
+    }
+  return csv.str();
 }
 
 }  // namespace strata::eval

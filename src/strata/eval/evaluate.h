@@ -92,6 +92,9 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
 /// The stretch table of Table 1 (methods x surfaces) as Markdown: raw L2 (Table 1's numbers),
 /// normalised L2 and Linf, flipped triangles.
 std::string stretch_table_markdown(const nlohmann::ordered_json& report);
+/// The same figures as CSV, one row per surface and method (REPORT_DIR/table1.csv), every
+/// stretch figure with 9 significant digits.
+std::string stretch_table_csv(const nlohmann::ordered_json& report);
 
 /// One line per surface whose CGAL baselines are missing from the table, and why (the cut
 /// surface is no disc, or a method failed): the table's empty rows explained where it is printed.

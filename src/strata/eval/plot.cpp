@@ -44,6 +44,18 @@ void draw_text(render::Image& img, const std::string& s, int size, double x, dou
     }
 }
 
+}  // namespace
+
+double nice_ceiling(double v) {
+  if (!(v > 0) || !std::isfinite(v)) return 1;
+  const double p = std::pow(10.0, std::floor(std::log10(v)));
+  for (const double m : {1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0})
+    if (m * p >= v * (1 - 1e-9)) return m * p;
+  return 10 * p;
+}
+
+namespace {
+
 std::string tick(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", std::abs(v) < 1e-12 ? 0.0 : v);
@@ -118,17 +130,51 @@ render::Image line_plot(const std::vector<Series>& series, double x0, double x1,
     draw_text(img, text.x, 15, (a.left + a.right) / 2.0, height - 6, 0.5, 1, ink);
     draw_text(img, text.y, 15, 6, (a.top + a.bottom) / 2.0, 0, 0.5, ink, true);
     draw_text(img, text.title, 16, (a.left + a.right) / 2.0, 8, 0.5, 0, ink);
-    // The legend: a short line in the series' colour and its name, top right, on white.
-    int row = a.top + 10;
+    // The legend: a short line in the series' colour and its name, on white, in the corner
+    // of the plot that the curves cross least (top right when there is a tie).
+    std::vector<render::TextBitmap> names;
+    int box_w = 0, box_h = 4;
     for (const auto& s : series) {
       if (s.name.empty()) continue;
-      const render::TextBitmap t = render::rasterize_text(s.name, 13);
-      const int x = a.right - 12 - t.width;
-      for (int y = row - 8; y <= row + t.height - 6; ++y)
-        for (int xx = x - 30; xx <= a.right - 6; ++xx) blend(img, xx, y, {255, 255, 255}, 0.85);
-      line(img, x - 26, row + t.height / 2.0 - 1, x - 6, row + t.height / 2.0 - 1, s.color);
-      draw_text(img, s.name, 13, x, row, 0, 0, ink);
-      row += t.height + 6;
+      names.push_back(render::rasterize_text(s.name, 13));
+      box_w = std::max(box_w, names.back().width + 40);
+      box_h += names.back().height + 6;
+    }
+    if (!names.empty()) {
+      struct Corner {
+        int x, y;
+      };
+      const Corner corners[] = {{int(a.right) - 6 - box_w, int(a.top) + 4},
+                                {int(a.left) + 6, int(a.top) + 4},
+                                {int(a.right) - 6 - box_w, int(a.bottom) - 4 - box_h},
+                                {int(a.left) + 6, int(a.bottom) - 4 - box_h}};
+      auto crossings = [&](const Corner& c) {
+        int n = 0;
+        for (const auto& s : series)
+          for (std::size_t i = 0; i + 1 < s.x.size(); ++i)
+            for (int k = 0; k < 16; ++k) {  // points along each segment, in pixels
+              const double t = k / 16.0;
+              const double x = px(s.x[i] + t * (s.x[i + 1] - s.x[i]));
+              const double y = py(s.y[i] + t * (s.y[i + 1] - s.y[i]));
+              n += x >= c.x && x <= c.x + box_w && y >= c.y && y <= c.y + box_h ? 1 : 0;
+            }
+        return n;
+      };
+      const Corner* best = &corners[0];
+      for (const Corner& c : corners)
+        if (crossings(c) < crossings(*best)) best = &c;
+      for (int y = best->y; y <= best->y + box_h; ++y)
+        for (int x = best->x; x <= best->x + box_w; ++x) blend(img, x, y, {255, 255, 255}, 0.9);
+      int row = best->y + 4;
+      std::size_t k = 0;
+      for (const auto& s : series) {
+        if (s.name.empty()) continue;
+        const render::TextBitmap& t = names[k++];
+        const double mid = row + t.height / 2.0 - 1;
+        line(img, best->x + 6, mid, best->x + 28, mid, s.color);
+        draw_text(img, s.name, 13, best->x + 34, row, 0, 0, ink);
+        row += t.height + 6;
+      }
     }
   } catch (const InputError&) {
     // No label font (fonts-dejavu-core missing, or $STRATA_FONT wrong): the plot without words.

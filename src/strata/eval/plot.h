@@ -28,7 +28,8 @@ struct PlotText {
 
 /// Lines (and translucent bands) of every series on [x0, x1] x [y0, y1], white background, a
 /// frame and a light grid of 10 x 10 divisions, the values at every other grid line, the axes'
-/// names, the title and a legend of the named series (top right).  Without the label font
+/// names, the title and a legend of the named series (in the corner the curves cross least, top
+/// right on a tie).  Without the label font
 /// (render::label_font) the plot is drawn without its words.
 render::Image line_plot(const std::vector<Series>& series, double x0, double x1, double y0,
                         double y1, const PlotText& text = {}, int width = 560, int height = 380);
@@ -43,6 +44,10 @@ PlotArea plot_area(const PlotText& text, int width, int height);
 /// The rainbow map of Fig. 17 ([UBAT] after Li et al.): 0 red, through yellow, green and cyan,
 /// to 1 blue.
 Rgb rainbow(double t);
+
+/// The smallest of 1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6, 8 x 10^k at least v (1 for v <= 0): an axis
+/// top whose tick labels (fifths) are short numbers.
+double nice_ceiling(double v);
 
 /// Slice `index` across axis `axis` of a per-voxel field (NaN: black), coloured by rainbow();
 /// each voxel drawn as `scale` x `scale` pixels; the lower-numbered in-slice axis to the right,

@@ -33,9 +33,9 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
         "directly, so they are the references a surface-only method would give. The median is "
         "the robust figure; raw L2 can be decided by a few near-degenerate triangles. Flipped "
         "triangles are where the texture is mirrored: in Strata's read-back they sit where thin "
-        "parts fold on the voxel grid (ears, nostrils) and next to the seam band, while CGAL's "
-        "maps "
-        "of the mesh flip few or none (Floater's and the barycentric map, with their convex "
+        "parts fold on the voxel grid (on a head: the ears, the nostrils) and next to the seam "
+        "band, while CGAL's maps of the mesh flip few or none (Floater's and the barycentric map, "
+        "with their convex "
         "boundary, none in exact arithmetic). Figs. 18 and 17 describe "
         "this parametrization's interior; Figs. 13 and 11 (and the phantom curves of Fig. 18) "
         "are the paper's own experiments on built-in phantoms, not on this scan "
@@ -44,14 +44,16 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
   for (const auto& s : j["stretch"].items()) {
     const auto& m = s.value();
     if (!m.contains("strata")) continue;
+    // The lowest of CGAL's methods by `figure`: its name (empty: none on this surface) and value.
+    auto best_of = [&](const char* figure) {
+      std::pair<std::string, double> b{"", 0};
+      for (const char* key : {"floater", "conformal", "barycentric", "authalic", "lscm"})
+        if (m.contains(key) && (b.first.empty() || m[key][figure].get<double>() < b.second))
+          b = {key, m[key][figure].get<double>()};
+      return b;
+    };
     const double ours = m["strata"]["l2_median"].get<double>();
-    std::string best;
-    double theirs = 0;
-    for (const char* key : {"floater", "conformal", "barycentric", "authalic", "lscm"})
-      if (m.contains(key) && (best.empty() || m[key]["l2_median"].get<double>() < theirs)) {
-        best = key;
-        theirs = m[key]["l2_median"].get<double>();
-      }
+    const auto [best, theirs] = best_of("l2_median");
     const double tri = std::max(1.0, double(m["strata"]["triangles"].get<std::size_t>()));
     md << "* `" << s.key() << "`: Strata's median stretch " << fixed(ours, 3);
     if (!best.empty()) {
@@ -62,6 +64,15 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
     } else {
       md << " (no CGAL reference on this surface: see its line below the table)";
     }
+    // Raw L2 is the paper's Table 1 figure; a few near-degenerate triangles can decide it.
+    const auto [raw_best, raw_theirs] = best_of("l2_raw");
+    const double raw = m["strata"]["l2_raw"].get<double>(), l2 = m["strata"]["l2"].get<double>();
+    md << "; raw L2 (Table 1's figure) " << fixed(raw, 3);
+    if (!raw_best.empty()) md << " against " << fixed(raw_theirs, 3) << " for " << raw_best;
+    if (l2 > 2 * m["strata"]["l2_trimmed"].get<double>())
+      md << ", decided by a few near-degenerate triangles (L2 without the worst 0.1 % of the "
+            "area: "
+         << fixed(m["strata"]["l2_trimmed"].get<double>(), 3) << ")";
     md << "; " << fixed(100 * double(m["strata"]["flipped"].get<std::size_t>()) / tri, 1)
        << " % of its triangles flipped.\n";
   }
@@ -76,6 +87,11 @@ std::string index_markdown(const EvalReport& r) {
   if (j.contains("input"))
     md << "Scan `" << j["input"].get<std::string>() << "`, parametrization `"
        << j["param"].get<std::string>() << "`.\n\n";
+  if (j.contains("made_by"))
+    md << "Made by Strata " << j["made_by"]["strata"].get<std::string>() << " with CGAL "
+       << j["made_by"]["cgal"].get<std::string>() << "; the options are in `report.json` ("
+       << "`options`, and the parametrization's own as `param_options`), Table 1 also as "
+          "`table1.csv`.\n\n";
   md << reading_guide(j);
   md << "## Table 1: Sander et al.'s stretch\n\n"
      << "Each isosurface (marching tetrahedra, every " << j["options"]["step"].get<int>()
@@ -141,7 +157,16 @@ std::string index_markdown(const EvalReport& r) {
      << "Fraction of the object's voxels per w bin (x: w from 0 to 1, y: 0 to "
      << fixed(j["w_histogram"]["plot_y_max"].get<double>(), 4)
      << "). Red: the pipeline's w; blue: harmonic w (Laplace, w = 0 on the skeleton, 1 on the "
-        "outer surface, no layers of interest).\n\n"
+        "outer surface, no layers of interest).";
+  if (j["w_histogram"].contains("harmonic_solve")) {
+    const auto sk = j["w_histogram"]["harmonic_solve"]["skeleton_voxels"].get<std::size_t>();
+    if (sk <= 8)
+      md << " The skeleton is " << sk << " voxel(s) here, a point (a ball's): harmonic w from a "
+         << "point rises as 1 - r0 / r, so nearly all of it lies in the last bins. That is "
+            "the harmonic map's own behaviour, more extreme than around a curve, not a failed "
+            "solve.";
+  }
+  md << "\n\n"
      << "| the pipeline's w | harmonic w |\n|---|---|\n";
   for (const char* axis : {"z", "y"}) {
     md << "| ![](w_strata_" << axis << ".png) | ";
@@ -314,6 +339,7 @@ void write_report(const fs::path& dir_arg, const EvalReport& r) {
     const std::string md = index_markdown(r);
     write_file(tmp / "index.md", md);
     write_file(tmp / "index.html", to_html(md));
+    write_file(tmp / "table1.csv", stretch_table_csv(r.json));
     for (const auto& [name, img] : r.images) render::write_png(tmp / name, img);
   } catch (...) {
     fs::remove_all(tmp, ec);

@@ -1,0 +1,7 @@
+#include "strata/util/version.h"
+
+namespace strata {
+
+const char* version() { return STRATA_VERSION; }
+
+}  // namespace strata

@@ -55,8 +55,8 @@ int run_eval(EvalArgs& a, const Globals& g) {
   nlohmann::ordered_json j;
   j["input"] = a.file;
   j["param"] = a.param;
-  // How the report was made: what a reader needs to reproduce it (no clock time, so that the
-  // same input and options give the same report).
+  // How the report was made: what a reader needs to reproduce it (no date: apart from the
+  // seconds of each part, the same input and options give the same report).
   j["made_by"] = {{"strata", version()}, {"cgal", eval::cgal_version()}};
   const std::filesystem::path sidecar = sidecar_path(a.param);
   if (std::ifstream in(sidecar); in) {
@@ -103,6 +103,9 @@ Run add_eval(CLI::App& app, const Globals& g) {
   sub->add_option("--pad", a->opt.pad,
                   "Grow the parametrization by N voxels (seam-aware) before reading uv back")
       ->check(CLI::Range(0, 8));
+  sub->add_flag("--delta-relative", a->opt.delta_relative,
+                "Fig. 18: each curve divided by its value at the surface (the scan in world "
+                "units and the phantoms in voxels on one scale)");
   sub->add_flag("--no-baselines", a->no_baselines, "Skip CGAL's parametrizations");
   sub->add_flag("--no-harmonic", a->no_harmonic, "Skip the harmonic w of Fig. 17");
   return [a, &g] { return run_eval(*a, g); };

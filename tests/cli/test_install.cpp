@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <regex>
+#include <vector>
 
 #include "strata/render/image.h"
 #include "strata/render/uvw.h"
@@ -42,15 +43,25 @@ TEST(Install, AProjectOfItsOwnBuildsAgainstTheInstalledPackageAndRuns) {
       cmake + " --install " + test::quoted(STRATA_BINARY_DIR) + " --prefix " + test::quoted(prefix),
       tmp / "install.log");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"bin/strata", "include/strata/param/pipeline.h",
-                        "include/strata/render/renderer.h", "lib/cmake/Strata/StrataConfig.cmake"})
+  for (const char* f :
+       {"bin/strata", "include/strata/param/pipeline.h", "include/strata/render/renderer.h"})
     EXPECT_TRUE(fs::exists(prefix / f)) << f;
-  // Nothing of the build tree or the sources is named by the installed package.
-  const std::string targets =
-      test::read_file(prefix / "lib/cmake/Strata/StrataTargets.cmake") +
-      test::read_file(prefix / "lib/cmake/Strata/StrataTargets-release.cmake");
-  EXPECT_EQ(targets.find(STRATA_BINARY_DIR), std::string::npos);
-  EXPECT_EQ(targets.find(STRATA_SOURCE_DIR), std::string::npos);
+  // The package, wherever GNUInstallDirs put it (lib/ or lib/<multiarch>/ for a /usr prefix),
+  // and nothing of the build tree or the sources named in any of its files.
+  std::vector<fs::path> package;
+  for (const auto& e : fs::recursive_directory_iterator(prefix))
+    if (e.path().parent_path().filename() == "Strata" && e.path().extension() == ".cmake")
+      package.push_back(e.path());
+  const auto config = std::find_if(package.begin(), package.end(), [](const fs::path& p) {
+    return p.filename() == "StrataConfig.cmake";
+  });
+  ASSERT_NE(config, package.end()) << "no StrataConfig.cmake under " << prefix;
+  EXPECT_GE(package.size(), 4u);  // Config, ConfigVersion, Targets, Targets-<config>
+  for (const fs::path& f : package) {
+    const std::string text = test::read_file(f);
+    EXPECT_EQ(text.find(STRATA_BINARY_DIR), std::string::npos) << f;
+    EXPECT_EQ(text.find(STRATA_SOURCE_DIR), std::string::npos) << f;
+  }
 
   // The installed tool runs on its own.
   r = run_shell(test::quoted(prefix / "bin/strata") + " --version", tmp / "version.log");

@@ -145,6 +145,35 @@ TEST(Baselines, NoFlipsOnADiscLikePhantomSurface) {
     ASSERT_TRUE(grey.rgba[p] == grey.rgba[p + 1] && grey.rgba[p + 1] == grey.rgba[p + 2]);
 }
 
+TEST(Evaluate, TheRelativeDeltaProfileIsEachCurveOverItsSurfaceValue) {
+  const PhantomOptions po{.size = 32};
+  const Grid<float> scan = make_phantom(PhantomKind::sphere, po).volume;
+  const render::UvwVolume uvw = render::analytic_uvw(PhantomKind::sphere, po);
+  EvalOptions opt;
+  opt.baselines = opt.harmonic = false;
+  opt.phantom_size = 24;
+  opt.torus_closures.clear();
+  opt.sweep_settings.clear();
+  opt.checker_size = opt.raycast_size = 0;
+  EXPECT_FALSE(evaluate(scan, uvw, opt).json["delta_profile"].contains("plotted"));
+  opt.delta_relative = true;
+  const auto dp = evaluate(scan, uvw, opt).json["delta_profile"];
+  EXPECT_TRUE(dp["relative_to_outer_bin"].get<bool>());
+  for (const char* key : {"input", "cylinder_natural", "cylinder_strata"}) {
+    const auto mean = dp[key]["mean"].get<std::vector<double>>();
+    const auto shown = dp["plotted"][key].get<std::vector<double>>();
+    ASSERT_EQ(shown.size(), mean.size()) << key;
+    std::size_t outer = mean.size() - 1;
+    while (outer > 0 && !(mean[outer] > 0)) --outer;
+    EXPECT_DOUBLE_EQ(shown[outer], 1.0) << key;
+    for (std::size_t i = 0; i < mean.size(); ++i)
+      EXPECT_NEAR(shown[i] * mean[outer], mean[i], 1e-12 * std::max(1.0, mean[i])) << key << i;
+  }
+  // The natural cylinder's distortion falls as 1 / w: well above the surface's at w = 0.25.
+  const auto natural = dp["plotted"]["cylinder_natural"].get<std::vector<double>>();
+  EXPECT_GT(natural[natural.size() / 4], 2.0);
+}
+
 TEST(Baselines, TableIsIdenticalAcrossRuns) {
   const SurfaceEval a = sphere_with_baselines(24), b = sphere_with_baselines(24);
   ASSERT_EQ(a.stretch.size(), b.stretch.size());

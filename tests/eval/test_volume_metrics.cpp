@@ -133,24 +133,43 @@ TEST(Plot, AxisTopsAreShortNumbers) {
   EXPECT_DOUBLE_EQ(nice_ceiling(0), 1.0);
   for (double v = 0.011; v < 300; v *= 1.37) {
     EXPECT_GE(nice_ceiling(v), v);
-    EXPECT_LE(nice_ceiling(v), 1.34 * v);  // 8 -> 10 is the widest step
+    EXPECT_LE(nice_ceiling(v), 1.34 * v);  // 1.5 -> 2, 3 -> 4, 6 -> 8: the widest steps
   }
 }
 
 TEST(Plot, TheLegendStaysOffTheCurves) {
-  // A curve along the top (the torus series' uv coverage at 1): the legend moves to a bottom
-  // corner, where no curve is; its white box then hides none of the curve's pixels.
-  const Series top{{0, 0.5, 1}, {1, 1, 1}, {}, Rgb{30, 30, 200}, "along the top"};
-  const Series rise{{0, 1}, {0.5, 0.9}, {}, Rgb{200, 30, 30}, "rising"};
-  const render::Image img = line_plot({top, rise}, 0, 1, 0, 1, {"t", "x", "y"}, 560, 380);
-  const PlotArea a = plot_area({"t", "x", "y"}, 560, 380);
-  int blue_top = 0, blue_total = 0;
-  for (int x = int(a.left) + 2; x < int(a.right) - 2; ++x) {
-    const std::uint8_t* p = img.at(x, int(a.top));
-    blue_total += 1;
-    blue_top += p[2] > 150 && p[0] < 100 ? 1 : 0;
+  // A curve high across the whole plot (under both top corners' legend) and one rising through
+  // the bottom left: the legend goes to the bottom right, the one corner no curve crosses; every
+  // pixel of both curves stays in its colour (a legend box over them would whiten them).
+  const Series high{{0, 0.5, 1}, {0.93, 0.93, 0.93}, {}, Rgb{30, 30, 200}, "high"};
+  const Series rise{{0, 1}, {0.1, 0.5}, {}, Rgb{200, 30, 30}, "rising"};
+  const PlotText text{"t", "x", "y"};
+  const render::Image img = line_plot({high, rise}, 0, 1, 0, 1, text, 560, 380);
+  const PlotArea a = plot_area(text, 560, 380);
+  const double pw = a.right - a.left, ph = a.bottom - a.top;
+  int on_high = 0, on_rise = 0, n = 0;
+  for (int x = a.left + 4; x < a.right - 4; ++x, ++n) {
+    const double f = (x - a.left) / pw;
+    const std::uint8_t* p = img.at(x, int(std::lround(a.bottom - 0.93 * ph)));
+    on_high += p[2] > 150 && p[0] < 100 ? 1 : 0;
+    const std::uint8_t* q = img.at(x, int(std::lround(a.bottom - (0.1 + 0.4 * f) * ph)));
+    on_rise += q[0] > 150 && q[2] < 100 ? 1 : 0;
   }
-  EXPECT_GT(blue_top, blue_total * 9 / 10) << "the curve along the top is covered";
+  EXPECT_GT(on_high, n * 95 / 100);
+  EXPECT_GT(on_rise, n * 95 / 100);
+  // The legend's words (dark ink) are in the bottom right quarter of the area.
+  auto ink = [&](int x0, int y0, int x1, int y1) {
+    int k = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const std::uint8_t* p = img.at(x, y);
+        k += p[0] < 90 && p[1] < 90 && p[2] < 90 ? 1 : 0;
+      }
+    return k;
+  };
+  const int mx = (a.left + a.right) / 2, my = (a.top + a.bottom) / 2;
+  EXPECT_GT(ink(mx, my, a.right - 2, a.bottom - 2), 30);
+  EXPECT_EQ(ink(a.left + 2, a.top + 2, a.right - 2, my), 0);
 }
 
 }  // namespace

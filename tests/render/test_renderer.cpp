@@ -282,7 +282,13 @@ TEST_F(RendererTest, AFrameDrawnInBandsIsTheSameFrameAndReportsEachBand) {
   std::vector<double> reports;
   const Frame banded =
       sphere().renderer.render(s, true, [&](std::string_view, double f) { reports.push_back(f); });
+  // A callback that throws (a cancelled render) leaves no band's scissor behind.
+  EXPECT_THROW(sphere().renderer.render(
+                   s, true, [](std::string_view, double) { throw std::runtime_error("cancel"); }),
+               std::runtime_error);
   sphere().renderer.set_band_pixels(std::size_t(1) << 21);
+  sphere().renderer.render(other);
+  EXPECT_EQ(sphere().renderer.render(s).color.rgba, whole.color.rgba);
   EXPECT_EQ(banded.color.rgba, whole.color.rgba);
   EXPECT_EQ(banded.first_hit.rgba, whole.first_hit.rgba);
   EXPECT_EQ(banded.hit_layer, whole.hit_layer);

@@ -83,7 +83,8 @@ TEST(BadOutput, RefusedUpFrontNamingTheFileAndTheReason) {
     }
   }
   EXPECT_NO_THROW(check_writable(dir / "new.nrrd"));
-  EXPECT_NO_THROW(check_writable_folder(dir / "a"));  // created later, in dir
+  EXPECT_NO_THROW(check_writable_folder(dir / "a"));                   // created later, in dir
+  EXPECT_NO_THROW(check_writable_folder((dir / "a").string() + "/"));  // as the README writes it
   // Not the folders above it: a mistyped path is an error, not a new tree.
   try {
     check_writable_folder(dir / "a/b/c");

@@ -1,5 +1,6 @@
 #include "strata/eval/evaluate.h"
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -59,10 +60,12 @@ std::vector<Vec2> unit_box(const std::vector<Vec2>& uv) {
 /// The surface's key in the report: "iso:500", sealed "iso:750:3" (two --iso of one value and
 /// different sealing are two surfaces).
 std::string surface_name(const SurfaceSpec& sp) {
-  std::ostringstream s;
-  s << "iso:" << sp.iso;
-  if (sp.close >= 0) s << ":" << sp.close;
-  return s.str();
+  // The shortest decimal that reads back as the isovalue: "500", "0.1", "500.0001".
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, sp.iso).ptr;
+  std::string s = "iso:" + std::string(buf, end);
+  if (sp.close >= 0) s += ":" + std::to_string(sp.close);
+  return s;
 }
 
 }  // namespace
@@ -218,7 +221,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   j["options"] = {{"surfaces", specs}, {"step", opt.step},
                   {"tau", opt.tau},    {"baselines", opt.baselines},
                   {"bins", opt.bins},  {"phantom_size", opt.phantom_size},
-                  {"pad", opt.pad}};
+                  {"pad", opt.pad},    {"delta_relative", opt.delta_relative}};
   nlohmann::ordered_json stretch = nlohmann::ordered_json::object(),
                          surfaces = nlohmann::ordered_json::object(),
                          seconds = nlohmann::ordered_json::object();
@@ -276,6 +279,20 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
                       "phantom, the pipeline (per voxel)"});
     seconds["cylinder_phantom"] = seconds_since(t0);
   }
+  dp["relative_to_outer_bin"] = opt.delta_relative;
+  if (opt.delta_relative) {
+    const char* keys[] = {"input", "cylinder_natural", "cylinder_strata"};
+    for (std::size_t k = 0; k < series.size(); ++k) {
+      Series& s = series[k];
+      // The outermost bin with pairs: the curve's value on the surface.
+      double outer = 0;
+      for (std::size_t i = s.y.size(); i-- > 0 && outer <= 0;) outer = s.y[i];
+      if (outer <= 0) continue;
+      for (double& y : s.y) y /= outer;
+      for (double& e : s.err) e /= outer;
+      dp["plotted"][keys[k]] = s.y;
+    }
+  }
   double ymax = 0;
   for (const auto& s : series)
     for (std::size_t i = 0; i < s.y.size(); ++i) ymax = std::max(ymax, s.y[i] + s.err[i]);
@@ -283,7 +300,9 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   j["delta_profile"] = dp;
   r.images["delta_profile.png"] =
       line_plot(series, 0, 1, 0, nice_ceiling(ymax),
-                {"Fig. 18: delta profile", "w", "|delta uv| / |delta p| (mean, 1 s.d. band)"});
+                {"Fig. 18: delta profile", "w",
+                 opt.delta_relative ? "delta / delta at the surface (mean, 1 s.d. band)"
+                                    : "|delta uv| / |delta p| (mean, 1 s.d. band)"});
 
   // Fig. 17: w of the pipeline against harmonic w, histograms and mid slices.
   report("harmonic w", 0);

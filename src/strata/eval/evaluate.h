@@ -51,6 +51,10 @@ struct EvalOptions {
   int bins = 20;          ///< w bins of the delta profile and the w histogram
   /// Size of the capped-cylinder phantom of the delta profile's reference (0: none).
   int phantom_size = 64;
+  /// Fig. 18's plot: each curve divided by its own outermost bin's mean, so that the scan (per
+  /// world unit) and the phantoms (per voxel) share one axis: "how many times the surface's
+  /// distortion" at each depth.  report.json keeps the profiles as measured.
+  bool delta_relative = false;
   bool harmonic = true;  ///< Fig. 17's harmonic w (a Laplace solve over the whole object)
   int pad = 2;           ///< layers of pad_uvw around the parametrized region for the read-back
   /// Fig. 13: torus phantoms (phantom_size) with these closures, parametrized by the pipeline.

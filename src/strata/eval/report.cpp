@@ -147,11 +147,17 @@ std::string index_markdown(const EvalReport& r) {
      << "![delta profile](delta_profile.png)\n\n"
      << "Mean of |delta uv| / |delta p| (p in the scan's world units) between face-adjacent "
         "voxels per w bin, with a band of one standard deviation; x: w from 0 to 1, y: 0 to "
-     << fixed(j["delta_profile"]["plot_y_max"].get<double>(), 4)
-     << ". Red: the input, per world unit of the scan (mm for a scanner's file); blue: the "
-        "capped-cylinder phantom's natural parametrization; green: the same phantom parametrized "
-        "by the pipeline (both per "
-        "voxel of the phantom): compare the curves' shapes, not their heights.\n\n";
+     << fixed(j["delta_profile"]["plot_y_max"].get<double>(), 4) << ".";
+  if (j["delta_profile"].value("relative_to_outer_bin", false))
+    md << " Each curve is divided by its own value in the outermost bin (`--delta-relative`): "
+          "1 is the surface's distortion, 3 three times as much. Red: the input; blue: the "
+          "capped-cylinder phantom's natural parametrization; green: the same phantom "
+          "parametrized by the pipeline. `report.json` has the profiles as measured.\n\n";
+  else
+    md << " Red: the input, per world unit of the scan (mm for a scanner's file); blue: the "
+          "capped-cylinder phantom's natural parametrization; green: the same phantom "
+          "parametrized by the pipeline (both per voxel of the phantom): compare the curves' "
+          "shapes, not their heights (`--delta-relative` puts them on one scale).\n\n";
   md << "## Fig. 17: w against harmonic w\n\n"
      << "![w histogram](w_histogram.png)\n\n"
      << "Fraction of the object's voxels per w bin (x: w from 0 to 1, y: 0 to "

@@ -955,7 +955,7 @@ Frame Renderer::render(const RenderSettings& s, bool picking, const ProgressFn& 
                          !eye_near_volume(cam.eye, m.extent, brick_size, m.dims);
   glUniform1i(loc("u_entry_on"), use_entry ? 1 : 0);
   glFinish();
-  const auto t0 = std::chrono::steady_clock::now();
+  auto t0 = std::chrono::steady_clock::now();
   if (use_entry) {
     m.entry->render(s.camera, cam, s.width, s.height);
     const GLuint entry_unit = m.entry->texture();
@@ -988,15 +988,27 @@ Frame Renderer::render(const RenderSettings& s, bool picking, const ProgressFn& 
   } else {
     // Bands from the top of the picture (GL's rows count from the bottom); each finished
     // before the next, so that the progress is the work done.
+    // The callback's own time (a progress bar's redraw) is not the frame's.
+    std::chrono::steady_clock::duration reporting{};
     glEnable(GL_SCISSOR_TEST);
     for (int top = rh; top > 0; top -= band_rows) {
       const int y0 = std::max(0, top - band_rows);
       glScissor(0, y0, rw, top - y0);
       glDrawArrays(GL_TRIANGLES, 0, 3);
       glFinish();
-      if (progress) progress("render", double(rh - y0) / double(rh));
+      if (!progress) continue;
+      const auto r0 = std::chrono::steady_clock::now();
+      try {
+        progress("render", double(rh - y0) / double(rh));
+      } catch (...) {
+        glDisable(GL_SCISSOR_TEST);  // the next frame must not inherit one band's scissor
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        throw;
+      }
+      reporting += std::chrono::steady_clock::now() - r0;
     }
     glDisable(GL_SCISSOR_TEST);
+    t0 += reporting;
   }
   const auto t1 = std::chrono::steady_clock::now();
   if (part) glDisable(GL_SCISSOR_TEST);

@@ -68,8 +68,8 @@ class Renderer {
   /// One frame.  With `picking` false, Frame::first_hit and hit_layer are left empty and the
   /// shader does not compute them (the first hit's refinement and uvw cost about a sixth of a
   /// plain frame on llvmpipe): for frames that are only looked at.
-  /// A frame of more than band_pixels() pixels is drawn in bands of rows, one draw each, with
-  /// `progress("render", fraction)` after each: a huge frame (8000 x 8000 on llvmpipe takes
+  /// A frame of more pixels than set_band_pixels' (2^21) is drawn in bands of rows, one draw each,
+  /// with `progress("render", fraction)` after each: a huge frame (8000 x 8000 on llvmpipe takes
   /// minutes) shows how far it is, and no single draw runs long enough for a GPU's watchdog.
   /// The pixels are the same as in one draw.
   Frame render(const RenderSettings& s, bool picking, const ProgressFn& progress);

@@ -56,7 +56,9 @@ void check_writable(const fs::path& path) {
 
 void check_writable_folder(const fs::path& dir) {
   std::error_code ec;
-  const fs::path at = dir.empty() ? fs::path(".") : dir;
+  fs::path at = dir.empty() ? fs::path(".") : dir.lexically_normal();
+  if (!at.empty() && at.filename().empty()) at = at.parent_path();  // "out/" -> "out"
+  if (at.empty()) at = ".";
   if (fs::exists(at, ec)) {
     if (!fs::is_directory(at, ec)) throw InputError(dir.string(), "exists and is not a folder");
     const std::string why = folder_problem(at);

@@ -434,6 +434,17 @@ TEST(RenderCli, BadTextureImageExits2) {
   const auto r = test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "o.png"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("junk.png: cannot read image"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(the scene's texture_layers[0].texture)"), std::string::npos) << r.err;
+  EXPECT_EQ(test::line_count(r.err), 1u) << r.err;
+  // The same file as another layer's detail texture: that key is named.
+  j = minimal();
+  j["texture_layers"][0]["detail"] = {{"texture", "junk.png"}};
+  test::write_file(dir / "d.json", j.dump());
+  const auto d = test::run_cli("render " + quoted(dir / "d.json") + " -o " + quoted(dir / "o.png"));
+  EXPECT_EQ(d.exit_code, 2);
+  EXPECT_NE(d.err.find("(the scene's texture_layers[0].detail.texture)"), std::string::npos)
+      << d.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.png"));
 }
 
 namespace {

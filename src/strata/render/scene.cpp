@@ -542,10 +542,28 @@ SceneData load_scene_data(const Scene& scene) {
                                   dims_text(d.volume.geom.dims) +
                                   " (parametrize this volume, or a --downsample of it)");
   }
-  for (const auto& t : scene.textures)
-    d.textures.push_back(t.procedural.empty()
-                             ? load_image(t.path)
-                             : *procedural_texture(t.procedural, scene.texture_size));
+  for (std::size_t k = 0; k < scene.textures.size(); ++k) {
+    const TextureSource& t = scene.textures[k];
+    if (!t.procedural.empty()) {
+      d.textures.push_back(*procedural_texture(t.procedural, scene.texture_size));
+      continue;
+    }
+    try {
+      d.textures.push_back(load_image(t.path));
+    } catch (const InputError& e) {
+      // The file's own reason, and which key of the scene named it.
+      std::string key;
+      const auto& layers = scene.settings.layers;
+      for (std::size_t i = 0; i < layers.size() && key.empty(); ++i) {
+        const int lo = layers[i].texture, hi = lo + std::max(1, layers[i].w_textures);
+        if (int(k) >= lo && int(k) < hi)
+          key = "texture_layers[" + std::to_string(i) + "].texture";
+        else if (layers[i].detail_texture == int(k))
+          key = "texture_layers[" + std::to_string(i) + "].detail.texture";
+      }
+      throw InputError(e.subject(), e.reason() + (key.empty() ? "" : " (the scene's " + key + ")"));
+    }
+  }
   int paint_size = 0;
   for (const auto& pi : scene.paint_images) {
     if (d.paint.layers.size() < scene.settings.layers.size())

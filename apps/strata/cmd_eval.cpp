@@ -83,7 +83,10 @@ Run add_eval(CLI::App& app, const Globals& g) {
   auto* sub = app.add_subcommand(
       "eval", "§5: stretch of Strata and CGAL's parametrizations (Table 1), Figs. 11, 13, 15-18");
   sub->add_option("FILE", a->file, "The scan")->required();
-  sub->add_option("PARAM", a->param, "Its parametrization, NAME.uvw.nrrd")->required();
+  sub->add_option("PARAM", a->param,
+                  "Its parametrization: NAME.uvw.nrrd, or another tool's as a 3-component float "
+                  "NRRD (u v w in [0, 1], NaN outside the object)")
+      ->required();
   sub->add_option("--iso", a->isos,
                   "Surface to measure: V (the isosurface of value V) or V:R (sealed: the largest "
                   "component of value >= V closed by R voxels, cavities filled); repeatable")

@@ -3,12 +3,15 @@
 // line, exit 2, no report).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
+#include "strata/render/analytic_uvw.h"
 #include "strata/render/image.h"
+#include "strata/render/uvw.h"
 #include "support/support.h"
 
 using strata::test::line_count;
@@ -175,4 +178,60 @@ TEST(CliEval, BadInputIsOneLineAndExitTwo) {
   r = run_cli(base + " --iso 500 --no-baselines --phantom-size 0 -o " + q(dir / "other"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(std::filesystem::exists(dir / "other" / "keep.txt"));
+}
+
+namespace {
+
+/// `uvw` as another tool might write it: a raw 3-component float NRRD, u v w, NaN outside (or
+/// `outside` instead of NaN).
+void write_three_components(const std::filesystem::path& p, const strata::render::UvwVolume& uvw,
+                            float outside = std::nanf("")) {
+  const auto& d = uvw.geom.dims;
+  std::string text = "NRRD0004\ntype: float\ndimension: 4\nsizes: 3 " + std::to_string(d[0]) + " " +
+                     std::to_string(d[1]) + " " + std::to_string(d[2]) +
+                     "\nspace: 3D-right-handed\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\n"
+                     "space origin: (0,0,0)\nencoding: raw\nendian: little\n\n";
+  for (const auto& t : uvw.data)
+    for (int c = 0; c < 3; ++c) {
+      const float v = t[3] > 0.5f ? t[std::size_t(c)] : outside;
+      text.append(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+  strata::test::write_file(p, text);
+}
+
+}  // namespace
+
+TEST(CliEval, AnotherToolsThreeComponentParametrizationGivesTheSameTable) {
+  // The sphere's natural <u,v,w> written by Strata (4 components) and as u v w with NaN outside:
+  // the same voxels are parametrized, so the table is the same, figure for figure.
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom sphere --size 32 -o " + q(dir / "s.nrrd")).exit_code, 0);
+  const auto uvw = strata::render::analytic_uvw(strata::PhantomKind::sphere, {.size = 32});
+  strata::render::write_uvw(dir / "own.uvw.nrrd", uvw);
+  write_three_components(dir / "other.nrrd", uvw);
+  const std::string opts = " --iso 500 --no-baselines --no-harmonic --phantom-size 0 -o ";
+  auto a =
+      run_cli("eval " + q(dir / "s.nrrd") + " " + q(dir / "own.uvw.nrrd") + opts + q(dir / "a"));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  auto b = run_cli("eval " + q(dir / "s.nrrd") + " " + q(dir / "other.nrrd") + opts + q(dir / "b"));
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const auto ja = nlohmann::json::parse(read_file(dir / "a" / "report.json"));
+  const auto jb = nlohmann::json::parse(read_file(dir / "b" / "report.json"));
+  EXPECT_EQ(ja["stretch"], jb["stretch"]);
+  EXPECT_EQ(ja["w_histogram"]["strata"], jb["w_histogram"]["strata"]);
+  EXPECT_GT(ja["stretch"]["iso:500"]["strata"]["triangles"].get<std::size_t>(), 1000u);
+  // Without NaN outside nothing says where the object ends; values outside [0, 1] are no uv.
+  write_three_components(dir / "full.nrrd", uvw, 0.0f);
+  auto c = run_cli("eval " + q(dir / "s.nrrd") + " " + q(dir / "full.nrrd") + opts + q(dir / "c"));
+  EXPECT_EQ(c.exit_code, 2);
+  EXPECT_EQ(line_count(c.err), 1u) << c.err;
+  EXPECT_NE(c.err.find("mark the voxels outside the object with NaN"), std::string::npos) << c.err;
+  auto scaled = uvw;
+  for (auto& t : scaled.data) t[0] *= 360;  // degrees, not [0, 1]
+  write_three_components(dir / "deg.nrrd", scaled);
+  auto e = run_cli("eval " + q(dir / "s.nrrd") + " " + q(dir / "deg.nrrd") + opts + q(dir / "e"));
+  EXPECT_EQ(e.exit_code, 2);
+  EXPECT_NE(e.err.find("u, v and w must lie in [0, 1]"), std::string::npos) << e.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "c"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "e"));
 }

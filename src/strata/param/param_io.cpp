@@ -85,9 +85,12 @@ ParamVolume read_param(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path.string(), "no such file");
   std::unique_ptr<Nrrd, NrrdDeleter> nr(nrrdNew());
   if (nrrdLoad(nr.get(), path.c_str(), nullptr)) throw InputError(path.string(), teem_message());
-  if (nr->dim != 4 || nr->axis[0].size != 4 || nr->type != nrrdTypeFloat)
+  // 4 components: Strata's own (u v w valid).  3: another tool's u v w, NaN outside the object.
+  const std::size_t comps = nr->dim == 4 ? nr->axis[0].size : 0;
+  if ((comps != 4 && comps != 3) || nr->type != nrrdTypeFloat)
     throw InputError(path.string(),
-                     "not a parametrization volume (expected 4 float components per voxel)");
+                     "not a parametrization volume (expected 4 float components per voxel, u v w "
+                     "valid, or 3, u v w with NaN outside the object)");
   ParamVolume p;
   Geometry& g = p.geom;
   const bool ras = nr->space == nrrdSpaceRightAnteriorSuperior;
@@ -111,12 +114,32 @@ ParamVolume read_param(const std::filesystem::path& path) {
   p.v.resize(n);
   p.w.resize(n);
   p.valid.resize(n);
+  std::size_t valid = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    p.u[i] = data[4 * i + 0];
-    p.v[i] = data[4 * i + 1];
-    p.w[i] = data[4 * i + 2];
-    p.valid[i] = data[4 * i + 3] > 0.5f ? 1 : 0;
+    const float* c = data + comps * i;
+    const bool inside = comps == 4
+                            ? c[3] > 0.5f
+                            : std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2]);
+    p.valid[i] = inside ? 1 : 0;
+    valid += inside ? 1 : 0;
+    // A 3-component file's NaN outside the object becomes 0; a 4-component file reads back as
+    // written.
+    const bool keep = comps == 4 || inside;
+    p.u[i] = keep ? c[0] : 0.0f;
+    p.v[i] = keep ? c[1] : 0.0f;
+    p.w[i] = keep ? c[2] : 0.0f;
+    if (comps == 3 && inside)
+      for (int k = 0; k < 3; ++k)
+        if (c[k] < -1e-4f || c[k] > 1 + 1e-4f)
+          throw InputError(path.string(), std::string("component ") + "uvw"[k] + " is " +
+                                              std::to_string(c[k]) + " at voxel " +
+                                              std::to_string(i) +
+                                              ": u, v and w must lie in [0, 1]");
   }
+  if (comps == 3 && valid == n)
+    throw InputError(path.string(),
+                     "3 components and no NaN: mark the voxels outside the object with NaN (or "
+                     "write a 4th component, 1 inside and 0 outside)");
   return p;
 }
 

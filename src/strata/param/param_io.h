@@ -13,8 +13,10 @@ namespace strata {
 /// Writes atomically (temporary name, then rename).  Throws InputError(path, reason).
 void write_param(const std::filesystem::path& path, const ParamVolume& p);
 
-/// Reads u, v, w and valid back (geom, u, v, w, valid; the reports stay empty).  Throws
-/// InputError(path, reason) for a file that is not a 4-component float parametrization volume.
+/// Reads u, v, w and valid back (geom, u, v, w, valid; the reports stay empty).  Also reads
+/// another tool's parametrization as a 3-component float NRRD (u v w, each in [0, 1]), valid
+/// where all three are finite: NaN marks the voxels outside the object.  Throws
+/// InputError(path, reason) for any other file.
 ParamVolume read_param(const std::filesystem::path& path);
 
 /// NAME.uvw.nrrd -> NAME.uvw.json; any other name: its extension replaced by .json.

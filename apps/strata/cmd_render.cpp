@@ -79,11 +79,13 @@ int run_render(const RenderArgs& a, const Globals& g) {
       break;
     }
   render::PaintSet paint = data.paint;
+  const std::string scene_name =
+      a.phantom.empty() ? a.scene : "--phantom";  // what paint errors name
   try {
     for (const std::string& w : render::apply_paint(paint, r, paint_settings, scene.paint))
-      std::cerr << "warning: " << (a.phantom.empty() ? a.scene : "--phantom") << ": " << w << "\n";
+      std::cerr << "warning: " << scene_name << ": " << w << "\n";
   } catch (const InputError& e) {
-    throw InputError(a.phantom.empty() ? a.scene : "--phantom", e.subject() + ": " + e.reason());
+    throw InputError(scene_name, e.subject() + ": " + e.reason());
   }
   const std::vector<render::Image> overlays = render::paint_array(paint, scene.settings.layers);
   if (!overlays.empty()) r.set_paint(overlays, paint.size);

@@ -62,6 +62,16 @@ RenderSettings settings() {
 }
 
 /// Renders with the paint uploaded (TextureLayer::paint set on a copy of s).
+/// A cutaway stroke through the outer shell (layer 0), opacity 0 in the region.
+PaintOp cutaway_of_outer(std::vector<std::array<float, 2>> polyline, float radius) {
+  PaintOp op;
+  op.kind = PaintKind::cutaway;
+  op.layer = 0;
+  op.polyline = std::move(polyline);
+  op.radius = radius;
+  return op;
+}
+
 Frame render_painted(const PaintSet& p, RenderSettings s) {
   const std::vector<Image> imgs = paint_array(p, s.layers);
   if (!imgs.empty()) onion().renderer.set_paint(imgs, p.size);
@@ -116,11 +126,7 @@ TEST(Paint, CutawayShowsTheLayerBeneathOnlyInTheRegion) {
   const RenderSettings s = settings();
   const Frame before = onion().renderer.render(s);
   PaintSet p;
-  PaintOp op;
-  op.kind = PaintKind::cutaway;
-  op.layer = 0;
-  op.polyline = {{34, 50}, {62, 44}};
-  op.radius = 8;
+  const PaintOp op = cutaway_of_outer({{34, 50}, {62, 44}}, 8);
   apply_paint(p, s, before, op);
   const Frame after = render_painted(p, s);
   if (std::getenv("STRATA_DUMP")) {
@@ -156,11 +162,7 @@ TEST(Paint, CutawayNarrowsWithDepthAndKeepsATranslucentSkin) {
   s.layers[0].w_layers = 4;
   const Frame f = onion().renderer.render(s);
   PaintSet p;
-  PaintOp op;
-  op.kind = PaintKind::cutaway;
-  op.layer = 0;
-  op.polyline = {{48, 48}};
-  op.radius = 10;
+  PaintOp op = cutaway_of_outer({{48, 48}}, 10);
   op.alpha = 0.4f;
   apply_paint(p, s, f, op);
   ASSERT_EQ(p.layers.at(0).opacity.size(), 4u);
@@ -280,11 +282,7 @@ TEST(Paint, ALabelInsideACutawaySaysItWillNotShowAndShowsOnTheLayerBeneath) {
   const RenderSettings s = settings();
   const Frame f = onion().renderer.render(s);
   PaintSet p;
-  PaintOp cut;
-  cut.kind = PaintKind::cutaway;
-  cut.layer = 0;
-  cut.polyline = {{48, 48}};
-  cut.radius = 22;
+  const PaintOp cut = cutaway_of_outer({{48, 48}}, 22);
   EXPECT_TRUE(apply_paint(p, s, f, cut).empty());
   const Frame opened = render_painted(p, s);
   PaintOp label;

@@ -1,10 +1,12 @@
 #include "strata/eval/evaluate.h"
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "strata/eval/baselines.h"
 #include "strata/eval/mesh.h"
@@ -57,6 +59,13 @@ std::vector<Vec2> unit_box(const std::vector<Vec2>& uv) {
   return out;
 }
 
+/// The lowest and highest value of the scan (0, 0 when empty).
+std::pair<float, float> value_range(const Grid<float>& scan) {
+  if (scan.data.empty()) return {0.0f, 0.0f};
+  const auto [lo, hi] = std::minmax_element(scan.data.begin(), scan.data.end());
+  return {*lo, *hi};
+}
+
 /// The surface's key in the report: "iso:500", sealed "iso:750:3" (two --iso of one value and
 /// different sealing are two surfaces).
 std::string surface_name(const SurfaceSpec& sp) {
@@ -101,8 +110,7 @@ Grid<float> sealed_field(const Grid<float>& scan, float iso, int close, const Ma
   region = clean_mask(std::move(region),
                       {.largest = true, .fill_cavities = true, .close_radius = close});
   if (outer) region = solid_layer_region(region, *outer);
-  float lo = scan.data.empty() ? 0 : scan.data[0], hi = lo;
-  for (float x : scan.data) lo = std::min(lo, x), hi = std::max(hi, x);
+  const auto [lo, hi] = value_range(scan);
   const float delta = std::max(1e-3f * (hi - lo), 1e-6f);
   Grid<float> f = scan;
   for (std::size_t n = 0; n < f.data.size(); ++n) {
@@ -204,8 +212,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   auto report = [&](std::string_view stage, double f) {
     if (progress) progress(stage, f);
   };
-  float value_lo = scan.data.empty() ? 0 : scan.data[0], value_hi = value_lo;
-  for (float x : scan.data) value_lo = std::min(value_lo, x), value_hi = std::max(value_hi, x);
+  const auto [value_lo, value_hi] = value_range(scan);
   std::vector<std::string> specs;
   for (const auto& sp : opt.surfaces) {
     specs.push_back(surface_name(sp));

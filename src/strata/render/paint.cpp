@@ -300,10 +300,10 @@ std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSetti
   const Frame f = r.render(s);
   std::vector<std::string> warnings;
   for (std::size_t i = 0; i < ops.size(); ++i) try {
-      // The scene's key, as its parse errors name it.
       for (const std::string& w : apply_paint(p, s, f, ops[i]))
         warnings.push_back("paint[" + std::to_string(i) + "]: " + w);
     } catch (const InputError& e) {
+      // The scene's key, as its parse errors name it.
       throw InputError("paint[" + std::to_string(i) + "]", e.reason());
     }
   return warnings;

@@ -185,6 +185,84 @@ TEST(Paint, ACutawayOnAFinerOverlayIsAsCleanAndNoWider) {
       << fine.wall_green << " against " << plain.wall_green << " of " << plain.wall;
 }
 
+/// A picking frame whose first hits' u is a staircase along x: `per_px` texels a pixel within a
+/// step of `step_px` pixels, then a jump of `jump` texels; v grows smoothly along y.  What a
+/// segmentation gives: its labels are steps, so the first hit's depth jumps a voxel every few
+/// pixels, and the ray's uv with it (uv drifts through a layer's thickness).
+Frame staircase_picks(int size, float per_px, int step_px, float jump) {
+  Frame f;
+  f.first_hit = {kPx, kPx, std::vector<float>(std::size_t(4 * kPx * kPx))};
+  f.hit_layer.assign(std::size_t(kPx * kPx), 0);
+  for (int y = 0; y < kPx; ++y)
+    for (int x = 0; x < kPx; ++x) {
+      float* h = &f.first_hit.rgba[4 * std::size_t(y * kPx + x)];
+      const float texel_u = 40.3f + float(x / step_px) * jump + float(x % step_px) * per_px;
+      h[0] = texel_u / float(size);
+      h[1] = (60.2f + 0.4f * float(y)) / float(size);
+      h[2] = 0.99f;
+      h[3] = 1;
+    }
+  return f;
+}
+
+// Footprints sized by central differences of such picks left lines of texels between the steps
+// that no pixel cleared; the layer's deeper samples landed there and showed through the opening
+// as rows of specks (the brain-skull labels' cranium at 512 texels: white dashes).  The pick
+// mesh covers every texel between neighbouring picks.
+TEST(Paint, ACutawayOverAStaircaseOfPicksLeavesNoTexelBetweenThem) {
+  const RenderSettings s = settings();
+  for (const float jump : {1.5f, 2.6f, 4.0f}) {
+    PaintSet p;
+    p.size = 512;
+    const Frame f = staircase_picks(p.size, 0.1f, 4, jump);
+    apply_paint(p, s, f, cutaway_of_outer({{48, 48}}, 20));
+    const Image& opacity = p.layers.at(0).opacity.at(0);
+    int between = 0, left = 0;
+    // Rows and columns well inside the opening: the picks of pixels 36..60 along x.
+    for (int y = 38; y <= 58; ++y) {
+      const int ty = int(std::floor(pick_at(f, 48, y).uvw[1] * float(p.size)));
+      const int tx0 = int(std::ceil(pick_at(f, 36, y).uvw[0] * float(p.size)));
+      const int tx1 = int(std::floor(pick_at(f, 60, y).uvw[0] * float(p.size)));
+      for (int tx = tx0; tx < tx1; ++tx) {
+        ++between;
+        left += opacity.at(tx, ty)[0] == 255 ? 1 : 0;
+      }
+    }
+    EXPECT_GT(between, 150);
+    EXPECT_EQ(left, 0) << left << " of " << between << " texels uncut with jumps of " << jump;
+  }
+}
+
+// The same mesh writes labels: a label over a staircase of picks is written without gaps.
+TEST(Paint, ALabelOverAStaircaseOfPicksHasNoGaps) {
+  RenderSettings s = settings();
+  PaintSet p;
+  p.size = 512;
+  const Frame f = staircase_picks(p.size, 0.1f, 4, 2.6f);
+  PaintOp op;
+  op.kind = PaintKind::label;
+  op.layer = 0;
+  op.text = "IIIIIIII";
+  op.text_size = 40;
+  op.at = {48, 48};
+  op.color = {0, 0, 0, 1};
+  apply_paint(p, s, f, op);
+  const Image& color = p.layers.at(0).color.at(0);
+  // Along the row through the label's middle, between its first and last covered texel, a
+  // texel is uncovered only where a glyph is not: runs of uncovered texels within a glyph's
+  // stem do not appear.  The stems of "I" are solid: count the covered runs; gaps would split
+  // them.
+  const int ty = int(std::floor(pick_at(f, 48, 48).uvw[1] * float(p.size)));
+  int runs = 0;
+  bool in = false;
+  for (int tx = 0; tx < p.size; ++tx) {
+    const bool c = color.at(tx, ty)[3] > 64;
+    runs += c && !in ? 1 : 0;
+    in = c;
+  }
+  EXPECT_EQ(runs, 8);
+}
+
 TEST(Paint, CutawayNarrowsWithDepthAndKeepsATranslucentSkin) {
   RenderSettings s = settings();
   s.layers[0].w_layers = 4;
@@ -241,6 +319,31 @@ TEST(Paint, BrushShrinksIntoDeeperWLayers) {
   const Frame after = render_painted(p, s);
   const auto* c = after.color.at(48, 46);
   EXPECT_GT(int(c[2]), int(c[0]) + 40);
+}
+
+// A translucent brush covers each texel once, however many pixels' footprints reach it: one
+// stroke of alpha 0.5 leaves coverage 0.5 everywhere it painted, not 0.75 where footprints
+// overlap.
+TEST(Paint, ATranslucentBrushBlendsEachTexelOnce) {
+  const RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  PaintSet p;
+  PaintOp op;
+  op.kind = PaintKind::brush;
+  op.layer = 0;
+  op.polyline = {{40, 40}, {56, 52}};
+  op.radius = 6;
+  op.color = {0, 0, 1, 0.5f};
+  apply_paint(p, s, f, op);
+  int painted = 0, other = 0;
+  for (const Image& img : p.layers.at(0).color)
+    for (std::size_t i = 3; i < img.rgba.size(); i += 4) {
+      if (img.rgba[i] == 0) continue;
+      ++painted;
+      other += img.rgba[i] == 128 ? 0 : 1;
+    }
+  EXPECT_GT(painted, 100);
+  EXPECT_EQ(other, 0) << other << " of " << painted << " texels blended more than once";
 }
 
 struct Centroid {

@@ -77,6 +77,12 @@ std::optional<std::array<std::array<float, 2>, 2>> texel_jacobian(const Frame& f
   return J;
 }
 
+/// The overlay texels under pixel (x, y): |det| of its texel Jacobian, 0 where it has none.
+float texels_under(const Frame& f, int x, int y, float size) {
+  const auto J = texel_jacobian(f, x, y, size);
+  return J ? std::abs(J->at(0)[0] * J->at(1)[1] - J->at(1)[0] * J->at(0)[1]) : 0.0f;
+}
+
 /// Calls f(tx, ty) for the texels under pixel (x, y): those whose centres lie in the pixel's
 /// footprint c + J (a, b), |a|, |b| <= half (c the pick's texel position, J its texel Jacobian),
 /// and always the texel containing c.  A parallelogram, not a disc, so that an anisotropic map
@@ -103,6 +109,83 @@ void for_footprint(const Frame& f, int x, int y, const Pick& pk, int size, float
       const float b = (-J->at(0)[1] * dx + J->at(0)[0] * dy) / det;
       if ((std::abs(a) <= half && std::abs(b) <= half) || (tx == ix && ty == iy)) fn(tx, ty);
     }
+}
+
+/// Whether picks a and b may share a triangle of the pick mesh: no seam between them.
+bool no_seam_between(const Pick& a, const Pick& b) {
+  return std::abs(a.uvw[0] - b.uvw[0]) <= seam_jump && std::abs(a.uvw[1] - b.uvw[1]) <= seam_jump;
+}
+
+/// The pick mesh of pixels [x0, x1] x [y0, y1]: vertices at the pixel centres, placed at their
+/// picks' texel positions (uv * size), each pixel quad split into two triangles.  Rasterized in
+/// texel space it is the screen region's image in the overlay, and watertight: every texel whose
+/// centre lies between neighbouring picks is reached, however far apart they are.  That matters
+/// for segmentations, whose labels are steps: the first hit's depth jumps a voxel every few
+/// pixels and the ray's uv with it (uv drifts through a layer's thickness), so the picks' uv is
+/// a staircase over the screen and per-pixel footprints leave lines of texels between the steps
+/// (rows of specks in a cutaway, seen through where the deeper samples land).
+/// Calls fn(tx, ty, sx, sy, near) per texel centre inside a triangle whose three vertices
+/// `accept` and no seam separates, (sx, sy) its screen position by the same barycentric weights
+/// and `near` the pick of the vertex with the largest weight; triangles wider than an eighth of
+/// the overlay are skipped (a grazing view: the per-pixel footprint handles it).  Returns, per
+/// pixel of the box (row-major), whether a triangle it is a vertex of was rasterized.
+template <class Accept, class F>
+std::vector<char> for_mesh_texels(const Frame& f, int x0, int y0, int x1, int y1, int size,
+                                  Accept&& accept, F&& fn) {
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  std::vector<char> used(std::size_t(std::max(bw, 0)) * std::size_t(std::max(bh, 0)), 0);
+  const float S = float(size);
+  struct Vertex {
+    Pick pick;
+    float tx, ty, sx, sy;
+    int index;  // into `used`
+  };
+  auto vertex = [&](int x, int y) {
+    const Pick pk = pick_at(f, x, y);
+    return Vertex{pk,
+                  pk.uvw[0] * S,
+                  pk.uvw[1] * S,
+                  float(x) + 0.5f,
+                  float(y) + 0.5f,
+                  (y - y0) * bw + (x - x0)};
+  };
+  auto triangle = [&](const Vertex& a, const Vertex& b, const Vertex& c) {
+    if (!accept(a.pick, b.pick) || !accept(a.pick, c.pick)) return;
+    if (!no_seam_between(a.pick, b.pick) || !no_seam_between(a.pick, c.pick) ||
+        !no_seam_between(b.pick, c.pick))
+      return;
+    const float area = (b.tx - a.tx) * (c.ty - a.ty) - (c.tx - a.tx) * (b.ty - a.ty);
+    const float lo_x = std::min({a.tx, b.tx, c.tx}), hi_x = std::max({a.tx, b.tx, c.tx});
+    const float lo_y = std::min({a.ty, b.ty, c.ty}), hi_y = std::max({a.ty, b.ty, c.ty});
+    if (hi_x - lo_x > S / 8 || hi_y - lo_y > S / 8) return;
+    used[std::size_t(a.index)] = used[std::size_t(b.index)] = used[std::size_t(c.index)] = 1;
+    if (std::abs(area) < 1e-9f) return;  // no texel centre strictly inside; footprints cover it
+    const int tx0 = std::max(0, int(std::ceil(lo_x - 0.5f)));
+    const int tx1 = std::min(size - 1, int(std::floor(hi_x - 0.5f)));
+    const int ty0 = std::max(0, int(std::ceil(lo_y - 0.5f)));
+    const int ty1 = std::min(size - 1, int(std::floor(hi_y - 0.5f)));
+    // Barycentric weights with a little slack, so that the edge two triangles share drops no
+    // texel centre to rounding.
+    constexpr float slack = -1e-4f;
+    for (int ty = ty0; ty <= ty1; ++ty)
+      for (int tx = tx0; tx <= tx1; ++tx) {
+        const float px = float(tx) + 0.5f, py = float(ty) + 0.5f;
+        const float wb = ((px - a.tx) * (c.ty - a.ty) - (c.tx - a.tx) * (py - a.ty)) / area;
+        const float wc = ((b.tx - a.tx) * (py - a.ty) - (px - a.tx) * (b.ty - a.ty)) / area;
+        const float wa = 1 - wb - wc;
+        if (wa < slack || wb < slack || wc < slack) continue;
+        const Vertex& near = wa >= wb && wa >= wc ? a : wb >= wc ? b : c;
+        fn(tx, ty, wa * a.sx + wb * b.sx + wc * c.sx, wa * a.sy + wb * b.sy + wc * c.sy, near.pick);
+      }
+  };
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const Vertex v00 = vertex(x, y), v10 = vertex(x + 1, y), v01 = vertex(x, y + 1),
+                   v11 = vertex(x + 1, y + 1);
+      triangle(v00, v10, v11);
+      triangle(v00, v11, v01);
+    }
+  return used;
 }
 
 std::uint8_t to_byte(float v) { return std::uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255)); }
@@ -148,51 +231,82 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
             px1 = std::min(W - 1, int(std::ceil(x1 + op.radius)));
   const int py0 = std::max(0, int(std::floor(y0 - op.radius))),
             py1 = std::min(H - 1, int(std::ceil(y1 + op.radius)));
+  const int nlayers = int(s.layers.size());
+  auto layer_of = [&](const Pick& pk) { return op.layer >= 0 ? op.layer : pk.layer; };
+  // The texels to change, (layer, w layer, texel) in one key, collected first and changed once
+  // each: a brush of alpha below 1 blends a texel once however many footprints reach it.
+  std::vector<std::uint64_t> touched;
+  auto touch = [&](int L, int k, int tx, int ty) {
+    touched.push_back(std::uint64_t(L) << 48 | std::uint64_t(k) << 32 |
+                      (std::uint64_t(ty) * std::uint64_t(p.size) + std::uint64_t(tx)));
+  };
+  // The w layers (depth slabs) a point of the stroke at distance d reaches, from its pick's.
+  // Cutaway: all those whose opening, narrowing towards the layer's inner side (a bevelled cut
+  // edge), contains it.  Brush: the pick's and `depth` below, the footprint shrinking with
+  // depth (a volumetric blob under the stroke).
+  auto radius_at = [&](int k, int k0) {
+    if (op.kind == PaintKind::cutaway)
+      return k >= k0 ? op.radius
+                     : op.radius * (1 - op.bevel * float(k0 - k) / float(std::max(k0, 1)));
+    return k <= k0 && k0 - k <= op.depth ? op.radius * (1 - float(k0 - k) / float(op.depth + 1))
+                                         : -1.0f;
+  };
+  // Per pixel: its texel footprint (a little enlarged, so that neighbouring footprints overlap)
+  // around its pick.  This covers the stroke's rim and silhouettes, where the pick mesh below
+  // has no triangles.
+  const float half = 0.75f;
+  // A cut is painted at the first hit's uv, but a ray's uv drifts as it crosses a thick layer,
+  // by more texels the finer the overlay: inside the opening the footprint grows with the
+  // overlay beyond 512 texels (up to the opening's edge, which stays where it is), so that the
+  // layer's inner side is cut as cleanly as at 512.  At most that of 2048 texels (3 pixels):
+  // beyond it a pixel's footprint would touch tens of thousands of texels, and interactive
+  // strokes slow down.
+  const float grown = half * std::clamp(float(p.size) / 512.0f, 1.0f, 4.0f);
   for (int y = py0; y <= py1; ++y)
     for (int x = px0; x <= px1; ++x) {
       const float d = distance_to_polyline(op.polyline, float(x) + 0.5f, float(y) + 0.5f);
       if (d > op.radius) continue;
       const Pick pk = pick_at(f, x, y);
-      if (!pk.hit) continue;
-      const int L = op.layer >= 0 ? op.layer : pk.layer;
-      if (L < 0 || L >= int(s.layers.size())) continue;
-      LayerPaint& lp = layer_paint(p, s.layers, L);
-      const int wl = int(lp.color.size()), k0 = hit_w_layer(pk, L, wl);
-      // Splat the pixel's texel footprint (a little enlarged, so that neighbouring footprints
-      // overlap): a magnified surface leaves no holes.
-      const float half = 0.75f;
-      // A cut is painted at the first hit's uv, but a ray's uv drifts as it crosses a thick
-      // layer, by more texels the finer the overlay: inside the opening the footprint grows
-      // with the overlay beyond 512 texels (up to the opening's edge, which stays where it is),
-      // so that the layer's inner side is cut as cleanly as at 512.
-      // At most that of 2048 texels (3 pixels): beyond it a pixel's footprint would touch
-      // tens of thousands of texels, and interactive strokes slow down.
-      const float grown = half * std::clamp(float(p.size) / 512.0f, 1.0f, 4.0f);
-      if (op.kind == PaintKind::cutaway) {
-        const auto keep = to_byte(op.alpha);
-        for (int k = 0; k < wl; ++k) {
-          // The opening narrows towards the layer's inner side: a bevelled cut edge.
-          const float r = k >= k0
-                              ? op.radius
-                              : op.radius * (1 - op.bevel * float(k0 - k) / float(std::max(k0, 1)));
-          if (d > r) continue;
-          Image& img = lp.opacity[std::size_t(k)];
-          const float hk = std::clamp(r - d + half, half, grown);
-          for_footprint(f, x, y, pk, p.size, hk, [&](int tx, int ty) {
-            std::uint8_t* t = img.at(tx, ty);
-            for (int ch = 0; ch < 4; ++ch) t[ch] = std::min(t[ch], keep);
-          });
-        }
-      } else {
-        for (int j = 0; j <= op.depth && k0 - j >= 0; ++j) {
-          // Decreasing size into the deeper w layers: a volumetric blob under the stroke.
-          if (d > op.radius * (1 - float(j) / float(op.depth + 1))) continue;
-          Image& img = lp.color[std::size_t(k0 - j)];
-          for_footprint(f, x, y, pk, p.size, half,
-                        [&](int tx, int ty) { blend_over(img.at(tx, ty), op.color, op.color[3]); });
-        }
+      const int L = layer_of(pk);
+      if (!pk.hit || L < 0 || L >= nlayers) continue;
+      const int wl = w_layers_of(s.layers[std::size_t(L)]), k0 = hit_w_layer(pk, L, wl);
+      for (int k = 0; k < wl; ++k) {
+        const float r = radius_at(k, k0);
+        if (d > r) continue;
+        const float hk =
+            op.kind == PaintKind::cutaway ? std::clamp(r - d + half, half, grown) : half;
+        for_footprint(f, x, y, pk, p.size, hk, [&](int tx, int ty) { touch(L, k, tx, ty); });
       }
     }
+  // The pick mesh: every texel between the picks of pixels inside the stroke.
+  auto accept = [&](const Pick& a, const Pick& b) {
+    const int L = layer_of(a);
+    return a.hit && b.hit && L >= 0 && L < nlayers && layer_of(b) == L;
+  };
+  for_mesh_texels(f, px0, py0, px1, py1, p.size, accept,
+                  [&](int tx, int ty, float sx, float sy, const Pick& near) {
+                    const float d = distance_to_polyline(op.polyline, sx, sy);
+                    if (d > op.radius) return;
+                    const int L = layer_of(near);
+                    const int wl = w_layers_of(s.layers[std::size_t(L)]);
+                    const int k0 = hit_w_layer(near, L, wl);
+                    for (int k = 0; k < wl; ++k)
+                      if (d <= radius_at(k, k0)) touch(L, k, tx, ty);
+                  });
+  std::sort(touched.begin(), touched.end());
+  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+  const auto keep = to_byte(op.alpha);
+  for (const std::uint64_t key : touched) {
+    const int L = int(key >> 48), k = int((key >> 32) & 0xffff);
+    const int t = int(key & 0xffffffffu), tx = t % p.size, ty = t / p.size;
+    LayerPaint& lp = layer_paint(p, s.layers, L);
+    if (op.kind == PaintKind::cutaway) {
+      std::uint8_t* px = lp.opacity[std::size_t(k)].at(tx, ty);
+      for (int ch = 0; ch < 4; ++ch) px[ch] = std::min(px[ch], keep);
+    } else {
+      blend_over(lp.color[std::size_t(k)].at(tx, ty), op.color, op.color[3]);
+    }
+  }
 }
 
 float bilinear(const TextBitmap& b, float x, float y) {
@@ -237,30 +351,50 @@ std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const
   if (L < 0 || L >= int(s.layers.size()))
     throw InputError("paint", where + ": no texture layer there (give \"layer\")");
   const TextBitmap text = rasterize_text(op.text, int(std::lround(op.text_size)));
-  // Upright on screen at the time of painting, centred on the pixel: every pixel under the text
-  // writes its coverage at its own <u,v> (its texel footprint splatted).  Per pixel rather than
-  // through one affine map from the centre, because the map may bend or be nearly singular
-  // across the label (a pole, strong anisotropy) and may cross a seam; the label then still
-  // covers exactly the pixels it covered when painted.
+  // Upright on screen at the time of painting, centred on the pixel: each texel under the text
+  // takes the text's coverage at the screen position the pick mesh maps it from, so that the
+  // glyphs are as sharp as the overlay allows and have no gaps where the picks jump.  Through
+  // the picks of its own pixels rather than one affine map from the centre, because the map
+  // may bend or be nearly singular across the label (a pole, strong anisotropy) and may cross
+  // a seam; the label then still covers exactly the pixels it covered when painted.
   const float hw = 0.5f * float(text.width), hh = 0.5f * float(text.height);
   const float cx = op.at[0], cy = op.at[1];
   std::vector<float> cover(std::size_t(p.size) * std::size_t(p.size), 0.0f);
-  int written = 0;
+  auto text_at = [&](float sx, float sy) {
+    return bilinear(text, sx - cx + hw - 0.5f, sy - cy + hh - 0.5f);
+  };
+  auto cover_at = [&](int tx, int ty, float a) {
+    float& c = cover[std::size_t(ty) * std::size_t(p.size) + std::size_t(tx)];
+    c = std::max(c, a);
+  };
   const int W = f.first_hit.width, H = f.first_hit.height;
-  for (int py = std::max(0, int(std::floor(cy - hh - 1))); py <= std::min(H - 1, int(cy + hh + 1));
-       ++py)
-    for (int px = std::max(0, int(std::floor(cx - hw - 1)));
-         px <= std::min(W - 1, int(cx + hw + 1)); ++px) {
-      const float a =
-          bilinear(text, float(px) + 0.5f - cx + hw - 0.5f, float(py) + 0.5f - cy + hh - 0.5f);
+  const int bx0 = std::max(0, int(std::floor(cx - hw - 1))),
+            bx1 = std::min(W - 1, int(cx + hw + 1));
+  const int by0 = std::max(0, int(std::floor(cy - hh - 1))),
+            by1 = std::min(H - 1, int(cy + hh + 1));
+  auto on_layer = [&](const Pick& q) { return q.hit && (op.layer >= 0 || q.layer == L); };
+  const std::vector<char> meshed = for_mesh_texels(
+      f, bx0, by0, bx1, by1, p.size,
+      [&](const Pick& a, const Pick& b) { return on_layer(a) && on_layer(b); },
+      [&](int tx, int ty, float sx, float sy, const Pick&) {
+        const float a = text_at(sx, sy);
+        if (a > 0) cover_at(tx, ty, a);
+      });
+  int written = 0;
+  for (int py = by0; py <= by1; ++py)
+    for (int px = bx0; px <= bx1; ++px) {
+      const float a = text_at(float(px) + 0.5f, float(py) + 0.5f);
       if (a <= 0) continue;
       const Pick q = pick_at(f, px, py);
-      if (!q.hit || (op.layer < 0 && q.layer != L)) continue;
-      for_footprint(f, px, py, q, p.size, 0.5f, [&](int tx, int ty) {
-        float& c = cover[std::size_t(ty) * std::size_t(p.size) + std::size_t(tx)];
-        c = std::max(c, a);
-      });
+      if (!on_layer(q)) continue;
       ++written;
+      // A pixel outside the mesh (a silhouette, a seam), or one whose surface magnifies the
+      // overlay (less than a texel under it, where the texels' samples of the text would miss
+      // its thinner strokes): its own coverage splatted over its footprint.
+      const std::size_t i =
+          std::size_t(py - by0) * std::size_t(bx1 - bx0 + 1) + std::size_t(px - bx0);
+      if (!meshed[i] || texels_under(f, px, py, float(p.size)) < 1.0f)
+        for_footprint(f, px, py, q, p.size, 0.5f, [&](int tx, int ty) { cover_at(tx, ty, a); });
     }
   if (written == 0) throw InputError("paint", where + ": the text covers no pixel of the layer");
   LayerPaint& lp = layer_paint(p, s.layers, L);

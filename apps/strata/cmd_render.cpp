@@ -1,10 +1,14 @@
 // strata render SCENE.json -o out.png: the textured volume ray caster ([UBAT] §4), headless
 // through EGL (Mesa llvmpipe without a GPU).  --phantom KIND renders a built-in scene instead.
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <regex>
+#include <tuple>
+#include <utility>
 
 #include "commands.h"
 #include "strata/render/renderer.h"
@@ -52,15 +56,13 @@ int run_render(const RenderArgs& a, const Globals& g) {
   } else {
     scene = render::load_scene(a.scene);
   }
-  // Paint operations are screen positions of the scene's own camera and size.
-  const render::RenderSettings paint_settings = scene.settings;
+  std::optional<std::array<int, 2>> size;  // --size, checked before any work
   if (!a.size.empty()) {
     std::smatch m;
     if (!std::regex_match(a.size, m, std::regex(R"((\d{1,4})x(\d{1,4}))")))
       throw InputError("--size", "expected WxH, e.g. 512x512, got \"" + a.size + "\"");
-    scene.settings.width = std::stoi(m[1]);
-    scene.settings.height = std::stoi(m[2]);
-    if (scene.settings.width < 1 || scene.settings.height < 1)
+    size = {std::stoi(m[1]), std::stoi(m[2])};
+    if (size->at(0) < 1 || size->at(1) < 1)
       throw InputError("--size", "width and height must be positive");
   }
   render::SceneData data = render::load_scene_data(scene);
@@ -69,6 +71,12 @@ int run_render(const RenderArgs& a, const Globals& g) {
     render::write_uvw(a.save_uvw, *data.uvw);
   }
   render::orient_for_display(data, scene);
+  // Framed for the scene's own size, whatever --size says, and the paint operations are
+  // screen positions of the scene's own camera and size.
+  render::frame_camera(scene, data.volume);
+  const render::RenderSettings paint_settings = scene.settings;
+  if (size)
+    std::tie(scene.settings.width, scene.settings.height) = std::pair(size->at(0), size->at(1));
   render::Renderer r;
   r.set_volume(data.volume);
   if (data.uvw) r.set_uvw(*data.uvw);

@@ -102,6 +102,7 @@ class Viewer {
     }
     data_ = render::load_scene_data(scene_);
     render::orient_for_display(data_, scene_);
+    render::frame_camera(scene_, data_.volume);
     s_ = scene_.settings;
     drawn_ = s_;
     r_.set_volume(data_.volume);

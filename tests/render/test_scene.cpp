@@ -9,6 +9,7 @@
 #include "strata/render/cpu_sampler.h"
 #include "strata/render/image.h"
 #include "strata/render/paint.h"
+#include "strata/render/renderer.h"
 #include "strata/render/scene.h"
 #include "strata/render/starter_scene.h"
 #include "strata/render/uvw.h"
@@ -621,6 +622,82 @@ TEST(StarterScene, TheCameraFramesTheObjectAllRoundAndFacesAKnownFront) {
   EXPECT_NEAR(turned[0][0], 0.0, 1e-6);
   EXPECT_NEAR(turned[1][0], 0.5, 1e-6);
   EXPECT_NEAR(turned[1][1] - turned[0][1], 100.0 / 120, 1e-6);
+}
+
+/// Pixels of `img` that differ from the (black) background, and how many of them lie on the
+/// picture's border.
+struct Coverage {
+  int x0 = 1 << 30, x1 = -1, y0 = 1 << 30, y1 = -1, on_border = 0;
+};
+Coverage coverage(const Image& img) {
+  Coverage c;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const auto* p = img.at(x, y);
+      if (p[0] + p[1] + p[2] < 30) continue;
+      c.x0 = std::min(c.x0, x);
+      c.x1 = std::max(c.x1, x);
+      c.y0 = std::min(c.y0, y);
+      c.y1 = std::max(c.y1, y);
+      c.on_border += x == 0 || y == 0 || x == img.width - 1 || y == img.height - 1 ? 1 : 0;
+    }
+  return c;
+}
+
+// A hand-written scene that gives no camera distance or target: the camera looks at what the
+// transfer function shows and frames it all round, tightly (the old fixed distance of 2.2 showed
+// a small object small and off-centre, and cropped a large one).  What the scene gives is kept.
+TEST(Scene, ACameraWithoutDistanceOrTargetFramesWhatIsVisibleAllRound) {
+  // A block of 20 x 12 x 30 voxels off the centre of a 64^3 volume (values 0 and 1000), and a
+  // faint haze below the transfer function's threshold, which must not count.
+  Grid<float> v;
+  v.geom.dims = {64, 64, 64};
+  v.data.assign(64 * 64 * 64, 100.0f);
+  for (int z = 20; z < 50; ++z)
+    for (int y = 8; y < 20; ++y)
+      for (int x = 40; x < 60; ++x) v(x, y, z) = 1000;
+  json j = minimal();
+  j.erase("texture_layers");
+  j.erase("uvw");
+  j["size"] = {96, 64};
+  j["background"] = {0, 0, 0, 1};
+  j["light"] = {{"ambient", 0.6}};
+  Renderer r;
+  r.set_volume(v);
+  for (const bool ortho : {false, true}) {
+    j["camera"] = {{"ortho", ortho}, {"elevation", 25}};
+    Scene s = parse_scene(j, "scene.json", ".");
+    EXPECT_TRUE(s.frame_distance && s.frame_target);
+    frame_camera(s, v);
+    // The block's centre, in model space (the box centred at 0, side 1).
+    EXPECT_NEAR(s.settings.camera.target[0], 50.0f / 64 - 0.5f, 0.03f);
+    EXPECT_NEAR(s.settings.camera.target[1], 14.0f / 64 - 0.5f, 0.03f);
+    EXPECT_NEAR(s.settings.camera.target[2], 35.0f / 64 - 0.5f, 0.03f);
+    int widest = 0, tallest = 0;
+    for (int step = 0; step < 12; ++step) {
+      RenderSettings turned = s.settings;
+      turned.camera.azimuth_deg += 30.0f * float(step);
+      const Coverage c = coverage(r.render(turned).color);
+      ASSERT_GE(c.x1, 0) << "the block is out of the picture at step " << step;
+      EXPECT_EQ(c.on_border, 0) << "cropped at azimuth step " << step << (ortho ? " (ortho)" : "");
+      widest = std::max(widest, c.x1 - c.x0 + 1);
+      tallest = std::max(tallest, c.y1 - c.y0 + 1);
+    }
+    // Tight: at some azimuth the block spans most of the picture's width or height.
+    EXPECT_TRUE(widest > 96 * 6 / 10 || tallest > 64 * 7 / 10) << widest << " x " << tallest;
+  }
+  // Given values stay.
+  j["camera"] = {{"distance", 3.5}, {"target", {0.1, 0.0, 0.0}}};
+  Scene given = parse_scene(j, "scene.json", ".");
+  frame_camera(given, v);
+  EXPECT_FLOAT_EQ(given.settings.camera.distance, 3.5f);
+  EXPECT_FLOAT_EQ(given.settings.camera.target[0], 0.1f);
+  // Only the distance given: the target is still the block's.
+  j["camera"] = {{"distance", 3.5}};
+  Scene half = parse_scene(j, "scene.json", ".");
+  frame_camera(half, v);
+  EXPECT_FLOAT_EQ(half.settings.camera.distance, 3.5f);
+  EXPECT_NEAR(half.settings.camera.target[0], 50.0f / 64 - 0.5f, 0.03f);
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <sstream>
 
 #include "strata/render/analytic_uvw.h"
+#include "strata/render/cpu_sampler.h"
+#include "strata/render/starter_scene.h"
 #include "strata/render/textures.h"
 #include "strata/util/error.h"
 #include "strata/volume/io.h"
@@ -462,7 +464,12 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
   if (!root.has("volume")) root.fail("missing key \"volume\"");
   s.volume = parse_volume(root["volume"], base);
   if (root.has("uvw")) s.uvw = parse_uvw(root["uvw"], base);
-  if (root.has("camera")) parse_camera(root["camera"], r.camera);
+  if (root.has("camera")) {
+    const Node c = root["camera"];
+    parse_camera(c, r.camera);
+    s.frame_distance = !c.has(r.camera.ortho ? "ortho_height" : "distance");
+    s.frame_target = !c.has("target");
+  }
   if (!root.has("transfer_function")) root.fail("missing key \"transfer_function\"");
   r.tf = parse_tf(root["transfer_function"]);
   if (root.has("texture_layers")) {
@@ -599,6 +606,84 @@ void orient_for_display(Grid<float>& volume, UvwVolume* uvw, const Mat3* axes) {
   if (uvw) {
     uvw->data = reordered(uvw->geom, uvw->data, order);
     uvw->geom = reordered(uvw->geom, order);
+  }
+}
+
+void frame_camera(Scene& scene, const Grid<float>& shown) {
+  Camera& cam = scene.settings.camera;
+  if (!scene.frame_distance && !scene.frame_target) return;
+  const float thr = hit_threshold(scene.settings);
+  const Index3& n = shown.dims();
+  if (!std::isfinite(thr) || n[0] * n[1] * n[2] == 0) return;
+  // Occupancy of cells of c voxels per side: which hold a visible voxel.
+  const std::int64_t c = std::max<std::int64_t>(1, (std::max({n[0], n[1], n[2]}) + 31) / 32);
+  const Index3 m{(n[0] + c - 1) / c, (n[1] + c - 1) / c, (n[2] + c - 1) / c};
+  std::vector<char> occupied(std::size_t(m[0] * m[1] * m[2]), 0);
+  auto cell = [&](std::int64_t i, std::int64_t j, std::int64_t k) -> char& {
+    return occupied[std::size_t((k * m[1] + j) * m[0] + i)];
+  };
+  bool any = false;
+  for (std::int64_t z = 0; z < n[2]; ++z)
+    for (std::int64_t y = 0; y < n[1]; ++y)
+      for (std::int64_t x = 0; x < n[0]; ++x)
+        if (shown(x, y, z) >= thr) {
+          cell(x / c, y / c, z / c) = 1;
+          any = true;
+        }
+  if (!any) return;
+  // The corners of the occupied cells on the occupancy's boundary, in model space (the box
+  // centred at 0, longest side 1; voxel i spans [i, i + 1) / N of it).
+  const Vec3f ext = model_extent(shown.geom);
+  auto model = [&](std::int64_t i, int a) {
+    return (float(std::min(i * c, n[a])) / float(n[a]) - 0.5f) * ext[a];
+  };
+  auto is_occupied = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return i >= 0 && j >= 0 && k >= 0 && i < m[0] && j < m[1] && k < m[2] && cell(i, j, k);
+  };
+  std::vector<Vec3f> points;
+  Vec3f lo{ext[0], ext[1], ext[2]}, hi{-ext[0], -ext[1], -ext[2]};
+  for (std::int64_t k = 0; k < m[2]; ++k)
+    for (std::int64_t j = 0; j < m[1]; ++j)
+      for (std::int64_t i = 0; i < m[0]; ++i) {
+        if (!cell(i, j, k)) continue;
+        if (is_occupied(i - 1, j, k) && is_occupied(i + 1, j, k) && is_occupied(i, j - 1, k) &&
+            is_occupied(i, j + 1, k) && is_occupied(i, j, k - 1) && is_occupied(i, j, k + 1))
+          continue;
+        for (int q = 0; q < 8; ++q) {
+          const Vec3f p{model(i + (q & 1), 0), model(j + ((q >> 1) & 1), 1),
+                        model(k + ((q >> 2) & 1), 2)};
+          points.push_back(p);
+          for (std::size_t a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], p[a]);
+            hi[a] = std::max(hi[a], p[a]);
+          }
+        }
+      }
+  if (scene.frame_target)
+    for (std::size_t a = 0; a < 3; ++a) cam.target[a] = 0.5f * (lo[a] + hi[a]);
+  if (!scene.frame_distance) return;
+  for (Vec3f& p : points)
+    for (std::size_t a = 0; a < 3; ++a) p[a] -= cam.target[a];
+  const float aspect = float(scene.settings.width) / float(std::max(1, scene.settings.height));
+  constexpr float margin = 0.04f;
+  if (cam.ortho) {
+    // Orthographic: the picture's height that holds every point at every azimuth.
+    float h = 0;
+    for (int step = 0; step < 72; ++step) {
+      Camera turned = cam;
+      turned.azimuth_deg += 5.0f * float(step);
+      turned.target = {0, 0, 0};
+      turned.distance = 1;
+      const CameraBasis b = camera_basis(turned);
+      for (const Vec3f& p : points) {
+        const float x = p[0] * b.right[0] + p[1] * b.right[1] + p[2] * b.right[2];
+        const float y = p[0] * b.up[0] + p[1] * b.up[1] + p[2] * b.up[2];
+        h = std::max({h, 2 * std::abs(y), 2 * std::abs(x) / aspect});
+      }
+    }
+    cam.ortho_height = std::max(h / (1 - margin), 1e-3f);
+  } else {
+    cam.distance = std::max(framing_distance(points, cam, 72, aspect, margin), 0.05f);
   }
 }
 

@@ -63,6 +63,9 @@ struct Scene {
   /// letters ("LPI") say where the stored axes point, for a file that does not (headsq's third
   /// axis runs towards the feet), and are used instead of the file's directions.
   bool patient_orientation = true;
+  /// The camera's distance (its "ortho_height" when orthographic) and its "target" were not
+  /// given: frame_camera fills them in from the volume shown.
+  bool frame_distance = true, frame_target = true;
   std::optional<Mat3> stored_axes;
   nlohmann::json json;             ///< the parsed document, rewritten by save_scene
   std::filesystem::path base_dir;  ///< what its relative paths are relative to
@@ -99,6 +102,15 @@ inline void orient_for_display(SceneData& d, const Scene& scene) {
     orient_for_display(d.volume, d.uvw ? &*d.uvw : nullptr,
                        scene.stored_axes ? &*scene.stored_axes : nullptr);
 }
+
+/// Fills in what the scene's camera leaves out, from `shown` (the volume as drawn, after
+/// orient_for_display): the target at the centre of what the transfer function makes visible
+/// (the voxels at or above the hit threshold, in cells of at most 32 per side), the distance
+/// (or orthographic height) at which all of it stays in the picture, with a 4 % margin, at
+/// every azimuth of the camera's elevation, so that a turntable or the viewer's orbit does
+/// not crop it.  Nothing when the camera gives both, or when nothing is visible.  Paint
+/// positions refer to the camera framed.
+void frame_camera(Scene& scene, const Grid<float>& shown);
 
 /// A built-in scene for a phantom: its analytic uvw (sphere, onion, cylinder), a brick texture
 /// with color and bump mapping on the outer layer.

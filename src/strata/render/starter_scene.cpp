@@ -70,31 +70,41 @@ Camera framing_camera(const std::array<Vec3f, 2>& box, bool anatomical) {
   }
   for (std::size_t a = 0; a < 3; ++a) c.target[a] = 0.5f * (box[0][a] + box[1][a]);
   // The nearest distance at which every corner of the box lies within the field of view, for
-  // the camera turned all round (a turntable, the viewer's orbit): a corner at x across and z
-  // along the view (from the target) needs |x| <= T (d + z).  The box's corners are margin
-  // enough: a scan's object is rounder than its box.
-  const float T = std::tan(0.5f * c.fov_deg * float(std::numbers::pi / 180));
+  // the camera turned all round (a turntable, the viewer's orbit).  The box's corners are
+  // margin enough: a scan's object is rounder than its box.
+  std::vector<Vec3f> corners;
+  for (int k = 0; k < 8; ++k) {
+    Vec3f p;
+    for (std::size_t a = 0; a < 3; ++a) p[a] = box[(k >> a) & 1][a] - c.target[a];
+    corners.push_back(p);
+  }
+  const float d = framing_distance(corners, c);
+  c.distance = std::max(d, 0.05f);
+  return c;
+}
+
+float framing_distance(const std::vector<Vec3f>& points, const Camera& c, int steps, float aspect,
+                       float margin) {
+  // A point at x across and z along the view (from the target) needs |x| <= T (d + z).
+  const float T = (1 - margin) * std::tan(0.5f * c.fov_deg * float(std::numbers::pi / 180));
   const auto dot = [](const Vec3f& a, const Vec3f& b) {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
   };
   float d = 0;
-  // Degree by degree: each corner's need is a sinusoid in the azimuth, whose peak 1 degree
-  // steps miss by at most 1 - cos(0.5 deg), a 4e-5 of the distance.
-  for (int step = 0; step < 360; ++step) {
+  // Each point's need is a sinusoid in the azimuth, whose peak 1 degree steps miss by at most
+  // 1 - cos(0.5 deg), a 4e-5 of the distance (5 degrees: 1e-3).
+  for (int step = 0; step < steps; ++step) {
     Camera turned = c;
-    turned.azimuth_deg += float(step);
+    turned.azimuth_deg += 360.0f * float(step) / float(steps);
     turned.target = {0, 0, 0};
     turned.distance = 1;
     const CameraBasis b = camera_basis(turned);
-    for (int k = 0; k < 8; ++k) {
-      Vec3f p;
-      for (std::size_t a = 0; a < 3; ++a) p[a] = box[(k >> a) & 1][a] - c.target[a];
+    for (const Vec3f& p : points) {
       const float x = std::abs(dot(p, b.right)), y = std::abs(dot(p, b.up)), z = dot(p, b.forward);
-      d = std::max({d, x / T - z, y / T - z, 1.5f * std::sqrt(dot(p, p))});
+      d = std::max({d, x / (T * aspect) - z, y / T - z, 1.5f * std::sqrt(dot(p, p))});
     }
   }
-  c.distance = std::max(d, 0.05f);
-  return c;
+  return d;
 }
 
 namespace {

@@ -38,6 +38,14 @@ std::array<Vec3f, 2> display_box(const Geometry& g, const Index3& lo, const Inde
 /// keeps the default angles (a raw volume's anterior is unknown).
 Camera framing_camera(const std::array<Vec3f, 2>& box, bool anatomical);
 
+/// The nearest distance from the target at which every point (model space, relative to the
+/// camera's target) stays within the field of view of camera `c`'s elevation and fov at every
+/// azimuth, in `steps` equal turns, on a picture `aspect` times as wide as high; `margin` is
+/// the fraction of the half-picture kept free at its edges.  Never closer than 1.5 times the
+/// farthest point (the eye stays outside).
+float framing_distance(const std::vector<Vec3f>& points, const Camera& c, int steps = 360,
+                       float aspect = 1, float margin = 0);
+
 struct StarterScene {
   std::filesystem::path scene;   ///< where the scene is written (paths are relative to it)
   std::filesystem::path volume;  ///< the object's volume: the blanked scan, or the masks

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <numbers>
 #include <regex>
 #include <sstream>
 
@@ -184,10 +185,44 @@ class Viewer {
     if (!imgs.empty()) r_.set_paint(imgs, paint_.size);
   }
 
+  /// The window's part the rendered image fills (window coordinates): beside the panel when
+  /// the panel is open along the window's left edge and leaves a view at least as wide as
+  /// itself, else the whole window (a small window, the panel moved or collapsed to its title
+  /// bar: then it floats over the image).
+  void view_rect(ImVec2& pos, ImVec2& size) const {
+    const ImVec2 window = ImGui::GetIO().DisplaySize;
+    const float right = panel_pos_.x + panel_size_.x;
+    const bool beside = panel_pos_.x < 24 && panel_size_.y > 0.5f * window.y &&
+                        window.x - right >= std::max(panel_size_.x, 240.0f);
+    pos = ImVec2(beside ? right : 0, 0);
+    size = ImVec2(std::max(1.0f, window.x - pos.x), std::max(1.0f, window.y));
+  }
+
+  /// `s` as the view draws it: a view narrower than the scene's picture (the panel beside it,
+  /// a tall window) widens the field of view so that it shows the picture's whole width, which
+  /// the scene's camera frames.  The settings edited and saved keep the scene's field of view.
+  render::RenderSettings shown(render::RenderSettings s) const {
+    const float view = float(s.width) / float(s.height);
+    const float own = float(scene_.settings.width) / float(std::max(1, scene_.settings.height));
+    if (view >= own) return s;
+    const float k = own / view;
+    s.camera.ortho_height *= k;
+    const float half = 0.5f * s.camera.fov_deg * float(std::numbers::pi / 180);
+    s.camera.fov_deg =
+        std::min(170.0f, 2 * std::atan(std::tan(half) * k) * float(180 / std::numbers::pi));
+    return s;
+  }
+
   void render_frame() {
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(win_, &fw, &fh);
-    s_.width = std::max(16, int(float(fw) * args_.render_scale));
+    // Framebuffer pixels per window pixel (2 on a HiDPI screen).
+    const ImVec2 window = ImGui::GetIO().DisplaySize;
+    const float scale = window.x > 0 ? float(fw) / window.x : 1.0f;
+    ImVec2 pos, size;
+    view_rect(pos, size);
+    drawn_view_ = size;
+    s_.width = std::max(16, int(size.x * scale * args_.render_scale));
     s_.height = std::max(16, int(float(fh) * args_.render_scale));
     glfwMakeContextCurrent(nullptr);
     if (paint_changed_) upload_paint();
@@ -195,7 +230,7 @@ class Viewer {
     // The picking attachments only while a paint tool is active: orbiting frames are only looked
     // at (render(s, false) saves about a sixth of a frame on llvmpipe).
     try {
-      frame_ = r_.render(s_, tool_ != Tool::orbit);
+      frame_ = r_.render(shown(s_), tool_ != Tool::orbit);
       drawn_ = s_;
     } catch (const InputError& e) {
       // A choice the panels offer that the renderer refuses (a layer's texture index whose
@@ -206,7 +241,7 @@ class Viewer {
       s_ = drawn_;
       s_.width = w;
       s_.height = h;
-      frame_ = r_.render(s_, tool_ != Tool::orbit);
+      frame_ = r_.render(shown(s_), tool_ != Tool::orbit);
     }
     if (frame_.bake_ms > 0) last_bake_ms_ = frame_.bake_ms;
     release_egl();
@@ -219,12 +254,16 @@ class Viewer {
   }
 
   void frame() {
-    if (dirty_ || paint_changed_) render_frame();
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
-    const ImVec2 size = ImGui::GetIO().DisplaySize;
-    ImGui::GetBackgroundDrawList()->AddImage(ImTextureID(std::intptr_t(tex_)), ImVec2(0, 0), size);
+    ImVec2 pos, size;
+    view_rect(pos, size);
+    // The view's size follows the window and the panel (opened, collapsed, resized).
+    if (size.x != drawn_view_.x || size.y != drawn_view_.y) dirty_ = true;
+    if (dirty_ || paint_changed_) render_frame();
+    ImGui::GetBackgroundDrawList()->AddImage(ImTextureID(std::intptr_t(tex_)), pos,
+                                             ImVec2(pos.x + size.x, pos.y + size.y));
     panels();
     mouse();
     ImGui::Render();
@@ -330,9 +369,9 @@ class Viewer {
   // --- input -----------------------------------------------------------------------------
 
   std::array<float, 2> to_image(ImVec2 m) const {
-    const ImVec2 size = ImGui::GetIO().DisplaySize;
-    return {m.x / std::max(1.0f, size.x) * float(s_.width),
-            m.y / std::max(1.0f, size.y) * float(s_.height)};
+    ImVec2 pos, size;
+    view_rect(pos, size);
+    return {(m.x - pos.x) / size.x * float(s_.width), (m.y - pos.y) / size.y * float(s_.height)};
   }
 
   void mouse() {
@@ -349,9 +388,10 @@ class Viewer {
         (tool_ == Tool::orbit && ImGui::IsMouseDragging(ImGuiMouseButton_Left)))
       if (d.x != 0 || d.y != 0) orbit(0.4f * d.x, 0.4f * d.y);
     if (ImGui::IsMouseDragging(ImGuiMouseButton_Middle) && (d.x != 0 || d.y != 0)) {
-      const float h = s_.camera.ortho ? s_.camera.ortho_height
-                                      : 2 * s_.camera.distance *
-                                            std::tan(0.5f * s_.camera.fov_deg * 3.14159265f / 180);
+      // The picture's height in model units at the target, as the view draws it.
+      const render::Camera c = shown(s_).camera;
+      const float h = c.ortho ? c.ortho_height
+                              : 2 * c.distance * std::tan(0.5f * c.fov_deg * 3.14159265f / 180);
       const float k = h / std::max(1.0f, io.DisplaySize.y);
       const render::CameraBasis b = render::camera_basis(s_.camera);
       for (int a = 0; a < 3; ++a) s_.camera.target[a] += k * (-d.x * b.right[a] + d.y * b.up[a]);
@@ -383,9 +423,17 @@ class Viewer {
   // --- panels ----------------------------------------------------------------------------
 
   void panels() {
-    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
-    ImGui::SetNextWindowSize(ImVec2(330, 560), ImGuiCond_FirstUseEver);
+    // Along the window's left edge, as tall as the window: the image fills the rest of it
+    // (view_rect).  Collapsing it (its title bar's arrow) gives the image the whole window.
+    const ImVec2 window = ImGui::GetIO().DisplaySize;
+    ImGui::SetNextWindowPos(ImVec2(0, 0), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowSize(ImVec2(std::min(300.0f, 0.4f * window.x), window.y),
+                             ImGuiCond_FirstUseEver);
     ImGui::Begin("Strata");
+    panel_pos_ = ImGui::GetWindowPos();
+    panel_size_ = ImGui::GetWindowSize();
+    // Labels a third of the panel wide, so that "depth (w layers)" is not cut.
+    ImGui::PushItemWidth(-0.4f * ImGui::GetWindowWidth());
     ImGui::Text("%dx%d, %.0f ms/frame%s", s_.width, s_.height, frame_.render_ms,
                 edited_ ? (autosaved_ ? ", autosaved" : ", unsaved") : "");
     if (s_.displacement_mode == render::DisplacementMode::baked && last_bake_ms_ > 0)
@@ -407,6 +455,7 @@ class Viewer {
       c |= ImGui::SliderFloat("specular", &s_.light.specular, 0, 2);
       if (c) changed();
     }
+    ImGui::PopItemWidth();
     ImGui::End();
   }
 
@@ -445,8 +494,9 @@ class Viewer {
     ch |= ImGui::SliderFloat("distance", &c.distance, 0.2f, 10);
     ch |= ImGui::SliderFloat("fov", &c.fov_deg, 5, 90);
     ch |= ImGui::Checkbox("orthographic", &c.ortho);
-    if (ImGui::Button("reset pan")) {
-      c.target = {0, 0, 0};
+    // Back to the scene's camera (framed on what it shows when the scene gives no distance).
+    if (ImGui::Button("reset view")) {
+      c = scene_.settings.camera;
       ch = true;
     }
     if (ch) changed();
@@ -636,6 +686,8 @@ class Viewer {
   bool autosaved_ = false;  ///< the last save went to the autosave file, not the scene
   GLFWwindow* win_ = nullptr;
   GLuint tex_ = 0;
+  ImVec2 panel_pos_{0, 0}, panel_size_{0, 0};  ///< the panel's window rectangle, last frame
+  ImVec2 drawn_view_{0, 0};                    ///< view_rect's size at the last render
   bool dirty_ = true, paint_changed_ = false, unsaved_ = false, quit_ = false;
   bool edited_ = false;  ///< changed since the last save to the scene (autosaves do not count)
   Tool tool_ = Tool::orbit;

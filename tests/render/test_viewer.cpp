@@ -72,6 +72,45 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
   EXPECT_GT(labelled, 10);
 }
 
+// In a window wide enough, the image is drawn beside the panel, not under it, and shows the
+// whole object the scene's camera frames (the panel covered 330 of 800 pixels of a sphere drawn
+// behind it; the narrower view first cropped the sphere's sides).
+TEST(Viewer, TheImageSitsBesideThePanelAndShowsTheWholeObject) {
+  REQUIRE_XVFB();
+  test::ScratchDir dir;
+  test::write_file(dir / "scene.json", R"({
+    "volume": {"phantom": "sphere", "size": 32}, "size": [64, 64], "background": [0, 0, 0, 1],
+    "transfer_function": [{"value": 400, "rgba": [1, 0.6, 0, 0]}, {"value": 600, "rgba": [1, 0.6, 0, 1]}]})");
+  test::write_file(dir / "script.txt",
+                   "frames 3\nscreenshot " + (dir / "shot.png").string() + "\nframes 1\nquit\n");
+  const std::string cmd = "cd " + test::quoted(dir.path()) +
+                          " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
+                          " view scene.json --script script.txt --window-size 800x600"
+                          " --autosave 0 > out.txt 2> err.txt";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const Image shot = load_image(dir / "shot.png");
+  ASSERT_EQ(shot.width, 800);
+  // The sphere's pixels: orange (the panel's are grey, dark or blue).
+  int x0 = shot.width, x1 = -1, y0 = shot.height, y1 = -1;
+  for (int y = 0; y < shot.height; ++y)
+    for (int x = 0; x < shot.width; ++x) {
+      const auto* p = shot.at(x, y);
+      if (int(p[0]) < 2 * int(p[2]) + 40) continue;
+      x0 = std::min(x0, x);
+      x1 = std::max(x1, x);
+      y0 = std::min(y0, y);
+      y1 = std::max(y1, y);
+    }
+  ASSERT_GE(x1, 0) << "no sphere in the screenshot";
+  EXPECT_GE(x0, 300) << "the sphere reaches under the panel";
+  EXPECT_LT(x1, shot.width - 1) << "cropped at the right";
+  EXPECT_GT(y0, 0) << "cropped at the top";
+  EXPECT_LT(y1, shot.height - 1) << "cropped at the bottom";
+  // Centred in the view right of the panel (300 to 800), and framed: most of its height.
+  EXPECT_NEAR(0.5 * (x0 + x1), 550, 25);
+  EXPECT_GT(y1 - y0, shot.height / 2);
+}
+
 TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
   // Looking at a hand-written scene and quitting must not rewrite it (its keys, its numbers):
   // the unsaved orbit goes to SCENE.autosave.json, with the numbers as typed (no float noise).

@@ -44,7 +44,13 @@ int run_eval(EvalArgs& a, const Globals& g) {
   a.opt.baselines = !a.no_baselines;
   a.opt.harmonic = !a.no_harmonic;
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
-  eval::EvalReport r = eval::evaluate(scan, uvw, a.opt, bar.callback());
+  eval::EvalReport r;
+  try {
+    r = eval::evaluate(scan, uvw, a.opt, bar.callback());
+  } catch (const InputError& e) {
+    if (e.subject() != "uvw") throw;
+    throw InputError(a.param, e.reason());  // the file it is about
+  }
   bar.finish();
   // A surface without its baselines is a table with empty rows: say why where it is seen.
   for (const std::string& w : eval::baseline_warnings(r.json))

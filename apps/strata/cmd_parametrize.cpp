@@ -177,7 +177,14 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   nlohmann::ordered_json j;
   j["input"] = a.file;
   j["output"] = fs::path(a.output).filename().string();
+  // Every option that shapes the result, so that the run can be rebuilt from its outputs (and
+  // strata eval's --iso V:R can take the sealing radius the outer mask had).
   j["options"] = {{"outer", a.outer.spec},
+                  {"largest", a.outer.clean.largest},
+                  {"fill_cavities", a.outer.clean.fill_cavities},
+                  {"close", a.outer.clean.close_radius},
+                  {"open", a.outer.clean.open_radius},
+                  {"layer_close", a.layer_close},
                   {"downsample", om.downsample},
                   {"downsample_auto", a.downsample == "auto"},
                   {"layers", a.layers},

@@ -1,5 +1,7 @@
 // strata skeleton FILE --outer SPEC -o skel.vtp: step 1 of the paper, the potential-field
 // curve-skeleton of the outer object merged into one skeleton tree (VTK polydata for ParaView).
+#include <cctype>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -41,6 +43,11 @@ nlohmann::ordered_json summary(const SkeletonResult& r) {
 }
 
 int run_skeleton(SkeletonArgs& a, const Globals& g) {
+  // VTK XML polydata under another name would not open as what it is (ParaView goes by it).
+  std::string ext = std::filesystem::path(a.output).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".vtp")
+    throw InputError(a.output, "strata skeleton writes VTK polydata: name the output NAME.vtp");
   ProgressBar bar(!g.quiet && ProgressBar::stderr_is_terminal());
   check_writable(a.output);  // before the work
   const Volume v = read_volume(a.file);

@@ -228,6 +228,11 @@ TEST(Cli, SkeletonWritesPolydataAndJson) {
   EXPECT_EQ(run_cli("skeleton " + q(vol) + " --outer iso:500 --order 11 -o " + q(out)).exit_code,
             2);
   EXPECT_FALSE(std::filesystem::exists(out));
+  // Polydata is named .vtp, which is what ParaView goes by.
+  const auto txt = dir / "s.txt";
+  expect_one_line_error(run_cli("skeleton " + q(vol) + " --outer iso:500 -o " + q(txt)),
+                        "name the output NAME.vtp");
+  EXPECT_FALSE(std::filesystem::exists(txt));
 }
 
 TEST(Cli, CutWritesSeamTreeCutGeometryAndSummary) {

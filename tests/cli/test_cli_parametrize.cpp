@@ -137,6 +137,31 @@ TEST(CliParametrize, BadInputIsOneLineExit2AndLeavesNoOutput) {
   EXPECT_FALSE(std::filesystem::exists(dir / "x.nrrd"));
 }
 
+// The sidecar records every option that shapes the result: the outer mask's cleaning too, so
+// that the run can be rebuilt from its outputs and eval's --iso V:R can take the sealing
+// radius.  The cleaned-up and the plain run differ in the sidecar, not only in the voxels.
+TEST(CliParametrize, TheSidecarRecordsTheMaskCleaning) {
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom onion --size 24 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const auto r = run_cli("parametrize " + q(dir / "onion.nrrd") +
+                         " --outer iso:500 --largest --fill-cavities --close 2 --open 1 "
+                         "--layer iso:1500 --layer-close 1 --json -o " +
+                         q(dir / "a.uvw.nrrd"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["options"]["largest"], true);
+  EXPECT_EQ(j["options"]["fill_cavities"], true);
+  EXPECT_EQ(j["options"]["close"], 2);
+  EXPECT_EQ(j["options"]["open"], 1);
+  EXPECT_EQ(j["options"]["layer_close"], 1);
+  const auto plain = run_cli("parametrize " + q(dir / "onion.nrrd") +
+                             " --outer iso:500 --json -o " + q(dir / "b.uvw.nrrd"));
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  const auto k = nlohmann::json::parse(plain.out);
+  EXPECT_EQ(k["options"]["largest"], false);
+  EXPECT_EQ(k["options"]["close"], 0);
+}
+
 TEST(CliParametrize, DownsampleParametrizesACoarseGridThatTexturesTheScan) {
   // --downsample 2: the object classified on the scan's grid, parametrized on the grid half as
   // fine over the same box; `strata render` textures the full-resolution scan with it.

@@ -65,11 +65,19 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   for (const auto& c : wh["harmonic"]) b += c.get<std::size_t>();
   EXPECT_GT(a, 1000u);
   EXPECT_EQ(a, b);
-  // Fig. 13: one row per closure; the nearly open torus segment is parametrized.
+  // Fig. 13: one row per closure; every segment that stays open on the 32^3 phantom's voxels
+  // (up to 0.85; 0.88 closes on them) is parametrized, its inner segment a layer of interest.
   ASSERT_EQ(j["torus_series"].size(), 5u);
   EXPECT_GT(j["torus_series"][0]["uv_coverage"].get<double>(), 0.5);
-  // Fig. 11: the paper's 4 skeleton settings on 2 phantoms, each skeleton inside its phantom.
-  ASSERT_EQ(j["skeleton_sweep"].size(), 8u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& row = j["torus_series"][i];
+    ASSERT_FALSE(row.contains("error")) << row;
+    EXPECT_GT(row["layer_w"].get<double>(), 0.0) << row;
+    EXPECT_LT(row["layer_w"].get<double>(), 1.0) << row;
+    EXPECT_GT(row["layer_uv_coverage"].get<double>(), 0.0) << row;
+  }
+  // Fig. 11: 5 skeleton settings on 2 phantoms, each skeleton inside its phantom.
+  ASSERT_EQ(j["skeleton_sweep"].size(), 10u);
   for (const auto& c : j["skeleton_sweep"]) {
     EXPECT_EQ(c["outside_voxels"].get<std::size_t>(), 0u);
     EXPECT_GE(c["leaves"].get<std::size_t>(), 2u);
@@ -113,6 +121,17 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   const std::string md = read_file(dir / "report" / "index.md");
   EXPECT_NE(md.find("Made by Strata"), std::string::npos);
   EXPECT_NE(md.find("raw L2 (Table 1's figure)"), std::string::npos);
+  // The robust comparison counts flipped triangles as infinite stretch (Sander et al.).
+  EXPECT_NE(md.find("median stretch, flipped triangles counted as infinite"), std::string::npos);
+  EXPECT_NE(md.find("median, flips inf"), std::string::npos);
+  for (const auto& s : j["stretch"].items())
+    for (const auto& m : s.value().items()) {
+      EXPECT_TRUE(m.value().contains("flipped_area_fraction")) << s.key() << " " << m.key();
+      const auto& med = m.value()["l2_median_flips_infinite"];
+      EXPECT_TRUE(med.is_null() ||
+                  med.get<double>() >= m.value()["l2_median"].get<double>() - 1e-12)
+          << s.key() << " " << m.key();
+    }
   // The onion's skeleton is a point: the harmonic histogram's pile-up is explained.
   EXPECT_NE(md.find("a point (a ball's)"), std::string::npos);
   EXPECT_NE(md.find("| Floater (MVC) |"), std::string::npos);
@@ -145,6 +164,20 @@ TEST(CliEval, BadInputIsOneLineAndExitTwo) {
   EXPECT_EQ(line_count(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find("onion.uvw.nrrd"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "r2"));
+  // Another object's parametrization on the same grid: the onion's outer shell lies mostly
+  // outside the cylinder that was parametrized, and its figures on the fragments left would
+  // compare nothing.
+  ASSERT_EQ(run_cli("phantom cylinder --size 32 -o " + q(dir / "cyl.nrrd")).exit_code, 0);
+  r = run_cli("parametrize " + q(dir / "cyl.nrrd") + " --outer iso:500 -o " +
+              q(dir / "cyl.uvw.nrrd"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_cli("eval " + q(dir / "onion.nrrd") + " " + q(dir / "cyl.uvw.nrrd") +
+              " --iso 500 --phantom-size 0 -o " + q(dir / "r6"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(line_count(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("cyl.uvw.nrrd: iso:500: gives no (u, v, w) on"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not the parametrization of the object"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r6"));
   // Not a parametrization volume.
   r = run_cli(base.substr(0, base.rfind(' ')) + " " + q(dir / "onion.nrrd") + " --iso 500 -o " +
               q(dir / "r3"));

@@ -103,6 +103,40 @@ TEST(Stretch, FlippedTrianglesAreCountedAndLeftOut) {
   EXPECT_FALSE(s.mirrored);
 }
 
+// Sander et al. give a flipped triangle infinite stretch: the median that counts them so sits
+// higher than the one that leaves them out, by their share of the area, and equals it without
+// flips.  The surface stretches more and more along u and v (x = u + u^2, y = v + v^2 / 2), so
+// every triangle has its own stretch and any weight added at the top moves the median up.
+TEST(Stretch, TheMedianWithFlipsCountedAsInfiniteSitsHigher) {
+  Mapped m = grid_patch(20, 4, [](double u, double v) {
+    return Vec3{u + u * u, v + 0.5 * v * v, 0};
+  });
+  const Stretch plain = sander_stretch(m.p, m.uv, m.tris);
+  EXPECT_EQ(plain.flipped, 0u);
+  EXPECT_EQ(plain.flipped_area_fraction, 0.0);
+  EXPECT_DOUBLE_EQ(plain.l2_median_flips_infinite, plain.l2_median);
+  // Fold four interior vertices below their rows: the triangles around them reverse (about a
+  // tenth of the area, at low stretch).
+  for (const auto& [i, j] : {std::pair(2, 1), std::pair(2, 3), std::pair(5, 2), std::pair(8, 2)})
+    m.uv[std::size_t(i + 21 * j)] = {double(i) / 20, -0.3};
+  const Stretch folded = sander_stretch(m.p, m.uv, m.tris);
+  ASSERT_GT(folded.flipped, 0u);
+  double flipped_area = 0, all_area = 0;
+  for (const auto& f : m.tris) {
+    const Vec3 &a = m.p[std::size_t(f[0])], &b = m.p[std::size_t(f[1])],
+               &c = m.p[std::size_t(f[2])];
+    const double area =
+        0.5 * std::abs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
+    all_area += area;
+    const Vec2 &p = m.uv[std::size_t(f[0])], &q = m.uv[std::size_t(f[1])],
+               &r = m.uv[std::size_t(f[2])];
+    if ((q[0] - p[0]) * (r[1] - p[1]) - (r[0] - p[0]) * (q[1] - p[1]) <= 0) flipped_area += area;
+  }
+  EXPECT_NEAR(folded.flipped_area_fraction, flipped_area / all_area, 1e-12);
+  EXPECT_GT(folded.flipped_area_fraction, 0.0);
+  EXPECT_GT(folded.l2_median_flips_infinite, folded.l2_median);
+}
+
 TEST(Stretch, DegenerateSurfaceTrianglesAreSkipped) {
   Mapped m = grid_patch(2, 2, [](double u, double v) { return Vec3{u, v, 0}; });
   m.p.push_back({0, 0, 0});

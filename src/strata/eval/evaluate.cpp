@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <utility>
 
@@ -35,6 +36,11 @@ nlohmann::ordered_json stretch_json(const Stretch& s) {
           {"flipped", s.flipped},
           {"l2_trimmed", s.l2_trimmed},
           {"l2_median", s.l2_median},
+          // Infinite (flipped triangles hold half the area) is written as null: JSON has no inf.
+          {"l2_median_flips_infinite", std::isfinite(s.l2_median_flips_infinite)
+                                           ? nlohmann::ordered_json(s.l2_median_flips_infinite)
+                                           : nlohmann::ordered_json(nullptr)},
+          {"flipped_area_fraction", s.flipped_area_fraction},
           {"linf_raw", s.linf_raw},
           {"triangles", s.triangles},
           {"degenerate", s.degenerate},
@@ -146,6 +152,20 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
   info["seam_area_fraction"] = suv.seam_area_fraction;
   info["invalid_triangles"] = suv.invalid_triangles;
   info["invalid_area_fraction"] = suv.invalid_area_fraction;
+  // A parametrization of this scan's object gives every point of its isosurfaces a (u, v, w)
+  // (0 % without one on the real scans' and the phantoms' surfaces); most of the area without
+  // one is another object's parametrization, whose figures on the fragments left would compare
+  // nothing (a sphere measured with a cylinder's uvw came out "lower" than CGAL's).
+  if (suv.invalid_area_fraction > 0.5)
+    throw InputError("uvw", out.name + ": gives no (u, v, w) on " +
+                                std::to_string(int(std::lround(100 * suv.invalid_area_fraction))) +
+                                " % of this isosurface's area: it is not the parametrization of "
+                                "the object this isosurface bounds (another object's or scan's, "
+                                "or an isovalue outside the parametrized object)");
+  if (suv.invalid_area_fraction > 0.05)
+    info["warning"] = "the uvw gives no (u, v, w) on " +
+                      std::to_string(int(std::lround(100 * suv.invalid_area_fraction))) +
+                      " % of this isosurface's area; every method is measured on the rest only";
 
   // The surface cut along the seam: every triangle that straddles it (or has no uv) removed.
   std::vector<bool> keep(mesh.triangles.size());
@@ -298,6 +318,11 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
       for (double& y : s.y) y /= outer;
       for (double& e : s.err) e /= outer;
       dp["plotted"][keys[k]] = s.y;
+      // Each curve is its own ratio now: the units of the raw profiles no longer apply.
+      const std::string_view units[] = {" (world units)", " (per voxel)"};
+      for (const std::string_view u : units)
+        if (const auto at = s.name.find(u); at != std::string::npos) s.name.erase(at, u.size());
+      s.name += " (relative)";
     }
   }
   double ymax = 0;
@@ -350,18 +375,19 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   double hmax = 0;
   for (const auto& s : hist)
     for (double y : s.y) hmax = std::max(hmax, y);
-  wh["plot_y_max"] = nice_ceiling(hmax * 1.05);
+  // A fraction: the axis never runs past 1.
+  const double hist_top = std::min(1.0, nice_ceiling(hmax * 1.05));
+  wh["plot_y_max"] = hist_top;
   j["w_histogram"] = wh;
-  r.images["w_histogram.png"] =
-      line_plot(hist, 0, 1, 0, nice_ceiling(hmax * 1.05),
-                {"Fig. 17: w against harmonic w", "w", "fraction of the voxels"});
+  r.images["w_histogram.png"] = line_plot(
+      hist, 0, 1, 0, hist_top, {"Fig. 17: w against harmonic w", "w", "fraction of the voxels"});
   // Fig. 13: the torus segment from nearly open to nearly closed, each parametrized by the
   // pipeline, and the share of the parameter cube it reaches.
   if (opt.phantom_size > 0 && !opt.torus_closures.empty()) {
     report("torus series", 0);
     const auto t0 = std::chrono::steady_clock::now();
     nlohmann::ordered_json ts = nlohmann::ordered_json::array();
-    std::vector<double> xs, ys_uvw, ys_uv;
+    std::vector<double> xs, ys_uvw, ys_uv, ys_layer;
     for (double c : opt.torus_closures) {
       const PhantomOptions po{.size = opt.phantom_size, .torus_closure = c};
       const Phantom ph = make_phantom(PhantomKind::torus, po);
@@ -369,14 +395,24 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
                               {.largest = true, .fill_cavities = true});
       nlohmann::ordered_json row{{"closure", c}};
       try {
-        const PipelineResult pr = parametrize_volume(outer, {});
+        // The inner torus segment is a layer of interest, as in the figure: its <u,v> is the
+        // outer surface's carried inwards, and how much of the uv square it reaches shows how
+        // the map degrades as the outer segment closes around it.
+        LayerOfInterest inner{
+            "inner torus segment", classify(Volume{ph.volume}, parse_spec("iso:1500")), {}};
+        const PipelineResult pr = parametrize_volume(outer, {inner});
         const CubeCoverage cov = cube_coverage(render::to_uvw(pr.param));
         row["cube_coverage"] = cov.uvw;
         row["uv_coverage"] = cov.uv;
         row["flipped_fraction"] = pr.param.quality.flipped_fraction;
+        if (!pr.param.layers.empty()) {
+          row["layer_w"] = pr.param.layers[0].w;
+          row["layer_uv_coverage"] = pr.param.layers[0].uv_coverage;
+        }
         xs.push_back(c);
         ys_uvw.push_back(cov.uvw);
         ys_uv.push_back(cov.uv);
+        ys_layer.push_back(pr.param.layers.empty() ? 0.0 : pr.param.layers[0].uv_coverage);
       } catch (const InputError& e) {
         row["error"] = e.what();  // the limit itself: e.g. a segment that closes into genus 1
       }
@@ -386,7 +422,8 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     seconds["torus_series"] = seconds_since(t0);
     r.images["torus_series.png"] =
         line_plot({{xs, ys_uvw, {}, Rgb{200, 30, 30}, "parameter cube cells reached"},
-                   {xs, ys_uv, {}, Rgb{30, 30, 200}, "uv square cells reached"}},
+                   {xs, ys_uv, {}, Rgb{30, 30, 200}, "uv square cells reached"},
+                   {xs, ys_layer, {}, Rgb{30, 150, 30}, "... by the inner segment's shell"}},
                   0, 1, 0, 1, {"Fig. 13: the torus series", "closure", "coverage"});
   }
   // Fig. 11: the paper's skeleton settings on an elongated and a branching phantom.
@@ -464,6 +501,8 @@ std::vector<std::string> baseline_warnings(const nlohmann::ordered_json& report)
   for (const auto& s : report["surfaces"].items()) {
     if (s.value().contains("error"))
       out.push_back(s.key() + ": " + s.value()["error"].get<std::string>() + "; no rows");
+    if (s.value().contains("warning"))
+      out.push_back(s.key() + ": " + s.value()["warning"].get<std::string>());
     if (s.value().contains("baselines_error"))
       out.push_back(s.key() + ": the cut surface is not a disc (" +
                     s.value()["baselines_error"].get<std::string>() + "); no baseline rows");
@@ -480,9 +519,10 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
   const auto& st = report.at("stretch");
   md << "| method |";
   for (const auto& s : st.items())
-    md << " " << s.key() << " L2 raw | L2 | L2 99.9 % | median | Linf | flipped |";
+    md << " " << s.key()
+       << " L2 raw | L2 | L2 99.9 % | median | median, flips inf | Linf | flipped |";
   md << "\n|---|";
-  for (std::size_t i = 0; i < st.size(); ++i) md << "---|---|---|---|---|---|";
+  for (std::size_t i = 0; i < st.size(); ++i) md << "---|---|---|---|---|---|---|";
   md << "\n";
   const char* label[][2] = {{"strata", "Strata (read back)"}, {"floater", "Floater (MVC)"},
                             {"conformal", "conformal"},       {"barycentric", "barycentric"},
@@ -492,14 +532,19 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
     md << "| " << name << " |";
     for (const auto& s : st.items()) {
       if (!s.value().contains(key)) {
-        md << " - | - | - | - | - | - |";
+        md << " - | - | - | - | - | - | - |";
         continue;
       }
       const auto& v = s.value()[key];
       md.precision(3);
       md << " " << v["l2_raw"].get<double>() << " | " << v["l2"].get<double>() << " | "
-         << v["l2_trimmed"].get<double>() << " | " << v["l2_median"].get<double>() << " | "
-         << v["linf"].get<double>() << " | " << v["flipped"].get<std::size_t>() << " |";
+         << v["l2_trimmed"].get<double>() << " | " << v["l2_median"].get<double>() << " | ";
+      if (v["l2_median_flips_infinite"].is_null())
+        md << "inf";
+      else
+        md << v["l2_median_flips_infinite"].get<double>();
+      md << " | " << v["linf"].get<double>() << " | " << v["flipped"].get<std::size_t>() << " ("
+         << std::setprecision(1) << 100 * v["flipped_area_fraction"].get<double>() << " %) |";
     }
     md << "\n";
   }
@@ -509,7 +554,7 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
 std::string stretch_table_csv(const nlohmann::ordered_json& report) {
   std::ostringstream csv;
   csv << "surface,method,l2_raw,l2,l2_trimmed,l2_median,linf,linf_raw,flipped,degenerate,"
-         "triangles\n";
+         "triangles,l2_median_flips_infinite,flipped_area_fraction\n";
   csv.precision(9);
   for (const auto& s : report.at("stretch").items())
     for (const char* key : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
@@ -519,7 +564,13 @@ std::string stretch_table_csv(const nlohmann::ordered_json& report) {
           << v["l2"].get<double>() << "," << v["l2_trimmed"].get<double>() << ","
           << v["l2_median"].get<double>() << "," << v["linf"].get<double>() << ","
           << v["linf_raw"].get<double>() << "," << v["flipped"].get<std::size_t>() << ","
-          << v["degenerate"].get<std::size_t>() << "," << v["triangles"].get<std::size_t>() << "\n";
+          << v["degenerate"].get<std::size_t>() << "," << v["triangles"].get<std::size_t>() << ",";
+      // Infinite (null in the JSON): "inf", which spreadsheets and numpy read as infinity.
+      if (v["l2_median_flips_infinite"].is_null())
+        csv << "inf";
+      else
+        csv << v["l2_median_flips_infinite"].get<double>();
+      csv << "," << v["flipped_area_fraction"].get<double>() << "\n";
     }
   return csv.str();
 }

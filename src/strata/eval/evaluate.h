@@ -58,11 +58,16 @@ struct EvalOptions {
   bool harmonic = true;  ///< Fig. 17's harmonic w (a Laplace solve over the whole object)
   int pad = 2;           ///< layers of pad_uvw around the parametrized region for the read-back
   /// Fig. 13: torus phantoms (phantom_size) with these closures, parametrized by the pipeline.
-  std::vector<double> torus_closures{0.25, 0.5, 0.75, 0.9, 0.97};
+  /// The phantom's tube is a third of its ring's radius, so its end caps meet, and the segment
+  /// becomes a torus (genus 1, which the pipeline refuses), from closure 0.892 on at any size
+  /// (0.88 closes on the voxels of a 32^3 phantom, not from 48^3 on).
+  std::vector<double> torus_closures{0.25, 0.5, 0.75, 0.85, 0.88};
   int checker_size = 320;  ///< pixels of the Fig. 16 checkerboard renders (0: none)
   /// Fig. 11: the paper's skeleton settings (order m, divergence %), each on the capped cylinder
   /// (elongated) and the hand (branching) phantoms of phantom_size; empty: none.
-  std::vector<std::pair<int, double>> sweep_settings{{6, 45}, {6, 55}, {6, 60}, {10, 45}};
+  /// (6, 20) is not the paper's: below about 22 % the hand loses a branch, so that the figure
+  /// shows the parameter acting (from 22 % on, the hand's tree is the same at m = 6).
+  std::vector<std::pair<int, double>> sweep_settings{{6, 20}, {6, 45}, {6, 55}, {6, 60}, {10, 45}};
   /// Fig. 15: pixels of the ray-cast checkerboard render of each surface (the scan's isosurface
   /// through the renderer's checkerboard view of (u, v); 0: none).  Needs a GL context (EGL).
   int raycast_size = 320;

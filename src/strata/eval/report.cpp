@@ -1,6 +1,8 @@
 // REPORT_DIR: report.json, index.md and index.html, and the PNGs they show.
 #include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -22,6 +24,13 @@ std::string fixed(double x, int digits) {
   return s.str();
 }
 
+/// "lower", "within 10 %" or "N times as much": ours against theirs (lower is better).
+std::string ratio_words(double ours, double theirs) {
+  if (ours <= theirs) return "lower";
+  if (!std::isfinite(ours) || !(theirs > 0)) return "higher";
+  return ours <= 1.1 * theirs ? "within 10 %" : fixed(ours / theirs, 2) + " times as much";
+}
+
 /// Per surface, Strata's read-back uv against the best of CGAL's maps of the same cut mesh, in
 /// words: what a reader who never read the paper needs from Table 1.
 std::string reading_guide(const nlohmann::ordered_json& j) {
@@ -30,8 +39,12 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
      << "Stretch says how much a texture is stretched on each surface: 1 means none, lower is "
         "better. Strata's row reads the uv of the volume's parametrization back on the "
         "isosurface; CGAL's methods (Floater, conformal, ...) parametrize that same cut mesh "
-        "directly, so they are the references a surface-only method would give. The median is "
-        "the robust figure; raw L2 can be decided by a few near-degenerate triangles. Flipped "
+        "directly, so they are the references a surface-only method would give. Raw L2 is the "
+        "figure of the paper's Table 1; a few near-degenerate triangles can decide it, so the "
+        "table adds L2 without the worst 0.1 % of the area and the median. Those leave the "
+        "flipped triangles out, which favours a map that flips many; Sander et al. count a "
+        "flipped triangle as infinite stretch, and so does the column `median, flips inf`, the "
+        "fair robust comparison. Flipped "
         "triangles are where the texture is mirrored: in Strata's read-back they sit where thin "
         "parts fold on the voxel grid (on a head: the ears, the nostrils) and next to the seam "
         "band, while CGAL's maps of the mesh flip few or none (Floater's and the barycentric map, "
@@ -52,29 +65,42 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
           b = {key, m[key][figure].get<double>()};
       return b;
     };
-    const double ours = m["strata"]["l2_median"].get<double>();
-    const auto [best, theirs] = best_of("l2_median");
-    const double tri = std::max(1.0, double(m["strata"]["triangles"].get<std::size_t>()));
-    md << "* `" << s.key() << "`: Strata's median stretch " << fixed(ours, 3);
-    if (!best.empty()) {
-      md << " against " << fixed(theirs, 3) << " for " << best << ", the best of CGAL's: ";
-      md << (ours <= theirs         ? "lower"
-             : ours <= 1.1 * theirs ? "within 10 %"
-                                    : fixed(ours / theirs, 2) + " times as much");
-    } else {
-      md << " (no CGAL reference on this surface: see its line below the table)";
-    }
-    // Raw L2 is the paper's Table 1 figure; a few near-degenerate triangles can decide it.
+    // Table 1's own figure first, against the lowest of CGAL's, with the paper's ratio beside
+    // it: what a reader reproducing the table compares.
     const auto [raw_best, raw_theirs] = best_of("l2_raw");
-    const double raw = m["strata"]["l2_raw"].get<double>(), l2 = m["strata"]["l2"].get<double>();
-    md << "; raw L2 (Table 1's figure) " << fixed(raw, 3);
-    if (!raw_best.empty()) md << " against " << fixed(raw_theirs, 3) << " for " << raw_best;
-    if (l2 > 2 * m["strata"]["l2_trimmed"].get<double>())
-      md << ", decided by a few near-degenerate triangles (L2 without the worst 0.1 % of the "
-            "area: "
-         << fixed(m["strata"]["l2_trimmed"].get<double>(), 3) << ")";
-    md << "; " << fixed(100 * double(m["strata"]["flipped"].get<std::size_t>()) / tri, 1)
-       << " % of its triangles flipped.\n";
+    const auto& ours = m["strata"];
+    const double raw = ours["l2_raw"].get<double>();
+    md << "* `" << s.key() << "`: raw L2 (Table 1's figure) " << fixed(raw, 3) << " for Strata";
+    if (!raw_best.empty())
+      md << " against " << fixed(raw_theirs, 3) << " for " << raw_best
+         << ", the lowest of CGAL's: " << ratio_words(raw, raw_theirs)
+         << " (in the paper's Table 1 its technique had 1.17 times Floater's L2 on the skin, "
+            "1.14 times on the brain)";
+    else
+      md << " (no CGAL reference on this surface: see its line below the table)";
+    const double l2 = ours["l2"].get<double>(), trimmed = ours["l2_trimmed"].get<double>();
+    if (l2 > 2 * trimmed)
+      md << "; a few near-degenerate triangles decide it: without the worst 0.1 % of the area, "
+            "normalised L2 "
+         << fixed(trimmed, 3) << " against " << fixed(l2, 3) << " with them";
+    // The robust comparison, fair to a map that flips many triangles: Sander et al. give a
+    // flipped triangle infinite stretch, so the median counts them as such.
+    auto median_all = [](const nlohmann::ordered_json& v) {
+      return v["l2_median_flips_infinite"].is_null() ? std::numeric_limits<double>::infinity()
+                                                     : v["l2_median_flips_infinite"].get<double>();
+    };
+    std::pair<std::string, double> best{"", 0};
+    for (const char* key : {"floater", "conformal", "barycentric", "authalic", "lscm"})
+      if (m.contains(key) && (best.first.empty() || median_all(m[key]) < best.second))
+        best = {key, median_all(m[key])};
+    const double med = median_all(ours);
+    md << "; median stretch, flipped triangles counted as infinite (Sander et al.), "
+       << (std::isfinite(med) ? fixed(med, 3) : std::string("infinite"));
+    if (!best.first.empty())
+      md << " against " << (std::isfinite(best.second) ? fixed(best.second, 3) : "infinite")
+         << " for " << best.first << ": " << ratio_words(med, best.second);
+    md << "; " << fixed(100 * ours["flipped_area_fraction"].get<double>(), 1)
+       << " % of Strata's area flipped (" << ours["flipped"].get<std::size_t>() << " triangles).\n";
   }
   md << "\n";
   return md.str();
@@ -186,24 +212,38 @@ std::string index_markdown(const EvalReport& r) {
     md << "\n## Fig. 13: the torus series\n\n![torus series](torus_series.png)\n\n"
        << "The torus phantom from nearly open to nearly closed, parametrized by the pipeline. Red: "
           "the fraction of the parameter cube's 10^3 cells its voxels reach; blue: of the uv "
-          "square's 10^2 cells (x: closure 0 to 1, y: 0 to 1).\n\n"
-       << "| closure | cube coverage | uv coverage | flipped fraction |\n|---|---|---|---|\n";
+          "square's 10^2 cells; green: of the uv square by the inner torus segment's shell, "
+          "a layer of interest (x: closure 0 to 1, y: 0 to 1). The segment's end caps meet "
+          "from closure 0.892 on (its tube is a third of its ring's radius): a torus, genus 1, "
+          "which the pipeline refuses.\n\n"
+       << "| closure | cube coverage | uv coverage | flipped fraction | inner segment's w | "
+          "its uv coverage |\n|---|---|---|---|---|---|\n";
     for (const auto& row : j["torus_series"]) {
       md << "| " << fixed(row["closure"].get<double>(), 2) << " | ";
       if (row.contains("error")) {
-        md << row["error"].get<std::string>() << " | | |\n";
+        md << row["error"].get<std::string>() << " | | | | |\n";
         continue;
       }
       md << fixed(row["cube_coverage"].get<double>(), 3) << " | "
          << fixed(row["uv_coverage"].get<double>(), 3) << " | "
-         << fixed(row["flipped_fraction"].get<double>(), 4) << " |\n";
+         << fixed(row["flipped_fraction"].get<double>(), 4) << " | ";
+      if (row.contains("layer_w"))
+        md << fixed(row["layer_w"].get<double>(), 3) << " | "
+           << fixed(row["layer_uv_coverage"].get<double>(), 2);
+      else
+        md << " | ";
+      md << " |\n";
     }
   }
   if (j.contains("skeleton_sweep")) {
     md << "\n## Fig. 11: skeleton parameters\n\nThe curve-skeleton (red) and cut geometry (blue, "
           "translucent) of an elongated and a branching phantom for the paper's settings of the "
-          "field order m and the share of low-divergence seeds (level 1), projected along each "
-          "phantom's thinnest axis.\n\n"
+          "field order m and the share of low-divergence seeds (level 1), and m = 6 at 20 %, "
+          "projected along each phantom's thinnest axis. Identical pictures are the same tree: "
+          "the hand's does not change from about 22 % on at m = 6 (the extra seeds' pathlines "
+          "join branches it has), and seed shares that round to the same number of seeds give "
+          "the same cylinder. The hand's cut sheets stand nearly edge-on to this view: they show "
+          "as blue slivers beside the skeleton.\n\n"
        << "| phantom | m | divergence % | leaves | forks | branches | cut triangles | image |\n"
        << "|---|---|---|---|---|---|---|---|\n";
     for (const auto& c : j["skeleton_sweep"]) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace strata::eval {
@@ -40,6 +41,7 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
     const double A = sign * signed_uv_area(f);
     if (!(A > 0)) {
       ++s.flipped;
+      s.flipped_area += area3;
       continue;
     }
     // Partial derivatives of the texture-to-surface map; the sign of s makes 2A the oriented area.
@@ -61,13 +63,30 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
     s.uv_area += A;
     ++s.triangles;
   }
-  if (s.triangles == 0) return s;
+  const double all_area = s.surface_area + s.flipped_area;
+  s.flipped_area_fraction = all_area > 0 ? s.flipped_area / all_area : 0;
+  if (s.triangles == 0) {
+    if (s.flipped > 0) s.l2_median_flips_infinite = std::numeric_limits<double>::infinity();
+    return s;
+  }
   s.l2_raw = std::sqrt(sum_l2 / s.surface_area);
   const double factor = std::sqrt(s.uv_area / s.surface_area);
   s.l2 = s.l2_raw * factor;
   s.linf = s.linf_raw * factor;
   std::sort(per_triangle.begin(), per_triangle.end());
-  double area = 0, sum = 0;
+  // The flipped triangles sort last (infinite stretch): the median over all the area is where
+  // the counted ones' running area reaches half of it, if they reach it.
+  s.l2_median_flips_infinite = std::numeric_limits<double>::infinity();
+  double area = 0;
+  for (const auto& [l2sq, a3] : per_triangle) {
+    area += a3;
+    if (area >= 0.5 * all_area) {
+      s.l2_median_flips_infinite = std::sqrt(l2sq) * factor;
+      break;
+    }
+  }
+  area = 0;
+  double sum = 0;
   bool median_set = false;
   for (const auto& [l2sq, a3] : per_triangle) {
     if (!median_set && area + a3 >= 0.5 * s.surface_area) {

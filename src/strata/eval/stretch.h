@@ -29,6 +29,13 @@ struct Stretch {
   /// A', and a near-degenerate uv triangle has L2(T)^2 ~ 1 / A^2, so a handful of triangles can
   /// decide it; these two show whether they do.
   double l2_trimmed = 0, l2_median = 0;
+  /// Surface area of the flipped triangles, and its fraction of the counted and flipped area.
+  double flipped_area = 0, flipped_area_fraction = 0;
+  /// The area-weighted median of L2(T) over the counted and the flipped triangles, a flipped
+  /// one counting as infinite stretch, as Sander et al. define it (normalised like l2; infinite
+  /// when flipped triangles hold half the area).  The fair robust figure across methods:
+  /// l2_median leaves the flipped triangles out, which favours a map that flips many.
+  double l2_median_flips_infinite = 0;
 };
 
 /// Stretch of the map uv -> p over the triangles `tris` (those with use[t] false, when `use` is

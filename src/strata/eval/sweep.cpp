@@ -100,7 +100,7 @@ render::Image draw(const Mask& mask, const Projection& p, const SkeletonTree& tr
             w[k] = ((u[0] - px) * (v[1] - py) - (v[0] - px) * (u[1] - py)) / area;
           }
           if (w[0] >= 0 && w[1] >= 0 && w[2] >= 0)
-            blend_y_up(img, int(x), int(y), {40, 90, 220}, 0.12);
+            blend_y_up(img, int(x), int(y), {40, 90, 220}, 0.3);
         }
     }
   }

@@ -218,7 +218,18 @@ Design cylinder_design(const PhantomOptions& opt) {
     d.facts["layers"].push_back(l);
   }
   d.facts["genus"] = 0;
-  d.facts["expected_skeleton"] = {{"axis_endpoints", d.facts["layers"][0]["axis_endpoints"]}};
+  // axis_endpoints are the caps' centres; a curve-skeleton of a flat-capped cylinder ends about
+  // a radius before each cap (the medial axis of its end forks towards the rim there): the
+  // medial segment is the part of the axis a skeleton can cover.
+  const double r0 = rad[0], h0 = height[0] / 2;
+  d.facts["expected_skeleton"] = {
+      {"axis_endpoints", d.facts["layers"][0]["axis_endpoints"]},
+      {"medial_segment",
+       {add(f.c, Vec3{0, 0, -std::max(0.0, h0 - r0)}),
+        add(f.c, Vec3{0, 0, std::max(0.0, h0 - r0)})}},
+      {"note",
+       "axis_endpoints are the caps' centres; a skeleton lies on the axis within medial_segment "
+       "(the axis less a radius at each end), not necessarily over all of it"}};
   return d;
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <sstream>
 #include <utility>
 
@@ -45,6 +46,15 @@ nlohmann::ordered_json stretch_json(const Stretch& s) {
           {"triangles", s.triangles},
           {"degenerate", s.degenerate},
           {"mirrored", s.mirrored}};
+}
+
+/// A method's name as the table and the pictures give it.
+std::string method_label(const std::string& key) {
+  static const std::map<std::string, std::string> names{
+      {"strata", "Strata (read back)"}, {"floater", "Floater (MVC)"}, {"conformal", "conformal"},
+      {"barycentric", "barycentric"},   {"authalic", "authalic"},     {"lscm", "LSCM"}};
+  const auto it = names.find(key);
+  return it == names.end() ? key : it->second;
 }
 
 nlohmann::ordered_json profile_json(const DeltaProfile& d) {
@@ -192,9 +202,11 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
     if (disc.vertex_of[v] >= 0) strata_uv[v] = suv.uv[cut_vertex_of[disc.vertex_of[v]]];
   out.stretch["strata"] = sander_stretch(world.points, strata_uv, world.triangles, &use);
   auto render_checker = [&](const std::string& method, const std::vector<Vec2>& uv) {
-    if (opt.checker_size > 0)
+    if (opt.checker_size > 0) {
       out.checker[method] = checker_render(world.points, method == "strata" ? uv : unit_box(uv),
                                            world.triangles, use, 30, 20, opt.checker_size);
+      caption_image(out.checker[method], method_label(method) + ", " + out.name);
+    }
   };
   render_checker("strata", strata_uv);
   {
@@ -524,12 +536,9 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
   md << "\n|---|";
   for (std::size_t i = 0; i < st.size(); ++i) md << "---|---|---|---|---|---|---|";
   md << "\n";
-  const char* label[][2] = {{"strata", "Strata (read back)"}, {"floater", "Floater (MVC)"},
-                            {"conformal", "conformal"},       {"barycentric", "barycentric"},
-                            {"authalic", "authalic"},         {"lscm", "LSCM"}};
   md.setf(std::ios::fixed);
-  for (const auto& [key, name] : label) {
-    md << "| " << name << " |";
+  for (const char* key : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
+    md << "| " << method_label(key) << " |";
     for (const auto& s : st.items()) {
       if (!s.value().contains(key)) {
         md << " - | - | - | - | - | - | - |";

@@ -65,9 +65,10 @@ struct EvalOptions {
   int checker_size = 320;  ///< pixels of the Fig. 16 checkerboard renders (0: none)
   /// Fig. 11: the paper's skeleton settings (order m, divergence %), each on the capped cylinder
   /// (elongated) and the hand (branching) phantoms of phantom_size; empty: none.
-  /// (6, 20) is not the paper's: below about 22 % the hand loses a branch, so that the figure
-  /// shows the parameter acting (from 22 % on, the hand's tree is the same at m = 6).
-  std::vector<std::pair<int, double>> sweep_settings{{6, 20}, {6, 45}, {6, 55}, {6, 60}, {10, 45}};
+  /// (6, 10) is not the paper's: at 10 % the hand loses a finger's branch (5 leaves, not 6, on
+  /// the 48^3 and 64^3 phantoms; from 20-45 % on its tree is the same at m = 6), so that the
+  /// figure shows the parameter acting.
+  std::vector<std::pair<int, double>> sweep_settings{{6, 10}, {6, 45}, {6, 55}, {6, 60}, {10, 45}};
   /// Fig. 15: pixels of the ray-cast checkerboard render of each surface (the scan's isosurface
   /// through the renderer's checkerboard view of (u, v); 0: none).  Needs a GL context (EGL).
   int raycast_size = 320;

@@ -46,6 +46,14 @@ void draw_text(render::Image& img, const std::string& s, int size, double x, dou
 
 }  // namespace
 
+void caption_image(render::Image& img, const std::string& text) {
+  try {
+    draw_text(img, text, 14, 6, 5, 0, 0, Rgb{20, 20, 20});
+  } catch (const InputError&) {
+    // No label font: the picture without its words (index.md names it).
+  }
+}
+
 double nice_ceiling(double v) {
   if (!(v > 0) || !std::isfinite(v)) return 1;
   const double p = std::pow(10.0, std::floor(std::log10(v)));

@@ -49,6 +49,10 @@ Rgb rainbow(double t);
 /// top whose tick labels (fifths) are short numbers.
 double nice_ceiling(double v);
 
+/// Writes `text` into the top left corner of `img` (dark, 14 px), so that a picture names what
+/// it shows outside the report; nothing without the label font.
+void caption_image(render::Image& img, const std::string& text);
+
 /// Slice `index` across axis `axis` of a per-voxel field (NaN: black), coloured by rainbow();
 /// each voxel drawn as `scale` x `scale` pixels; the lower-numbered in-slice axis to the right,
 /// the other one up.

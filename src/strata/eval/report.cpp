@@ -73,9 +73,11 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
     md << "* `" << s.key() << "`: raw L2 (Table 1's figure) " << fixed(raw, 3) << " for Strata";
     if (!raw_best.empty())
       md << " against " << fixed(raw_theirs, 3) << " for " << raw_best
-         << ", the lowest of CGAL's: " << ratio_words(raw, raw_theirs)
-         << " (in the paper's Table 1 its technique had 1.17 times Floater's L2 on the skin, "
-            "1.14 times on the brain)";
+         << ", the lowest of CGAL's: " << ratio_words(raw, raw_theirs);
+    if (m.contains("floater") && m["floater"]["l2_raw"].get<double>() > 0)
+      md << "; " << fixed(raw / m["floater"]["l2_raw"].get<double>(), 2)
+         << " times Floater's, where the paper's Table 1 has its technique at 1.17 times "
+            "Floater's on the skin and 1.14 times on the brain";
     else
       md << " (no CGAL reference on this surface: see its line below the table)";
     const double l2 = ours["l2"].get<double>(), trimmed = ours["l2_trimmed"].get<double>();
@@ -238,9 +240,10 @@ std::string index_markdown(const EvalReport& r) {
   if (j.contains("skeleton_sweep")) {
     md << "\n## Fig. 11: skeleton parameters\n\nThe curve-skeleton (red) and cut geometry (blue, "
           "translucent) of an elongated and a branching phantom for the paper's settings of the "
-          "field order m and the share of low-divergence seeds (level 1), and m = 6 at 20 %, "
+          "field order m and the share of low-divergence seeds (level 1), and m = 6 at 10 %, "
           "projected along each phantom's thinnest axis. Identical pictures are the same tree: "
-          "the hand's does not change from about 22 % on at m = 6 (the extra seeds' pathlines "
+          "the hand's does not change from 20-45 % on at m = 6 (by the phantom's size), at 10 % it "
+          "has a finger less (the extra seeds' pathlines "
           "join branches it has), and seed shares that round to the same number of seeds give "
           "the same cylinder. The hand's cut sheets stand nearly edge-on to this view: they show "
           "as blue slivers beside the skeleton.\n\n"

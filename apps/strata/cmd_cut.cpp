@@ -20,6 +20,7 @@ struct CutArgs {
   OuterArgs outer;
   SkeletonOptions skeleton;
   CutOptions cut;
+  std::string seam_side;  ///< --seam-side
   bool json = false;
 };
 
@@ -33,7 +34,9 @@ int run_cut(const CutArgs& a, const Globals& g) {
   const Volume v = read_volume(a.file);
   const OuterMask om = make_outer_mask(v, a.file, a.outer, bar.callback());
   const SkeletonResult s = curve_skeleton(om.mask, a.skeleton, bar.callback());
-  const Cut c = volumetric_cut(om.mask, s.tree, a.cut, bar.callback());
+  CutOptions cut = a.cut;
+  cut.seam.side = seam_side_direction(a.seam_side, om.mask.geom);
+  const Cut c = volumetric_cut(om.mask, s.tree, cut, bar.callback());
   bar.finish();
   fs::create_directories(a.output, ec);
   if (ec) throw InputError(a.output, "cannot create the output folder: " + ec.message());
@@ -81,6 +84,7 @@ Run add_cut(CLI::App& app, const Globals& g) {
                   "Output folder: skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, cut.json")
       ->required();
   add_outer_options(sub, a->outer);
+  add_seam_side_option(sub, a->seam_side);
   sub->add_option("--order", a->skeleton.order, "Potential field order m (1..10)")
       ->check(CLI::Range(1, 10));
   sub->add_option("--divergence", a->skeleton.divergence_percent,

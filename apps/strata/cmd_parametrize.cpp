@@ -29,6 +29,7 @@ struct ParamArgs {
   OuterArgs outer;
   std::vector<std::string> layers;
   PipelineOptions opt;
+  std::string seam_side;  ///< --seam-side: empty, or L R A P S I
   std::string springs = "hooke", solver = "pcg";
   bool no_adapt = false, json = false;
   int layer_close = 0;
@@ -130,6 +131,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     scene.camera = starter_camera(om.mask, v.geom().anatomical);
   }
   downsample_inputs(om, layers, a.outer, a.file);
+  a.opt.cut.seam.side = seam_side_direction(a.seam_side, om.mask.geom);
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), om.downsample);
   bar.finish();
@@ -185,6 +187,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
                   {"close", a.outer.clean.close_radius},
                   {"open", a.outer.clean.open_radius},
                   {"layer_close", a.layer_close},
+                  {"seam_side", a.seam_side},
                   {"downsample", om.downsample},
                   {"downsample_auto", a.downsample == "auto"},
                   {"layers", a.layers},
@@ -289,6 +292,7 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_flag("--separate-sides,!--no-separate-sides", a->opt.param.boundary.separate_sides,
                 "Step 3: no surface-graph edges between the two sides of structures a few "
                 "voxels thin (default on)");
+  add_seam_side_option(sub, a->seam_side);
   sub->add_flag("--skeleton-from-layer", a->opt.skeleton_from_layer,
                 "Compute the skeleton from the innermost layer of interest (paper §5.1)");
   sub->add_option("--order", a->opt.skeleton.order, "Potential field order m (1..10)")

@@ -1,6 +1,7 @@
 #include "outer.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -310,6 +311,50 @@ Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& l
         s.data[g.geom.linear(i, j, k)] = sum / 27;
       }
   return s;
+}
+
+void add_seam_side_option(CLI::App* sub, std::string& letter) {
+  sub->add_option("--seam-side", letter,
+                  "Where the seam should run: L, R, A, P, S or I, the patient's side (P: the "
+                  "back of a head); a file without patient axes takes its stored axes for "
+                  "+x = L, +y = P, +z = S")
+      ->check(CLI::IsMember({"L", "R", "A", "P", "S", "I"}, CLI::ignore_case));
+}
+
+Vec3 seam_side_direction(const std::string& letter, const Geometry& g) {
+  if (letter.empty()) return {0, 0, 0};
+  Vec3 world{0, 0, 0};
+  switch (std::toupper(static_cast<unsigned char>(letter[0]))) {
+    case 'L':
+      world = {1, 0, 0};
+      break;
+    case 'R':
+      world = {-1, 0, 0};
+      break;
+    case 'P':
+      world = {0, 1, 0};
+      break;
+    case 'A':
+      world = {0, -1, 0};
+      break;
+    case 'S':
+      world = {0, 0, 1};
+      break;
+    case 'I':
+      world = {0, 0, -1};
+      break;
+    default:
+      throw InputError("--seam-side", "expected one of L, R, A, P, S, I, got " + letter);
+  }
+  // A world displacement dw is the index displacement D^T dw / spacing (D's columns are unit
+  // axis directions).
+  Vec3 out{0, 0, 0};
+  for (int a = 0; a < 3; ++a) {
+    double c = 0;
+    for (int w = 0; w < 3; ++w) c += g.direction[std::size_t(3 * w + a)] * world[std::size_t(w)];
+    out[std::size_t(a)] = c / g.spacing[std::size_t(a)];
+  }
+  return out;
 }
 
 }  // namespace strata::cli

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "strata/util/progress.h"
 #include "strata/volume/io.h"
@@ -258,6 +260,42 @@ TEST(Cli, CutWritesSeamTreeCutGeometryAndSummary) {
   strata::test::write_file(dir / "file", "x");
   expect_one_line_error(run_cli("cut " + q(vol) + " --outer iso:500 -o " + q(dir / "file")),
                         "not a directory");
+}
+
+/// The mean point of a VTK polydata file's <Points> (ascii), world coordinates.
+std::array<double, 3> mean_point(const std::string& vtp) {
+  const auto at = vtp.find("<Points>");
+  const auto start = vtp.find('>', vtp.find("<DataArray", at)) + 1;
+  std::istringstream in(vtp.substr(start, vtp.find("</DataArray>", start) - start));
+  std::array<double, 3> m{0, 0, 0};
+  std::size_t n = 0;
+  for (double x, y, z; in >> x >> y >> z; ++n) m = {m[0] + x, m[1] + y, m[2] + z};
+  for (auto& c : m) c /= double(std::max<std::size_t>(n, 1));
+  return m;
+}
+
+// --seam-side takes the patient's letters; the phantom has no patient axes, so its stored axes
+// stand for LPS: L puts the sphere's seam at +x, R at -x, P at +y.  A bad letter is refused.
+TEST(Cli, SeamSideMovesTheSeamToThatSide) {
+  ScratchDir dir;
+  const auto vol = dir / "sphere.nrrd";
+  ASSERT_EQ(run_cli("phantom sphere --size 40 -o " + q(vol)).exit_code, 0);
+  std::map<std::string, std::array<double, 3>> mean;
+  for (const char* side : {"L", "R", "p"}) {
+    const auto out = dir / (std::string("cut_") + side);
+    const auto r =
+        run_cli("cut " + q(vol) + " --outer iso:500 --seam-side " + side + " -o " + q(out));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    mean[side] = mean_point(strata::test::read_file(out / "seam_tree.vtp"));
+  }
+  const double centre = 20;  // the sphere's centre, world = index here
+  EXPECT_GT(mean["L"][0], centre + 4);
+  EXPECT_LT(mean["R"][0], centre - 4);
+  EXPECT_GT(mean["p"][1], centre + 4);
+  const auto bad =
+      run_cli("cut " + q(vol) + " --outer iso:500 --seam-side Q -o " + q(dir / "cut_q"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--seam-side"), std::string::npos) << bad.err;
 }
 
 TEST(Progress, FormatShowsStagePercentAndEta) {

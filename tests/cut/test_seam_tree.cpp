@@ -223,6 +223,75 @@ TEST(SeamTree, Cylinder) {
   EXPECT_TRUE(leaves_off_direction(s, c.tree, 35.0).empty());
 }
 
+/// Mean of the seam paths' voxels.
+Vec3 seam_centroid(const SeamTree& s) {
+  Vec3 m{0, 0, 0};
+  std::size_t n = 0;
+  for (const auto& p : s.paths)
+    for (const auto& v : p.voxels) {
+      for (int a = 0; a < 3; ++a) m[std::size_t(a)] += double(v[std::size_t(a)]);
+      ++n;
+    }
+  for (auto& x : m) x /= double(std::max<std::size_t>(n, 1));
+  return m;
+}
+
+/// The centroid of a mask's voxels.
+Vec3 mask_centroid(const Mask& m) {
+  Vec3 c{0, 0, 0};
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < m.geom.dims[2]; ++k)
+    for (std::int64_t j = 0; j < m.geom.dims[1]; ++j)
+      for (std::int64_t i = 0; i < m.geom.dims[0]; ++i)
+        if (m(i, j, k)) {
+          c[0] += double(i), c[1] += double(j), c[2] += double(k);
+          ++n;
+        }
+  for (auto& x : c) x /= double(std::max<std::size_t>(n, 1));
+  return c;
+}
+
+// A preferred seam side (the back of a head, where nobody looks) moves the seam there.  On the
+// sphere (one skeleton node: its poles go to the side's equator) the seam runs down the side
+// asked for, for both signs of two axes; on the hand the forks' seam nodes move to the palm's
+// side asked for.  Every result is a valid seam tree.
+TEST(SeamTree, APreferredSideTakesTheSeamThere) {
+  const Case& sphere = phantom_case(PhantomKind::sphere, 40);
+  const Vec3 centre = mask_centroid(sphere.mask);
+  const double r = sphere.facts["layers"][0]["radius"].get<double>();
+  for (const int axis : {0, 1})
+    for (const double sign : {1.0, -1.0}) {
+      SeamOptions opt;
+      opt.side[std::size_t(axis)] = sign;
+      const SeamTree s = seam_tree(sphere.mask, sphere.tree, opt);
+      expect_valid(s, sphere.tree, sphere.mask);
+      const double off = sign * (seam_centroid(s)[std::size_t(axis)] - centre[std::size_t(axis)]);
+      EXPECT_GT(off, 0.4 * r) << "axis " << axis << " sign " << sign;
+    }
+  // The hand: its palm lies across z; the mean z of the forks' seam nodes follows the side.
+  const Case& hand = phantom_case(PhantomKind::hand, 64);
+  auto forks_z = [&](double sign) {
+    SeamOptions opt;
+    opt.side = {0, 0, sign};
+    const SeamTree s = seam_tree(hand.mask, hand.tree, opt);
+    expect_valid(s, hand.tree, hand.mask);
+    double z = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < hand.tree.nodes.size(); ++i)
+      if (!hand.tree.nodes[i].is_leaf()) {
+        z += double(s.nodes[i][2]);
+        ++n;
+      }
+    return z / std::max(1, n);
+  };
+  const Vec3 hc = mask_centroid(hand.mask);
+  EXPECT_GT(forks_z(1), hc[2] + 1);
+  EXPECT_LT(forks_z(-1), hc[2] - 1);
+  SeamOptions bad;
+  bad.side = {std::nan(""), 0, 0};
+  EXPECT_THROW(seam_tree(sphere.mask, sphere.tree, bad), InputError);
+}
+
 TEST(SeamTree, Hand) {
   const Case& c = phantom_case(PhantomKind::hand, 64);
   ASSERT_GE(c.tree.leaves(), 6u);

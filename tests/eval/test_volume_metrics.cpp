@@ -172,5 +172,33 @@ TEST(Plot, TheLegendStaysOffTheCurves) {
   EXPECT_EQ(ink(a.left + 2, a.top + 2, a.right - 2, my), 0);
 }
 
+// Fig. 17's slices keep the scan's proportions: a CT of 3 mm slices under 1 mm pixels is three
+// times as tall as its voxel count says (the cranium's slice was drawn 2.4:1 for 1.5:1), and a
+// colour bar says what the colours mean.
+TEST(Plot, ASliceKeepsThePhysicalProportionsAndHasAColourBar) {
+  const Index3 dims{40, 30, 20};
+  std::vector<float> field(std::size_t(dims[0] * dims[1] * dims[2]));
+  for (std::int64_t k = 0; k < dims[2]; ++k)
+    for (std::int64_t j = 0; j < dims[1]; ++j)
+      for (std::int64_t i = 0; i < dims[0]; ++i)
+        field[std::size_t(i + dims[0] * (j + dims[1] * k))] = float(k) / float(dims[2] - 1);
+  // Across y: x (40 voxels of 1 mm) to the right, z (20 of 3 mm) up: 40 by 60 mm.
+  const render::Image img = slice_image(field, dims, {1, 1, 3}, 1, 15, "w", 300);
+  const int slice_h = img.height - 34;
+  EXPECT_EQ(slice_h, 300);
+  EXPECT_EQ(img.width, 200);
+  // z runs up: the top row is w = 1 (blue), the bottom one w = 0 (red).
+  EXPECT_GT(img.at(100, 1)[2], img.at(100, 1)[0]);
+  EXPECT_GT(img.at(100, slice_h - 2)[0], img.at(100, slice_h - 2)[2]);
+  // Each voxel is a block 15 pixels tall: rows 0 and 14 hold the same voxel, 15 the next.
+  EXPECT_EQ(img.at(100, 0)[1], img.at(100, 14)[1]);
+  EXPECT_NE(img.at(100, 0)[1], img.at(100, 16)[1]);
+  // The bar below: red at its left end, blue at its right.
+  const std::uint8_t* left = img.at(img.width / 6 + 1, slice_h + 8);
+  const std::uint8_t* right = img.at(img.width - img.width / 6 - 2, slice_h + 8);
+  EXPECT_GT(left[0], left[2] + 100);
+  EXPECT_GT(right[2], right[0] + 100);
+}
+
 }  // namespace
 }  // namespace strata::eval

@@ -25,9 +25,11 @@
 // Seam paths.  One Dijkstra shortest path per skeleton branch, in BFS order (from the parent's
 // seam node to the child's), over the 26-connected graph of outer-surface voxels with edge weight
 //
-//     w(p, q) = |p - q| * (1 + alpha * flatness(q) + beta * visibility(q)),
+//     w(p, q) = |p - q| * (1 + alpha * flatness(q) + beta * visibility(q) + gamma * away(q)),
 //
-// alpha = opt.curvature_weight, beta = opt.visibility_weight (defaults 1, 1).  Both terms are in
+// alpha = opt.curvature_weight, beta = opt.visibility_weight (defaults 1, 1); gamma =
+// opt.side_weight and away = (1 - cos) / 2 of the voxel's direction from the centroid against
+// opt.side, the user's preferred seam side (0 without one).  The first two terms are in
 // [0, 1], precomputed for every surface voxel:
 //  * flatness: f = the fraction of object voxels among the voxels of the digital ball of radius
 //    3 around the surface voxel (123 voxels; outside the grid is background), where outer-surface
@@ -337,8 +339,35 @@ SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOp
   if (!(opt.leaf_radius >= 0) || !(opt.leaf_previous_weight >= 0))
     throw InputError(subject, "leaf radius and leaf previous weight must be >= 0");
   if (skeleton.nodes.empty()) throw InputError(subject, "the skeleton tree has no node");
+  const double side_len =
+      std::sqrt(opt.side[0] * opt.side[0] + opt.side[1] * opt.side[1] + opt.side[2] * opt.side[2]);
+  if (!std::isfinite(side_len) || !(opt.side_weight >= 0) || !std::isfinite(opt.side_weight))
+    throw InputError(subject, "the seam side must be a finite direction, its weight >= 0");
   Surface s = make_surface(outer);
   if (s.vox.empty()) throw InputError(subject, "the outer mask is empty");
+  // The seam side: (1 - cos) / 2 of each surface voxel's direction from the centroid, 0 on the
+  // preferred side, 1 opposite (0 everywhere without a preference).
+  std::vector<double> away(s.vox.size(), 0.0);
+  double radius = 0;  // the object's: mean distance of its surface from the centroid
+  if (side_len > 0 && opt.side_weight > 0) {
+    Vec3 c0{0, 0, 0};
+    for (const Index3& v : s.vox)
+      for (int a = 0; a < 3; ++a) c0[a] += static_cast<double>(v[a]) / double(s.vox.size());
+    for (std::size_t i = 0; i < s.vox.size(); ++i) {
+      const Vec3 v = as_vec(s.vox[i]);
+      const Vec3 d{v[0] - c0[0], v[1] - c0[1], v[2] - c0[2]};
+      const double l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      radius += l / double(s.vox.size());
+      const double cosine =
+          l > 0 ? (d[0] * opt.side[0] + d[1] * opt.side[1] + d[2] * opt.side[2]) / (l * side_len)
+                : 0.0;
+      away[i] = 0.5 * (1 - cosine);
+    }
+  }
+  const auto away_at = [&](const Vec3& v) {
+    const std::int32_t id = s.id_of(round3(v));
+    return id >= 0 ? away[std::size_t(id)] : 0.0;
+  };
   const int nn = static_cast<int>(skeleton.nodes.size());
   for (const auto& nd : skeleton.nodes)
     if (!inside(outer, nd.voxel))
@@ -359,8 +388,12 @@ SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOp
   if (skeleton.branches.empty()) {
     const SkeletonNode& nd = skeleton.nodes[0];
     const Vec3 c = as_vec(nd.voxel);
-    const std::int32_t s1 =
-        best_visible(s, c, all_ids(s), [&](const Vec3& v) { return dist(v, c); });
+    // With a seam side the poles go on its equator (the surface voxels whose direction from the
+    // centroid is perpendicular to it), so that the seam between them can take that side.
+    const std::int32_t s1 = best_visible(s, c, all_ids(s), [&](const Vec3& v) {
+      return dist(v, c) +
+             (radius > 0 ? opt.side_weight * radius * std::abs(1 - 2 * away_at(v)) : 0.0);
+    });
     const Index3 v1 = take(s1, "the single skeleton node " + str(nd.voxel));
     Vec3 dir{c[0] - static_cast<double>(v1[0]), c[1] - static_cast<double>(v1[1]),
              c[2] - static_cast<double>(v1[2])};
@@ -413,7 +446,8 @@ SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOp
       }
       if (id < 0)  // fork, other inner node, or a leaf without a direction
         id = best_visible(s, c, all_ids(s), [&](const Vec3& v) {
-          return dist(v, c) + (prev ? opt.fork_previous_weight * dist(v, *prev) : 0.0);
+          return dist(v, c) + (prev ? opt.fork_previous_weight * dist(v, *prev) : 0.0) +
+                 opt.side_weight * radius * away_at(v);
         });
       out.nodes[u] = take(id, "skeleton node " + std::to_string(u) + " " + str(nd.voxel));
       seam_id[u] = id;
@@ -443,12 +477,13 @@ SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOp
 
   // Penalty factors, for the surface voxels only.
   std::vector<double> factor(s.vox.size(), 1.0);
+  for (std::size_t i = 0; i < s.vox.size(); ++i) factor[i] += opt.side_weight * away[i];
   if (opt.curvature_weight > 0 || opt.visibility_weight > 0) {
     Mask surf(outer.geom, 0);
     for (std::size_t n : s.lin) surf.data[n] = 1;
     const Box box = object_box(outer);
     for (std::size_t i = 0; i < s.vox.size(); ++i) {
-      double f = 1.0;
+      double f = factor[i];
       if (opt.curvature_weight > 0)
         f += opt.curvature_weight * flatness_at(outer, s.vox[i], &surf.data);
       if (opt.visibility_weight > 0)

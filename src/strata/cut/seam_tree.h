@@ -33,6 +33,16 @@ struct SeamOptions {
   /// used up (seen on the cranium CT).  Below 1 the node's own nearest surface dominates and the
   /// previous seam node breaks ties toward a short seam tree.
   double fork_previous_weight = 0.5;
+  /// Where the seam should run, a direction in the mask's index space (zero: no preference):
+  /// the side of the object a viewer looks at least (the back of a head).  A surface voxel v
+  /// whose direction from the object's centroid makes angle theta with it costs
+  /// side_weight * (1 - cos theta) / 2 more per unit of seam length, and the seam nodes of forks
+  /// move towards that side (their score gains side_weight * (1 - cos theta) / 2 times the
+  /// object's radius); a single node's two poles move to the side's equator (their score gains
+  /// side_weight * |cos theta| times the radius), so that the seam between them can take the
+  /// side.  Leaves stay where their branches end: near them the paths cannot move far.
+  Vec3 side{0, 0, 0};
+  double side_weight = 2.0;
 };
 
 /// Flatness of outer-surface voxel v, in [0, 1] (1 = flat): see seam_tree.cpp.

@@ -370,8 +370,8 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   std::vector<double> centers;
   for (int b = 0; b < opt.bins; ++b) centers.push_back((b + 0.5) / opt.bins);
   std::vector<Series> hist{{centers, to_fraction(hs), {}, Rgb{200, 30, 30}, "the pipeline's w"}};
-  r.images["w_strata_z.png"] = slice_image(w_shown, d, 2, d[2] / 2);
-  r.images["w_strata_y.png"] = slice_image(w_shown, d, 1, d[1] / 2);
+  r.images["w_strata_z.png"] = slice_image(w_shown, d, uvw.geom.spacing, 2, d[2] / 2);
+  r.images["w_strata_y.png"] = slice_image(w_shown, d, uvw.geom.spacing, 1, d[1] / 2);
   if (opt.harmonic) {
     const HarmonicW h = harmonic_w(uvw);
     const auto hh = w_histogram(h.w, valid, opt.bins);
@@ -381,8 +381,8 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
                             {"relative_residual", h.relative_residual}};
     seconds["harmonic"] = h.seconds;
     hist.push_back({centers, to_fraction(hh), {}, Rgb{30, 30, 200}, "harmonic w"});
-    r.images["w_harmonic_z.png"] = slice_image(h.w, d, 2, d[2] / 2);
-    r.images["w_harmonic_y.png"] = slice_image(h.w, d, 1, d[1] / 2);
+    r.images["w_harmonic_z.png"] = slice_image(h.w, d, uvw.geom.spacing, 2, d[2] / 2);
+    r.images["w_harmonic_y.png"] = slice_image(h.w, d, uvw.geom.spacing, 1, d[1] / 2);
   }
   double hmax = 0;
   for (const auto& s : hist)
@@ -477,27 +477,39 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     report("ray-cast checkerboards", 0);
     const auto t0 = std::chrono::steady_clock::now();
     render::Renderer ren;
-    // Shown as strata render shows the scan: the patient upright (a copy only when the scan's
-    // axes need reordering).
-    if (nearest_world_axes(scan.geom.direction).identity()) {
-      ren.set_volume(scan);
-      ren.set_uvw(uvw);
-    } else {
-      Grid<float> shown = scan;
-      render::UvwVolume shown_uvw = uvw;
-      render::orient_for_display(shown, &shown_uvw);
-      ren.set_volume(shown);
-      ren.set_uvw(shown_uvw);
-    }
     const auto [mn, mx] = std::minmax_element(scan.data.begin(), scan.data.end());
     const float ramp = 1e-3f * std::max(1.0f, *mx - *mn);
+    // Only the parametrized object: the scan farther than a voxel from it (a CT's table and
+    // headrest, noise in the air) is blanked, so that the picture shows what was measured.
+    Grid<float> shown = scan;
+    const Index3 n = scan.dims();
+    auto valid_at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      return x >= 0 && y >= 0 && z >= 0 && x < n[0] && y < n[1] && z < n[2] &&
+             uvw.data[std::size_t(x + n[0] * (y + n[1] * z))][3] > 0.5f;
+    };
+    for (std::int64_t z = 0; z < n[2]; ++z)
+      for (std::int64_t y = 0; y < n[1]; ++y)
+        for (std::int64_t x = 0; x < n[0]; ++x) {
+          bool near = false;
+          for (int dz = -1; dz <= 1 && !near; ++dz)
+            for (int dy = -1; dy <= 1 && !near; ++dy)
+              for (int dx = -1; dx <= 1 && !near; ++dx) near = valid_at(x + dx, y + dy, z + dz);
+          if (!near) shown(x, y, z) = *mn;
+        }
+    // Shown as strata render shows the scan: the patient upright.
+    render::UvwVolume shown_uvw = uvw;
+    render::orient_for_display(shown, &shown_uvw);
+    ren.set_volume(shown);
+    ren.set_uvw(shown_uvw);
     for (std::size_t i = 0; i < opt.surfaces.size(); ++i) {
-      render::RenderSettings s;
+      render::Scene scene;
+      render::RenderSettings& s = scene.settings;
       s.width = s.height = opt.raycast_size;
       s.debug = render::DebugView::checker;
       const float iso = opt.surfaces[i].iso;
       s.tf.points = {{iso - ramp, {1, 1, 1, 0}}, {iso, {1, 1, 1, 1}}};
       s.hit_threshold = iso;
+      render::frame_camera(scene, shown);  // on the surface, all round
       r.images["raycast_" + std::to_string(i) + ".png"] = ren.render(s, /*picking=*/false).color;
     }
     seconds["raycast"] = seconds_since(t0);

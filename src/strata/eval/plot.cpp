@@ -190,22 +190,42 @@ render::Image line_plot(const std::vector<Series>& series, double x0, double x1,
   return img;
 }
 
-render::Image slice_image(const std::vector<float>& field, const Index3& dims, int axis,
-                          std::int64_t index, int scale) {
+render::Image slice_image(const std::vector<float>& field, const Index3& dims,
+                          const std::array<double, 3>& spacing, int axis, std::int64_t index,
+                          const std::string& quantity, int long_side) {
   const int a = axis == 0 ? 1 : 0, b = axis == 2 ? 1 : 2;
-  const int w = int(dims[a]) * scale, h = int(dims[b]) * scale;
-  render::Image img{w, h, std::vector<std::uint8_t>(std::size_t(w) * h * 4, 255)};
+  const double ea = double(dims[a]) * spacing[a], eb = double(dims[b]) * spacing[b];
+  const double px = std::max(ea, eb) / double(std::max(1, long_side));  // physical size of a pixel
+  const int w = std::max(1, int(std::lround(ea / px))), h = std::max(1, int(std::lround(eb / px)));
+  constexpr int bar = 34;  // the colour bar and its words below the slice
+  render::Image img{w, h + bar, std::vector<std::uint8_t>(std::size_t(w) * (h + bar) * 4, 255)};
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       Index3 q;
       q[axis] = index;
-      q[a] = x / scale;
-      q[b] = dims[b] - 1 - y / scale;
+      q[a] = std::min<std::int64_t>(dims[a] - 1, std::int64_t((x + 0.5) * px / spacing[a]));
+      q[b] = dims[b] - 1 -
+             std::min<std::int64_t>(dims[b] - 1, std::int64_t((y + 0.5) * px / spacing[b]));
       const float v = field[std::size_t(q[0] + dims[0] * (q[1] + dims[1] * q[2]))];
       const Rgb c = std::isfinite(v) ? rainbow(v) : Rgb{0, 0, 0};
       std::uint8_t* p = img.at(x, y);
       p[0] = c[0], p[1] = c[1], p[2] = c[2], p[3] = 255;
     }
+  // The bar: 0 to 1 over the middle of the width.
+  const int x0 = w / 6, x1 = w - w / 6, y0 = h + 4, y1 = h + 14;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const Rgb c = rainbow(double(x - x0) / double(std::max(1, x1 - x0 - 1)));
+      std::uint8_t* p = img.at(x, y);
+      p[0] = c[0], p[1] = c[1], p[2] = c[2];
+    }
+  try {
+    const Rgb ink{20, 20, 20};
+    draw_text(img, quantity + " = 0", 12, x0, y1 + 2, 0.5, 0, ink);
+    draw_text(img, "1", 12, x1, y1 + 2, 0.5, 0, ink);
+  } catch (const InputError&) {
+    // No label font: the bar without its words (the report's caption gives the map).
+  }
   return img;
 }
 

@@ -53,11 +53,14 @@ double nice_ceiling(double v);
 /// it shows outside the report; nothing without the label font.
 void caption_image(render::Image& img, const std::string& text);
 
-/// Slice `index` across axis `axis` of a per-voxel field (NaN: black), coloured by rainbow();
-/// each voxel drawn as `scale` x `scale` pixels; the lower-numbered in-slice axis to the right,
-/// the other one up.
-render::Image slice_image(const std::vector<float>& field, const Index3& dims, int axis,
-                          std::int64_t index, int scale = 2);
+/// Slice `index` across axis `axis` of a per-voxel field (NaN: black), coloured by rainbow(),
+/// in the slice's physical proportions (`spacing` per axis: a CT's thick slices are not drawn
+/// squashed), its longer side `long_side` pixels, each voxel a block; the lower-numbered
+/// in-slice axis to the right, the other one up.  Below it a colour bar from 0 to 1 named
+/// `quantity` (without the label font, the bar alone).
+render::Image slice_image(const std::vector<float>& field, const Index3& dims,
+                          const std::array<double, 3>& spacing, int axis, std::int64_t index,
+                          const std::string& quantity = "w", int long_side = 320);
 
 }  // namespace strata::eval
 

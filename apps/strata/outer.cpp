@@ -346,14 +346,12 @@ Vec3 seam_side_direction(const std::string& letter, const Geometry& g) {
     default:
       throw InputError("--seam-side", "expected one of L, R, A, P, S, I, got " + letter);
   }
-  // A world displacement dw is the index displacement D^T dw / spacing (D's columns are unit
+  // Along the index axes in physical units (SeamOptions::side): D^T dw (D's columns are unit
   // axis directions).
   Vec3 out{0, 0, 0};
-  for (int a = 0; a < 3; ++a) {
-    double c = 0;
-    for (int w = 0; w < 3; ++w) c += g.direction[std::size_t(3 * w + a)] * world[std::size_t(w)];
-    out[std::size_t(a)] = c / g.spacing[std::size_t(a)];
-  }
+  for (int a = 0; a < 3; ++a)
+    for (int w = 0; w < 3; ++w)
+      out[std::size_t(a)] += g.direction[std::size_t(3 * w + a)] * world[std::size_t(w)];
   return out;
 }
 

@@ -103,9 +103,9 @@ Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& l
 /// Adds --seam-side L|R|A|P|S|I to `sub` (`letter`: empty by default, no preference).
 void add_seam_side_option(CLI::App* sub, std::string& letter);
 
-/// --seam-side's letter as a direction in the index space of grid `g` (SeamOptions::side): the
-/// patient's left, right, anterior, posterior, superior or inferior (LPS: +x left, +y
-/// posterior, +z superior) through g's direction and spacing; on a grid that names no patient
+/// --seam-side's letter as a direction along the index axes of grid `g` (SeamOptions::side,
+/// physical units): the patient's left, right, anterior, posterior, superior or inferior (LPS:
+/// +x left, +y posterior, +z superior) through g's direction; on a grid that names no patient
 /// axes the stored axes are taken for LPS.  Zero for an empty letter.
 Vec3 seam_side_direction(const std::string& letter, const Geometry& g);
 

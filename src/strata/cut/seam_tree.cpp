@@ -348,16 +348,20 @@ SeamTree seam_tree(const Mask& outer, const SkeletonTree& skeleton, const SeamOp
   // The seam side: (1 - cos) / 2 of each surface voxel's direction from the centroid, 0 on the
   // preferred side, 1 opposite (0 everywhere without a preference).
   std::vector<double> away(s.vox.size(), 0.0);
-  double radius = 0;  // the object's: mean distance of its surface from the centroid
+  double radius = 0;  // the object's: mean distance of its surface from the centroid, voxels
   if (side_len > 0 && opt.side_weight > 0) {
     Vec3 c0{0, 0, 0};
     for (const Index3& v : s.vox)
       for (int a = 0; a < 3; ++a) c0[a] += static_cast<double>(v[a]) / double(s.vox.size());
+    // Angles in physical units: a CT's thick slices would skew them in voxels.
+    const Vec3& sp = outer.geom.spacing;
     for (std::size_t i = 0; i < s.vox.size(); ++i) {
       const Vec3 v = as_vec(s.vox[i]);
-      const Vec3 d{v[0] - c0[0], v[1] - c0[1], v[2] - c0[2]};
+      const Vec3 d{(v[0] - c0[0]) * sp[0], (v[1] - c0[1]) * sp[1], (v[2] - c0[2]) * sp[2]};
       const double l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      radius += l / double(s.vox.size());
+      radius += std::sqrt((v[0] - c0[0]) * (v[0] - c0[0]) + (v[1] - c0[1]) * (v[1] - c0[1]) +
+                          (v[2] - c0[2]) * (v[2] - c0[2])) /
+                double(s.vox.size());
       const double cosine =
           l > 0 ? (d[0] * opt.side[0] + d[1] * opt.side[1] + d[2] * opt.side[2]) / (l * side_len)
                 : 0.0;

@@ -33,9 +33,10 @@ struct SeamOptions {
   /// used up (seen on the cranium CT).  Below 1 the node's own nearest surface dominates and the
   /// previous seam node breaks ties toward a short seam tree.
   double fork_previous_weight = 0.5;
-  /// Where the seam should run, a direction in the mask's index space (zero: no preference):
-  /// the side of the object a viewer looks at least (the back of a head).  A surface voxel v
-  /// whose direction from the object's centroid makes angle theta with it costs
+  /// Where the seam should run, a direction along the mask's index axes in physical units
+  /// (zero: no preference): the side of the object a viewer looks at least (the back of a
+  /// head).  A surface voxel v whose direction (in mm) from the surface voxels' centroid makes
+  /// angle theta with it costs
   /// side_weight * (1 - cos theta) / 2 more per unit of seam length, and the seam nodes of forks
   /// move towards that side (their score gains side_weight * (1 - cos theta) / 2 times the
   /// object's radius); a single node's two poles move to the side's equator (their score gains

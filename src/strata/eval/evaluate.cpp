@@ -496,11 +496,17 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
               for (int dx = -1; dx <= 1 && !near; ++dx) near = valid_at(x + dx, y + dy, z + dz);
           if (!near) shown(x, y, z) = *mn;
         }
-    // Shown as strata render shows the scan: the patient upright.
-    render::UvwVolume shown_uvw = uvw;
-    render::orient_for_display(shown, &shown_uvw);
-    ren.set_volume(shown);
-    ren.set_uvw(shown_uvw);
+    // Shown as strata render shows the scan: the patient upright (the uvw copied only when the
+    // scan's axes need reordering: it is 16 bytes a voxel).
+    if (nearest_world_axes(scan.geom.direction).identity()) {
+      ren.set_volume(shown);
+      ren.set_uvw(uvw);
+    } else {
+      render::UvwVolume shown_uvw = uvw;
+      render::orient_for_display(shown, &shown_uvw);
+      ren.set_volume(shown);
+      ren.set_uvw(shown_uvw);
+    }
     for (std::size_t i = 0; i < opt.surfaces.size(); ++i) {
       render::Scene scene;
       render::RenderSettings& s = scene.settings;

@@ -26,6 +26,7 @@ std::string fixed(double x, int digits) {
 
 /// "lower", "within 10 %" or "N times as much": ours against theirs (lower is better).
 std::string ratio_words(double ours, double theirs) {
+  if (!std::isfinite(ours) && !std::isfinite(theirs)) return "both infinite";
   if (ours <= theirs) return "lower";
   if (!std::isfinite(ours) || !(theirs > 0)) return "higher";
   return ours <= 1.1 * theirs ? "within 10 %" : fixed(ours / theirs, 2) + " times as much";

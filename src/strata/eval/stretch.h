@@ -33,7 +33,7 @@ struct Stretch {
   double flipped_area = 0, flipped_area_fraction = 0;
   /// The area-weighted median of L2(T) over the counted and the flipped triangles, a flipped
   /// one counting as infinite stretch, as Sander et al. define it (normalised like l2; infinite
-  /// when flipped triangles hold half the area).  The fair robust figure across methods:
+  /// when flipped triangles hold more than half the area).  The fair robust figure across methods:
   /// l2_median leaves the flipped triangles out, which favours a map that flips many.
   double l2_median_flips_infinite = 0;
 };

@@ -127,11 +127,13 @@ bool no_seam_between(const Pick& a, const Pick& b) {
 /// Calls fn(tx, ty, sx, sy, near) per texel centre inside a triangle whose three vertices
 /// `accept` and no seam separates, (sx, sy) its screen position by the same barycentric weights
 /// and `near` the pick of the vertex with the largest weight; triangles wider than an eighth of
-/// the overlay are skipped (a grazing view: the per-pixel footprint handles it).  Returns, per
-/// pixel of the box (row-major), whether a triangle it is a vertex of was rasterized.
-template <class Accept, class F>
+/// the overlay are skipped (a grazing view: the per-pixel footprint handles it); so are the
+/// quads whose top-left pixel `wanted` refuses (far from a stroke).  Returns, per pixel of the
+/// box (row-major), how many of the 6 triangles around it were rasterized (6: the mesh covers
+/// all around it; fewer next to a seam, a silhouette or the box's edge).
+template <class Accept, class Wanted, class F>
 std::vector<char> for_mesh_texels(const Frame& f, int x0, int y0, int x1, int y1, int size,
-                                  Accept&& accept, F&& fn) {
+                                  Accept&& accept, Wanted&& wanted, F&& fn) {
   const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
   std::vector<char> used(std::size_t(std::max(bw, 0)) * std::size_t(std::max(bh, 0)), 0);
   const float S = float(size);
@@ -158,7 +160,7 @@ std::vector<char> for_mesh_texels(const Frame& f, int x0, int y0, int x1, int y1
     const float lo_x = std::min({a.tx, b.tx, c.tx}), hi_x = std::max({a.tx, b.tx, c.tx});
     const float lo_y = std::min({a.ty, b.ty, c.ty}), hi_y = std::max({a.ty, b.ty, c.ty});
     if (hi_x - lo_x > S / 8 || hi_y - lo_y > S / 8) return;
-    used[std::size_t(a.index)] = used[std::size_t(b.index)] = used[std::size_t(c.index)] = 1;
+    for (const int i : {a.index, b.index, c.index}) ++used[std::size_t(i)];
     if (std::abs(area) < 1e-9f) return;  // no texel centre strictly inside; footprints cover it
     const int tx0 = std::max(0, int(std::ceil(lo_x - 0.5f)));
     const int tx1 = std::min(size - 1, int(std::floor(hi_x - 0.5f)));
@@ -180,6 +182,7 @@ std::vector<char> for_mesh_texels(const Frame& f, int x0, int y0, int x1, int y1
   };
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) {
+      if (!wanted(x, y)) continue;
       const Vertex v00 = vertex(x, y), v10 = vertex(x + 1, y), v01 = vertex(x, y + 1),
                    v11 = vertex(x + 1, y + 1);
       triangle(v00, v10, v11);
@@ -233,10 +236,18 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
             py1 = std::min(H - 1, int(std::ceil(y1 + op.radius)));
   const int nlayers = int(s.layers.size());
   auto layer_of = [&](const Pick& pk) { return op.layer >= 0 ? op.layer : pk.layer; };
-  // The texels to change, (layer, w layer, texel) in one key, collected first and changed once
-  // each: a brush of alpha below 1 blends a texel once however many footprints reach it.
+  // A cutaway lowers opacity to `keep` (the same however often a texel is reached): written at
+  // once.  A brush blends, so its texels, (layer, w layer, texel) in one key, are collected
+  // first and blended once each: a brush of alpha below 1 covers a texel once however many
+  // footprints reach it.
+  const auto keep = to_byte(op.alpha);
   std::vector<std::uint64_t> touched;
   auto touch = [&](int L, int k, int tx, int ty) {
+    if (op.kind == PaintKind::cutaway) {
+      std::uint8_t* px = layer_paint(p, s.layers, L).opacity[std::size_t(k)].at(tx, ty);
+      for (int ch = 0; ch < 4; ++ch) px[ch] = std::min(px[ch], keep);
+      return;
+    }
     touched.push_back(std::uint64_t(L) << 48 | std::uint64_t(k) << 32 |
                       (std::uint64_t(ty) * std::uint64_t(p.size) + std::uint64_t(tx)));
   };
@@ -283,7 +294,23 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
     const int L = layer_of(a);
     return a.hit && b.hit && L >= 0 && L < nlayers && layer_of(b) == L;
   };
-  for_mesh_texels(f, px0, py0, px1, py1, p.size, accept,
+  // Distances of the box's pixels, once; a quad whose nearest corner lies farther than the
+  // radius plus its diagonal holds no point of the stroke (the distance changes no faster than
+  // the position), so it is not rasterized.
+  const int bw = px1 - px0 + 1;
+  std::vector<float> pixel_d(std::size_t(std::max(bw, 0)) *
+                             std::size_t(std::max(py1 - py0 + 1, 0)));
+  for (int y = py0; y <= py1; ++y)
+    for (int x = px0; x <= px1; ++x)
+      pixel_d[std::size_t(y - py0) * std::size_t(bw) + std::size_t(x - px0)] =
+          distance_to_polyline(op.polyline, float(x) + 0.5f, float(y) + 0.5f);
+  auto quad_near = [&](int x, int y) {
+    const std::size_t i = std::size_t(y - py0) * std::size_t(bw) + std::size_t(x - px0);
+    const float d = std::min({pixel_d[i], pixel_d[i + 1], pixel_d[i + std::size_t(bw)],
+                              pixel_d[i + std::size_t(bw) + 1]});
+    return d <= op.radius + 1.5f;
+  };
+  for_mesh_texels(f, px0, py0, px1, py1, p.size, accept, quad_near,
                   [&](int tx, int ty, float sx, float sy, const Pick& near) {
                     const float d = distance_to_polyline(op.polyline, sx, sy);
                     if (d > op.radius) return;
@@ -295,17 +322,10 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
                   });
   std::sort(touched.begin(), touched.end());
   touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
-  const auto keep = to_byte(op.alpha);
   for (const std::uint64_t key : touched) {
     const int L = int(key >> 48), k = int((key >> 32) & 0xffff);
     const int t = int(key & 0xffffffffu), tx = t % p.size, ty = t / p.size;
-    LayerPaint& lp = layer_paint(p, s.layers, L);
-    if (op.kind == PaintKind::cutaway) {
-      std::uint8_t* px = lp.opacity[std::size_t(k)].at(tx, ty);
-      for (int ch = 0; ch < 4; ++ch) px[ch] = std::min(px[ch], keep);
-    } else {
-      blend_over(lp.color[std::size_t(k)].at(tx, ty), op.color, op.color[3]);
-    }
+    blend_over(layer_paint(p, s.layers, L).color[std::size_t(k)].at(tx, ty), op.color, op.color[3]);
   }
 }
 
@@ -376,6 +396,7 @@ std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const
   const std::vector<char> meshed = for_mesh_texels(
       f, bx0, by0, bx1, by1, p.size,
       [&](const Pick& a, const Pick& b) { return on_layer(a) && on_layer(b); },
+      [](int, int) { return true; },
       [&](int tx, int ty, float sx, float sy, const Pick&) {
         const float a = text_at(sx, sy);
         if (a > 0) cover_at(tx, ty, a);
@@ -388,12 +409,12 @@ std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const
       const Pick q = pick_at(f, px, py);
       if (!on_layer(q)) continue;
       ++written;
-      // A pixel outside the mesh (a silhouette, a seam), or one whose surface magnifies the
-      // overlay (less than a texel under it, where the texels' samples of the text would miss
-      // its thinner strokes): its own coverage splatted over its footprint.
+      // A pixel not inside the mesh on all sides (a silhouette, a seam), or one whose surface
+      // magnifies the overlay (less than a texel under it, where the texels' samples of the
+      // text would miss its thinner strokes): its own coverage splatted over its footprint.
       const std::size_t i =
           std::size_t(py - by0) * std::size_t(bx1 - bx0 + 1) + std::size_t(px - bx0);
-      if (!meshed[i] || texels_under(f, px, py, float(p.size)) < 1.0f)
+      if (meshed[i] < 6 || texels_under(f, px, py, float(p.size)) < 1.0f)
         for_footprint(f, px, py, q, p.size, 0.5f, [&](int tx, int ty) { cover_at(tx, ty, a); });
     }
   if (written == 0) throw InputError("paint", where + ": the text covers no pixel of the layer");

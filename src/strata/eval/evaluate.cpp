@@ -268,6 +268,49 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
   object.geom = uvw.geom;
   object.data.resize(uvw.data.size());
   for (std::size_t n = 0; n < object.data.size(); ++n) object.data[n] = uvw.data[n][3] > 0.5f;
+  // Before any surface's minutes of baselines: an unsealed surface's boundary voxels (at or
+  // above its isovalue, a face neighbour below) must mostly lie on the parametrized object
+  // (themselves or a face neighbour valid), so that another object's parametrization is refused
+  // at once rather than after the earlier surfaces' baselines.  evaluate_surface checks the
+  // exact area fraction; a sealed surface is a layer of the object by construction.
+  {
+    const Index3 n = scan.dims();
+    auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      return std::size_t(x + n[0] * (y + n[1] * z));
+    };
+    for (const auto& sp : opt.surfaces) {
+      if (sp.close >= 0) continue;
+      std::size_t boundary = 0, covered = 0;
+      for (std::int64_t z = 0; z < n[2]; ++z)
+        for (std::int64_t y = 0; y < n[1]; ++y)
+          for (std::int64_t x = 0; x < n[0]; ++x) {
+            if (!(scan(x, y, z) >= sp.iso)) continue;
+            bool edge = false, valid = object.data[at(x, y, z)] != 0;
+            const std::int64_t d[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                          {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
+            for (const auto& o : d) {
+              const std::int64_t X = x + o[0], Y = y + o[1], Z = z + o[2];
+              if (X < 0 || Y < 0 || Z < 0 || X >= n[0] || Y >= n[1] || Z >= n[2]) {
+                edge = true;
+                continue;
+              }
+              edge = edge || scan(X, Y, Z) < sp.iso;
+              valid = valid || object.data[at(X, Y, Z)] != 0;
+            }
+            if (!edge) continue;
+            ++boundary;
+            covered += valid ? 1 : 0;
+          }
+      if (boundary > 0 && 2 * covered < boundary)
+        throw InputError(
+            "uvw", surface_name(sp) + ": gives no (u, v, w) on " +
+                       std::to_string(int(
+                           std::lround(100.0 * double(boundary - covered) / double(boundary)))) +
+                       " % of this isosurface's voxels: it is not the parametrization of the "
+                       "object this isosurface bounds (another object's or scan's, or an "
+                       "isovalue outside the parametrized object)");
+    }
+  }
   const render::UvwVolume padded = pad_uvw(uvw, opt.pad, opt.tau);
   for (std::size_t i = 0; i < opt.surfaces.size(); ++i) {
     report("isosurfaces", double(i) / double(opt.surfaces.size()));

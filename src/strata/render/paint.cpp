@@ -262,6 +262,16 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
     return k <= k0 && k0 - k <= op.depth ? op.radius * (1 - float(k0 - k) / float(op.depth + 1))
                                          : -1.0f;
   };
+  // Distances of the box's pixels to the stroke, once, for the footprints and the mesh.
+  const int bw = px1 - px0 + 1;
+  std::vector<float> pixel_d(std::size_t(std::max(bw, 0)) *
+                             std::size_t(std::max(py1 - py0 + 1, 0)));
+  auto at = [&](int x, int y) {
+    return std::size_t(y - py0) * std::size_t(bw) + std::size_t(x - px0);
+  };
+  for (int y = py0; y <= py1; ++y)
+    for (int x = px0; x <= px1; ++x)
+      pixel_d[at(x, y)] = distance_to_polyline(op.polyline, float(x) + 0.5f, float(y) + 0.5f);
   // Per pixel: its texel footprint (a little enlarged, so that neighbouring footprints overlap)
   // around its pick.  This covers the stroke's rim and silhouettes, where the pick mesh below
   // has no triangles.
@@ -275,7 +285,7 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
   const float grown = half * std::clamp(float(p.size) / 512.0f, 1.0f, 4.0f);
   for (int y = py0; y <= py1; ++y)
     for (int x = px0; x <= px1; ++x) {
-      const float d = distance_to_polyline(op.polyline, float(x) + 0.5f, float(y) + 0.5f);
+      const float d = pixel_d[at(x, y)];
       if (d > op.radius) continue;
       const Pick pk = pick_at(f, x, y);
       const int L = layer_of(pk);
@@ -294,18 +304,10 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
     const int L = layer_of(a);
     return a.hit && b.hit && L >= 0 && L < nlayers && layer_of(b) == L;
   };
-  // Distances of the box's pixels, once; a quad whose nearest corner lies farther than the
-  // radius plus its diagonal holds no point of the stroke (the distance changes no faster than
-  // the position), so it is not rasterized.
-  const int bw = px1 - px0 + 1;
-  std::vector<float> pixel_d(std::size_t(std::max(bw, 0)) *
-                             std::size_t(std::max(py1 - py0 + 1, 0)));
-  for (int y = py0; y <= py1; ++y)
-    for (int x = px0; x <= px1; ++x)
-      pixel_d[std::size_t(y - py0) * std::size_t(bw) + std::size_t(x - px0)] =
-          distance_to_polyline(op.polyline, float(x) + 0.5f, float(y) + 0.5f);
+  // A quad whose nearest corner lies farther than the radius plus its diagonal holds no point
+  // of the stroke (the distance changes no faster than the position): not rasterized.
   auto quad_near = [&](int x, int y) {
-    const std::size_t i = std::size_t(y - py0) * std::size_t(bw) + std::size_t(x - px0);
+    const std::size_t i = at(x, y);
     const float d = std::min({pixel_d[i], pixel_d[i + 1], pixel_d[i + std::size_t(bw)],
                               pixel_d[i + std::size_t(bw) + 1]});
     return d <= op.radius + 1.5f;

@@ -112,6 +112,9 @@ Run add_eval(CLI::App& app, const Globals& g) {
   sub->add_flag("--delta-relative", a->opt.delta_relative,
                 "Fig. 18: each curve divided by its value at the surface (the scan in world "
                 "units and the phantoms in voxels on one scale)");
+  sub->add_flag("--meshes", a->opt.meshes,
+                "Also write each measured surface as mesh_N.vtp (ParaView): every method's uv "
+                "per vertex and L2 stretch per triangle");
   sub->add_flag("--no-baselines", a->no_baselines, "Skip CGAL's parametrizations");
   sub->add_flag("--no-harmonic", a->no_harmonic, "Skip the harmonic w of Fig. 17");
   return [a, &g] { return run_eval(*a, g); };

@@ -147,8 +147,11 @@ Run add_render(CLI::App& app, const Globals& g) {
   sub->add_option("-o,--output", a->output, "Output PNG")->required();
   sub->add_option("--size", a->size, "Image size WxH (overrides the scene's)");
   sub->add_option("--turntable", a->turntable,
-                  "Render N frames around the object (out-000.png ...)")
-      ->check(CLI::Range(1, 3600));
+                  "Render N frames around the object, out-000.png ...: frame i at the scene's "
+                  "azimuth + 360 i / N degrees (the camera orbits counter-clockwise seen from "
+                  "above)")
+      ->check(CLI::Range(1, 3600))
+      ->default_str("");  // none: one picture (0 is no valid N)
   sub->add_option("--phantom", a->phantom,
                   "Built-in scene: this phantom; sphere, onion and cylinder with their "
                   "analytic uvw and a brick texture, the others untextured");

@@ -39,11 +39,15 @@ TEST(CliEval, OnionReportHasTheTableAndTheFigures) {
   const std::string args =
       "eval " + q(dir / "onion.nrrd") + " " + q(dir / "onion.uvw.nrrd") +
       " --iso 500 --iso 1500:0 --iso iso:2500 --phantom-size 32 -o ";  // iso:V as --outer writes it
-  const auto r = run_cli(args + q(dir / "report"));
+  const auto r = run_cli(args + q(dir / "report") + " --meshes");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* f : {"report.json", "index.md", "index.html", "delta_profile.png",
-                        "w_histogram.png", "w_strata_z.png", "w_harmonic_z.png"})
+  for (const char* f :
+       {"report.json", "index.md", "index.html", "delta_profile.png", "w_histogram.png",
+        "w_strata_z.png", "w_harmonic_z.png", "mesh_0.vtp", "mesh_1.vtp", "mesh_2.vtp"})
     EXPECT_TRUE(std::filesystem::exists(dir / "report" / f)) << f;
+  EXPECT_EQ(read_file(dir / "report" / "mesh_1.vtp").rfind("<?xml", 0), 0u);
+  EXPECT_NE(read_file(dir / "report" / "index.md").find("`mesh_1.vtp` (`iso:1500:0`)"),
+            std::string::npos);
   const auto j = nlohmann::json::parse(read_file(dir / "report" / "report.json"));
   for (const char* s : {"iso:500", "iso:1500:0"}) {  // a sealed surface keeps its radius
     ASSERT_TRUE(j["stretch"].contains(s)) << s;

@@ -1,8 +1,11 @@
 // Sander et al.'s stretch on meshes with known maps (docs/algorithms.md §4).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "strata/eval/stretch.h"
 
@@ -145,6 +148,48 @@ TEST(Stretch, DegenerateSurfaceTrianglesAreSkipped) {
   const Stretch s = sander_stretch(m.p, m.uv, m.tris);
   EXPECT_EQ(s.degenerate, 1u);
   EXPECT_NEAR(s.l2_raw, 1.0, 1e-9);
+}
+
+// The per-triangle figures a mesh is coloured by: the area-weighted root mean square of the
+// finite ones is the mesh's L2, a flipped triangle is +infinity and a skipped one NaN.  The
+// surface stretches more towards (1, 1), so a wrong triangle order or scale shows.
+TEST(Stretch, PerTriangleValuesAddUpToTheMeshsL2) {
+  Mapped m = grid_patch(12, 10, [](double u, double v) {
+    return Vec3{u + u * u, v + 0.5 * v * v, 0.3 * u * v};
+  });
+  for (const auto& [i, j] : {std::pair(3, 4), std::pair(8, 6)})
+    m.uv[std::size_t(i + 13 * j)] = {double(i) / 12, -0.2};  // folds: flipped triangles
+  std::vector<bool> use(m.tris.size(), true);
+  use[0] = use[50] = false;
+  std::vector<float> per;
+  const Stretch s = sander_stretch(m.p, m.uv, m.tris, &use, &per);
+  ASSERT_EQ(per.size(), m.tris.size());
+  ASSERT_GT(s.flipped, 0u);
+  EXPECT_TRUE(std::isnan(per[0]) && std::isnan(per[50]));
+  std::size_t inf = 0, finite = 0;
+  double sum = 0, area = 0, lo = 1e300, hi = 0;
+  for (std::size_t t = 0; t < per.size(); ++t) {
+    if (std::isinf(per[t])) ++inf;
+    if (!std::isfinite(per[t])) continue;
+    ++finite;
+    const Vec3 &a = m.p[std::size_t(m.tris[t][0])], &b = m.p[std::size_t(m.tris[t][1])],
+               &c = m.p[std::size_t(m.tris[t][2])];
+    const Vec3 e{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, f{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const Vec3 n{e[1] * f[2] - e[2] * f[1], e[2] * f[0] - e[0] * f[2], e[0] * f[1] - e[1] * f[0]};
+    const double a3 = 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    sum += a3 * double(per[t]) * double(per[t]);
+    area += a3;
+    lo = std::min(lo, double(per[t]));
+    hi = std::max(hi, double(per[t]));
+  }
+  EXPECT_EQ(inf, s.flipped);
+  EXPECT_EQ(finite, s.triangles);
+  EXPECT_NEAR(std::sqrt(sum / area), s.l2, 1e-5 * s.l2);
+  EXPECT_GT(hi, 1.5 * lo);  // the values differ: each triangle has its own
+  // Without the output the figures are the same.
+  const Stretch plain = sander_stretch(m.p, m.uv, m.tris, &use);
+  EXPECT_EQ(plain.l2, s.l2);
+  EXPECT_EQ(plain.flipped, s.flipped);
 }
 
 }  // namespace

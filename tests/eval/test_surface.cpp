@@ -4,7 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <map>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "strata/eval/baselines.h"
 #include "strata/eval/evaluate.h"
@@ -16,6 +21,15 @@
 
 namespace strata::eval {
 namespace {
+
+/// The sphere phantom's isosurface at 500 measured with its analytic uvw (padded as evaluate()
+/// pads it).
+SurfaceEval analytic_sphere(int size, const EvalOptions& opt) {
+  const PhantomOptions po{.size = size};
+  const Phantom ph = make_phantom(PhantomKind::sphere, po);
+  const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
+  return evaluate_surface(ph.volume, uvw, {.iso = 500}, opt);
+}
 
 TEST(Isosurface, SphereIsClosedAndOnTheLevelSet) {
   const PhantomOptions po{.size = 40};
@@ -56,12 +70,9 @@ TEST(Readback, NaturalSphereHasTheLatLongStretch) {
   // u = azimuth / 2pi, v = polar / pi on a sphere of radius R: S_u = 2 pi R sin(theta),
   // S_v = pi R, so L2^2 = pi^2 R^2 (4 <sin^2> + 1) / 2 with <sin^2> = 2/3 over the sphere, and
   // normalised by sqrt(1 / (4 pi R^2)): L2 = sqrt(pi) / 2 * sqrt(11 / 6) = 1.2000.
-  const PhantomOptions po{.size = 48};
-  const Phantom ph = make_phantom(PhantomKind::sphere, po);
-  const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
   EvalOptions opt;
   opt.baselines = false;
-  const SurfaceEval s = evaluate_surface(ph.volume, uvw, {.iso = 500}, opt);
+  const SurfaceEval s = analytic_sphere(48, opt);
   const Stretch& st = s.stretch.at("strata");
   const double expected = std::sqrt(std::numbers::pi) / 2 * std::sqrt(11.0 / 6.0);
   EXPECT_NEAR(st.l2, expected, 0.05 * expected);
@@ -79,12 +90,7 @@ TEST(Readback, NaturalSphereHasTheLatLongStretch) {
 namespace strata::eval {
 namespace {
 
-SurfaceEval sphere_with_baselines(int size) {
-  const PhantomOptions po{.size = size};
-  const Phantom ph = make_phantom(PhantomKind::sphere, po);
-  const render::UvwVolume uvw = pad_uvw(render::analytic_uvw(PhantomKind::sphere, po), 2, 0.25f);
-  return evaluate_surface(ph.volume, uvw, {.iso = 500}, EvalOptions{});
-}
+SurfaceEval sphere_with_baselines(int size) { return analytic_sphere(size, EvalOptions{}); }
 
 TEST(Baselines, NoFlipsOnADiscLikePhantomSurface) {
   // The lower half of the sphere phantom: its isosurface is a hemisphere, open where the grid
@@ -183,6 +189,116 @@ TEST(Baselines, TableIsIdenticalAcrossRuns) {
     EXPECT_EQ(st.l2_raw, o.l2_raw) << m;
     EXPECT_EQ(st.linf, o.linf) << m;
     EXPECT_EQ(st.flipped, o.flipped) << m;
+  }
+}
+
+/// The appended arrays of a binary .vtp as mesh_vtp writes it, read as a reader of the format
+/// would: each DataArray's offset into the block after "_", a UInt64 byte count, the bytes.
+struct VtpFile {
+  std::size_t points = 0, polys = 0;
+  std::map<std::string, std::string> arrays;  // name -> bytes ("points" for the Points array)
+  std::string tcoords;
+};
+
+std::size_t attribute(const std::string& text, std::size_t from, const std::string& key) {
+  const std::size_t at = text.find(key + "=\"", from);
+  EXPECT_NE(at, std::string::npos) << key;
+  return at == std::string::npos ? 0 : std::stoul(text.substr(at + key.size() + 2));
+}
+
+VtpFile parse_vtp(const std::string& file) {
+  VtpFile v;
+  const std::size_t block = file.find("<AppendedData encoding=\"raw\">");
+  EXPECT_NE(block, std::string::npos);
+  const std::size_t data = file.find('_', block) + 1;
+  const std::string head = file.substr(0, block);
+  v.points = attribute(head, 0, "NumberOfPoints");
+  v.polys = attribute(head, 0, "NumberOfPolys");
+  if (const std::size_t t = head.find("TCoords=\""); t != std::string::npos)
+    v.tcoords = head.substr(t + 9, head.find('"', t + 9) - t - 9);
+  for (std::size_t at = head.find("<DataArray"); at != std::string::npos;
+       at = head.find("<DataArray", at + 1)) {
+    const std::string tag = head.substr(at, head.find("/>", at) - at);
+    std::string name = "points";
+    if (const std::size_t n = tag.find("Name=\""); n != std::string::npos)
+      name = tag.substr(n + 6, tag.find('"', n + 6) - n - 6);
+    const std::size_t offset = attribute(tag, 0, "offset");
+    std::uint64_t bytes = 0;
+    std::memcpy(&bytes, file.data() + data + offset, sizeof bytes);
+    EXPECT_LE(data + offset + 8 + bytes, file.size()) << name;
+    v.arrays[name] = file.substr(data + offset + 8, bytes);
+  }
+  return v;
+}
+
+template <class T>
+std::vector<T> values(const VtpFile& v, const std::string& name) {
+  EXPECT_TRUE(v.arrays.count(name)) << name;
+  if (!v.arrays.count(name)) return {};
+  const std::string& b = v.arrays.at(name);
+  std::vector<T> out(b.size() / sizeof(T));
+  std::memcpy(out.data(), b.data(), out.size() * sizeof(T));
+  return out;
+}
+
+// --meshes' file: read back as a reader of the format would, its points, triangles and each
+// method's uv give that method's stretch again, its per-triangle L2 adds up to the table's, and
+// its flipped triangles are the table's.
+TEST(Evaluate, TheMeshFileHoldsEachMethodsUvAndStretch) {
+  EvalOptions opt;
+  opt.meshes = true;
+  opt.checker_size = 0;
+  const SurfaceEval s = analytic_sphere(24, opt);
+  ASSERT_FALSE(s.vtp.empty());
+  ASSERT_EQ(s.stretch.size(), 6u);
+  opt.meshes = false;
+  EXPECT_TRUE(analytic_sphere(24, opt).vtp.empty());
+  const VtpFile v = parse_vtp(s.vtp);
+  EXPECT_EQ(v.tcoords, "uv_strata");
+  const auto xyz = values<double>(v, "points");
+  const auto conn = values<std::int32_t>(v, "connectivity");
+  const auto offsets = values<std::int32_t>(v, "offsets");
+  const auto filler = values<float>(v, "filler");
+  ASSERT_EQ(xyz.size(), 3 * v.points);
+  ASSERT_EQ(conn.size(), 3 * v.polys);
+  ASSERT_EQ(offsets.size(), v.polys);
+  ASSERT_EQ(filler.size(), v.polys);
+  for (std::size_t t = 0; t < v.polys; ++t) ASSERT_EQ(offsets[t], std::int32_t(3 * (t + 1)));
+  std::vector<Vec3> p(v.points);
+  for (std::size_t i = 0; i < v.points; ++i) p[i] = {xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
+  std::vector<std::array<std::int32_t, 3>> tris(v.polys);
+  std::vector<bool> use(v.polys);
+  for (std::size_t t = 0; t < v.polys; ++t) {
+    tris[t] = {conn[3 * t], conn[3 * t + 1], conn[3 * t + 2]};
+    for (const std::int32_t c : tris[t]) ASSERT_LT(std::size_t(c), v.points);
+    use[t] = filler[t] == 0;
+  }
+  EXPECT_EQ(std::size_t(std::count(use.begin(), use.end(), true)),
+            s.info["disc_triangles"].get<std::size_t>());
+  const TriMesh mesh{p, tris};
+  for (const auto& [method, st] : s.stretch) {
+    const auto uvf = values<float>(v, "uv_" + method);
+    const auto l2 = values<float>(v, "l2_" + method);
+    const auto flipped = values<float>(v, "flipped_" + method);
+    ASSERT_EQ(uvf.size(), 2 * v.points) << method;
+    ASSERT_EQ(l2.size(), v.polys) << method;
+    std::vector<Vec2> uv(v.points);
+    for (std::size_t i = 0; i < v.points; ++i) uv[i] = {uvf[2 * i], uvf[2 * i + 1]};
+    const Stretch again = sander_stretch(p, uv, tris, &use);
+    EXPECT_NEAR(again.l2, st.l2, 1e-4 * st.l2) << method;  // uv as Float32
+    EXPECT_EQ(std::size_t(std::count(flipped.begin(), flipped.end(), 1.0f)), st.flipped) << method;
+    double sum = 0, area = 0;
+    for (std::size_t t = 0; t < v.polys; ++t) {
+      if (!use[t] || flipped[t] == 1.0f) {
+        EXPECT_TRUE(std::isnan(l2[t])) << method << " " << t;
+        continue;
+      }
+      ASSERT_TRUE(std::isfinite(l2[t])) << method << " " << t;
+      const double a3 = triangle_area(mesh, t);
+      sum += a3 * double(l2[t]) * double(l2[t]);
+      area += a3;
+    }
+    EXPECT_NEAR(std::sqrt(sum / area), st.l2, 1e-4 * st.l2) << method;
   }
 }
 

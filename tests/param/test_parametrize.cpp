@@ -352,7 +352,7 @@ TEST(Pipeline, QualityFarFromTheScansIsAWarningThatSaysWhatItMeans) {
   ASSERT_EQ(w.size(), 2u);
   EXPECT_EQ(w[0].rfind("29 % of the voxels' uvw frames are flipped", 0), 0u) << w[0];
   EXPECT_NE(w[1].find("layer iso:750 covers 30 %"), std::string::npos) << w[1];
-  bad.quality.flipped_fraction = 0.15;  // at the limit: no warning
+  bad.quality.flipped_fraction = 0.10;  // at the limit: no warning
   EXPECT_EQ(quality_warnings(bad).size(), 1u);
 }
 

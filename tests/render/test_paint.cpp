@@ -436,6 +436,25 @@ TEST(Paint, LabelWithoutSurfaceIsAnInputError) {
   EXPECT_THROW(apply_paint(p, s, f, op), InputError);
 }
 
+// A stroke off the object paints nothing and says so; one that touches the object says nothing.
+TEST(Paint, AStrokeOffTheObjectSaysItReachesNoSurface) {
+  const RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  for (const PaintKind kind : {PaintKind::cutaway, PaintKind::brush}) {
+    PaintSet p;
+    PaintOp op;
+    op.kind = kind;
+    op.radius = 3;
+    op.polyline = {{2, 2}, {12, 4}};  // the background's corner
+    const auto w = apply_paint(p, s, f, op);
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_NE(w[0].find("reaches no parametrized surface"), std::string::npos) << w[0];
+    EXPECT_TRUE(p.empty());
+    op.polyline = {{2, 2}, {float(s.width / 2), float(s.height / 2)}};  // into the object
+    EXPECT_TRUE(apply_paint(p, s, f, op).empty());
+  }
+}
+
 TEST(Paint, ALabelInsideACutawaySaysItWillNotShowAndShowsOnTheLayerBeneath) {
   const RenderSettings s = settings();
   const Frame f = onion().renderer.render(s);

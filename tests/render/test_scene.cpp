@@ -132,6 +132,10 @@ TEST(Scene, ErrorsNameTheKey) {
          j["texture_layers"][1]["w_range"] = {1, 0.9};
        },
        "scene.json: texture_layers[1].w_range: expected [lo, hi] with lo <= hi"},
+      {[](json& j) {
+         j["texture_layers"][0]["solid"] = {{"kind", "wood"}, {"w0", 0.9}, {"w1", 0.5}};
+       },
+       "scene.json: texture_layers[0].solid: w0 (0.900000) is above w1 (0.500000)"},
       {[](json& j) { j["texture_layers"][0]["texture"] = "velvet"; },
        "scene.json: texture_layers[0].texture: unknown texture \"velvet\""},
       {[](json& j) {
@@ -446,7 +450,7 @@ TEST(RenderCli, BadTextureImageExits2) {
   test::write_file(dir / "s.json", j.dump());
   const auto r = test::run_cli("render " + quoted(dir / "s.json") + " -o " + quoted(dir / "o.png"));
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("junk.png: cannot read image"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("junk.png: cannot read image: not a PNG, JPEG"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("(the scene's texture_layers[0].texture)"), std::string::npos) << r.err;
   EXPECT_EQ(test::line_count(r.err), 1u) << r.err;
   // The same file as another layer's detail texture: that key is named.

@@ -15,6 +15,8 @@ namespace strata::eval {
 /// authalic map (Desbrun et al.), each with the boundary fixed on a circle by arc length
 /// (CGAL's default border); and LSCM (Levy et al.), free boundary, two vertices pinned.
 const std::vector<std::string>& baseline_methods();  // floater conformal barycentric authalic lscm
+/// "strata" and then baseline_methods(): the rows of Table 1, in the report's order.
+const std::vector<std::string>& table_methods();
 
 struct BaselineUv {
   std::string method;

@@ -70,6 +70,15 @@ const std::vector<std::string>& baseline_methods() {
   return m;
 }
 
+const std::vector<std::string>& table_methods() {
+  static const std::vector<std::string> m = [] {
+    std::vector<std::string> all{"strata"};
+    for (const std::string& b : baseline_methods()) all.push_back(b);
+    return all;
+  }();
+  return m;
+}
+
 std::vector<BaselineUv> cgal_parametrizations(const TriMesh& disc) {
   std::vector<BaselineUv> out;
   out.push_back(run_one<SMP::Mean_value_coordinates_parameterizer_3<Mesh>>("floater", disc));

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <utility>
@@ -200,7 +201,26 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
   std::vector<Vec2> strata_uv(world.points.size(), Vec2{0, 0});
   for (std::size_t v = 0; v < strata_uv.size(); ++v)
     if (disc.vertex_of[v] >= 0) strata_uv[v] = suv.uv[cut_vertex_of[disc.vertex_of[v]]];
-  out.stretch["strata"] = sander_stretch(world.points, strata_uv, world.triangles, &use);
+  // The mesh file's arrays (EvalOptions::meshes), one pair per method measured.
+  std::vector<MeshArray> point_arrays, cell_arrays;
+  auto measure = [&](const std::string& method, const std::vector<Vec2>& uv) {
+    std::vector<float> l2;
+    out.stretch[method] =
+        sander_stretch(world.points, uv, world.triangles, &use, opt.meshes ? &l2 : nullptr);
+    if (!opt.meshes) return;
+    MeshArray tc{"uv_" + method, 2, {}}, flipped{"flipped_" + method, 1, {}};
+    tc.values.reserve(2 * uv.size());
+    for (const Vec2& x : uv) tc.values.insert(tc.values.end(), {float(x[0]), float(x[1])});
+    flipped.values.resize(l2.size());
+    for (std::size_t t = 0; t < l2.size(); ++t) {
+      flipped.values[t] = std::isinf(l2[t]) ? 1.0f : 0.0f;
+      if (std::isinf(l2[t])) l2[t] = std::numeric_limits<float>::quiet_NaN();  // colour maps
+    }
+    point_arrays.push_back(std::move(tc));
+    cell_arrays.push_back({"l2_" + method, 1, std::move(l2)});
+    cell_arrays.push_back(std::move(flipped));
+  };
+  measure("strata", strata_uv);
   auto render_checker = [&](const std::string& method, const std::vector<Vec2>& uv) {
     if (opt.checker_size > 0) {
       out.checker[method] = checker_render(world.points, method == "strata" ? uv : unit_box(uv),
@@ -217,10 +237,21 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
         stretch_json(sander_stretch(all_world.points, suv.uv, all_world.triangles, &keep));
   }
   info["seconds_mesh_readback"] = seconds_since(t0);
-  if (!opt.baselines) return out;
+  auto write_vtp = [&] {
+    if (!opt.meshes) return;
+    MeshArray filler{"filler", 1, {}};
+    for (const bool f : disc.filler) filler.values.push_back(f ? 1.0f : 0.0f);
+    cell_arrays.push_back(std::move(filler));
+    out.vtp = mesh_vtp(world, point_arrays, cell_arrays, "uv_strata");
+  };
+  if (!opt.baselines) {
+    write_vtp();
+    return out;
+  }
   if (!disc.is_disc) {
     info["baselines_error"] = "Euler characteristic " + std::to_string(disc.euler) +
                               ", a disc has 1: CGAL's parametrizations need a disc";
+    write_vtp();
     return out;
   }
   for (const BaselineUv& b : cgal_parametrizations(world)) {
@@ -229,9 +260,10 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
       info["error_" + b.method] = b.error;
       continue;
     }
-    out.stretch[b.method] = sander_stretch(world.points, b.uv, world.triangles, &use);
+    measure(b.method, b.uv);
     render_checker(b.method, b.uv);
   }
+  write_vtp();
   return out;
 }
 
@@ -257,10 +289,11 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
       throw InputError("--iso " + specs.back(), why.str());
     }
   }
-  j["options"] = {{"surfaces", specs}, {"step", opt.step},
-                  {"tau", opt.tau},    {"baselines", opt.baselines},
-                  {"bins", opt.bins},  {"phantom_size", opt.phantom_size},
-                  {"pad", opt.pad},    {"delta_relative", opt.delta_relative}};
+  j["options"] = {{"surfaces", specs},   {"step", opt.step},
+                  {"tau", opt.tau},      {"baselines", opt.baselines},
+                  {"bins", opt.bins},    {"phantom_size", opt.phantom_size},
+                  {"pad", opt.pad},      {"delta_relative", opt.delta_relative},
+                  {"meshes", opt.meshes}};
   nlohmann::ordered_json stretch = nlohmann::ordered_json::object(),
                          surfaces = nlohmann::ordered_json::object(),
                          seconds = nlohmann::ordered_json::object();
@@ -316,8 +349,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     report("isosurfaces", double(i) / double(opt.surfaces.size()));
     const SurfaceEval s = evaluate_surface(scan, padded, opt.surfaces[i], opt, &object);
     nlohmann::ordered_json row = nlohmann::ordered_json::object();
-    for (const std::string m :
-         {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})
+    for (const std::string& m : table_methods())
       if (auto it = s.stretch.find(m); it != s.stretch.end()) row[m] = stretch_json(it->second);
     stretch[s.name] = row;
     nlohmann::ordered_json info = s.info;
@@ -332,6 +364,7 @@ EvalReport evaluate(const Grid<float>& scan, const render::UvwVolume& uvw, const
     surfaces[s.name] = info;
     for (const auto& [method, img] : s.checker)
       r.images["checker_" + std::to_string(i) + "_" + method + ".png"] = img;
+    if (!s.vtp.empty()) r.files["mesh_" + std::to_string(i) + ".vtp"] = s.vtp;
   }
   j["stretch"] = stretch;
   j["surfaces"] = surfaces;
@@ -598,7 +631,7 @@ std::string stretch_table_markdown(const nlohmann::ordered_json& report) {
   for (std::size_t i = 0; i < st.size(); ++i) md << "---|---|---|---|---|---|---|";
   md << "\n";
   md.setf(std::ios::fixed);
-  for (const char* key : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
+  for (const std::string& key : table_methods()) {
     md << "| " << method_label(key) << " |";
     for (const auto& s : st.items()) {
       if (!s.value().contains(key)) {
@@ -627,7 +660,7 @@ std::string stretch_table_csv(const nlohmann::ordered_json& report) {
          "triangles,l2_median_flips_infinite,flipped_area_fraction\n";
   csv.precision(9);
   for (const auto& s : report.at("stretch").items())
-    for (const char* key : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"}) {
+    for (const std::string& key : table_methods()) {
       if (!s.value().contains(key)) continue;
       const auto& v = s.value()[key];
       csv << s.key() << "," << key << "," << v["l2_raw"].get<double>() << ","

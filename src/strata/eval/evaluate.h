@@ -72,6 +72,10 @@ struct EvalOptions {
   /// Fig. 15: pixels of the ray-cast checkerboard render of each surface (the scan's isosurface
   /// through the renderer's checkerboard view of (u, v); 0: none).  Needs a GL context (EGL).
   int raycast_size = 320;
+  /// Also each surface's measured disc as a VTK PolyData file (mesh_N.vtp in the report, N the
+  /// surface's place in `surfaces`): world coordinates, per vertex each method's uv, per
+  /// triangle each method's L2(T), to see in ParaView where a map stretches or flips.
+  bool meshes = false;
 };
 
 /// One surface of the table: Sander stretch per method on the same triangles.
@@ -81,6 +85,10 @@ struct SurfaceEval {
   nlohmann::ordered_json info;  ///< mesh, seam, disc facts and per-method errors and seconds
   /// Fig. 16: checkerboard renders of the cut surface per method (uv scaled to its bounding box).
   std::map<std::string, render::Image> checker;
+  /// With EvalOptions::meshes: the disc as a .vtp file's bytes (mesh_vtp): point arrays uv_M,
+  /// cell arrays l2_M (NaN where flipped, as the stretch leaves them out) and flipped_M (1 or 0)
+  /// per method M, and `filler` (1 on the fans that close the disc's holes, not measured).
+  std::string vtp;
 };
 
 /// `uvw` as read_back_uv samples it (evaluate() pads it by opt.pad layers first, pad_uvw).
@@ -93,6 +101,7 @@ SurfaceEval evaluate_surface(const Grid<float>& scan, const render::UvwVolume& u
 struct EvalReport {
   nlohmann::ordered_json json;
   std::map<std::string, render::Image> images;
+  std::map<std::string, std::string> files;  ///< other files of the report: name -> bytes
 };
 
 /// Throws InputError when the scan and the parametrization are not on the same grid.

@@ -1,8 +1,10 @@
 #include "strata/eval/mesh.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "strata/util/error.h"
@@ -304,6 +306,62 @@ DiscResult largest_disc(const TriMesh& m) {
   r.euler = euler_characteristic(r.mesh);
   r.is_disc = r.euler == 1;
   return r;
+}
+
+std::string mesh_vtp(const TriMesh& m, const std::vector<MeshArray>& point_data,
+                     const std::vector<MeshArray>& cell_data, const std::string& tcoords) {
+  static_assert(std::endian::native == std::endian::little, "the file says LittleEndian");
+  static_assert(sizeof(Vec3) == 3 * sizeof(double) &&
+                sizeof(std::array<std::int32_t, 3>) == 3 * sizeof(std::int32_t));
+  const std::size_t np = m.points.size(), nt = m.triangles.size();
+  // The header names each array's offset into the appended block; the block holds, per array,
+  // its byte count (UInt64) and then its bytes.
+  std::string header, data;
+  auto append = [&](const void* bytes, std::size_t n) {
+    const std::uint64_t size = n;
+    data.append(reinterpret_cast<const char*>(&size), sizeof size);
+    data.append(static_cast<const char*>(bytes), n);
+  };
+  auto array_tag = [&](const std::string& type, const std::string& name, int components) {
+    std::string t = "        <DataArray type=\"" + type + "\"";
+    if (!name.empty()) t += " Name=\"" + name + "\"";
+    t += " NumberOfComponents=\"" + std::to_string(components) +
+         "\" format=\"appended\" offset=\"" + std::to_string(data.size()) + "\"/>\n";
+    return t;
+  };
+  auto arrays = [&](const std::vector<MeshArray>& list, std::size_t count, const char* what) {
+    for (const MeshArray& a : list) {
+      if (a.components < 1 || a.values.size() != count * std::size_t(a.components))
+        throw std::invalid_argument(std::string("mesh_vtp: ") + what + " array " + a.name +
+                                    " has " + std::to_string(a.values.size()) + " values for " +
+                                    std::to_string(count) + " x " + std::to_string(a.components));
+      header += array_tag("Float32", a.name, a.components);
+      append(a.values.data(), a.values.size() * sizeof(float));
+    }
+  };
+  header += "    <Piece NumberOfPoints=\"" + std::to_string(np) +
+            "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"" +
+            std::to_string(nt) + "\">\n";
+  header += "      <PointData" +
+            (tcoords.empty() ? std::string() : " TCoords=\"" + tcoords + "\"") + ">\n";
+  arrays(point_data, np, "point");
+  header += "      </PointData>\n      <CellData>\n";
+  arrays(cell_data, nt, "cell");
+  header += "      </CellData>\n      <Points>\n";
+  header += array_tag("Float64", "", 3);
+  append(m.points.data(), np * sizeof(Vec3));
+  header += "      </Points>\n      <Polys>\n";
+  header += array_tag("Int32", "connectivity", 1);
+  append(m.triangles.data(), nt * sizeof(std::array<std::int32_t, 3>));
+  std::vector<std::int32_t> offsets(nt);
+  for (std::size_t t = 0; t < nt; ++t) offsets[t] = std::int32_t(3 * (t + 1));
+  header += array_tag("Int32", "offsets", 1);
+  append(offsets.data(), nt * sizeof(std::int32_t));
+  header += "      </Polys>\n    </Piece>\n";
+  return "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" "
+         "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n" +
+         header + "  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _" + data +
+         "\n  </AppendedData>\n</VTKFile>\n";
 }
 
 }  // namespace strata::eval

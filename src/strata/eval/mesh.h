@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "strata/volume/grid.h"
@@ -69,5 +70,21 @@ DiscResult largest_disc(const TriMesh& m);
 
 /// Area of triangle t of m.
 double triangle_area(const TriMesh& m, std::size_t t);
+
+/// A named array of a mesh file: `components` values per point (point data) or per triangle
+/// (cell data).
+struct MeshArray {
+  std::string name;
+  int components = 1;
+  std::vector<float> values;
+};
+
+/// `m` as a VTK XML PolyData file (.vtp, which ParaView and VTK's vtkXMLPolyDataReader open),
+/// binary (the arrays appended raw, little-endian, UInt64 block sizes): Float64 points,
+/// Int32 triangles, Float32 point and cell arrays.  `tcoords` names the point array ParaView
+/// takes as texture coordinates ("" for none).  Arrays of the wrong length throw
+/// std::invalid_argument.
+std::string mesh_vtp(const TriMesh& m, const std::vector<MeshArray>& point_data,
+                     const std::vector<MeshArray>& cell_data, const std::string& tcoords = "");
 
 }  // namespace strata::eval

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <utility>
 
+#include "strata/eval/baselines.h"
 #include "strata/eval/evaluate.h"
 #include "strata/util/atomic_file.h"
 #include "strata/util/error.h"
@@ -61,7 +62,7 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
     // The lowest of CGAL's methods by `figure`: its name (empty: none on this surface) and value.
     auto best_of = [&](const char* figure) {
       std::pair<std::string, double> b{"", 0};
-      for (const char* key : {"floater", "conformal", "barycentric", "authalic", "lscm"})
+      for (const std::string& key : baseline_methods())
         if (m.contains(key) && (b.first.empty() || m[key][figure].get<double>() < b.second))
           b = {key, m[key][figure].get<double>()};
       return b;
@@ -93,7 +94,7 @@ std::string reading_guide(const nlohmann::ordered_json& j) {
                                                      : v["l2_median_flips_infinite"].get<double>();
     };
     std::pair<std::string, double> best{"", 0};
-    for (const char* key : {"floater", "conformal", "barycentric", "authalic", "lscm"})
+    for (const std::string& key : baseline_methods())
       if (m.contains(key) && (best.first.empty() || median_all(m[key]) < best.second))
         best = {key, median_all(m[key])};
     const double med = median_all(ours);
@@ -153,6 +154,21 @@ std::string index_markdown(const EvalReport& r) {
         md << "; " << e.key().substr(6) << " failed: " << e.value().get<std::string>();
     md << ".\n";
   }
+  // The measured discs as mesh files (--meshes), for a look at where the stretch is.
+  {
+    std::size_t i = 0;
+    bool first = true;
+    for (const auto& s : j["surfaces"].items()) {
+      const std::string name = "mesh_" + std::to_string(i++) + ".vtp";
+      if (!r.files.count(name)) continue;
+      if (std::exchange(first, false))
+        md << "\nMesh files (VTK PolyData, for ParaView; world coordinates): per vertex each "
+              "method's `uv_M`, per triangle its normalised `l2_M` (NaN where flipped) and "
+              "`flipped_M`, and `filler` on the fans that close holes:";
+      md << " `" << name << "` (`" << s.key() << "`)";
+    }
+    if (!first) md << ".\n";
+  }
   // Fig. 16: the checkerboards of every method on each surface.
   std::size_t index = 0;
   bool header = false;
@@ -165,10 +181,10 @@ std::string index_markdown(const EvalReport& r) {
             "not measured.\n\n";
     md << "`" << s.key() << "`:\n\n| ";
     std::string sep = "|";
-    for (const char* m : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})
+    for (const std::string& m : table_methods())
       if (r.images.count(prefix + m + ".png")) md << m << " | ", sep += "---|";
     md << "\n" << sep << "\n| ";
-    for (const char* m : {"strata", "floater", "conformal", "barycentric", "authalic", "lscm"})
+    for (const std::string& m : table_methods())
       if (r.images.count(prefix + m + ".png")) md << "![](" << prefix << m << ".png) | ";
     md << "\n\n";
   }
@@ -391,6 +407,7 @@ void write_report(const fs::path& dir_arg, const EvalReport& r) {
     write_file(tmp / "index.html", to_html(md));
     write_file(tmp / "table1.csv", stretch_table_csv(r.json));
     for (const auto& [name, img] : r.images) render::write_png(tmp / name, img);
+    for (const auto& [name, bytes] : r.files) write_file(tmp / name, bytes);
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;

@@ -9,7 +9,7 @@ namespace strata::eval {
 
 Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
                        const std::vector<std::array<std::int32_t, 3>>& tris,
-                       const std::vector<bool>* use) {
+                       const std::vector<bool>* use, std::vector<float>* per_triangle_l2) {
   auto signed_uv_area = [&](const std::array<std::int32_t, 3>& f) {
     const Vec2 &a = uv[f[0]], &b = uv[f[1]], &c = uv[f[2]];
     return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
@@ -22,6 +22,8 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
   const double sign = s.mirrored ? -1.0 : 1.0;
   double sum_l2 = 0;
   std::vector<std::pair<double, double>> per_triangle;  // (L2(T)^2, A')
+  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+  if (per_triangle_l2) per_triangle_l2->assign(tris.size(), kNaN);
   for (std::size_t t = 0; t < tris.size(); ++t) {
     if (use && !(*use)[t]) continue;
     const auto& f = tris[t];
@@ -42,6 +44,7 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
     if (!(A > 0)) {
       ++s.flipped;
       s.flipped_area += area3;
+      if (per_triangle_l2) (*per_triangle_l2)[t] = std::numeric_limits<float>::infinity();
       continue;
     }
     // Partial derivatives of the texture-to-surface map; the sign of s makes 2A the oriented area.
@@ -58,6 +61,7 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
     const double big = std::sqrt(0.5 * ((a + c) + std::sqrt((a - c) * (a - c) + 4 * b * b)));
     sum_l2 += 0.5 * (a + c) * area3;
     per_triangle.emplace_back(0.5 * (a + c), area3);
+    if (per_triangle_l2) (*per_triangle_l2)[t] = float(std::sqrt(0.5 * (a + c)));  // raw, for now
     s.linf_raw = std::max(s.linf_raw, big);
     s.surface_area += area3;
     s.uv_area += A;
@@ -73,6 +77,9 @@ Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
   const double factor = std::sqrt(s.uv_area / s.surface_area);
   s.l2 = s.l2_raw * factor;
   s.linf = s.linf_raw * factor;
+  if (per_triangle_l2)
+    for (float& x : *per_triangle_l2)
+      if (std::isfinite(x)) x = float(double(x) * factor);
   std::sort(per_triangle.begin(), per_triangle.end());
   // The flipped triangles sort last (infinite stretch): the median over all the area is where
   // the counted ones' running area reaches half of it, if they reach it.

@@ -44,8 +44,13 @@ struct Stretch {
 /// the method, not a flaw): when the total signed uv area is negative, every A is negated
 /// first.  Triangles with A <= 0 then are flipped: counted, and left out of the sums (Sander et
 /// al. give them infinite stretch).
+/// `per_triangle` (if given) receives each triangle's L2(T), normalised like `l2` (so that the
+/// area-weighted root mean square of the finite values is `l2`): +infinity for a flipped
+/// triangle, NaN for a skipped or degenerate one.  The figure to colour a mesh by, to see where
+/// a map stretches.
 Stretch sander_stretch(const std::vector<Vec3>& p, const std::vector<Vec2>& uv,
                        const std::vector<std::array<std::int32_t, 3>>& tris,
-                       const std::vector<bool>* use = nullptr);
+                       const std::vector<bool>* use = nullptr,
+                       std::vector<float>* per_triangle = nullptr);
 
 }  // namespace strata::eval

@@ -96,14 +96,16 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
 std::vector<std::string> quality_warnings(const ParamVolume& p) {
   std::vector<std::string> out;
   // What the quality figures mean for the picture, where they are far from what the shared
-  // scans and the phantoms give (flipped: the phantoms 0.2 %, the shared scans 1-6 %; every
+  // scans and the phantoms give (flipped: the phantoms 0.2 %, the cranium and the tooth 1-6 %,
+  // headsq closed by 2 11.5 %, whose textures fold visibly; every
   // layer's uv covering the square).
   const ParamQuality& q = p.quality;
-  if (q.flipped_fraction > 0.15) {
+  if (q.flipped_fraction > 0.10) {
     char pct[16];
     std::snprintf(pct, sizeof pct, "%.0f %%", 100 * q.flipped_fraction);
     out.push_back(std::string(pct) +
-                  " of the voxels' uvw frames are flipped (the shared scans give 1-6 %): "
+                  " of the voxels' uvw frames are flipped (the cranium and the tooth CT give "
+                  "1-6 %): "
                   "textures fold there; a smoother object (--close, a smaller --open) "
                   "or a finer grid (--downsample 1) usually helps");
   }

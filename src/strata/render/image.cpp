@@ -19,8 +19,16 @@ Image load_image(const std::filesystem::path& path) {
   std::unique_ptr<stbi_uc, void (*)(void*)> data(stbi_load(path.c_str(), &w, &h, &n, 4),
                                                  stbi_image_free);
   if (!data) {
-    const char* why = stbi_failure_reason();
-    throw InputError(path.string(), std::string("cannot read image: ") + (why ? why : "unknown"));
+    // stb_image's reasons are terse ("outofdata"): say what they mean, keep them for reference.
+    const std::string why = stbi_failure_reason() ? stbi_failure_reason() : "unknown";
+    std::string what = "corrupt or of a kind stb_image does not read";
+    if (why == "can't fopen")
+      what = "cannot open the file";
+    else if (why == "unknown image type")
+      what = "not a PNG, JPEG, BMP, TGA, GIF, PSD, HDR or PNM image";
+    else if (why == "outofdata")
+      what = "the file ends before the image does (truncated or corrupt)";
+    throw InputError(path.string(), "cannot read image: " + what + " (stb_image: " + why + ")");
   }
   Image img{w, h, {}};
   img.rgba.assign(data.get(), data.get() + std::size_t(w) * std::size_t(h) * 4);

@@ -220,7 +220,8 @@ int hit_w_layer(const Pick& p, int L, int wl) {
   return p.layer == L ? std::clamp(int(p.uvw[2] * float(wl)), 0, wl - 1) : wl - 1;
 }
 
-void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const PaintOp& op) {
+/// Returns whether the stroke reached any texel (a stroke off the object reaches none).
+bool apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const PaintOp& op) {
   if (op.polyline.empty()) throw InputError("paint", "a stroke needs at least one point");
   float x0 = op.polyline[0][0], x1 = x0, y0 = op.polyline[0][1], y1 = y0;
   for (const auto& q : op.polyline) {
@@ -242,7 +243,9 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
   // footprints reach it.
   const auto keep = to_byte(op.alpha);
   std::vector<std::uint64_t> touched;
+  bool reached = false;
   auto touch = [&](int L, int k, int tx, int ty) {
+    reached = true;
     if (op.kind == PaintKind::cutaway) {
       std::uint8_t* px = layer_paint(p, s.layers, L).opacity[std::size_t(k)].at(tx, ty);
       for (int ch = 0; ch < 4; ++ch) px[ch] = std::min(px[ch], keep);
@@ -329,6 +332,7 @@ void apply_stroke(PaintSet& p, const RenderSettings& s, const Frame& f, const Pa
     const int t = int(key & 0xffffffffu), tx = t % p.size, ty = t / p.size;
     blend_over(layer_paint(p, s.layers, L).color[std::size_t(k)].at(tx, ty), op.color, op.color[3]);
   }
+  return reached;
 }
 
 float bilinear(const TextBitmap& b, float x, float y) {
@@ -480,7 +484,12 @@ std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const
     throw InputError("paint", "layer " + std::to_string(op.layer) + " does not exist (" +
                                   std::to_string(s.layers.size()) + " texture layers)");
   if (op.kind == PaintKind::label) return apply_label(p, s, picks, op);
-  apply_stroke(p, s, picks, op);
+  // A label off the object is an error (its text would be lost); a stroke off it paints
+  // nothing, which is said rather than passed over in silence.
+  if (!apply_stroke(p, s, picks, op))
+    return {std::string(op.kind == PaintKind::cutaway ? "cutaway" : "brush stroke") +
+            " reaches no parametrized surface" + (op.layer >= 0 ? " of its layer" : "") +
+            " at this camera: nothing " + (op.kind == PaintKind::cutaway ? "cut" : "painted")};
   return {};
 }
 

@@ -314,6 +314,9 @@ TextureLayer parse_layer(const Node& n, const std::filesystem::path& base,
     if (s.has("scale")) L.solid_scale = s["scale"].f(1e-3, 1e3);
     if (s.has("w0")) L.solid_w0 = s["w0"].f(0, 1);
     if (s.has("w1")) L.solid_w1 = s["w1"].f(0, 1);
+    if (L.solid_w1 < L.solid_w0)
+      s.fail("w0 (" + std::to_string(L.solid_w0) + ") is above w1 (" + std::to_string(L.solid_w1) +
+             "): the 3D texture shows below w0 and blends into the " + "2D one up to w1");
   }
   return L;
 }
@@ -559,10 +562,11 @@ SceneData load_scene_data(const Scene& scene) {
     else if (scene.uvw->analytic)
       throw InputError("uvw", "uvw dims differ from the volume's");
     else if (!same_box(d.uvw->geom, d.volume.geom))
-      throw InputError("uvw", scene.uvw->path.string() + ": its " + dims_text(d.uvw->geom.dims) +
-                                  " voxels cover another box than " + "the volume's " +
-                                  dims_text(d.volume.geom.dims) +
-                                  " (parametrize this volume, or a --downsample of it)");
+      throw InputError(scene.uvw->path.string(),
+                       "its " + dims_text(d.uvw->geom.dims) + " voxels cover another box than " +
+                           "the volume's " + dims_text(d.volume.geom.dims) +
+                           " (parametrize this volume, or a --downsample of it; the scene's "
+                           "uvw)");
   }
   for (std::size_t k = 0; k < scene.textures.size(); ++k) {
     const TextureSource& t = scene.textures[k];

@@ -197,6 +197,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
                   {"w_stiffness_exponent", a.opt.param.w_stiffness_exponent},
                   {"stretch_rounds", a.opt.param.boundary.stretch_rounds},
                   {"separate_sides", a.opt.param.boundary.separate_sides},
+                  {"hold_cut_uv", a.opt.param.hold_cut_uv},
                   {"order", a.opt.skeleton.order},
                   {"divergence_percent", a.opt.skeleton.divergence_percent},
                   {"skeleton_open", a.opt.skeleton.open_radius},
@@ -292,6 +293,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_flag("--separate-sides,!--no-separate-sides", a->opt.param.boundary.separate_sides,
                 "Step 3: no surface-graph edges between the two sides of structures a few "
                 "voxels thin (default on)");
+  sub->add_flag("--hold-cut-uv", a->opt.param.hold_cut_uv,
+                "Step 4: hold the voxels next to the cut at their seam side's uv (the paper's "
+                "reading; by default the springs across the cut keep the seam's jump, which "
+                "leaves no band of still u beside the seam)");
   add_seam_side_option(sub, a->seam_side);
   sub->add_flag("--skeleton-from-layer", a->opt.skeleton_from_layer,
                 "Compute the skeleton from the innermost layer of interest (paper §5.1)");

@@ -213,7 +213,8 @@ TEST(Parametrize, OnionLayersSitAtTheirWAndAreSynchronized) {
         "layer %s: w %.3f, uv vs outer on the same ray: median %.4f p90 %.4f, coverage %.2f\n",
         layers[li].name.c_str(), p.layers[li].w, med, p90, p.layers[li].uv_coverage);
     // Measured (median, p90): the middle shell 0.018 0.046 with the uniform surface map, 0.023
-    // 0.065 with step 3's stretch reweighting (the default); the core 0.048 0.097 and 0.050 0.107:
+    // 0.065 with step 3's stretch reweighting (the default), 0.020 0.055 with the seam's jump
+    // across the cut (session 16); the core 0.048 0.097, 0.050 0.107 and 0.034 0.074:
     // the reweighted surface map is less harmonic, so the interior's harmonic relaxation follows
     // the radial projection a little less closely.
     EXPECT_LT(med, 0.06);
@@ -222,6 +223,45 @@ TEST(Parametrize, OnionLayersSitAtTheirWAndAreSynchronized) {
   // w grows outward: the core's shell below the middle shell below the surface.
   EXPECT_LT(p.layers[1].w, p.layers[0].w);
   EXPECT_GT(p.quality.w_monotone_fraction, 0.9);
+}
+
+// Beside the seam u runs on at its own rate.  Held at their seam side's uv (the paper's
+// reading), the voxels next to a staircase cut sheet sat two or three in a row at the same u, a
+// band where a texture stood still; with the seam's jump on the springs across the cut, face
+// neighbours with the very same u are as rare there as anywhere (measured on the 48^3 sphere:
+// 2460 such pairs held, 24 with the jump).
+TEST(Parametrize, TheSeamsJumpLeavesNoBandOfStillUBesideTheCut) {
+  ParamOptions held;
+  held.hold_cut_uv = true;
+  std::size_t ties[2] = {0, 0};
+  for (const bool jump : {false, true}) {
+    const Pipeline r = run(PhantomKind::sphere, 48, jump ? ParamOptions{} : held);
+    const ParamVolume& p = r.param;
+    const Geometry& g = p.geom;
+    for (std::int64_t k = 0; k + 1 < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j + 1 < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i + 1 < g.dims[0]; ++i) {
+          const std::size_t n = g.linear(i, j, k);
+          if (!p.valid[n]) continue;
+          for (const std::size_t o :
+               {g.linear(i + 1, j, k), g.linear(i, j + 1, k), g.linear(i, j, k + 1)}) {
+            if (!p.valid[o]) continue;
+            ties[jump] += p.u[n] == p.u[o] ? 1 : 0;
+          }
+        }
+    std::printf("%s: %zu face neighbours with the same u, residual %g, flipped %g\n",
+                jump ? "jump" : "held", ties[jump], p.quality.relative_residual,
+                p.quality.flipped_fraction);
+    EXPECT_LT(p.quality.relative_residual, 1e-7);
+    EXPECT_LE(p.quality.flipped_fraction, 0.005);
+    for (std::size_t n = 0; n < p.u.size(); ++n) {
+      if (p.valid[n]) {
+        ASSERT_TRUE(p.u[n] >= 0.0f && p.u[n] <= 1.0f) << p.u[n];
+      }
+    }
+  }
+  EXPECT_GT(ties[0], 500u);
+  EXPECT_LT(10 * ties[1], ties[0]);
 }
 
 // The bound on fold-overs: at most 0.5 % of the voxels (outside 2-voxel bands around the
@@ -327,11 +367,12 @@ TEST(Parametrize, SkeletonFromTheInnermostLayer) {
     const double dx = static_cast<double>(v[0]) - 24, dy = static_cast<double>(v[1]) - c,
                  dz = static_cast<double>(v[2]) - c;
     const double r2 = dx * dx + dy * dy + dz * dz;
-    shell.data[n] = outer.data[n] && r2 >= 30 && r2 <= 42 && dz < 3;
+    shell.data[n] = outer.data[n] && r2 >= 30 && r2 <= 42 && dz < 1;
   }
   const PipelineResult open = parametrize_volume(outer, {{"shell", shell, 0.5}});
   EXPECT_GT(open.skeleton_outside_innermost, 0.3);
-  // (and its uv covers part of the square: a half shell)
+  // (and its uv covers part of the square: a little less than a half shell; measured 0.57 of it
+  // with dz < 3, where the held cut of before session 16 gave less than half)
   ASSERT_EQ(open.warnings.size(), 2u);
   EXPECT_NE(open.warnings[1].find("the uv of layer shell covers"), std::string::npos);
   EXPECT_NE(open.warnings[0].find("the layer is a shell"), std::string::npos) << open.warnings[0];
@@ -368,7 +409,9 @@ TEST(Parametrize, CubicSpringsGiveAValidMap) {
   EXPECT_EQ(r.param.quality.islands, 0u);
   EXPECT_TRUE(std::isfinite(r.param.quality.relative_residual));
   EXPECT_GT(r.param.quality.relative_residual, 1e-8);
-  const Pipeline h = run(PhantomKind::sphere, 40);
+  ParamOptions held;  // the cubic law holds the cut's uv: compare with Hooke holding it too
+  held.hold_cut_uv = true;
+  const Pipeline h = run(PhantomKind::sphere, 40, held);
   EXPECT_NE(r.param.u, h.param.u);  // the law changed the map
   EXPECT_EQ(r.param.w, h.param.w);  // w is always Hooke
 }

@@ -176,18 +176,56 @@ TEST(Relax, BoxReproducesLinearFunctionWithBothSolvers) {
 // Given stiffnesses: two slabs in series, springs of stiffness 1 in the first 11 gaps along x and 4
 // in the other 12, the ends fixed at 0 and 1.  Every gap carries the same force, so the drop per
 // gap is 1/k of the first's: x(i) = (drops up to i) / (11 + 12 / 4), exactly.
-TEST(Relax, GivenSpringStiffnessesActInSeries) {
-  const Mask mask = box(24, 6, 6);
-  const SpringLattice L = uncut(mask);
-  const std::size_t n = L.masses.size();
-  std::vector<Vec3> value(n);
-  Fixed fixed(n);
+namespace {
+
+/// A 24 x 6 x 6 bar whose two ends (x = 0 and 23) are held in coordinates 0 and 1, at 0 and 1;
+/// coordinate 2 held at 0 everywhere.
+struct Bar {
+  SpringLattice L;
+  std::vector<Vec3> value;
+  Fixed fixed;
+};
+
+Bar bar_held_at_its_ends() {
+  Bar b{uncut(box(24, 6, 6)), {}, {}};
+  const std::size_t n = b.L.masses.size();
+  b.value.resize(n);
+  b.fixed.resize(n);
   for (std::size_t m = 0; m < n; ++m) {
-    const Index3& v = L.masses[m];
+    const Index3& v = b.L.masses[m];
     const bool end = v[0] == 0 || v[0] == 23;
-    value[m] = {v[0] == 23 ? 1.0 : 0.0, v[0] == 23 ? 1.0 : 0.0, 0};
-    fixed[m] = {end, end, true};
+    b.value[m] = {v[0] == 23 ? 1.0 : 0.0, v[0] == 23 ? 1.0 : 0.0, 0};
+    b.fixed[m] = {end, end, true};
   }
+  return b;
+}
+
+/// Every solver reaches coordinate 0 = expect0(x index) and coordinate 1 = i / 23 on the bar.
+template <class F>
+void expect_on_every_solver(const Bar& bar, const RelaxOptions& base, F expect0) {
+  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
+    SCOPED_TRACE(solver_name(solver));
+    RelaxOptions opt = base;
+    opt.solver = solver;
+    const RelaxResult r = relax(bar.L, bar.value, bar.fixed, opt);
+    double err = 0;
+    for (std::size_t m = 0; m < bar.L.masses.size(); ++m) {
+      const auto i = static_cast<double>(bar.L.masses[m][0]);
+      err = std::max(err, std::abs(r.x[m][0] - expect0(i)));
+      err = std::max(err, std::abs(r.x[m][1] - i / 23.0));
+    }
+    EXPECT_LT(err, 1e-8);
+    EXPECT_LT(r.relative_residual, 1e-10);
+  }
+}
+
+}  // namespace
+
+TEST(Relax, GivenSpringStiffnessesActInSeries) {
+  const Bar bar = bar_held_at_its_ends();
+  const SpringLattice& L = bar.L;
+  const std::vector<Vec3>& value = bar.value;
+  const Fixed& fixed = bar.fixed;
   RelaxOptions base;
   base.tolerance = 1e-12;
   base.weighted_coordinates = {true, false, true};  // coordinate 1: unit springs, linear
@@ -196,25 +234,50 @@ TEST(Relax, GivenSpringStiffnessesActInSeries) {
                                                  L.masses[static_cast<std::size_t>(s[1])][0]);
     base.spring_weight.push_back(mid < 11.5 ? 1.0 : 4.0);
   }
-  for (RelaxSolver solver : {RelaxSolver::multigrid, RelaxSolver::pcg, RelaxSolver::gauss_seidel}) {
-    SCOPED_TRACE(solver_name(solver));
-    RelaxOptions opt = base;
-    opt.solver = solver;
-    const RelaxResult r = relax(L, value, fixed, opt);
-    double err = 0;
-    for (std::size_t m = 0; m < n; ++m) {
-      const auto i = static_cast<double>(L.masses[m][0]);
-      const double expect = (i <= 11 ? i : 11 + (i - 11) / 4) / 14.0;
-      err = std::max(err, std::abs(r.x[m][0] - expect));
-      err = std::max(err, std::abs(r.x[m][1] - i / 23.0));
-    }
-    EXPECT_LT(err, 1e-8);
-  }
+  expect_on_every_solver(bar, base,
+                         [](double i) { return (i <= 11 ? i : 11 + (i - 11) / 4) / 14.0; });
   RelaxOptions bad = base;
   bad.spring_weight.pop_back();
   EXPECT_THROW(relax(L, value, fixed, bad), InputError);
   bad = base;
   bad.spring_weight[0] = 0;
+  EXPECT_THROW(relax(L, value, fixed, bad), InputError);
+}
+
+// A load of -J and +J at the two ends of every spring across a plane (the seam's jump, step
+// 4): at rest those springs stretch by J beyond the rest, so with both ends of the bar held at 0
+// every gap takes -1/23 and the cut gap 1 - 1/23: x = -i / 23 before the plane, 1 - i / 23 after
+// it, the periodic u of a ring opened there.  The other coordinate, without a load, stays linear.
+TEST(Relax, ALoadAcrossAPlaneMakesItsSpringsJump) {
+  Bar bar = bar_held_at_its_ends();
+  const SpringLattice& L = bar.L;
+  const std::size_t n = L.masses.size();
+  for (Vec3& v : bar.value) v[0] = 0;  // both ends at 0 in coordinate 0
+  const std::vector<Vec3>& value = bar.value;
+  const Fixed& fixed = bar.fixed;
+  RelaxOptions base;
+  base.tolerance = 1e-12;
+  base.force.assign(n, Vec3{0, 0, 0});
+  std::size_t across = 0;
+  for (const auto& s : L.springs) {
+    const auto a = static_cast<std::size_t>(s[0]), b = static_cast<std::size_t>(s[1]);
+    const auto ia = L.masses[a][0], ib = L.masses[b][0];
+    if (std::min(ia, ib) != 11 || std::max(ia, ib) != 12) continue;
+    const std::size_t lo = ia < ib ? a : b, hi = ia < ib ? b : a;
+    base.force[lo][0] -= 1;  // x_hi - x_lo = 1 at rest
+    base.force[hi][0] += 1;
+    ++across;
+  }
+  ASSERT_GT(across, 36u);  // the face springs and the diagonals
+  expect_on_every_solver(bar, base, [](double i) { return (i <= 11 ? 0.0 : 1.0) - i / 23.0; });
+  RelaxOptions bad = base;
+  bad.force.pop_back();
+  EXPECT_THROW(relax(L, value, fixed, bad), InputError);
+  bad = base;
+  bad.law = SpringLaw::cubic;
+  EXPECT_THROW(relax(L, value, fixed, bad), InputError);
+  bad = base;
+  bad.force[3][1] = std::nan("");
   EXPECT_THROW(relax(L, value, fixed, bad), InputError);
 }
 

@@ -400,23 +400,23 @@ struct AggregationMultigrid::Impl {
 
   /// res = -A x on the free masses (the force on each; the fixed values of x enter here).
   /// Returns |res|.
-  double residual(const std::vector<double>& x) {
+  double residual(const std::vector<double>& x, const std::vector<double>* force) {
     double rr = 0;
     multiply(level[0].A, x.data(), res.data(), [&](std::size_t i, double v) {
-      res[i] = -v;
-      rr += v * v;
+      res[i] = (force && level[0].A.inv_diag[i] != 0 ? (*force)[i] : 0.0) - v;
+      rr += res[i] * res[i];
     });
     return std::sqrt(rr);
   }
 
   /// |b| = |L_fb x_b|: the pull of the fixed values on the free masses.
-  double load(const std::vector<double>& x) const {
+  double load(const std::vector<double>& x, const std::vector<double>* force) const {
     const Operator& A = level[0].A;
     double bb = 0;
     dispatch(A, [&]<Values V>() {
       for (std::size_t i = 0; i < A.rows(); ++i) {
         if (A.inv_diag[i] == 0) continue;
-        double b = 0;
+        double b = force ? (*force)[i] : 0.0;
         for (std::size_t e = A.start[i]; e < A.start[i + 1]; ++e)
           if (A.inv_diag[static_cast<std::size_t>(A.col[e])] == 0)
             b -= offdiag<V>(A, e) * x[A.col[e]];
@@ -487,20 +487,20 @@ std::size_t AggregationMultigrid::unknowns(std::size_t level) const {
 }
 
 MultigridStats AggregationMultigrid::solve(std::vector<double>& x, double tolerance,
-                                           int max_iterations) {
+                                           int max_iterations, const std::vector<double>* force) {
   Impl& m = *impl_;
   const Operator& A = m.level[0].A;
   const std::size_t n = A.rows();
   std::vector<double>&r = m.res, &z = m.z, &p = m.p, &q = m.q;
   MultigridStats st;
-  const double scale = m.load(x);
+  const double scale = m.load(x, force);
   if (scale == 0) {  // b = 0: the solution is x_f = 0 exactly
     for (std::size_t i = 0; i < n; ++i)
       if (A.inv_diag[i] != 0) x[i] = 0;
     return st;
   }
   const double target = tolerance * scale;
-  double rn = m.residual(x);
+  double rn = m.residual(x, force);
   bool exact = true;  // rn is the true residual, not the recursive one
   bool restart = true;
   double pq = 0;
@@ -535,12 +535,12 @@ MultigridStats AggregationMultigrid::solve(std::vector<double>& x, double tolera
     if (rn <= target) {
       // The recursive residual drifts from the true one: confirm, and go on from the true one
       // (restarting the directions) if it is not yet met.
-      rn = m.residual(x);
+      rn = m.residual(x, force);
       exact = true;
       restart = true;
     }
   }
-  st.residual = (exact ? rn : m.residual(x)) / scale;
+  st.residual = (exact ? rn : m.residual(x, force)) / scale;
   return st;
 }
 

@@ -61,8 +61,10 @@ class AggregationMultigrid {
   /// x: per mass, the fixed values and the guess of the free ones.  Makes every free mass the
   /// weighted mean of its neighbours (L_ff x_f = -L_fb x_b), changing only the free values, and
   /// stops once the force |L_ff x_f + L_fb x_b| is at most tolerance |L_fb x_b| or after
-  /// max_iterations.  Where L_fb x_b = 0 the free values are set to 0 (the solution).
-  MultigridStats solve(std::vector<double>& x, double tolerance, int max_iterations);
+  /// max_iterations.  Where L_fb x_b = 0 the free values are set to 0 (the solution).  With
+  /// `force` (per mass), L_ff x_f = f - L_fb x_b: a constant load on each free mass (relax.h).
+  MultigridStats solve(std::vector<double>& x, double tolerance, int max_iterations,
+                       const std::vector<double>* force = nullptr);
 
   /// The weights changed (in place) by a moderate factor: the finest level takes them up, the
   /// coarse levels stay those of the old weights.  A worse preconditioner, but a valid one (the

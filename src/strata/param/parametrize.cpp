@@ -9,6 +9,7 @@
 #include <numeric>
 #include <set>
 #include <unordered_map>
+#include <utility>
 
 #include "strata/cut/seam_tree.h"
 #include "strata/util/error.h"
@@ -294,7 +295,44 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
       arc_of[p].emplace(g.linear(vox[k][0], vox[k][1], vox[k][2]), buv.seam_sides[p].arc[k]);
   }
   std::vector<std::uint8_t> near_cut(M, 0);
+  // Jumps: the springs across the cut rejoin the lattice of step 4 with a load of -J on the
+  // mass on one side and +J on the other (relax.h), J the difference of the two sides' uv at the
+  // spring's crossing, so that at rest x_b - x_a = J across the cut.
+  const bool jump = !opt.hold_cut_uv && opt.relax.law == SpringLaw::hooke;
+  SpringLattice joined;
+  std::vector<Vec3> load;
+  if (jump) {
+    joined = lat;
+    load.assign(M, Vec3{0, 0, 0});
+  }
   for (const CutSpring& cs : lat.cut_springs) {
+    if (jump) {
+      const auto a = static_cast<std::size_t>(cs.a), b = static_cast<std::size_t>(cs.b);
+      const Vec3 xa = to_vec(lat.masses[a]), xb = to_vec(lat.masses[b]);
+      const CutSide sa = cut_side(cut, arc_of, xa, xb, cs.triangle),
+                    sb = cut_side(cut, arc_of, xb, xa, cs.triangle);
+      if (static_cast<std::size_t>(sa.path) >= buv.seam_sides.size()) continue;
+      const auto& side = buv.seam_sides[static_cast<std::size_t>(sa.path)];
+      const auto ua = side_uv_at(side, sa.side, sa.t), ub = side_uv_at(side, sb.side, sb.t);
+      for (int c = 0; c < 2; ++c) {
+        load[a][static_cast<std::size_t>(c)] -= ub[c] - ua[c];
+        load[b][static_cast<std::size_t>(c)] += ub[c] - ua[c];
+      }
+      joined.springs.push_back({cs.a, cs.b});
+      // v is still held next to the cut: it is not periodic, and the seam's v carried along the
+      // cut sheet is what keeps the nested layers' v spread like the outer surface's (the
+      // harmonic extension alone pulls it towards its mean inside: on the 48^3 onion the core's
+      // uv covered 40 % of the square instead of 87 %).
+      const std::array<double, 2> own[2] = {ua, ub};
+      for (int e = 0; e < 2; ++e) {
+        const std::size_t m = e == 0 ? a : b;
+        if (!std::exchange(near_cut[m], 1)) ++pv.cut_adjacent;
+        if (on_outer[m] || on_skeleton[m] || fixed[m][1]) continue;
+        value[m][1] = own[e][1];
+        fixed[m][1] = true;
+      }
+      continue;
+    }
     for (int e = 0; e < 2; ++e) {
       const std::int32_t m = e == 0 ? cs.a : cs.b, o = e == 0 ? cs.b : cs.a;
       const auto mi = static_cast<std::size_t>(m);
@@ -322,12 +360,14 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   // mean skeleton distance of the spring's ends).  With Hooke springs one call does both (they
   // decouple; the islands and neighbour lists are shared); cubic springs relax <u, v> first, with
   // w held at 0 so that their lengths are measured in <u, v> only, then w on Hooke springs.
+  // With the jumps, w too is solved on the joined lattice: w has no seam.
+  const SpringLattice& lat4 = jump ? joined : lat;
   std::vector<double> w_stiffness;
   if (opt.w_stiffness_exponent != 0) {
-    w_stiffness.resize(lat.springs.size());
-    for (std::size_t s = 0; s < lat.springs.size(); ++s) {
-      const Index3 &a = lat.masses[static_cast<std::size_t>(lat.springs[s][0])],
-                   &b = lat.masses[static_cast<std::size_t>(lat.springs[s][1])];
+    w_stiffness.resize(lat4.springs.size());
+    for (std::size_t s = 0; s < lat4.springs.size(); ++s) {
+      const Index3 &a = lat4.masses[static_cast<std::size_t>(lat4.springs[s][0])],
+                   &b = lat4.masses[static_cast<std::size_t>(lat4.springs[s][1])];
       const double d =
           0.5 * (dist.data[g.linear(a[0], a[1], a[2])] + dist.data[g.linear(b[0], b[1], b[2])]);
       const double dc = std::max(1.0, d);
@@ -341,7 +381,8 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
     RelaxOptions ro = opt.relax;
     ro.spring_weight = std::move(w_stiffness);
     ro.weighted_coordinates = {false, false, true};
-    rr = relax(lat, value, fixed, ro, [&](std::string_view, double f) { report("relax", f); });
+    ro.force = std::move(load);
+    rr = relax(lat4, value, fixed, ro, [&](std::string_view, double f) { report("relax", f); });
   } else {
     std::vector<std::array<bool, 3>> fixed_uv = fixed;
     std::vector<Vec3> value_uv = value;
@@ -381,7 +422,14 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   pv.valid.assign(NV, 0);
   std::vector<Vec3> x = rr.x;
   for (std::size_t m = 0; m < M; ++m) {
-    for (int c = 0; c < 3; ++c) x[m][c] = std::clamp(x[m][c], 0.0, 1.0);
+    // u is periodic (u = 1 is the seam's u = 0): with the jumps it runs a little past 0 or 1
+    // next to the cut, and is taken modulo 1 there (clamped, it would stand still).  v and w
+    // are not periodic.
+    if (jump)
+      x[m][0] -= std::floor(x[m][0]);
+    else
+      x[m][0] = std::clamp(x[m][0], 0.0, 1.0);
+    for (int c = 1; c < 3; ++c) x[m][c] = std::clamp(x[m][c], 0.0, 1.0);
     if (opt.adapt_w) x[m][2] = std::sqrt(x[m][2]);
     if (layer_w[m] >= 0) x[m][2] = layer_w[m];  // exactly (sqrt of the square may differ in ulps)
     const Index3& v = lat.masses[m];

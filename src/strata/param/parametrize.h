@@ -61,6 +61,13 @@ struct ParamOptions {
   /// with d^2 around a point skeleton (d^3 around a long line), so step 5's square root makes it
   /// linear in a ball (r^1.5 around a line; see docs/param.md); 2 does the same for a line.
   double w_stiffness_exponent = 3.0;
+  /// Step 3's uv of the cut: held (the paper's reading: every voxel next to the cut takes its
+  /// seam side's uv), or, by default, the springs across the cut kept with the seam's jump (u
+  /// on one side is u on the other plus the two sides' difference, 1 across a single seam
+  /// path): the voxels next to the cut relax too, so that u runs on across the seam at its own
+  /// rate (held, two or three voxels in a row across a staircase sheet kept the same u, a band
+  /// where a texture stood still).  The cubic law always holds them.
+  bool hold_cut_uv = false;
 };
 
 struct LayerReport {
@@ -92,7 +99,9 @@ struct ParamVolume {
   double d_o = 0;  ///< mean skeleton distance of the outer surface (voxels)
   std::vector<LayerReport> layers;
   ParamQuality quality;
-  std::size_t cut_adjacent = 0;  ///< voxels whose u, v came from the cut
+  /// Voxels next to the cut: held at their seam side's uv (ParamOptions::hold_cut_uv) or joined
+  /// across it by the seam's jump.
+  std::size_t cut_adjacent = 0;
   std::size_t skeleton_voxels = 0;
   double seconds_boundary_uv = 0, seconds_relax = 0, seconds_adapt = 0, seconds_quality = 0;
   /// The relaxations (one call with Hooke springs: relax_uv = 0; cubic: u, v, then w) and, within

@@ -129,20 +129,22 @@ struct System {
   /// Identifies the values of `weight`, so a multigrid hierarchy can be reused (0: all 1).
   std::uint64_t weight_version = 0;
   const std::vector<Index3>* masses = nullptr;  ///< lattice points, for multigrid's aggregates
+  const std::vector<double>* force = nullptr;   ///< per mass, this coordinate's load (or none)
   double w(std::size_t e) const {
     return weight.empty() ? 1.0 : weight[static_cast<std::size_t>(adj.spring[e])];
   }
+  double f(std::size_t i) const { return force ? (*force)[i] : 0.0; }
 };
 
-/// |b - A x| / |b| over the free masses, where b_i = sum over fixed neighbours of w x_j and
-/// (b - A x)_i = sum over all neighbours of w (x_j - x_i): the force on free mass i.  Where b = 0
-/// the absolute residual |A x|.
+/// |b - A x| / |b| over the free masses, where b_i = sum over fixed neighbours of w x_j + f_i
+/// and (b - A x)_i = sum over all neighbours of w (x_j - x_i) + f_i: the force on free mass i.
+/// Where b = 0 the absolute residual |A x|.
 double relative_residual(const System& sys, const std::vector<double>& x) {
   double num = 0, den = 0;
   const std::size_t n = sys.fixed.size();
   for (std::size_t i = 0; i < n; ++i) {
     if (sys.fixed[i]) continue;
-    double r = 0, b = 0;
+    double r = sys.f(i), b = sys.f(i);
     for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
       const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
       const double wj = sys.w(e);
@@ -155,12 +157,13 @@ double relative_residual(const System& sys, const std::vector<double>& x) {
   return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
 }
 
-/// Calls f(i, b_i) for every free mass i, b_i = sum over its fixed neighbours of w x_j.
+/// Calls f(i, b_i) for every free mass i, b_i = sum over its fixed neighbours of w x_j plus its
+/// load.
 template <class F>
 void for_each_rhs(const System& sys, const std::vector<double>& x, F&& f) {
   for (std::size_t i = 0; i < sys.fixed.size(); ++i) {
     if (sys.fixed[i]) continue;
-    double b = 0;
+    double b = sys.f(i);
     for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
       const auto j = static_cast<std::size_t>(sys.adj.nbr[e]);
       if (sys.fixed[j]) b += sys.w(e) * x[j];
@@ -325,7 +328,7 @@ LinearStats solve_multigrid(const System& sys, std::vector<double>& x, const Rel
   }
   // The multigrid finds |b| and the final true residual (from the springs) itself, and handles
   // b = 0: two passes over the lattice fewer than the other solvers.
-  const MultigridStats ms = cache.mg->solve(x, opt.tolerance, opt.max_iterations);
+  const MultigridStats ms = cache.mg->solve(x, opt.tolerance, opt.max_iterations, sys.force);
   return {ms.iterations, ms.residual};
 }
 
@@ -341,7 +344,7 @@ LinearStats solve_gauss_seidel(const System& sys, std::vector<double>& x, const 
   while (st.iterations < opt.max_iterations) {
     for (std::size_t i = 0; i < n; ++i) {
       if (sys.fixed[i]) continue;
-      double num = 0, den = 0;
+      double num = sys.f(i), den = 0;
       for (std::size_t e = sys.adj.start[i]; e < sys.adj.start[i + 1]; ++e) {
         const double wj = sys.w(e);
         num += wj * x[static_cast<std::size_t>(sys.adj.nbr[e])];
@@ -415,6 +418,16 @@ void check_input(const SpringLattice& lattice, const std::vector<Vec3>& value,
     throw InputError("relax", "cubic_beta must be non-negative");
   if (opt.cubic_iterations < 0) throw InputError("relax", "cubic_iterations must be >= 0");
   if (opt.threads < 0) throw InputError("relax", "threads must be >= 0");
+  if (!opt.force.empty()) {
+    if (opt.force.size() != n)
+      throw InputError("relax", "force has " + std::to_string(opt.force.size()) +
+                                    " entries, the lattice " + std::to_string(n) + " masses");
+    if (opt.law != SpringLaw::hooke)
+      throw InputError("relax", "a force needs Hooke springs (the cubic law has none)");
+    for (const Vec3& f : opt.force)
+      if (!std::isfinite(f[0]) || !std::isfinite(f[1]) || !std::isfinite(f[2]))
+        throw InputError("relax", "forces must be finite");
+  }
   if (!opt.spring_weight.empty()) {
     if (opt.spring_weight.size() != lattice.springs.size())
       throw InputError("relax", "spring_weight has " + std::to_string(opt.spring_weight.size()) +
@@ -436,7 +449,7 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
   const std::size_t n = lattice.masses.size();
   RelaxResult res;
 
-  std::array<std::vector<double>, 3> x;
+  std::array<std::vector<double>, 3> x, load;
   std::array<std::vector<std::uint8_t>, 3> fx;
   for (std::size_t c = 0; c < 3; ++c) {
     x[c].resize(n);
@@ -445,6 +458,12 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
       const double v = value[m][c];
       x[c][m] = std::isfinite(v) ? v : 0.0;
       fx[c][m] = fixed[m][c] ? 1 : 0;
+    }
+    bool any = false;
+    for (const Vec3& f : opt.force) any = any || f[c] != 0;
+    if (any) {
+      load[c].resize(n);
+      for (std::size_t m = 0; m < n; ++m) load[c][m] = opt.force[m][c];
     }
   }
 
@@ -514,8 +533,12 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
     MultigridCache cache;
     for (std::size_t c : group) {
       // Versions tell the multigrid cache the two weightings apart.
-      const System sys{adj, fx[c], weighted(c) ? stiffness : unit, weighted(c) ? 1u : 0u,
-                       &lattice.masses};
+      const System sys{adj,
+                       fx[c],
+                       weighted(c) ? stiffness : unit,
+                       weighted(c) ? 1u : 0u,
+                       &lattice.masses,
+                       load[c].empty() ? nullptr : &load[c]};
       // Progress within a solve only when serial (reports must come in order).
       const std::function<void(double)> within =
           parallel ? std::function<void(double)>{} : std::function<void(double)>{report};

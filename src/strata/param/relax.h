@@ -84,6 +84,11 @@ struct RelaxOptions {
   /// call relax (u, v) on uniform springs and w on weighted ones (step 4), sharing the islands and
   /// the neighbour lists.
   std::array<bool, 3> weighted_coordinates{true, true, true};
+  /// A constant load per mass and coordinate (empty: none; Hooke only): the equilibrium solves
+  /// L x = force on the free masses.  A spring that should stretch by J from mass a to mass b
+  /// (x_b - x_a = J at rest: step 4's springs across the cut, J the seam's jump in u and v)
+  /// is an ordinary spring of the lattice plus a load of -J on a and +J on b.
+  std::vector<Vec3> force;
 };
 
 struct RelaxResult {

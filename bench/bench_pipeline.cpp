@@ -25,6 +25,7 @@ struct Scan {
   int layer_close = 0;
   int skeleton_open = 0;
   int downsample = 1;  ///< strata parametrize --downsample: masks made here, parametrized coarser
+  bool hold_cut_uv = false;  ///< ParamOptions::hold_cut_uv (the paper's reading of step 3)
 };
 
 void row(const std::filesystem::path& shared, const Scan& s) {
@@ -49,6 +50,7 @@ void row(const std::filesystem::path& shared, const Scan& s) {
   }
   PipelineOptions opt;
   opt.skeleton.open_radius = s.skeleton_open;
+  opt.param.hold_cut_uv = s.hold_cut_uv;
   const PipelineResult r = parametrize_volume(outer_mask, {layer}, opt);
   const ParamVolume& p = r.param;
   std::size_t voxels = 0;
@@ -101,5 +103,15 @@ int main(int argc, char** argv) {
                {.largest = true, .fill_cavities = true, .close_radius = 6},
                3,
                6});
+  // The same with the cut's uv held (the paper's reading; step 4's cost of the seam's jump).
+  row(shared, {"the same, --hold-cut-uv",
+               "cranium-ct/cranium.nhdr",
+               "iso:-142",
+               "iso:226",
+               {.largest = true, .fill_cavities = true, .close_radius = 6},
+               3,
+               6,
+               1,
+               true});
   return 0;
 }

@@ -13,6 +13,7 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -552,11 +553,18 @@ RelaxResult relax(const SpringLattice& lattice, const std::vector<Vec3>& value,
   if (parallel) {
     const auto t_solve = std::chrono::steady_clock::now();
     std::vector<std::exception_ptr> error(groups.size());
+    // Each worker takes the next group when it is free; the weighted group (w in step 4, the
+    // slowest to solve) goes first, so that with <u, v> held apart (three groups on two cores)
+    // one core solves w while the other solves u and then v.  Which thread solves a group does
+    // not change its result.
+    std::stable_partition(groups.begin(), groups.end(),
+                          [&](const std::vector<std::size_t>& g) { return weighted(g[0]); });
+    std::atomic<std::size_t> next{0};
     {
       std::vector<std::jthread> pool;
       for (std::size_t w = 0; w < workers; ++w)
-        pool.emplace_back([&, w] {
-          for (std::size_t g = w; g < groups.size(); g += workers) {
+        pool.emplace_back([&] {
+          for (std::size_t g = next++; g < groups.size(); g = next++) {
             try {
               solve_group(groups[g], nullptr);  // timed as a whole below
             } catch (...) {

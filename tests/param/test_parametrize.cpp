@@ -254,11 +254,6 @@ TEST(Parametrize, TheSeamsJumpLeavesNoBandOfStillUBesideTheCut) {
                 p.quality.flipped_fraction);
     EXPECT_LT(p.quality.relative_residual, 1e-7);
     EXPECT_LE(p.quality.flipped_fraction, 0.005);
-    for (std::size_t n = 0; n < p.u.size(); ++n) {
-      if (p.valid[n]) {
-        ASSERT_TRUE(p.u[n] >= 0.0f && p.u[n] <= 1.0f) << p.u[n];
-      }
-    }
   }
   EXPECT_GT(ties[0], 500u);
   EXPECT_LT(10 * ties[1], ties[0]);

@@ -749,6 +749,25 @@ TEST(Relax, DeterministicWhateverTheThreadCount) {
     EXPECT_EQ(one.iterations, many.iterations);
   }
   EXPECT_LE(one.relative_residual, opt.tolerance);
+
+  // As step 4 with the seam's jump: u, v and w each with its own fixed set (three systems on
+  // the threads' shared queue) and a load on u and v.
+  for (std::size_t m = 0; m < b.lattice.masses.size(); ++m)
+    if (b.lattice.masses[m][1] == centre && !b.fixed[m][1]) {
+      b.fixed[m][1] = true;
+      b.value[m][1] = 0.25;
+    }
+  opt.force.assign(b.lattice.masses.size(), Vec3{0, 0, 0});
+  for (std::size_t m = 0; m < opt.force.size(); ++m)
+    opt.force[m] = {0.01 * double(m % 5) - 0.02, 0.005 * double(m % 3) - 0.005, 0};
+  opt.threads = 1;
+  const RelaxResult loaded = relax(b.lattice, b.value, b.fixed, opt);
+  EXPECT_NE(loaded.x, one.x);
+  EXPECT_LE(loaded.relative_residual, opt.tolerance);
+  for (int threads : {2, 3, 0}) {
+    opt.threads = threads;
+    EXPECT_EQ(loaded.x, relax(b.lattice, b.value, b.fixed, opt).x) << threads << " threads";
+  }
 }
 
 TEST(Relax, MultigridSolvesCoordinatesWithDifferentFixedSets) {

@@ -135,7 +135,7 @@ TEST(Scene, ErrorsNameTheKey) {
       {[](json& j) {
          j["texture_layers"][0]["solid"] = {{"kind", "wood"}, {"w0", 0.9}, {"w1", 0.5}};
        },
-       "scene.json: texture_layers[0].solid: w0 (0.900000) is above w1 (0.500000)"},
+       "scene.json: texture_layers[0].solid: w0 (0.900000) is not below w1 (0.500000)"},
       {[](json& j) { j["texture_layers"][0]["texture"] = "velvet"; },
        "scene.json: texture_layers[0].texture: unknown texture \"velvet\""},
       {[](json& j) {

@@ -299,6 +299,9 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   // mass on one side and +J on the other (relax.h), J the difference of the two sides' uv at the
   // spring's crossing, so that at rest x_b - x_a = J across the cut.
   const bool jump = !opt.hold_cut_uv && opt.relax.law == SpringLaw::hooke;
+  // u is periodic only across a single seam path (its two sides are u = 0 and u = 1); a seam
+  // tree's sides lie on different edges of the square, which are not identified.
+  const bool wrap_u = jump && buv.seam_sides.size() == 1;
   SpringLattice joined;
   std::vector<Vec3> load;
   if (jump) {
@@ -311,6 +314,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
       const Vec3 xa = to_vec(lat.masses[a]), xb = to_vec(lat.masses[b]);
       const CutSide sa = cut_side(cut, arc_of, xa, xb, cs.triangle),
                     sb = cut_side(cut, arc_of, xb, xa, cs.triangle);
+      near_cut[a] = near_cut[b] = 1;
       if (static_cast<std::size_t>(sa.path) >= buv.seam_sides.size()) continue;
       const auto& side = buv.seam_sides[static_cast<std::size_t>(sa.path)];
       const auto ua = side_uv_at(side, sa.side, sa.t), ub = side_uv_at(side, sb.side, sb.t);
@@ -318,18 +322,18 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
         load[a][static_cast<std::size_t>(c)] -= ub[c] - ua[c];
         load[b][static_cast<std::size_t>(c)] += ub[c] - ua[c];
       }
-      joined.springs.push_back({cs.a, cs.b});
+      joined.springs.push_back({cs.a, cs.b});  // a < b, sorted below
       // v is still held next to the cut: it is not periodic, and the seam's v carried along the
       // cut sheet is what keeps the nested layers' v spread like the outer surface's (the
       // harmonic extension alone pulls it towards its mean inside: on the 48^3 onion the core's
-      // uv covered 40 % of the square instead of 87 %).
+      // uv covered 40 % of the square with v free, 95 % with it held here).
       const std::array<double, 2> own[2] = {ua, ub};
       for (int e = 0; e < 2; ++e) {
         const std::size_t m = e == 0 ? a : b;
-        if (!std::exchange(near_cut[m], 1)) ++pv.cut_adjacent;
         if (on_outer[m] || on_skeleton[m] || fixed[m][1]) continue;
         value[m][1] = own[e][1];
         fixed[m][1] = true;
+        ++pv.cut_adjacent;  // as held: the voxels whose v (and, held, u) came from the cut
       }
       continue;
     }
@@ -360,7 +364,9 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   // mean skeleton distance of the spring's ends).  With Hooke springs one call does both (they
   // decouple; the islands and neighbour lists are shared); cubic springs relax <u, v> first, with
   // w held at 0 so that their lengths are measured in <u, v> only, then w on Hooke springs.
-  // With the jumps, w too is solved on the joined lattice: w has no seam.
+  // With the jumps, w too is solved on the joined lattice: w has no seam.  Sorted as the cut
+  // lattice's springs are, so that relax() fills its neighbour lists in one pass.
+  if (jump) std::sort(joined.springs.begin(), joined.springs.end());
   const SpringLattice& lat4 = jump ? joined : lat;
   std::vector<double> w_stiffness;
   if (opt.w_stiffness_exponent != 0) {
@@ -425,7 +431,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
     // u is periodic (u = 1 is the seam's u = 0): with the jumps it runs a little past 0 or 1
     // next to the cut, and is taken modulo 1 there (clamped, it would stand still).  v and w
     // are not periodic.
-    if (jump)
+    if (wrap_u)
       x[m][0] -= std::floor(x[m][0]);
     else
       x[m][0] = std::clamp(x[m][0], 0.0, 1.0);
@@ -495,7 +501,11 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
       hi[static_cast<std::size_t>(a)] += 1;
       const auto ml = static_cast<std::size_t>(mass_at(lo)),
                  mh = static_cast<std::size_t>(mass_at(hi));
-      for (int c = 0; c < 3; ++c) J[c][a] = (x[mh][c] - x[ml][c]) / (2 * g.spacing[a]);
+      for (int c = 0; c < 3; ++c) {
+        double d = x[mh][c] - x[ml][c];
+        if (c == 0 && wrap_u) d -= std::round(d);  // across the wrap: the period taken off
+        J[c][a] = d / (2 * g.spacing[a]);
+      }
     }
     det[m] = J[0][0] * (J[1][1] * J[2][2] - J[1][2] * J[2][1]) -
              J[0][1] * (J[1][0] * J[2][2] - J[1][2] * J[2][0]) +

@@ -87,7 +87,9 @@ struct RelaxOptions {
   /// A constant load per mass and coordinate (empty: none; Hooke only): the equilibrium solves
   /// L x = force on the free masses.  A spring that should stretch by J from mass a to mass b
   /// (x_b - x_a = J at rest: step 4's springs across the cut, J the seam's jump in u and v)
-  /// is an ordinary spring of the lattice plus a load of -J on a and +J on b.
+  /// is an ordinary spring of the lattice plus a load of -k J on a and +k J on b, k its
+  /// stiffness in that coordinate.  An island (relax.h, above) is pinned at its mean, its loads
+  /// left out.
   std::vector<Vec3> force;
 };
 

@@ -25,7 +25,7 @@ Image load_image(const std::filesystem::path& path) {
     if (why == "can't fopen")
       what = "cannot open the file";
     else if (why == "unknown image type")
-      what = "not a PNG, JPEG, BMP, TGA, GIF, PSD, HDR or PNM image";
+      what = "not a PNG, JPEG, BMP, TGA, GIF, PSD, HDR, PIC or PNM image, or a corrupt one";
     else if (why == "outofdata")
       what = "the file ends before the image does (truncated or corrupt)";
     throw InputError(path.string(), "cannot read image: " + what + " (stb_image: " + why + ")");

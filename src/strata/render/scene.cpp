@@ -314,9 +314,10 @@ TextureLayer parse_layer(const Node& n, const std::filesystem::path& base,
     if (s.has("scale")) L.solid_scale = s["scale"].f(1e-3, 1e3);
     if (s.has("w0")) L.solid_w0 = s["w0"].f(0, 1);
     if (s.has("w1")) L.solid_w1 = s["w1"].f(0, 1);
-    if (L.solid_w1 < L.solid_w0)
-      s.fail("w0 (" + std::to_string(L.solid_w0) + ") is above w1 (" + std::to_string(L.solid_w1) +
-             "): the 3D texture shows below w0 and blends into the " + "2D one up to w1");
+    if (!(L.solid_w0 < L.solid_w1))  // smoothstep(w0, w1, w) needs w0 < w1
+      s.fail("w0 (" + std::to_string(L.solid_w0) + ") is not below w1 (" +
+             std::to_string(L.solid_w1) +
+             "): the 3D texture shows below w0 and blends into the 2D one up to w1");
   }
   return L;
 }

@@ -385,7 +385,9 @@ void fig10_14(Gallery& g, const Object& o) {
   ops[2].color = {0.9f, 0.1f, 0.1f, 1};
   ops[3].kind = render::PaintKind::label;
   ops[3].layer = 0;
-  ops[3].at = {px(0.45f), px(0.30f)};
+  // Below the opening, away from the pole of the pipeline's map at the upper right, where the
+  // texels fan out and the text came out smeared (at 0.45, 0.30 before session 16).
+  ops[3].at = {px(0.50f), px(0.74f)};
   ops[3].text = "outer shell";
   ops[3].text_size = px(0.08f);
   ops[3].color = {0.05f, 0.05f, 0.3f, 1};

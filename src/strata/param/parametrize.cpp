@@ -305,7 +305,11 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   SpringLattice joined;
   std::vector<Vec3> load;
   if (jump) {
-    joined = lat;
+    // What relax() reads of a lattice: its masses and springs (not the voxel map or the cut).
+    joined.geom = lat.geom;
+    joined.masses = lat.masses;
+    joined.springs.reserve(lat.springs.size() + lat.cut_springs.size());
+    joined.springs = lat.springs;
     load.assign(M, Vec3{0, 0, 0});
   }
   for (const CutSpring& cs : lat.cut_springs) {
@@ -322,7 +326,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
         load[a][static_cast<std::size_t>(c)] -= ub[c] - ua[c];
         load[b][static_cast<std::size_t>(c)] += ub[c] - ua[c];
       }
-      joined.springs.push_back({cs.a, cs.b});  // a < b, sorted below
+      joined.springs.push_back({cs.a, cs.b});  // a < b, merged in below
       // v is still held next to the cut: it is not periodic, and the seam's v carried along the
       // cut sheet is what keeps the nested layers' v spread like the outer surface's (the
       // harmonic extension alone pulls it towards its mean inside: on the 48^3 onion the core's
@@ -364,9 +368,16 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   // mean skeleton distance of the spring's ends).  With Hooke springs one call does both (they
   // decouple; the islands and neighbour lists are shared); cubic springs relax <u, v> first, with
   // w held at 0 so that their lengths are measured in <u, v> only, then w on Hooke springs.
-  // With the jumps, w too is solved on the joined lattice: w has no seam.  Sorted as the cut
-  // lattice's springs are, so that relax() fills its neighbour lists in one pass.
-  if (jump) std::sort(joined.springs.begin(), joined.springs.end());
+  // With the jumps, w too is solved on the joined lattice: w has no seam.  Its springs in the
+  // cut lattice's order (by first mass), so that relax() fills its neighbour lists in one pass:
+  // the kept ones are in it already, the cut ones sorted and merged in.
+  if (jump) {
+    const auto by_first = [](const std::array<std::int32_t, 2>& p,
+                             const std::array<std::int32_t, 2>& q) { return p[0] < q[0]; };
+    const auto mid = joined.springs.begin() + static_cast<std::ptrdiff_t>(lat.springs.size());
+    std::stable_sort(mid, joined.springs.end(), by_first);
+    std::inplace_merge(joined.springs.begin(), mid, joined.springs.end(), by_first);
+  }
   const SpringLattice& lat4 = jump ? joined : lat;
   std::vector<double> w_stiffness;
   if (opt.w_stiffness_exponent != 0) {

@@ -159,7 +159,7 @@ CutawayCounts cutaway_counts(int size) {
         c.wall_green += a[1] > a[0] + 40 ? 1 : 0;
       }
     }
-  // The picks do not change: the first hit is where the intensity crosses the threshold.
+  // The picks do not change: the first hit depends on the intensity and the uvw, not the paint.
   c.picks_unchanged = after.first_hit.rgba == before.first_hit.rgba;
   return c;
 }
@@ -183,6 +183,95 @@ TEST(Paint, ACutawayOnAFinerOverlayIsAsCleanAndNoWider) {
   EXPECT_EQ(fine.outside_same, fine.outside);
   EXPECT_GE(fine.wall_green, plain.wall_green + plain.wall / 50)
       << fine.wall_green << " against " << plain.wall_green << " of " << plain.wall;
+}
+
+/// Uncut texels of `opacity` enclosed by cut ones (opacity below 128): those no flood fill from
+/// the image's border over uncut texels reaches.  An opening painted through a map without
+/// folds is a disc's image: it has none.
+int holes_in_cut(const Image& opacity) {
+  const int W = opacity.width, H = opacity.height;
+  std::vector<char> seen(std::size_t(W) * std::size_t(H), 0);
+  std::vector<std::pair<int, int>> todo;
+  auto visit = [&](int x, int y) {
+    if (x < 0 || y < 0 || x >= W || y >= H) return;
+    char& v = seen[std::size_t(y) * std::size_t(W) + std::size_t(x)];
+    if (v || opacity.at(x, y)[0] < 128) return;
+    v = 1;
+    todo.push_back({x, y});
+  };
+  for (int x = 0; x < W; ++x) visit(x, 0), visit(x, H - 1);
+  for (int y = 0; y < H; ++y) visit(0, y), visit(W - 1, y);
+  while (!todo.empty()) {
+    const auto [x, y] = todo.back();
+    todo.pop_back();
+    visit(x + 1, y), visit(x - 1, y), visit(x, y + 1), visit(x, y - 1);
+  }
+  int holes = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      holes +=
+          !seen[std::size_t(y) * std::size_t(W) + std::size_t(x)] && opacity.at(x, y)[0] >= 128;
+  return holes;
+}
+
+// strata parametrize gives uvw only inside its isovalue's object, and a transfer function
+// usually starts below it (the starter scenes ramp up to it): the intensity crosses the hit
+// threshold in a band of voxels without uvw, where the lookup has one corner's <u,v> (a flat
+// patch) or none (no pick).  A cutaway painted through such picks had holes in the overlay and
+// chunks of the shell left in the opening (the demo's Fig. 10).  The first hit is now where the
+// parametrized region begins.
+TEST(Paint, PicksBelowTheParametrizedIsovalueLandInsideItAndCutCleanly) {
+  // The onion's uvw only where the intensity is at least 500 (its outer shell's iso:500), the
+  // transfer function's opacity from 400.
+  Onion o;
+  for (std::size_t i = 0; i < o.uvw.data.size(); ++i)
+    if (o.volume.data[i] < 500) o.uvw.data[i] = {0, 0, 0, 0};
+  o.renderer.set_uvw(o.uvw);
+  const RenderSettings s = settings();
+  const Frame before = o.renderer.render(s);
+  int object = 0, picked = 0, compared = 0, close = 0, inside = 0;
+  for (int y = 0; y < kPx; ++y)
+    for (int x = 0; x < kPx; ++x) {
+      const FirstHit cpu = first_hit(o.volume, &o.uvw, s, x, y);
+      if (!cpu.hit) continue;
+      ++object;
+      const Pick p = pick_at(before, x, y);
+      picked += p.hit ? 1 : 0;
+      if (!p.hit || !cpu.uvw.valid) continue;
+      ++compared;
+      // At the pick the parametrized region has begun (but at grazing rays along the
+      // silhouette, which do not reach it within pick_reach of the crossing).
+      inside += cpu.uvw.weight_valid >= 0.5f - 1e-3f ? 1 : 0;
+      float du = std::abs(p.uvw[0] - cpu.uvw.uvw[0]);
+      du = std::min(du, 1.0f - du);
+      const float e =
+          std::max({du, std::abs(p.uvw[1] - cpu.uvw.uvw[1]), std::abs(p.uvw[2] - cpu.uvw.uvw[2])});
+      close += e < 0.01f ? 1 : 0;
+    }
+  EXPECT_GT(object, 3000);
+  EXPECT_GE(picked, object - object / 200) << picked << " of " << object << " pixels picked";
+  EXPECT_GE(close, compared * 97 / 100) << close << " of " << compared << " within 0.01";
+  EXPECT_GE(inside, compared * 97 / 100) << inside << " of " << compared << " inside";
+  PaintSet p;
+  p.size = 512;
+  const PaintOp op = cutaway_of_outer({{34, 50}, {62, 44}}, 8);
+  apply_paint(p, s, before, op);
+  EXPECT_EQ(holes_in_cut(p.layers.at(0).opacity.at(0)), 0);
+  RenderSettings painted = s;
+  const std::vector<Image> imgs = paint_array(p, painted.layers);
+  o.renderer.set_paint(imgs, p.size);
+  const Frame after = o.renderer.render(painted);
+  int core = 0, green = 0;
+  for (int y = 0; y < kPx; ++y)
+    for (int x = 0; x < kPx; ++x)
+      if (segment_distance(float(x) + 0.5f, float(y) + 0.5f, 40, 48.7f, 56, 45.3f) <
+          0.5f * op.radius) {
+        ++core;
+        const auto* a = after.color.at(x, y);
+        green += a[1] > a[0] + 40 ? 1 : 0;
+      }
+  EXPECT_GT(core, 100);
+  EXPECT_GE(green, core * 95 / 100) << green << " of " << core << " show the layer beneath";
 }
 
 /// A picking frame whose first hits' u is a staircase along x: `per_px` texels a pixel within a

@@ -209,20 +209,52 @@ FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const Render
     for (int a = 0; a < 3; ++a) tc[a] = (r.origin[a] + t * r.dir[a]) / ext[a] + 0.5f;
     return tc;
   };
+  // As raycast.glsl's picking: with uvw, the first sample where the parametrized region begins
+  // (valid weight >= 1/2) within the reach past the crossing, else the crossing.
+  const float reach = uvw ? pick_reach(uvw->geom) : 0.0f;
+  auto weighted = [&](const Vec3f& tc) {
+    return sample_uvw(*uvw, tc, s.filter, s.seam_tau).weight_valid >= 0.5f;
+  };
+  float t_cross = -1, t_hit = -1;
+  bool by_weight = true;
   for (int i = 0;; ++i) {
     const float t = start + float(i) * step;
-    if (t >= t1) return out;
+    if (t >= t1) break;
     if (sample_volume(volume, tc_at(t)) < thr) continue;
-    float lo = std::max(t - step, t0), hi = t;
-    for (int b = 0; b < 6; ++b) {
-      const float mid = 0.5f * (lo + hi);
-      (sample_volume(volume, tc_at(mid)) >= thr ? hi : lo) = mid;
+    if (!uvw) {
+      t_hit = t;
+      break;
     }
-    out.hit = true;
-    for (int a = 0; a < 3; ++a) out.position[a] = r.origin[a] + hi * r.dir[a];
-    if (uvw) out.uvw = sample_uvw(*uvw, tc_at(hi), s.filter, s.seam_tau);
-    return out;
+    if (t_cross < 0) t_cross = t;
+    if (weighted(tc_at(t))) {
+      t_hit = t;
+      break;
+    }
+    if (t - t_cross > reach) break;
   }
+  if (t_hit < 0) {
+    if (t_cross < 0) return out;
+    t_hit = t_cross;
+    by_weight = false;
+  }
+  float lo = std::max(t_hit - step, t0), hi = t_hit;
+  for (int b = 0; b < 6; ++b) {
+    const float mid = 0.5f * (lo + hi);
+    const Vec3f tc = tc_at(mid);
+    const bool in = sample_volume(volume, tc) >= thr && (!uvw || !by_weight || weighted(tc));
+    (in ? hi : lo) = mid;
+  }
+  out.hit = true;
+  for (int a = 0; a < 3; ++a) out.position[a] = r.origin[a] + hi * r.dir[a];
+  if (uvw) out.uvw = sample_uvw(*uvw, tc_at(hi), s.filter, s.seam_tau);
+  return out;
+}
+
+float pick_reach(const Geometry& uvw_geom) {
+  const Vec3f ext = model_extent(uvw_geom);
+  float voxel = 0;
+  for (int a = 0; a < 3; ++a) voxel = std::max(voxel, ext[a] / float(uvw_geom.dims[a]));
+  return 3.0f * voxel;
 }
 
 std::vector<std::uint16_t> valid_within_reach(const std::vector<std::uint16_t>& valid,

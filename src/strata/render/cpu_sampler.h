@@ -65,6 +65,12 @@ UvwSample sample_uvw(const UvwVolume& uvw, const Vec3f& tc, UvwFilter filter, fl
 /// The threshold of RenderSettings::hit_threshold (resolved when NaN).
 float hit_threshold(const RenderSettings& s);
 
+/// How far past the hit threshold's crossing a ray looks for the parametrized region (where the
+/// uvw's valid weight reaches one half): 3 voxels of the uvw grid (its largest spacing), in
+/// model units.  The band between a transfer function's threshold and the parametrized
+/// isovalue is a voxel or two; beyond 3 the crossing is an object of its own without uvw.
+float pick_reach(const Geometry& uvw_geom);
+
 struct FirstHit {
   bool hit = false;
   Vec3f position{0, 0, 0};  ///< model space
@@ -73,6 +79,8 @@ struct FirstHit {
 
 /// March the ray of pixel (col, row) with the shader's sample positions (jitter included) to the
 /// first sample at or above the hit threshold, refined by bisection with the previous sample.
+/// With a uvw volume, to the first such sample whose uvw's valid weight (UvwSample::weight_valid)
+/// is at least one half, when one lies within pick_reach of the crossing (else the crossing).
 FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const RenderSettings& s,
                    int col, int row);
 

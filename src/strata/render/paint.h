@@ -58,14 +58,15 @@ std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& lay
 
 /// Applies one operation, picking through `picks` (a frame rendered with `s`).  InputError when a
 /// label's pixel has no surface or layer to write on; strokes skip pixels without one.  Returns
-/// warnings: a label written where an earlier cutaway removed its layer (the pick is where the
-/// intensity crosses, whatever the paint, so it lands on the layer that no longer shows), and a
+/// warnings: a label written where an earlier cutaway removed its layer (the pick does not
+/// depend on the paint, so it lands on the layer that no longer shows), and a
 /// stroke that reaches no texel at all (drawn off the object).
 std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks,
                                      const PaintOp& op);
 
 /// Renders the picking frame of `s` and applies `ops` in order (picking does not depend on the
-/// paint: the first hit is where the intensity crosses the hit threshold).  Warnings start with
+/// paint: the first hit is where the intensity crosses the hit threshold inside the parametrized
+/// region, cpu_sampler.h's first_hit).  Warnings start with
 /// the operation's key, "paint[i]: ".
 std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
                                      const std::vector<PaintOp>& ops);

@@ -956,6 +956,7 @@ Frame Renderer::render(const RenderSettings& s, bool picking, const ProgressFn& 
   glUniform2f(loc("u_tf_range"), lo, hi > lo ? hi : lo + 1);
   glUniform2f(loc("u_value_map"), m.value_min, m.value_span);
   glUniform1f(loc("u_hit_threshold"), hit_threshold(s));
+  glUniform1f(loc("u_pick_reach"), m.has_uvw() ? pick_reach(m.uvw_geom) : 0.0f);
   glUniform1i(loc("u_filter"), s.filter == UvwFilter::seam_aware ? 0 : 1);
   glUniform1f(loc("u_tau"), s.seam_tau);
   glUniform4fv(loc("u_background"), 1, s.background.data());

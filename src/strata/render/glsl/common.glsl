@@ -32,6 +32,7 @@ uniform vec3 u_brick_scale;  // u_dims / u_brick_size
 uniform vec2 u_tf_range;
 uniform vec2 u_value_map;  // min, span of the intensities (the volume texture is R16)
 uniform float u_hit_threshold;
+uniform float u_pick_reach;  // model units past the crossing to look for uvw (pick_reach())
 uniform int u_filter;  // 0 seam-aware, 1 trilinear
 uniform float u_tau;
 uniform vec4 u_background;

@@ -36,6 +36,10 @@ void main() {
   vec4 acc = vec4(0);
   bool hit = false;
   float t_hit = 0.0;
+#if defined(PICKING) && defined(HAS_UVW)
+  float t_cross = -1.0;   // the first sample at or above the hit threshold
+  bool hit_weighted = true;  // found where the uvw's valid weight reaches one half
+#endif
   vec3 inv_d = 1.0 / mix(rd, vec3(1e-12), lessThan(abs(rd), vec3(1e-12)));
   float t_brick_exit = -1.0;  // where the ray leaves the brick it last looked up
 #ifdef EFFECT_DISPLACEMENT
@@ -96,8 +100,26 @@ void main() {
 #endif
 #ifdef PICKING
       if (!hit && s.value >= u_hit_threshold) {
+#ifdef HAS_UVW
+        // The first hit is where the parametrized region begins, not where the intensity
+        // crosses: a transfer function that starts below the parametrized isovalue puts the
+        // crossing in a band of voxels without uvw, whose lookups hold one corner's <u,v> or
+        // have none (holes and flat patches in a painted cutaway).  Within u_pick_reach of the
+        // crossing; beyond it (an object in front without uvw, a sheet thinner than a voxel)
+        // the crossing stands, as before.
+        if (t_cross < 0.0) t_cross = t;
+        if (uvw_valid_weight(tc) >= 0.5) {
+          hit = true;
+          t_hit = t;
+        } else if (t - t_cross > u_pick_reach) {
+          hit = true;
+          t_hit = t_cross;
+          hit_weighted = false;
+        }
+#else
         hit = true;
         t_hit = t;
+#endif
       }
 #endif
 #ifdef EFFECT_DISPLACEMENT
@@ -166,11 +188,35 @@ void main() {
   // only for frames that are picked from: on llvmpipe a branch runs masked for all lanes, so
   // this block costs every pixel its fetches, hit or not (18 % of a plain cranium frame).
 #ifdef PICKING
+#ifdef HAS_UVW
+  // The ray ended between the crossing and the parametrized region (early termination: an
+  // opaque band in front of it): the rest of the search, on the same sample lattice.
+  if (!hit && t_cross >= 0.0) {
+    for (float t = t_cross + u_step; t - t_cross <= u_pick_reach && t < tt.y; t += u_step) {
+      vec3 tc = to_tc(ro + t * rd);
+      if (sample_value(tc) >= u_hit_threshold && uvw_valid_weight(tc) >= 0.5) {
+        hit = true;
+        t_hit = t;
+        break;
+      }
+    }
+    if (!hit) {
+      hit = true;
+      t_hit = t_cross;
+      hit_weighted = false;
+    }
+  }
+#endif
   if (hit) {
     float lo = max(t_hit - u_step, t0), hi = t_hit;
     for (int k = 0; k < 6; ++k) {
       float mid = 0.5 * (lo + hi);
-      if (sample_value(to_tc(ro + mid * rd)) >= u_hit_threshold) hi = mid; else lo = mid;
+      vec3 tm = to_tc(ro + mid * rd);
+      bool inside = sample_value(tm) >= u_hit_threshold;
+#ifdef HAS_UVW
+      inside = inside && (!hit_weighted || uvw_valid_weight(tm) >= 0.5);
+#endif
+      if (inside) hi = mid; else lo = mid;
     }
 #ifdef HAS_UVW
     Uvw q = sample_uvw(to_tc(ro + hi * rd));

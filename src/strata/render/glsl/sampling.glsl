@@ -20,6 +20,24 @@ struct Uvw {
   vec3 gu, gv, gw;  // model-space gradients
 };
 
+// The trilinear weight (of 1) of the valid corners at tc: the parametrized region's
+// indicator, filtered.  Picking takes the first hit where it reaches one half (raycast.glsl).
+float uvw_valid_weight(vec3 tc) {
+  vec3 x = tc * vec3(u_uvw_dims) - 0.5;
+  vec3 b = floor(x);
+  vec3 f = x - b, g = 1.0 - f;
+  ivec3 i0 = ivec3(b);
+  float sum = 0.0;
+  for (int m = 0; m < 4; ++m) {
+    ivec3 at = clamp(i0 + ivec3(1, m & 1, m >> 1), ivec3(0), u_uvw_dims - ivec3(0, 1, 1));
+    uvec4 t = texelFetch(u_uvw, at, 0);
+    float yz = ((m & 1) != 0 ? f.y : g.y) * ((m & 2) != 0 ? f.z : g.z);
+    // The texel's two x-neighbours' valid flags (the high halves of .y and .w).
+    sum += yz * (g.x * step(0.5, unpackUnorm2x16(t.y).y) + f.x * step(0.5, unpackUnorm2x16(t.w).y));
+  }
+  return sum;
+}
+
 // The 8 corners with their trilinear weights; only valid corners and (seam-aware) only those on
 // the reference corner's side: |du| and |dv| below tau, the reference being the valid corner of
 // largest weight (a positive one).  The normaliser is at least the reference's weight, so never 0.

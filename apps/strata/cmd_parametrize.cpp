@@ -216,6 +216,12 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     write_seam_vtp(dir / "seam_tree.vtp", r.cut.seam, om.mask.geom);
     write_cut_ply(dir / "cut_geometry.ply", r.cut.geometry);
     write_surface_uv_vtp(dir / "surface_uv.vtp", om.mask, r.param);
+    // Where the map folds: the flipped fraction's voxels (2) among those it measured (1), on the
+    // parametrization's grid, for a viewer's label overlay (3D Slicer, ParaView).
+    Mask flipped;
+    flipped.geom = r.param.geom;
+    flipped.data = r.param.jacobian;
+    write_volume(dir / "flipped.nrrd", flipped);
   }
   if (a.json) {
     std::cout << j.dump(2) << "\n";
@@ -234,8 +240,9 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
               << ", uv coverage " << l["uv_coverage"].get<double>() << "\n";
   std::cout << "  quality: relative residual " << q.relative_residual << ", flipped fraction "
-            << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels), w monotone "
-            << q.w_monotone_fraction << "\n";
+            << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels; "
+            << q.flipped_near_surfaces << " of the " << q.near_surface_voxels
+            << " within 2 voxels of the surfaces), w monotone " << q.w_monotone_fraction << "\n";
   if (!a.scene.empty())
     std::cout << "  scene: " << a.scene << " (the object's volume in " << scene.volume.string()
               << "): strata render " << a.scene << " -o picture.png, or strata view " << a.scene
@@ -253,9 +260,11 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_option("-o,--output", a->output, "NAME.uvw.nrrd (the report goes to NAME.uvw.json)")
       ->required();
   add_outer_options(sub, a->outer);
-  sub->add_option("--layer", a->layers,
-                  "Layer of interest: iso:V, range:A:B, label:N or mask:FILE, optionally @W to "
-                  "give its w (else d_f / d_o); repeatable")
+  sub->add_option(
+         "--layer", a->layers,
+         "Layer of interest: iso:V, range:A:B, label:N, label:N:FILE or mask:FILE, optionally "
+         "@W to "
+         "give its w (else d_f / d_o); repeatable")
       ->check(layer_spec_check());
   sub->add_option("--layer-close", a->layer_close,
                   "Close the layers' regions by this radius (voxels) before filling their "
@@ -274,8 +283,10 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
                   "object's volume beside it: the scan outside the object blanked (NAME.scan.nrrd) "
                   "or, for mask, label or range specs (or layers not above the outer isovalue), "
                   "the cleaned masks (NAME.masks.nrrd)");
-  sub->add_option("--keep-stages", a->keep_stages,
-                  "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp");
+  sub->add_option(
+      "--keep-stages", a->keep_stages,
+      "Folder for skeleton_tree.vtp, seam_tree.vtp, cut_geometry.ply, surface_uv.vtp and "
+      "flipped.nrrd (per voxel: 0 not measured, 1 right, 2 the uvw frame flipped)");
   sub->add_option("--springs", a->springs, "Spring law of the <u,v> relaxation")
       ->check(CLI::IsMember({"hooke", "cubic"}));
   sub->add_option("--solver", a->solver, "pcg, or the plain gauss-seidel reference")

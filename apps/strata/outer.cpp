@@ -8,6 +8,7 @@
 #include <functional>
 #include <iomanip>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <utility>
 
@@ -55,7 +56,8 @@ CLI::Validator layer_spec_check() {
 
 void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required, bool any_topology) {
   sub->add_option("--outer", a.spec,
-                  "Outer object: iso:V (value >= V), range:A:B, label:N or mask:FILE")
+                  "Outer object: iso:V (value >= V), range:A:B, label:N, label:N:FILE (label N of "
+                  "another file) or mask:FILE (its nonzero voxels)")
       ->required(outer_required)
       ->check(parses("SPEC", [](const std::string& s) { parse_spec(s); }));
   sub->add_flag("--largest", a.clean.largest, "Keep only the largest connected component");
@@ -64,6 +66,7 @@ void add_outer_options(CLI::App* sub, OuterArgs& a, bool outer_required, bool an
       ->check(CLI::Range(0, 64));
   sub->add_option("--close", a.clean.close_radius, "Morphological closing, ball radius in voxels")
       ->check(CLI::Range(0, 64));
+  a.offers_any_topology = any_topology;
   if (any_topology)
     sub->add_flag("--any-topology", a.any_topology,
                   "Do not require genus 0 (strata cut and parametrize need it; a skeleton of "
@@ -79,6 +82,31 @@ std::string mib_text(std::size_t bytes) {
   return buf;
 }
 
+/// mask:FILE takes every nonzero voxel: of a label map (brain 1, skull 2) that merges its labels,
+/// which is rarely what was meant.  Says so, with the labels and the spec that takes one.
+void warn_if_label_map(const Volume& mv, const OuterSpec& spec) {
+  std::set<double> labels;
+  for (std::size_t n = 0; n < mv.size() && labels.size() <= 8; ++n) {
+    const double x = mv.value(n);
+    if (x != 0 && !std::isnan(x)) labels.insert(x);
+  }
+  if (labels.size() < 2) return;
+  std::ostringstream list;
+  list << std::setprecision(10);
+  int shown = 0;
+  for (const double x : labels) {
+    if (shown == 4) break;
+    list << (shown++ ? ", " : "") << x;
+  }
+  if (labels.size() > 4) list << ", ...";
+  std::fprintf(stderr,
+               "warning: %s: %s takes every nonzero voxel as the object, and the file holds %s "
+               "values (%s): label:N:%s takes one label\n",
+               spec.file.c_str(), spec.text.c_str(),
+               labels.size() > 8 ? "more than 8 nonzero" : std::to_string(labels.size()).c_str(),
+               list.str().c_str(), spec.file.c_str());
+}
+
 // mask:FILE, on the scan's grid: a segmentation saved on its own grid (cropped to its extent,
 // as segmentation tools export it, or with another origin) is moved there by world position;
 // taking its voxels as the scan's would shift it (brain-skull-labels' BrainSkull.nrrd lies two
@@ -86,6 +114,7 @@ std::string mib_text(std::size_t bytes) {
 // place (origin 0, identity directions: a raw export) is taken voxel for voxel, as before.
 Mask mask_on_scan_grid(const OuterSpec& spec, const Geometry& scan, const std::string& file) {
   const Volume mv = read_volume(spec.file);
+  if (spec.kind == OuterSpec::Kind::mask) warn_if_label_map(mv, spec);
   Mask m = classify(mv, spec);
   const Geometry& g = m.geom;
   if (g.dims == scan.dims && g.origin == Vec3{0, 0, 0} && g.direction == identity3()) {
@@ -124,9 +153,12 @@ void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file
                                                               : "a mask with its holes filled";
     require_genus0(t, subject.append(")"), a.clean.close_radius, otherwise);
   } catch (const InputError& e) {
+    std::string reason = e.reason();
     // On the coarse grid the vote can close a gap or cut a bridge the scan's grid has.
-    if (factor <= 1) throw;
-    throw InputError(e.subject(), e.reason() + "; a smaller --downsample keeps thin parts");
+    if (factor > 1) reason += "; a smaller --downsample keeps thin parts";
+    // To look at the object as it is (classify -o, skeleton) before mending it.
+    if (a.offers_any_topology) reason += " (--any-topology works on it as it is)";
+    throw InputError(e.subject(), reason);
   }
 }
 
@@ -137,8 +169,7 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
   const OuterSpec spec = parse_spec(a.spec);
   const int factor = parse_downsample(ds.text);
   if (progress) progress("classify", 0.0);
-  Mask m = spec.kind == OuterSpec::Kind::mask ? mask_on_scan_grid(spec, v.geom(), file)
-                                              : classify(v, spec);
+  Mask m = !spec.file.empty() ? mask_on_scan_grid(spec, v.geom(), file) : classify(v, spec);
   // A threshold at or below the scan's minimum takes the whole box, air and table included: a
   // genus-0 block that would be parametrized without complaint (classify says the high side).
   if ((spec.kind == OuterSpec::Kind::iso || spec.kind == OuterSpec::Kind::range) &&
@@ -189,8 +220,7 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
   LayerOfInterest l;
   l.name = spec_text;
   l.w = w;
-  l.region = spec.kind == OuterSpec::Kind::mask ? mask_on_scan_grid(spec, v.geom(), file)
-                                                : classify(v, spec);
+  l.region = !spec.file.empty() ? mask_on_scan_grid(spec, v.geom(), file) : classify(v, spec);
   l.region = clean_mask(std::move(l.region),
                         {.largest = true, .fill_cavities = true, .close_radius = close_radius});
   return l;

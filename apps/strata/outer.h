@@ -17,6 +17,7 @@ struct OuterArgs {
   std::string spec;
   MaskOptions clean;
   bool any_topology = false;
+  bool offers_any_topology = false;  ///< the command has --any-topology (its errors say so)
 };
 
 /// Adds --outer, --largest, --fill-cavities, --open, --close to `sub`, and --any-topology where

@@ -171,7 +171,13 @@ TEST(Cli, ClassifyRejectsTorusAndSuggestsAFix) {
   const auto r = run_cli("classify " + q(vol) + " --outer iso:500 -o " + q(dir / "m.nrrd"));
   expect_one_line_error(r, "genus 1");
   EXPECT_NE(r.err.find("--close"), std::string::npos);
+  // classify can write the object as it is, to look at it: its error says how.
+  EXPECT_NE(r.err.find("--any-topology"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "m.nrrd"));
+  // parametrize has no such option, and its error does not offer it.
+  const auto p = run_cli("parametrize " + q(vol) + " --outer iso:500 -o " + q(dir / "t.uvw.nrrd"));
+  expect_one_line_error(p, "genus 1");
+  EXPECT_EQ(p.err.find("--any-topology"), std::string::npos) << p.err;
   // An open torus segment is genus 0 and passes.
   ASSERT_EQ(run_cli("phantom torus --closure 0.75 --size 48 -o " + q(vol)).exit_code, 0);
   EXPECT_EQ(run_cli("classify " + q(vol) + " --outer iso:500 -o " + q(dir / "m.nrrd")).exit_code,

@@ -44,10 +44,32 @@ TEST(CliParametrize, OnionWritesVolumeReportAndStages) {
   EXPECT_LE(j["quality"]["flipped_fraction"].get<double>(), 0.005);
   for (const char* k : {"skeleton", "cut", "boundary_uv", "relax", "total"})
     EXPECT_GE(j["seconds"][k].get<double>(), 0.0) << k;
-  for (const char* f : {"skeleton_tree.vtp", "seam_tree.vtp", "cut_geometry.ply", "surface_uv.vtp"})
+  for (const char* f :
+       {"skeleton_tree.vtp", "seam_tree.vtp", "cut_geometry.ply", "surface_uv.vtp", "flipped.nrrd"})
     EXPECT_TRUE(std::filesystem::exists(dir / "stages" / f)) << f;
   // The volume reads back: valid exactly on the outer mask, uvw in [0, 1].
   const strata::ParamVolume p = strata::read_param(dir / "onion.uvw.nrrd");
+  // flipped.nrrd: the flipped fraction's voxels, on the object, on the parametrization's grid.
+  const strata::Volume fv = strata::read_volume(dir / "stages" / "flipped.nrrd");
+  ASSERT_EQ(fv.geom().dims, p.geom.dims);
+  std::size_t measured = 0, flipped = 0;
+  for (std::size_t n = 0; n < fv.size(); ++n) {
+    const double c = fv.value(n);
+    ASSERT_TRUE(c == 0 || c == 1 || c == 2) << c;
+    if (c == 0) continue;
+    ASSERT_EQ(p.valid[n], 1) << "measured off the object at " << n;
+    ++measured;
+    flipped += c == 2 ? 1 : 0;
+  }
+  EXPECT_EQ(measured, j["quality"]["jacobian_voxels"].get<std::size_t>());
+  EXPECT_GT(measured, p.valid.size() / 20);
+  EXPECT_DOUBLE_EQ(double(flipped) / double(measured),
+                   j["quality"]["flipped_fraction"].get<double>());
+  // Near the surfaces: a part of the measured voxels (the shells' neighbourhoods), as good.
+  const auto near = j["quality"]["near_surface_voxels"].get<std::size_t>();
+  EXPECT_GT(near, measured / 10);
+  EXPECT_LT(near, measured);
+  EXPECT_LE(j["quality"]["flipped_near_surfaces"].get<double>(), 0.01);
   const strata::Mask outer =
       strata::classify(strata::read_volume(dir / "onion.nrrd"), strata::parse_spec("iso:500"));
   ASSERT_EQ(p.geom.dims, outer.geom.dims);
@@ -419,4 +441,41 @@ TEST(CliParametrize, AMaskSavedOnItsOwnGridIsPlacedByPosition) {
   EXPECT_NE(rf.err.find("far.nrrd"), std::string::npos) << rf.err;
   EXPECT_NE(rf.err.find("elsewhere in space"), std::string::npos) << rf.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "far.uvw.nrrd"));
+}
+
+TEST(CliParametrize, ALabelOfALabelMapIsALayerAndAMaskOfOneSaysItMergesThem) {
+  // A segmentation tool's label map beside the scan (onion: 1 the outer shell, 2 what lies
+  // inside it): label:2:FILE is the same layer as the isovalue that made label 2, and mask:FILE
+  // takes both labels, with a warning that names them and the spec that takes one.
+  ScratchDir dir;
+  ASSERT_EQ(run_cli("phantom onion --size 40 -o " + q(dir / "onion.nrrd")).exit_code, 0);
+  const strata::Volume scan = strata::read_volume(dir / "onion.nrrd");
+  strata::Grid<std::uint8_t> labels(scan.geom(), 0);
+  for (std::size_t n = 0; n < labels.data.size(); ++n)
+    labels.data[n] = scan.value(n) >= 1500 ? 2 : scan.value(n) >= 500 ? 1 : 0;
+  strata::write_volume(dir / "labels.nrrd", labels);
+  const std::string base = "parametrize " + q(dir / "onion.nrrd") + " --outer iso:500";
+  const auto ri = run_cli(base + " --layer iso:1500 -o " + q(dir / "iso.uvw.nrrd"));
+  ASSERT_EQ(ri.exit_code, 0) << ri.err;
+  const auto rl =
+      run_cli(base + " --layer label:2:" + q(dir / "labels.nrrd") + " -o " + q(dir / "l.uvw.nrrd"));
+  ASSERT_EQ(rl.exit_code, 0) << rl.err;
+  EXPECT_EQ(rl.err.find("warning"), std::string::npos) << rl.err;
+  const strata::ParamVolume a = strata::read_param(dir / "iso.uvw.nrrd"),
+                            b = strata::read_param(dir / "l.uvw.nrrd");
+  EXPECT_EQ(a.u, b.u);
+  EXPECT_EQ(a.w, b.w);
+  // The merged labels are the whole object: refused as the outer surface, after the warning.
+  const auto rm =
+      run_cli(base + " --layer mask:" + q(dir / "labels.nrrd") + " -o " + q(dir / "m.uvw.nrrd"));
+  EXPECT_NE(rm.err.find("warning: " + (dir / "labels.nrrd").string() + ": mask:"),
+            std::string::npos)
+      << rm.err;
+  EXPECT_NE(rm.err.find("holds 2 values (1, 2): label:N:"), std::string::npos) << rm.err;
+  // A label that the file does not hold is an empty mask, naming the spec and the values.
+  const auto r9 =
+      run_cli(base + " --layer label:9:" + q(dir / "labels.nrrd") + " -o " + q(dir / "9.uvw.nrrd"));
+  EXPECT_EQ(r9.exit_code, 2);
+  EXPECT_NE(r9.err.find("label:9:"), std::string::npos) << r9.err;
+  EXPECT_NE(r9.err.find("from 0 to 2"), std::string::npos) << r9.err;
 }

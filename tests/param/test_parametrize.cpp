@@ -381,12 +381,15 @@ TEST(Pipeline, QualityFarFromTheScansIsAWarningThatSaysWhatItMeans) {
   EXPECT_TRUE(quality_warnings(good.param).empty());
   ParamVolume bad = good.param;
   bad.quality.flipped_fraction = 0.29;
+  bad.quality.flipped_near_surfaces = 0.04;
   bad.quality.outer_uv_coverage = 0.9;
   bad.layers.push_back({.name = "iso:750", .w = 0.9, .uv_coverage = 0.3});
   bad.layers.push_back({.name = "iso:900", .w = 0.7, .uv_coverage = 0.8});
   const auto w = quality_warnings(bad);
   ASSERT_EQ(w.size(), 2u);
-  EXPECT_EQ(w[0].rfind("29 % of the voxels' uvw frames are flipped", 0), 0u) << w[0];
+  EXPECT_EQ(w[0].rfind("29 % of the voxels' uvw frames are flipped (4 % within 2 voxels", 0), 0u)
+      << w[0];
+  EXPECT_NE(w[0].find("flipped.nrrd"), std::string::npos) << w[0];
   EXPECT_NE(w[1].find("layer iso:750 covers 30 %"), std::string::npos) << w[1];
   bad.quality.flipped_fraction = 0.10;  // at the limit: no warning
   EXPECT_EQ(quality_warnings(bad).size(), 1u);

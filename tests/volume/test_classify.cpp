@@ -57,6 +57,11 @@ TEST(Classify, ParsesEachKind) {
   s = parse_spec("label:-3");
   EXPECT_EQ(s.kind, OuterSpec::Kind::label);
   EXPECT_EQ(s.a, -3);
+  s = parse_spec("label:2:C:/seg:v2.nrrd");
+  EXPECT_EQ(s.kind, OuterSpec::Kind::label);
+  EXPECT_EQ(s.a, 2);
+  EXPECT_EQ(s.file, "C:/seg:v2.nrrd");
+  EXPECT_TRUE(parse_spec("label:2").file.empty());
   s = parse_spec("mask:C:/seg:v2.nrrd");
   EXPECT_EQ(s.kind, OuterSpec::Kind::mask);
   EXPECT_EQ(s.file, "C:/seg:v2.nrrd");
@@ -64,10 +69,11 @@ TEST(Classify, ParsesEachKind) {
 
 TEST(Classify, ParseErrorsSayWhatIsWrong) {
   for (const char* bad : {"iso:", "iso:abc", "range:5", "foo:1", "label:1.5", "iso:5x", "iso:nan",
-                          "range:1:", "mask:", "iso", ""}) {
+                          "range:1:", "mask:", "label:2:", "label:x:f.nrrd", "iso", ""}) {
     const std::string reason = error_of(bad);
     EXPECT_NE(reason, "accepted") << bad;
-    EXPECT_NE(reason.find("expected iso:V, range:A:B, label:N or mask:FILE"), std::string::npos)
+    EXPECT_NE(reason.find("expected iso:V, range:A:B, label:N, label:N:FILE or mask:FILE"),
+              std::string::npos)
         << bad << " -> " << reason;
   }
   EXPECT_NE(error_of("iso:abc").find("'abc' is not a finite number"), std::string::npos);

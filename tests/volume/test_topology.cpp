@@ -165,12 +165,12 @@ TEST(Topology, RequireGenus0ExplainsTheProblem) {
     EXPECT_NE(what.find("genus 1"), std::string::npos) << what;
     EXPECT_NE(what.find("--close 2"), std::string::npos) << what;
   }
-  // After a --close that did not remove the handle, the hint asks for a larger one.
+  // After a --close that did not remove the handle, the hint asks for one twice as large.
   try {
     require_genus0(analyze_topology(torus(32, 10, 4)), "outer mask", 6);
     FAIL() << "torus accepted";
   } catch (const InputError& e) {
-    EXPECT_NE(e.reason().find("a --close larger than 6"), std::string::npos) << e.reason();
+    EXPECT_NE(e.reason().find("--close 12 (twice 6)"), std::string::npos) << e.reason();
   }
   auto reason = [](const Mask& m) {
     try {

@@ -525,12 +525,36 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
     det_sum += det[m] > 0 ? 1.0 : (det[m] < 0 ? -1.0 : 0.0);
   }
   const double orient = det_sum >= 0 ? 1.0 : -1.0;
-  std::size_t counted = 0, flipped = 0;
+  // The surfaces where 2D textures show: the outer surface and the layers' shells.  Deep inside
+  // a layer, <u,v> is the harmonic mean of what surrounds it, its gradients are small and its
+  // frame turns freely; a flip there folds only what a w range textures inside the region.
+  Mask surface_seed;
+  surface_seed.geom = g;
+  surface_seed.data.assign(NV, 0);
+  for (std::size_t m = 0; m < M; ++m)
+    if (on_outer[m] || layer_w[m] >= 0) {
+      const Index3& v = lat.masses[m];
+      surface_seed.data[g.linear(v[0], v[1], v[2])] = 1;
+    }
+  const Grid<float> surface_d2 = squared_distance_to_mask(surface_seed);
+  std::size_t counted = 0, flipped = 0, near = 0, near_flipped = 0;
+  pv.jacobian.assign(NV, 0);
   for (std::size_t m = 0; m < M; ++m)
     if (measured[m]) {
       ++counted;
-      flipped += det[m] * orient <= 0;
+      const bool f = det[m] * orient <= 0;
+      flipped += f;
+      const Index3& v = lat.masses[m];
+      const std::size_t n = g.linear(v[0], v[1], v[2]);
+      pv.jacobian[n] = f ? 2 : 1;
+      if (surface_d2.data[n] <= 8.0f) {  // within 2 voxels (Chebyshev)
+        ++near;
+        near_flipped += f;
+      }
     }
+  pv.quality.near_surface_voxels = near;
+  pv.quality.flipped_near_surfaces =
+      near ? static_cast<double>(near_flipped) / static_cast<double>(near) : 0.0;
   pv.quality.jacobian_voxels = counted;
   pv.quality.flipped_fraction =
       counted ? static_cast<double>(flipped) / static_cast<double>(counted) : 0.0;

@@ -83,6 +83,10 @@ struct ParamQuality {
   double relative_residual = 0;
   double flipped_fraction = 0;
   std::size_t jacobian_voxels = 0;  ///< voxels the flipped fraction was measured over
+  /// The flipped fraction of those within 2 voxels of the outer surface or a layer of interest's
+  /// shell, where 2D textures show (0 when none was measured there).
+  double flipped_near_surfaces = 0;
+  std::size_t near_surface_voxels = 0;
   double w_monotone_fraction = 0;
   double outer_uv_coverage = 0;       ///< of a 10 x 10 grid by the outer surface's uv
   double boundary_residual = 0;       ///< step 3's solve
@@ -96,6 +100,11 @@ struct ParamVolume {
   Geometry geom;
   std::vector<float> u, v, w;
   std::vector<std::uint8_t> valid;
+  /// Per voxel, the sign of the uvw frame's Jacobian that ParamQuality::flipped_fraction counts:
+  /// 0 not measured (off the object, within 2 voxels of the skeleton or the cut, or without all
+  /// six face neighbours), 1 as the majority's, 2 flipped.  strata parametrize --keep-stages
+  /// writes it as flipped.nrrd, to see where the map folds.
+  std::vector<std::uint8_t> jacobian;
   double d_o = 0;  ///< mean skeleton distance of the outer surface (voxels)
   std::vector<LayerReport> layers;
   ParamQuality quality;

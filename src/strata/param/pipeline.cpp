@@ -100,14 +100,23 @@ std::vector<std::string> quality_warnings(const ParamVolume& p) {
   // headsq closed by 2 11.5 %, whose textures fold visibly; every
   // layer's uv covering the square).
   const ParamQuality& q = p.quality;
+  // Where the frame is flipped, <u,v> runs mirrored or w runs against the depth.  A 2D texture
+  // on a surface depends only on that surface's own map (strata eval counts its flipped
+  // triangles), so a checker can look right over a flipped frame; displacement (along grad w)
+  // and textures over w ranges fold.  The figure near the surfaces says which part of the
+  // volume it is: deep inside a layer the harmonic <u,v> turns freely.
   if (q.flipped_fraction > 0.10) {
-    char pct[16];
-    std::snprintf(pct, sizeof pct, "%.0f %%", 100 * q.flipped_fraction);
+    char pct[128];
+    std::snprintf(pct, sizeof pct,
+                  "%.0f %% of the voxels' uvw frames are flipped (%.0f %% within 2 voxels of the "
+                  "outer surface and the layers; ",
+                  100 * q.flipped_fraction, 100 * q.flipped_near_surfaces);
     out.push_back(std::string(pct) +
-                  " of the voxels' uvw frames are flipped (the cranium and the tooth CT give "
-                  "1-6 %): "
-                  "textures fold there; a smoother object (--close, a smaller --open) "
-                  "or a finer grid (--downsample 1) usually helps");
+                  "the cranium and the tooth CT give 1-6 % in all): there <u,v> is mirrored or "
+                  "w runs against the depth, which folds displacement and textures over w "
+                  "ranges (--keep-stages writes flipped.nrrd: where); another --skeleton-open "
+                  "or --skeleton-from-layer, a smoother object (--close, a smaller --open) or, "
+                  "on a downsampled grid, a finer one usually helps");
   }
   if (q.outer_uv_coverage < 0.5)
     out.push_back("the uv of the outer surface covers " +
@@ -164,6 +173,8 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
                 {"separated_springs", q.separated_springs},
                 {"flipped_fraction", q.flipped_fraction},
                 {"jacobian_voxels", q.jacobian_voxels},
+                {"flipped_near_surfaces", q.flipped_near_surfaces},
+                {"near_surface_voxels", q.near_surface_voxels},
                 {"w_monotone_fraction", q.w_monotone_fraction},
                 {"islands", q.islands},
                 {"solver_iterations", q.iterations}}},

@@ -12,7 +12,7 @@
 namespace strata {
 namespace {
 
-constexpr const char* kForms = "expected iso:V, range:A:B, label:N or mask:FILE";
+constexpr const char* kForms = "expected iso:V, range:A:B, label:N, label:N:FILE or mask:FILE";
 
 std::string with_forms(const std::string& what) { return what + " (" + std::string(kForms) + ")"; }
 
@@ -68,7 +68,15 @@ OuterSpec parse_spec(std::string_view text) {
                        "range:A:B needs A <= B, got " + format(spec.a) + " > " + format(spec.b));
   } else if (kind == "label") {
     spec.kind = OuterSpec::Kind::label;
-    spec.a = parse_integer(text, rest);
+    // label:N:FILE: label N of another file (a label map beside the scan); N is an integer, so
+    // the first colon after it ends it and FILE may contain ':'.
+    const auto colon2 = rest.find(':');
+    spec.a = parse_integer(text, rest.substr(0, colon2));
+    if (colon2 != std::string_view::npos) {
+      spec.file = std::string(rest.substr(colon2 + 1));
+      if (spec.file.empty())
+        throw InputError(spec.text, with_forms("label:N:FILE needs a file name after N"));
+    }
   } else if (kind == "mask") {
     spec.kind = OuterSpec::Kind::mask;
     if (rest.empty()) throw InputError(spec.text, with_forms("mask needs a file name after ':'"));

@@ -16,12 +16,13 @@ namespace strata {
 struct OuterSpec {
   enum class Kind { iso, range, label, mask } kind = Kind::iso;
   double a = 0, b = 0;  ///< iso: a = V; range: [a, b]; label: a = N
-  std::string file;     ///< mask: the mask file's path
+  std::string file;     ///< mask, label:N:FILE: the other file's path (empty: the scan itself)
   std::string text;     ///< the spec as written (error messages name it)
 };
 
 /// Parses "iso:V" (value >= V), "range:A:B" (A <= value <= B, needs A <= B), "label:N" (value ==
-/// N, N an integer) or "mask:FILE" (the nonzero voxels of another file; FILE may contain ':').
+/// N, N an integer), "label:N:FILE" (value == N in another file, a label map) or "mask:FILE"
+/// (the nonzero voxels of another file); FILE may contain ':'.  A spec with a file sets `file`.
 /// Throws InputError(text, reason) naming what is wrong and the accepted forms.
 OuterSpec parse_spec(std::string_view text);
 

@@ -101,7 +101,10 @@ void require_genus0(const Topology& t, const std::string& subject, int close_rad
     // --close is bounded at 64 (the CLI's range): past that, only another threshold helps.
     const std::string close = close_radius >= 64 ? std::string()
                               : close_radius > 0
-                                  ? "a --close larger than " + std::to_string(close_radius) + " or "
+                                  // Doubling: a closing of radius r fills gaps up to about 2 r
+                                  // wide, and each try costs a run.
+                                  ? "--close " + std::to_string(std::min(64, 2 * close_radius)) +
+                                        " (twice " + std::to_string(close_radius) + ") or "
                                   : std::string("--close 2 or ");
     add("object has genus " + std::to_string(t.handles) + " (" + what + "); try " + close +
         otherwise);

@@ -465,42 +465,68 @@ render::Vec3f model_light(const RenderSettings& s) {
   return w;
 }
 
-/// Fig. 9 a-d on the scan: the outer object (skin and soft tissue) translucent, the layer of
-/// interest (the skull) opaque; Phong without and with textures, then volumetric illumination
-/// with one texture for skin and soft tissue and with a texture each (skin: w above 0.95).
+/// Fig. 9 a-d on the scan: the outer object (on the cranium: skin and soft tissue) translucent,
+/// the layer of interest (the skull) opaque; Phong without and with textures, then volumetric
+/// illumination with one texture for skin and soft tissue and with a texture each (skin: w above
+/// 0.95). The mean thickness in voxels of what lies between the outer surface and the layer of
+/// interest in a mask volume (mask_volume: 1000 the outer object, 2000 the layer): the voxels
+/// between over the outer surface's voxels.  The cranium's soft tissue is about 5 voxels thick, the
+/// brain-skull masks' skull about 10.
+double tissue_thickness(const Grid<float>& v) {
+  const Index3& d = v.geom.dims;
+  std::size_t between = 0, surface = 0;
+  for (std::int64_t k = 1; k + 1 < d[2]; ++k)
+    for (std::int64_t j = 1; j + 1 < d[1]; ++j)
+      for (std::int64_t i = 1; i + 1 < d[0]; ++i) {
+        const float x = v(i, j, k);
+        if (x < 500) continue;
+        between += x < 1500 ? 1 : 0;
+        surface += v(i - 1, j, k) < 500 || v(i + 1, j, k) < 500 || v(i, j - 1, k) < 500 ||
+                           v(i, j + 1, k) < 500 || v(i, j, k - 1) < 500 || v(i, j, k + 1) < 500
+                       ? 1
+                       : 0;
+      }
+  return surface ? double(between) / double(surface) : 1.0;
+}
+
 void fig9_scan(Gallery& g, const Object& o, bool has_layer) {
   g.use(o);
   RenderSettings s = g.settings();
+  // What lies over the layer lets half the light through, however thick it is (the opacity per
+  // voxel from the mean thickness; 0.13 on the cranium, as the panels were tuned), so that the
+  // layer shows through a thick skull too.
+  const auto a = float(std::clamp(1 - std::pow(0.5, 1 / tissue_thickness(o.volume)), 0.03, 0.3));
   s.tf = {{{400, {0.95f, 0.8f, 0.7f, 0}},
-           {600, {0.95f, 0.8f, 0.7f, 0.6f}},
-           {1000, {0.85f, 0.45f, 0.4f, 0.12f}},
-           {1500, {0.85f, 0.45f, 0.4f, 0.12f}},
+           {600, {0.95f, 0.8f, 0.7f, 0.3f}},
+           {1000, {0.85f, 0.45f, 0.4f, a}},
+           {1500, {0.85f, 0.45f, 0.4f, a}},
            {1800, {0.95f, 0.92f, 0.85f, 1}}}};
   if (!has_layer) s.tf.points.resize(3);
-  s.camera.azimuth_deg = 110;
+  // The face: towards the patient's front left where the file says where the patient is, else
+  // the cranium's stored axes' (its face is at azimuth 110).
+  s.camera.azimuth_deg = o.volume.geom.anatomical ? -60 : 110;
   s.camera.elevation_deg = 10;
   s.light.direction = {-0.4f, 0.5f, 1};
   g.add("scan-fig9a.png", s, "Fig. 9a: Phong shading without textures of " + o.name,
-        "Skin and soft tissue (the outer object) translucent, the skull (the layer of interest) "
-        "opaque, Phong shading.");
+        "The outer object translucent (on the cranium CT: skin and soft tissue), the layer of "
+        "interest opaque (the skull), Phong shading.");
   TextureLayer one = layer(400, 1499, skin, color_bit, 6, 6);
   s.layers = {one};
   g.add("scan-fig9b.png", s, "Fig. 9b: Phong shading with textures of " + o.name,
-        "The same with a skin texture mapped through <u,v> on skin and soft tissue.");
+        "The same with a skin texture mapped through <u,v> on the outer object.");
   RenderSettings v = volumetric(s);
   v.illumination.direction = model_light(s);  // the same light as panels a and b
   g.add("scan-fig9c.png", v, "Fig. 9c: volumetric illumination, one texture, of " + o.name,
         "Volumetric illumination from the light volume (directional occlusion and forward "
-        "scattering), the same texture on skin and soft tissue.");
+        "scattering), the same texture on the outer object.");
   TextureLayer skin_layer = one, tissue = layer(400, 1499, flesh, color_bit, 6, 6);
   skin_layer.w_lo = 0.95f;
   tissue.w_hi = 0.95f;
   v.layers = {skin_layer, tissue};
   g.add("scan-fig9d.png", v, "Fig. 9d: volumetric illumination, a texture each, of " + o.name,
         "The skin texture on the outermost shell (w above 0.95; w is 1 on the boundary), a red "
-        "texture on the soft "
-        "tissue below: the forward-scattered light passes the skin tinted by the tissue under "
-        "it.");
+        "texture on what lies below it (soft tissue): the forward-scattered light passes the "
+        "skin tinted by the tissue under it.");
 }
 
 std::string fmt(double x, int digits = 3) {

@@ -66,6 +66,8 @@ int run_render(const RenderArgs& a, const Globals& g) {
       throw InputError("--size", "width and height must be positive");
   }
   render::SceneData data = render::load_scene_data(scene);
+  for (const std::string& w : data.warnings)
+    std::cerr << "warning: " << (a.phantom.empty() ? a.scene : "--phantom") << ": " << w << "\n";
   if (!a.save_uvw.empty()) {
     if (!data.uvw) throw InputError("--save-uvw", "the scene has no uvw volume");
     render::write_uvw(a.save_uvw, *data.uvw);

@@ -102,6 +102,8 @@ class Viewer {
         scene_.textures.push_back(src);
     }
     data_ = render::load_scene_data(scene_);
+    for (const std::string& w : data_.warnings)
+      std::cerr << "warning: " << a.scene << ": " << w << "\n";
     render::orient_for_display(data_, scene_);
     render::frame_camera(scene_, data_.volume);
     s_ = scene_.settings;

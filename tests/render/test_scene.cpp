@@ -562,6 +562,47 @@ TEST(RenderCli, AScanStoredInAnotherAxisOrderIsShownAsThePatientStands) {
       << bad.err;
 }
 
+TEST(RenderCli, AUvwOfTheVolumesDimsPlacedElsewhereIsUsedWithAWarning) {
+  // A parametrization of another scan or crop with the same dims (the brain-skull masks: Brain
+  // and BrainSkull lie 2 voxels apart) is taken voxel for voxel, as before, but said.
+  test::ScratchDir dir;
+  ASSERT_EQ(test::run_cli("phantom sphere --size 24 -o " + quoted(dir / "s.nrrd")).exit_code, 0);
+  ASSERT_EQ(test::run_cli("parametrize " + quoted(dir / "s.nrrd") + " --outer iso:500 -o " +
+                          quoted(dir / "s.uvw.nrrd"))
+                .exit_code,
+            0);
+  // Placed: both files moved together say nothing new; the uvw alone moved by 3 voxels does.
+  Grid<float> v = std::get<Grid<float>>(read_volume(dir / "s.nrrd").grid);
+  v.geom.origin = {10, -20, 5};
+  v.geom.spacing = {0.8, 0.8, 1.5};
+  write_volume(dir / "p.nrrd", v);
+  UvwVolume uvw = read_uvw(dir / "s.uvw.nrrd");
+  uvw.geom = v.geom;
+  write_uvw(dir / "p.uvw.nrrd", uvw);
+  uvw.geom.origin[2] += 3 * 1.5;
+  write_uvw(dir / "moved.uvw.nrrd", uvw);
+  const auto render = [&](const std::string& uvw_name) {
+    json scene = json::parse(R"({"size": [32, 32],
+      "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 0]}, {"value": 600, "rgba": [1, 1, 1, 1]}],
+      "texture_layers": [{"range": [400, 5000], "texture": "checker", "effect": ["color"]}]})");
+    scene["volume"] = "p.nrrd";
+    scene["uvw"] = uvw_name;
+    test::write_file(dir / "scene.json", scene.dump());
+    return test::run_cli("render " + quoted(dir / "scene.json") + " -o " + quoted(dir / "out.png"));
+  };
+  const auto same = render("p.uvw.nrrd");
+  EXPECT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_EQ(same.err.find("warning"), std::string::npos) << same.err;
+  const auto moved = render("moved.uvw.nrrd");
+  EXPECT_EQ(moved.exit_code, 0) << moved.err;
+  EXPECT_NE(moved.err.find("warning: " + (dir / "scene.json").string() + ": uvw " +
+                           (dir / "moved.uvw.nrrd").string() + ": its grid lies up to 4.5 mm"),
+            std::string::npos)
+      << moved.err;
+  EXPECT_NE(moved.err.find("(3 voxels)"), std::string::npos) << moved.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out.png"));
+}
+
 TEST(StarterScene, TheHazeShowsWhatIsBeneathAThinShellAsAThickOne) {
   // A ray straight through the outer shell keeps about 70 % of what lies beneath, whatever the
   // shell's thickness (the tooth's 2 voxels of enamel, the scalp's 8), within the clamps.

@@ -1,5 +1,7 @@
 #include "strata/render/scene.h"
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -538,6 +540,44 @@ Scene load_scene(const std::filesystem::path& path) {
   return parse_scene(j, path.string(), path.parent_path());
 }
 
+namespace {
+
+/// A uvw file of the volume's dims whose grid, as its header places it, lies more than half a
+/// voxel from the volume's somewhere (or is turned against it): made for another scan, another
+/// crop or a segmentation on its own grid.  Its voxels are taken as the volume's (the scenes of
+/// files without a place depend on it), so a warning, not an error.  Files that say nothing of
+/// their place (origin 0, spacing 1, identity: raw exports, the phantoms) are not compared.
+std::optional<std::string> misplaced_uvw(const Geometry& uvw, const Geometry& volume,
+                                         const std::string& path) {
+  const Geometry blank{uvw.dims};
+  if (uvw.same_grid(blank) || volume.same_grid(Geometry{volume.dims})) return std::nullopt;
+  // The largest distance between a box corner as the uvw places it and as the volume does, in
+  // millimetres and in the volume's voxels (index units).
+  double mm = 0, voxels = 0;
+  for (int c = 0; c < 8; ++c) {
+    Vec3 x;
+    for (int a = 0; a < 3; ++a) x[a] = (c >> a & 1) ? double(uvw.dims[a]) - 0.5 : -0.5;
+    const Vec3 p = uvw.index_to_world(x), q = volume.index_to_world(x);
+    const Vec3 i = volume.world_to_index(p);
+    double d2 = 0, i2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      d2 += (p[a] - q[a]) * (p[a] - q[a]);
+      i2 += (i[a] - x[a]) * (i[a] - x[a]);
+    }
+    mm = std::max(mm, std::sqrt(d2));
+    voxels = std::max(voxels, std::sqrt(i2));
+  }
+  if (!(voxels > 0.5)) return std::nullopt;
+  std::ostringstream os;
+  os.precision(3);
+  os << "uvw " << path << ": its grid lies up to " << mm << " mm (" << voxels
+     << " voxels) from the volume's, as the two files place them: a parametrization of another "
+        "scan or crop? Its voxels are taken as the volume's, voxel for voxel";
+  return os.str();
+}
+
+}  // namespace
+
 SceneData load_scene_data(const Scene& scene) {
   SceneData d;
   int phantom_size = scene.volume.size;
@@ -558,9 +598,12 @@ SceneData load_scene_data(const Scene& scene) {
     // The volume's grid (the parametrization of this scan, or an analytic uvw of its size), or
     // another grid over the same box: the parametrization of a coarsened copy (strata
     // parametrize --downsample), which the renderer looks up at the same texture coordinates.
-    if (d.uvw->geom.dims == d.volume.geom.dims)
+    if (d.uvw->geom.dims == d.volume.geom.dims) {
+      if (!scene.uvw->analytic)
+        if (auto w = misplaced_uvw(d.uvw->geom, d.volume.geom, scene.uvw->path.string()))
+          d.warnings.push_back(*w);
       d.uvw->geom = d.volume.geom;
-    else if (scene.uvw->analytic)
+    } else if (scene.uvw->analytic)
       throw InputError("uvw", "uvw dims differ from the volume's");
     else if (!same_box(d.uvw->geom, d.volume.geom))
       throw InputError(scene.uvw->path.string(),

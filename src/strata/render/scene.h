@@ -83,6 +83,9 @@ struct SceneData {
   std::optional<UvwVolume> uvw;
   std::vector<Image> textures;
   PaintSet paint;  ///< paint_images read (the "paint" operations need a renderer: apply_paint)
+  /// What the files do not say outright: a uvw of the volume's dims whose own grid lies elsewhere
+  /// (a parametrization of another scan or crop; its voxels are still taken as the volume's).
+  std::vector<std::string> warnings;
 };
 SceneData load_scene_data(const Scene& scene);
 

@@ -243,10 +243,19 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
             << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels; "
             << q.flipped_near_surfaces << " of the " << q.near_surface_voxels
             << " within 2 voxels of the surfaces), w monotone " << q.w_monotone_fraction << "\n";
-  if (!a.scene.empty())
+  if (!a.scene.empty()) {
     std::cout << "  scene: " << a.scene << " (the object's volume in " << scene.volume.string()
               << "): strata render " << a.scene << " -o picture.png, or strata view " << a.scene
               << "\n";
+    // The camera faces the patient only where the file says where the patient is (headsq's
+    // stored axes put its head upside down).
+    if (!v.geom().anatomical)
+      std::cout << "  " << a.file
+                << " does not say where the patient is: the scene shows its axes as stored "
+                   "(the third one up); if the picture is upside down or mirrored, add "
+                   "\"orientation\" to the scene (e.g. \"LPI\": where the file's +x, +y, +z "
+                   "point; docs/render.md)\n";
+  }
   return 0;
 }
 

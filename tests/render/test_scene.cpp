@@ -270,6 +270,19 @@ TEST(RenderCli, ParametrizeWritesASceneThatShowsTheObject) {
                          quoted(dir / "onion.uvw.nrrd") + " --scene " + quoted(dir / "s.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("strata render " + (dir / "s.json").string()), std::string::npos) << r.out;
+  // The phantom's file does not say where the patient is: how to turn the picture upright.
+  EXPECT_NE(r.out.find("does not say where the patient is"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"orientation\""), std::string::npos) << r.out;
+  {
+    Volume placed = v;
+    placed.geom().anatomical = true;  // "space: left-posterior-superior": the camera faces it
+    write_volume(dir / "lps.nrrd", placed);
+    const auto rp =
+        test::run_cli("parametrize " + quoted(dir / "lps.nrrd") + " --outer iso:500 --largest -o " +
+                      quoted(dir / "lps.uvw.nrrd") + " --scene " + quoted(dir / "lps.json"));
+    ASSERT_EQ(rp.exit_code, 0) << rp.err;
+    EXPECT_EQ(rp.out.find("does not say where the patient is"), std::string::npos) << rp.out;
+  }
   const Scene sc = load_scene(dir / "s.json");
   EXPECT_EQ(sc.json["volume"], "s.scan.nrrd");
   EXPECT_EQ(sc.json["uvw"], "onion.uvw.nrrd");

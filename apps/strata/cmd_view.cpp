@@ -172,6 +172,9 @@ class Viewer {
         save(autosave_path_);
     }
     if (unsaved_ && args_.autosave > 0) save(autosave_path_);  // nothing lost on quit
+    if (unsaved_ && args_.autosave <= 0)
+      std::cerr << "view: quit with unsaved changes, not saved (--autosave 0; Ctrl+S or the "
+                   "script's save writes them)\n";
     if (autosaved_ && autosave_path_ != save_path_)
       std::cout << "view: the changes since the last save are in " << autosave_path_.string()
                 << " (Ctrl+S or the script's save writes " << save_path_.string() << ")\n";
@@ -216,6 +219,8 @@ class Viewer {
   }
 
   void render_frame() {
+    // A new view (not only new paint): the layer-picking frame is stale.
+    if (dirty_ || frame_.first_hit.rgba.empty()) ++view_generation_;
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(win_, &fw, &fh);
     // Framebuffer pixels per window pixel (2 on a HiDPI screen).
@@ -329,8 +334,27 @@ class Viewer {
     op.bevel = op_.bevel;
     op.text_size = op_.text_size;
     if (frame_.first_hit.rgba.empty()) render_frame();  // the tool was just chosen: pickable frame
-    for (const std::string& w : render::apply_paint(paint_, s_, frame_, op))
+    // A deeper layer picks on its own surface (paint.h, layer_picking): a frame of its own,
+    // rendered once per view and layer, not per stroke segment.
+    const render::Frame* picks = &frame_;
+    if (const auto t = render::layer_picking(s_, op.layer)) {
+      if (layer_frame_view_ != view_generation_ || layer_frame_layer_ != op.layer) {
+        glfwMakeContextCurrent(nullptr);
+        render::RenderSettings ts = shown(*t);
+        ts.width = frame_.first_hit.width;
+        ts.height = frame_.first_hit.height;
+        layer_frame_ = r_.render(ts, true);
+        release_egl();
+        glfwMakeContextCurrent(win_);
+        layer_frame_view_ = view_generation_;
+        layer_frame_layer_ = op.layer;
+      }
+      picks = &layer_frame_;
+    }
+    for (const std::string& w : render::apply_paint(paint_, s_, *picks, op)) {
       status_ = "warning: " + w;
+      if (!args_.script.empty()) std::cerr << "warning: " << w << "\n";  // a script run's log
+    }
     paint_changed_ = true;
     changed();
   }
@@ -599,6 +623,10 @@ class Viewer {
     }
     if (next_ >= script_.size()) {
       script_.clear();
+      // Under xvfb-run nobody can close the window: say why the process goes on.
+      std::cerr << "view: " << args_.script
+                << " ended without quit: the window stays open (end a script with quit to "
+                   "close it)\n";
       return;
     }
     const ScriptLine& l = script_[next_++];
@@ -616,8 +644,15 @@ class Viewer {
       return 0.0f;
     };
     const std::string& c = w[0];
+    // A value out of its range is said, not taken: a colour of 255 or a zoom of 0 would draw
+    // nothing useful and be saved so.
+    auto in_range = [&](std::size_t i, float lo, float hi, const char* what) {
+      const float x = num(i);
+      if (!(x >= lo && x <= hi)) fail("\"" + w[0] + "\" " + what + ", got " + w[i]);
+      return x;
+    };
     if (c == "frames") {
-      wait_frames_ = int(num(1));
+      wait_frames_ = int(in_range(1, 0, 1e6f, "needs a frame count from 0"));
     } else if (c == "tool") {
       const std::string t = w.size() > 1 ? w[1] : "";
       if (t == "orbit")
@@ -631,22 +666,26 @@ class Viewer {
       else
         fail("unknown tool \"" + t + "\" (orbit, cutaway, brush, label)");
     } else if (c == "radius") {
-      op_.radius = num(1);
+      op_.radius = in_range(1, 0.5f, 4096, "needs a radius in pixels from 0.5");
     } else if (c == "alpha") {
-      op_.alpha = num(1);
+      op_.alpha = in_range(1, 0, 1, "needs an opacity from 0 to 1");
     } else if (c == "depth") {
-      op_.depth = int(num(1));
+      op_.depth = int(in_range(1, 0, 64, "needs a number of w layers from 0 to 64"));
     } else if (c == "text_size") {
-      op_.text_size = num(1);
+      op_.text_size = in_range(1, 4, 512, "needs a glyph height in pixels from 4 to 512");
     } else if (c == "color") {
-      for (std::size_t i = 0; i < 4; ++i) op_.color[i] = num(i + 1);
+      for (std::size_t i = 0; i < 4; ++i)
+        op_.color[i] = in_range(i + 1, 0, 1, "needs R G B A from 0 to 1 (not 0-255)");
     } else if (c == "layer") {
+      const int n = int(s_.layers.size());
       op_.layer = w.size() > 1 && w[1] == "auto" ? -1 : int(num(1));
-      if (op_.layer >= int(s_.layers.size())) fail("no such texture layer");
+      if (op_.layer < -1 || op_.layer >= n)
+        fail("no such texture layer: the scene has " + std::to_string(n) +
+             (n ? " (0 to " + std::to_string(n - 1) + ")" : "") + ", or auto");
     } else if (c == "stroke") {
+      if (w.size() < 3 || w.size() % 2 == 0) fail("stroke needs pairs X Y");
       if (tool_ != Tool::cutaway && tool_ != Tool::brush)
         fail("stroke needs tool cutaway or brush");
-      if (w.size() < 3 || w.size() % 2 == 0) fail("stroke needs pairs X Y");
       std::vector<std::array<float, 2>> pl;
       for (std::size_t i = 1; i + 1 < w.size(); i += 2) pl.push_back({num(i), num(i + 1)});
       push_undo();
@@ -658,7 +697,7 @@ class Viewer {
     } else if (c == "orbit") {
       orbit(num(1), num(2));
     } else if (c == "zoom") {
-      s_.camera.distance /= std::max(0.01f, num(1));
+      s_.camera.distance /= in_range(1, 0.01f, 100, "needs a factor from 0.01 to 100 (2: closer)");
       changed();
     } else if (c == "undo") {
       undo();
@@ -683,6 +722,10 @@ class Viewer {
   render::PaintSet paint_;
   std::vector<render::PaintSet> undo_;
   render::Frame frame_;
+  render::Frame layer_frame_;   ///< picks on a deeper layer's surface (layer_picking)
+  long view_generation_ = 0;    ///< counts the views drawn (camera, size, settings; not paint)
+  long layer_frame_view_ = -1;  ///< view_generation_ when it was rendered
+  int layer_frame_layer_ = -1;
   double last_bake_ms_ = 0;  // the last displacement bake's time (Frame::bake_ms)
   fs::path save_path_, autosave_path_, screenshot_;
   bool autosaved_ = false;  ///< the last save went to the autosave file, not the scene

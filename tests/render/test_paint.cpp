@@ -572,11 +572,81 @@ TEST(Paint, ALabelInsideACutawaySaysItWillNotShowAndShowsOnTheLayerBeneath) {
   EXPECT_GT(c.n, 20);
   EXPECT_NEAR(c.x, 48.5, 3.0);
   EXPECT_NEAR(c.y, 48.5, 3.0);
-  // A label beside the opening says nothing.
+  // A label beside the opening (above it, small enough to stay inside the outline) says nothing.
   label.layer = -1;
-  label.at = {48.5f, 14.5f};
+  label.at = {48.5f, 20.5f};  // the outline's top is at row 13, the opening's at 26
+  label.text_size = 10;
   PaintSet beside = p;
-  EXPECT_TRUE(apply_paint(beside, s, f, label).empty());
+  const auto wb = apply_paint(beside, s, f, label);
+  EXPECT_TRUE(wb.empty()) << (wb.empty() ? "" : wb[0]);
+}
+
+// A label on a deeper layer is placed through that layer's own picks (layer_picking: the hit
+// threshold raised to its range), not the outer surface's: their <u,v> differ by the drift
+// through the shell between, most where the rays cross it obliquely, and the label landed off
+// its pixel and smeared (the cranium's "frontal bone" on the skull through a cut in the skin).
+TEST(Paint, ALabelOnADeeperLayerIsPlacedThroughThatLayersPicks) {
+  const RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  ASSERT_FALSE(layer_picking(s, 0));  // the outer layer's range starts at the threshold
+  const auto deep = layer_picking(s, 1);
+  ASSERT_TRUE(deep);
+  EXPECT_EQ(deep->hit_threshold, 1500);
+  PaintSet p;
+  EXPECT_TRUE(apply_paint(p, s, f, cutaway_of_outer({{34, 42}}, 16)).empty());
+  const Frame opened = render_painted(p, s);
+  PaintOp label;
+  label.kind = PaintKind::label;
+  label.layer = 1;
+  label.at = {34.5f, 42.5f};
+  label.text = "H";
+  label.text_size = 14;
+  label.color = {0, 0, 1, 1};
+  auto error = [&](const Frame& picks) {
+    PaintSet q = p;
+    apply_paint(q, s, picks, label);
+    const Centroid c = changed_centroid(opened.color, render_painted(q, s).color);
+    EXPECT_GT(c.n, 10);
+    return std::hypot(c.x - 34.5, c.y - 42.5);
+  };
+  const Frame df = onion().renderer.render(*deep);
+  const double through_outer = error(f), own = error(df);  // measured 0.51 and 5.39 px
+  EXPECT_LT(own, 1.5);
+  EXPECT_LT(own, through_outer - 1.0) << "own " << own << ", through the outer " << through_outer;
+  // The renderer's apply_paint picks the same way.
+  PaintSet q = p;
+  apply_paint(q, onion().renderer, s, {label});
+  const Centroid c = changed_centroid(opened.color, render_painted(q, s).color);
+  EXPECT_NEAR(std::hypot(c.x - 34.5, c.y - 42.5), own, 1e-9);
+}
+
+// Text past the object's outline has no texel to go to: the label is written without it and
+// says how much is lost (turning the camera showed a stub, "tal edge").
+TEST(Paint, ALabelHangingOffTheOutlineSaysHowMuchIsNotWritten) {
+  const RenderSettings s = settings();
+  const Frame f = onion().renderer.render(s);
+  int left = kPx;  // the outline's leftmost pixel on row 48
+  for (int x = 0; x < kPx && left == kPx; ++x)
+    if (pick_at(f, x, 48).hit) left = x;
+  ASSERT_LT(left, kPx / 3);
+  PaintOp label;
+  label.kind = PaintKind::label;
+  label.layer = 0;
+  label.text = "HHHH";
+  label.text_size = 14;
+  label.at = {float(left) + 4.5f, 48.5f};  // about half of it beyond the outline
+  PaintSet p;
+  const auto w = apply_paint(p, s, f, label);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("of its text lies off the layer (past the object's outline)"),
+            std::string::npos)
+      << w[0];
+  const int pct = std::stoi(w[0].substr(w[0].find("]: ") + 3));
+  EXPECT_GT(pct, 25);
+  EXPECT_LT(pct, 75);
+  label.at = {48.5f, 48.5f};  // inside: nothing to say
+  PaintSet q;
+  EXPECT_TRUE(apply_paint(q, s, f, label).empty());
 }
 
 TEST(Paint, ProjectInvertsTheCameraRay) {

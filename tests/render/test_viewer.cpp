@@ -140,16 +140,30 @@ TEST(Viewer, BadScriptCommandExits2) {
   test::ScratchDir dir;
   test::write_file(dir / "scene.json", R"({"volume": {"phantom": "sphere", "size": 24},
     "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}]})");
-  test::write_file(dir / "script.txt", "frames 1\njump 3\n");
   const std::string cmd = "cd " + test::quoted(dir.path()) +
                           " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
                           " view scene.json --script script.txt --window-size 128x128"
                           " --autosave 0 2> err.txt";
-  const int rc = std::system(cmd.c_str());
-  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << rc;
-  std::ifstream err(dir / "err.txt");
-  const std::string text((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("script.txt: line 2: unknown command \"jump\""), std::string::npos) << text;
+  // An unknown command, and values out of their range (a colour in 0-255 drew nothing visible,
+  // a zoom of 0 lost the object and was saved so).
+  const std::pair<const char*, const char*> cases[] = {
+      {"jump 3", "script.txt: line 2: unknown command \"jump\""},
+      {"color 255 0 0 255", "line 2: \"color\" needs R G B A from 0 to 1 (not 0-255), got 255"},
+      {"zoom 0", "line 2: \"zoom\" needs a factor from 0.01 to 100"},
+      {"layer 7", "line 2: no such texture layer: the scene has 0, or auto"}};
+  for (const auto& [line, said] : cases) {
+    test::write_file(dir / "script.txt", std::string("frames 1\n") + line + "\n");
+    const int rc = std::system(cmd.c_str());
+    EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << line << ": " << rc;
+    const std::string text = test::read_file(dir / "err.txt");
+    EXPECT_NE(text.find(said), std::string::npos) << line << ": " << text;
+  }
+  // Quitting with --autosave 0 and an unsaved change says it is not saved.
+  test::write_file(dir / "script.txt", "frames 1\norbit 10 0\nframes 1\nquit\n");
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_NE(test::read_file(dir / "err.txt").find("quit with unsaved changes, not saved"),
+            std::string::npos)
+      << test::read_file(dir / "err.txt");
 }
 
 }  // namespace

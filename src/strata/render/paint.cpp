@@ -408,12 +408,17 @@ std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const
         if (a > 0) cover_at(tx, ty, a);
       });
   int written = 0;
+  double ink_on = 0, ink_off = 0;  // the text's coverage on the layer's pixels and beside them
   for (int py = by0; py <= by1; ++py)
     for (int px = bx0; px <= bx1; ++px) {
       const float a = text_at(float(px) + 0.5f, float(py) + 0.5f);
       if (a <= 0) continue;
       const Pick q = pick_at(f, px, py);
-      if (!on_layer(q)) continue;
+      if (!on_layer(q)) {
+        ink_off += a;
+        continue;
+      }
+      ink_on += a;
       ++written;
       // A pixel not inside the mesh on all sides (a silhouette, a seam), or one whose surface
       // magnifies the overlay (less than a texel under it, where the texels' samples of the
@@ -433,6 +438,16 @@ std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const
     }
   std::vector<std::string> warnings =
       hidden_label_warning(lp, cover, p.size, L, op.layer < 0, where);
+  // Text past the object's outline (or on another layer) has no texel to go to: that part of the
+  // label is never written, and turning the camera shows the stub ("tal edge").
+  if (ink_off > 0.05 * (ink_on + ink_off)) {
+    char pct[16];
+    std::snprintf(pct, sizeof pct, "%.0f %%", 100 * ink_off / (ink_on + ink_off));
+    warnings.push_back(where + ": " + pct +
+                       " of its text lies off the layer (past the object's outline" +
+                       (op.layer >= 0 ? "" : " or on another layer") +
+                       ") and is not written; move it inward or make it smaller");
+  }
   // Fewer overlay texels than screen pixels under the text: the surface magnifies the overlay
   // there and the glyphs come out blurred (a small label, a large object, a compressed uv).
   const auto texels =
@@ -493,13 +508,34 @@ std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const
   return {};
 }
 
+std::optional<RenderSettings> layer_picking(const RenderSettings& s, int layer) {
+  if (layer < 0 || layer >= int(s.layers.size())) return std::nullopt;
+  const float lo = s.layers[std::size_t(layer)].value_lo;
+  if (!std::isfinite(lo) || !(lo > hit_threshold(s))) return std::nullopt;
+  RenderSettings t = s;
+  t.hit_threshold = lo;
+  // The picks only: the rays must reach the layer through an outer one that the transfer
+  // function makes opaque (and that a cutaway has opened; picking does not see the paint).
+  t.early_termination = false;
+  return t;
+}
+
 std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
                                      const std::vector<PaintOp>& ops) {
   if (ops.empty()) return {};
   const Frame f = r.render(s);
+  // An operation on a deeper layer picks on that layer's surface: one frame per such layer.
+  std::vector<std::optional<Frame>> layer_frames(s.layers.size());
+  auto picks_for = [&](const PaintOp& op) -> const Frame& {
+    const auto t = layer_picking(s, op.layer);
+    if (!t) return f;
+    auto& lf = layer_frames[std::size_t(op.layer)];
+    if (!lf) lf = r.render(*t);
+    return *lf;
+  };
   std::vector<std::string> warnings;
   for (std::size_t i = 0; i < ops.size(); ++i) try {
-      for (const std::string& w : apply_paint(p, s, f, ops[i]))
+      for (const std::string& w : apply_paint(p, s, picks_for(ops[i]), ops[i]))
         warnings.push_back("paint[" + std::to_string(i) + "]: " + w);
     } catch (const InputError& e) {
       // The scene's key, as its parse errors name it.

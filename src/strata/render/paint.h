@@ -11,6 +11,7 @@
 // picking attachments of a frame rendered with the scene's camera (Frame::first_hit, hit_layer).
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,15 @@ std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& lay
 /// stroke that reaches no texel at all (drawn off the object).
 std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks,
                                      const PaintOp& op);
+
+/// The settings of the picking frame for an operation on texture layer `layer` (-1: the layer
+/// picked at each pixel): `s`, with the hit threshold raised to the layer's lowest intensity
+/// when that lies above it, so that the first hit is on the layer's own surface (the skull under
+/// the skin) rather than on the outer one whose <u,v> it shares only up to the drift through
+/// what lies between, and without early ray termination (the rays reach it through an opaque
+/// outer layer); nullopt when the scene's own picks are the layer's (its range starts at or
+/// below the threshold, or it has no lower bound).
+std::optional<RenderSettings> layer_picking(const RenderSettings& s, int layer);
 
 /// Renders the picking frame of `s` and applies `ops` in order (picking does not depend on the
 /// paint: the first hit is where the intensity crosses the hit threshold inside the parametrized

@@ -91,6 +91,25 @@ int main(int argc, char** argv) {
   s.layers = layers;
   const double painted = median_ms(5, [&] { r.render(s); });
 
+  // The first hit where the parametrized region begins (session 17): with uvw only inside the
+  // parametrized isovalue (iso:500, as strata parametrize gives it) and the transfer function
+  // from 400, every ray's crossing lies in the band without uvw and searches past it.  Frames
+  // with and without the picking attachments, and the analytic uvw's (valid everywhere, no
+  // search), side by side.
+  UvwVolume masked = analytic_uvw(PhantomKind::onion, {.size = size});
+  for (std::size_t i = 0; i < masked.data.size(); ++i)
+    if (volume.data[i] < 500) masked.data[i] = {0, 0, 0, 0};
+  Renderer rm;
+  rm.set_volume(volume);
+  rm.set_uvw(masked);
+  rm.set_textures({*procedural_texture("brick", 256), *procedural_texture("grass", 256)}, 256);
+  RenderSettings plain = s;
+  plain.layers = {L};
+  const double analytic_picks = median_ms(5, [&] { r.render(plain, true); });
+  const double analytic_nopicks = median_ms(5, [&] { r.render(plain, false); });
+  const double masked_picks = median_ms(5, [&] { rm.render(plain, true); });
+  const double masked_nopicks = median_ms(5, [&] { rm.render(plain, false); });
+
   std::printf("GL renderer: %s\n\n", gl::Context::shared().renderer().c_str());
   std::printf("| onion %d^3, %dx%d | ms |\n|---|---|\n", size, px, px);
   std::printf("| full frame (render + readback of colour, uvw, layer) | %.1f |\n", full);
@@ -101,5 +120,12 @@ int main(int argc, char** argv) {
   std::printf("| overlay upload, %zu images of %d^2 | %.2f |\n", imgs.size(), paint.size,
               upload_ms);
   std::printf("| full frame with the overlay | %.1f |\n", painted);
+  std::printf(
+      "\n| first hit in the parametrized region | with picks, ms | without, ms | "
+      "ratio |\n|---|---|---|---|\n");
+  std::printf("| analytic uvw (valid everywhere: no search) | %.1f | %.1f | %.2f |\n",
+              analytic_picks, analytic_nopicks, analytic_picks / analytic_nopicks);
+  std::printf("| uvw only from iso:500, TF from 400 (every ray searches) | %.1f | %.1f | %.2f |\n",
+              masked_picks, masked_nopicks, masked_picks / masked_nopicks);
   return 0;
 }

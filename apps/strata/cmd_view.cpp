@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <numbers>
@@ -237,7 +238,7 @@ class Viewer {
     // The picking attachments only while a paint tool is active: orbiting frames are only looked
     // at (render(s, false) saves about a sixth of a frame on llvmpipe).
     try {
-      frame_ = r_.render(shown(s_), tool_ != Tool::orbit);
+      frame_ = r_.render(shown(s_), tool_ != Tool::orbit || want_picks_);
       drawn_ = s_;
     } catch (const InputError& e) {
       // A choice the panels offer that the renderer refuses (a layer's texture index whose
@@ -248,7 +249,7 @@ class Viewer {
       s_ = drawn_;
       s_.width = w;
       s_.height = h;
-      frame_ = r_.render(shown(s_), tool_ != Tool::orbit);
+      frame_ = r_.render(shown(s_), tool_ != Tool::orbit || want_picks_);
     }
     if (frame_.bake_ms > 0) last_bake_ms_ = frame_.bake_ms;
     release_egl();
@@ -334,6 +335,7 @@ class Viewer {
     op.bevel = op_.bevel;
     op.text_size = op_.text_size;
     if (frame_.first_hit.rgba.empty()) render_frame();  // the tool was just chosen: pickable frame
+    status_.clear();  // an earlier stroke's warning is not this one's
     // A deeper layer picks on its own surface (paint.h, layer_picking): a frame of its own,
     // rendered once per view and layer, not per stroke segment.
     const render::Frame* picks = &frame_;
@@ -357,6 +359,17 @@ class Viewer {
     }
     paint_changed_ = true;
     changed();
+  }
+
+  /// The pick at image position (x, y) of the frame on screen, as the panel and the script's
+  /// pick command say it.
+  std::string pick_text(float x, float y) const {
+    const render::Pick k = render::pick_at(frame_, int(std::floor(x)), int(std::floor(y)));
+    if (!k.hit) return "no parametrized surface";
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "u %.3f, v %.3f, w %.3f, texture layer %d", k.uvw[0], k.uvw[1],
+                  k.uvw[2], k.layer);
+    return buf;
   }
 
   void stroke(const std::vector<std::array<float, 2>>& pl) {
@@ -470,6 +483,11 @@ class Viewer {
     ImGui::SameLine();
     ImGui::Text("(%zu)", undo_.size());
     if (!status_.empty()) ImGui::TextWrapped("%s", status_.c_str());
+    // What the paint tools would pick under the mouse: where a label or a stroke would land.
+    if (tool_ != Tool::orbit && !frame_.first_hit.rgba.empty()) {
+      const auto p = to_image(ImGui::GetIO().MousePos);
+      ImGui::TextWrapped("under the mouse: %s", pick_text(p[0], p[1]).c_str());
+    }
     if (ImGui::CollapsingHeader("Paint", ImGuiTreeNodeFlags_DefaultOpen)) paint_panel();
     if (ImGui::CollapsingHeader("Camera")) camera_panel();
     if (ImGui::CollapsingHeader("Transfer function")) tf_panel();
@@ -699,6 +717,13 @@ class Viewer {
     } else if (c == "zoom") {
       s_.camera.distance /= in_range(1, 0.01f, 100, "needs a factor from 0.01 to 100 (2: closer)");
       changed();
+    } else if (c == "pick") {
+      // What a label or a stroke at (x, y) would land on, to stdout (the panel shows it under
+      // the mouse).
+      const float x = num(1), y = num(2);
+      want_picks_ = true;  // from now on every frame is pickable, whatever the tool
+      if (frame_.first_hit.rgba.empty()) render_frame();
+      std::cout << "view: pick " << w[1] << " " << w[2] << ": " << pick_text(x, y) << "\n";
     } else if (c == "undo") {
       undo();
     } else if (c == "save") {
@@ -722,6 +747,7 @@ class Viewer {
   render::PaintSet paint_;
   std::vector<render::PaintSet> undo_;
   render::Frame frame_;
+  bool want_picks_ = false;     ///< a script picked: frames keep their picking attachments
   render::Frame layer_frame_;   ///< picks on a deeper layer's surface (layer_picking)
   long view_generation_ = 0;    ///< counts the views drawn (camera, size, settings; not paint)
   long layer_frame_view_ = -1;  ///< view_generation_ when it was rendered
@@ -736,7 +762,12 @@ class Viewer {
   bool dirty_ = true, paint_changed_ = false, unsaved_ = false, quit_ = false;
   bool edited_ = false;  ///< changed since the last save to the scene (autosaves do not count)
   Tool tool_ = Tool::orbit;
-  render::PaintOp op_;
+  /// The tools' settings.  Magenta, not white: the starter scenes' checker and bone are white.
+  render::PaintOp op_ = [] {
+    render::PaintOp o;
+    o.color = {1.0f, 0.15f, 0.75f, 1.0f};
+    return o;
+  }();
   std::string text_ = "label", status_;
   std::array<float, 2> last_{0, 0};
   std::vector<ScriptLine> script_;

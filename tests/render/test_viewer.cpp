@@ -38,6 +38,7 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
   // Window 320x240 at render scale 0.5: the rendered image is 160x120, the sphere in its middle.
   test::write_file(dir / "script.txt",
                    "frames 2\n"
+                   "pick 80 60\npick 2 2\n"
                    "tool cutaway\nradius 8\nstroke 60 60 100 62\nframes 1\n"
                    "tool label\ncolor 0 0 1 1\nlabel 80 40 Hi\nframes 1\n"
                    "orbit 15 0\nframes 2\n"
@@ -49,6 +50,16 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
                           " --save-as saved.json > out.txt 2> err.txt";
   const int rc = std::system(cmd.c_str());
   ASSERT_EQ(rc, 0) << cmd;
+  // pick: the sphere's middle is its outer surface (w about 1, texture layer 0), the corner is
+  // background.
+  const std::string out = test::read_file(dir / "out.txt");
+  const auto at = out.find("view: pick 80 60: u ");
+  ASSERT_NE(at, std::string::npos) << out;
+  const auto wpos = out.find(", w ", at);
+  ASSERT_NE(wpos, std::string::npos) << out;
+  EXPECT_GT(std::stod(out.substr(wpos + 4)), 0.9) << out;
+  EXPECT_NE(out.find("texture layer 0", at), std::string::npos) << out;
+  EXPECT_NE(out.find("view: pick 2 2: no parametrized surface"), std::string::npos) << out;
   // Not blank: the panel, the background and the rendered sphere give many distinct colours.
   const Image shot = load_image(dir / "shot.png");
   EXPECT_EQ(shot.width, 320);

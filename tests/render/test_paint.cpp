@@ -691,8 +691,20 @@ TEST(Paint, CliPaintIsSavedWithTheScene) {
   r = test::run_cli("render " + test::quoted(dir / "saved.json") + " -o " +
                     test::quoted(dir / "b.png"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("paint_size"), std::string::npos) << r.err;
   const Image a = load_image(dir / "a.png"), b = load_image(dir / "b.png");
   EXPECT_EQ(a.rgba, b.rgba);
+  // A paint size other than the saved paint images' is not used, and says so.
+  nlohmann::json other = nlohmann::json::parse(test::read_file(dir / "saved.json"));
+  other["paint_size"] = 1024;
+  test::write_file(dir / "other.json", other.dump());
+  r = test::run_cli("render " + test::quoted(dir / "other.json") + " -o " +
+                    test::quoted(dir / "c.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("paint_size 1024 is not used: the scene's paint images are 512 texels"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(load_image(dir / "c.png").rgba, a.rgba);
   // And the paint changed the picture (so the comparison above means something).
   test::write_file(dir / "plain.json", R"({"volume": {"phantom": "onion", "size": 40},
     "uvw": {"analytic": "onion"}, "size": [80, 80],

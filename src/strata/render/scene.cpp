@@ -642,6 +642,12 @@ SceneData load_scene_data(const Scene& scene) {
     d.paint.layers[std::size_t(pi.layer)] = read_layer_paint(
         pi.path, std::max(1, scene.settings.layers[std::size_t(pi.layer)].w_layers), paint_size);
   }
+  if (paint_size > 0 && paint_size != d.paint.size && scene.json.contains("paint_size"))
+    d.warnings.push_back("paint_size " + std::to_string(d.paint.size) +
+                         " is not used: the scene's paint images are " +
+                         std::to_string(paint_size) +
+                         " texels a side, and the paint stays on "
+                         "them (remove the paint images to paint at another size)");
   if (paint_size > 0) d.paint.size = paint_size;
   return d;
 }

@@ -495,9 +495,12 @@ void fig9_scan(Gallery& g, const Object& o, bool has_layer) {
   // What lies over the layer lets half the light through, however thick it is (the opacity per
   // voxel from the mean thickness; 0.13 on the cranium, as the panels were tuned), so that the
   // layer shows through a thick skull too.
-  const auto a = float(std::clamp(1 - std::pow(0.5, 1 / tissue_thickness(o.volume)), 0.03, 0.3));
+  // Without a layer nothing lies beneath: the outer object as the panels were tuned.
+  const auto a =
+      has_layer ? float(std::clamp(1 - std::pow(0.5, 1 / tissue_thickness(o.volume)), 0.03, 0.3))
+                : 0.12f;
   s.tf = {{{400, {0.95f, 0.8f, 0.7f, 0}},
-           {600, {0.95f, 0.8f, 0.7f, 0.3f}},
+           {600, {0.95f, 0.8f, 0.7f, has_layer ? 0.3f : 0.6f}},
            {1000, {0.85f, 0.45f, 0.4f, a}},
            {1500, {0.85f, 0.45f, 0.4f, a}},
            {1800, {0.95f, 0.92f, 0.85f, 1}}}};

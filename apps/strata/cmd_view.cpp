@@ -221,7 +221,8 @@ class Viewer {
 
   void render_frame() {
     // A new view (not only new paint): the layer-picking frame is stale.
-    if (dirty_ || frame_.first_hit.rgba.empty()) ++view_generation_;
+    if (view_changed_ || frame_.first_hit.rgba.empty()) ++view_generation_;
+    view_changed_ = false;
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(win_, &fw, &fh);
     // Framebuffer pixels per window pixel (2 on a HiDPI screen).
@@ -268,7 +269,7 @@ class Viewer {
     ImVec2 pos, size;
     view_rect(pos, size);
     // The view's size follows the window and the panel (opened, collapsed, resized).
-    if (size.x != drawn_view_.x || size.y != drawn_view_.y) dirty_ = true;
+    if (size.x != drawn_view_.x || size.y != drawn_view_.y) dirty_ = view_changed_ = true;
     if (dirty_ || paint_changed_) render_frame();
     ImGui::GetBackgroundDrawList()->AddImage(ImTextureID(std::intptr_t(tex_)), pos,
                                              ImVec2(pos.x + size.x, pos.y + size.y));
@@ -306,8 +307,11 @@ class Viewer {
 
   // --- editing ---------------------------------------------------------------------------
 
-  void changed() {
+  /// `view`: what the frame shows changed (camera, size, settings), not only the paint; a
+  /// deeper layer's picking frame is stale then (paint()).
+  void changed(bool view = true) {
     dirty_ = true;
+    view_changed_ = view_changed_ || view;
     unsaved_ = edited_ = true;
     last_change_ = Clock::now();
   }
@@ -322,7 +326,7 @@ class Viewer {
     paint_ = std::move(undo_.back());
     undo_.pop_back();
     paint_changed_ = true;
-    changed();
+    changed(false);
   }
 
   /// A stroke segment or a label with the current tool, picked in the frame on screen.
@@ -335,36 +339,51 @@ class Viewer {
     op.bevel = op_.bevel;
     op.text_size = op_.text_size;
     if (frame_.first_hit.rgba.empty()) render_frame();  // the tool was just chosen: pickable frame
-    status_.clear();  // an earlier stroke's warning is not this one's
-    // A deeper layer picks on its own surface (paint.h, layer_picking): a frame of its own,
-    // rendered once per view and layer, not per stroke segment.
-    const render::Frame* picks = &frame_;
-    if (const auto t = render::layer_picking(s_, op.layer)) {
-      if (layer_frame_view_ != view_generation_ || layer_frame_layer_ != op.layer) {
-        glfwMakeContextCurrent(nullptr);
-        render::RenderSettings ts = shown(*t);
-        ts.width = frame_.first_hit.width;
-        ts.height = frame_.first_hit.height;
-        layer_frame_ = r_.render(ts, true);
-        release_egl();
-        glfwMakeContextCurrent(win_);
-        layer_frame_view_ = view_generation_;
-        layer_frame_layer_ = op.layer;
-      }
-      picks = &layer_frame_;
-    }
-    for (const std::string& w : render::apply_paint(paint_, s_, *picks, op)) {
+    if (status_.rfind("warning: ", 0) == 0) status_.clear();  // an earlier stroke's, not this one's
+    for (const std::string& w : render::apply_paint(paint_, s_, picks_for(op.layer), op)) {
       status_ = "warning: " + w;
       if (!args_.script.empty()) std::cerr << "warning: " << w << "\n";  // a script run's log
     }
     paint_changed_ = true;
-    changed();
+    changed(false);
   }
 
-  /// The pick at image position (x, y) of the frame on screen, as the panel and the script's
-  /// pick command say it.
-  std::string pick_text(float x, float y) const {
-    const render::Pick k = render::pick_at(frame_, int(std::floor(x)), int(std::floor(y)));
+  /// The frame a paint operation on `layer` picks from: the one on screen, or for a deeper
+  /// layer its own (paint.h, layer_picking), rendered once per view and layer, not per stroke
+  /// segment.  Outside an ImGui frame only (it renders).
+  const render::Frame& picks_for(int layer) {
+    const auto t = render::layer_picking(s_, layer);
+    if (!t) return frame_;
+    if (layer_frame_view_ != view_generation_ || layer_frame_layer_ != layer) {
+      glfwMakeContextCurrent(nullptr);
+      try {
+        layer_frame_ = r_.render(shown(*t), true);
+      } catch (...) {
+        release_egl();
+        glfwMakeContextCurrent(win_);
+        throw;
+      }
+      release_egl();
+      glfwMakeContextCurrent(win_);
+      layer_frame_view_ = view_generation_;
+      layer_frame_layer_ = layer;
+    }
+    return layer_frame_;
+  }
+
+  /// The layer frame when it is current for this view and the tool's layer, else the frame on
+  /// screen: what the panel can show without rendering inside the ImGui frame.
+  const render::Frame& current_picks() const {
+    return render::layer_picking(s_, op_.layer) && layer_frame_view_ == view_generation_ &&
+                   layer_frame_layer_ == op_.layer
+               ? layer_frame_
+               : frame_;
+  }
+
+  /// The pick at image position (x, y) in `f`, as the panel and the script's pick command say
+  /// it.
+  static std::string pick_text(const render::Frame& f, float x, float y) {
+    const render::Pick k = render::pick_at(f, int(std::floor(x)), int(std::floor(y)));
     if (!k.hit) return "no parametrized surface";
     char buf[96];
     std::snprintf(buf, sizeof buf, "u %.3f, v %.3f, w %.3f, texture layer %d", k.uvw[0], k.uvw[1],
@@ -486,7 +505,7 @@ class Viewer {
     // What the paint tools would pick under the mouse: where a label or a stroke would land.
     if (tool_ != Tool::orbit && !frame_.first_hit.rgba.empty()) {
       const auto p = to_image(ImGui::GetIO().MousePos);
-      ImGui::TextWrapped("under the mouse: %s", pick_text(p[0], p[1]).c_str());
+      ImGui::TextWrapped("under the mouse: %s", pick_text(current_picks(), p[0], p[1]).c_str());
     }
     if (ImGui::CollapsingHeader("Paint", ImGuiTreeNodeFlags_DefaultOpen)) paint_panel();
     if (ImGui::CollapsingHeader("Camera")) camera_panel();
@@ -723,7 +742,8 @@ class Viewer {
       const float x = num(1), y = num(2);
       want_picks_ = true;  // from now on every frame is pickable, whatever the tool
       if (frame_.first_hit.rgba.empty()) render_frame();
-      std::cout << "view: pick " << w[1] << " " << w[2] << ": " << pick_text(x, y) << "\n";
+      std::cout << "view: pick " << w[1] << " " << w[2] << ": "
+                << pick_text(picks_for(op_.layer), x, y) << "\n";
     } else if (c == "undo") {
       undo();
     } else if (c == "save") {
@@ -760,7 +780,8 @@ class Viewer {
   ImVec2 panel_pos_{0, 0}, panel_size_{0, 0};  ///< the panel's window rectangle, last frame
   ImVec2 drawn_view_{0, 0};                    ///< view_rect's size at the last render
   bool dirty_ = true, paint_changed_ = false, unsaved_ = false, quit_ = false;
-  bool edited_ = false;  ///< changed since the last save to the scene (autosaves do not count)
+  bool view_changed_ = true;  ///< since the last render_frame (changed(true), a resize)
+  bool edited_ = false;       ///< changed since the last save to the scene (autosaves do not count)
   Tool tool_ = Tool::orbit;
   /// The tools' settings.  Magenta, not white: the starter scenes' checker and bone are white.
   render::PaintOp op_ = [] {

@@ -85,12 +85,16 @@ std::string mib_text(std::size_t bytes) {
 /// mask:FILE takes every nonzero voxel: of a label map (brain 1, skull 2) that merges its labels,
 /// which is rarely what was meant.  Says so, with the labels and the spec that takes one.
 void warn_if_label_map(const Volume& mv, const OuterSpec& spec) {
+  // A label map: 2 to 8 distinct nonzero integers.  Not an anti-aliased or probability mask
+  // (fractions, or more values), whose nonzero voxels are meant.
   std::set<double> labels;
   for (std::size_t n = 0; n < mv.size() && labels.size() <= 8; ++n) {
     const double x = mv.value(n);
-    if (x != 0 && !std::isnan(x)) labels.insert(x);
+    if (std::isnan(x) || x == 0) continue;
+    if (x != std::round(x)) return;
+    labels.insert(x);
   }
-  if (labels.size() < 2) return;
+  if (labels.size() < 2 || labels.size() > 8) return;
   std::ostringstream list;
   list << std::setprecision(10);
   int shown = 0;
@@ -100,11 +104,10 @@ void warn_if_label_map(const Volume& mv, const OuterSpec& spec) {
   }
   if (labels.size() > 4) list << ", ...";
   std::fprintf(stderr,
-               "warning: %s: %s takes every nonzero voxel as the object, and the file holds %s "
+               "warning: %s: %s takes every nonzero voxel as the object, and the file holds %zu "
                "values (%s): label:N:%s takes one label\n",
-               spec.file.c_str(), spec.text.c_str(),
-               labels.size() > 8 ? "more than 8 nonzero" : std::to_string(labels.size()).c_str(),
-               list.str().c_str(), spec.file.c_str());
+               spec.file.c_str(), spec.text.c_str(), labels.size(), list.str().c_str(),
+               spec.file.c_str());
 }
 
 // mask:FILE, on the scan's grid: a segmentation saved on its own grid (cropped to its extent,

@@ -274,6 +274,59 @@ TEST(Paint, PicksBelowTheParametrizedIsovalueLandInsideItAndCutCleanly) {
   EXPECT_GE(green, core * 95 / 100) << green << " of " << core << " show the layer beneath";
 }
 
+// The search for the parametrized region ends pick_reach past the crossing, whatever lies
+// between: a thin sheet without uvw in front of the object (its crossing's lookup has no valid
+// corner) stays the first hit, so nothing is painted on the object behind it, on the GPU as in
+// the CPU oracle.  The search checked the reach only at samples above the threshold, so past
+// the sheet it went on to the object.
+TEST(Paint, PastThePickReachTheCrossingStands) {
+  Onion o;
+  for (std::size_t i = 0; i < o.uvw.data.size(); ++i)
+    if (o.volume.data[i] < 500) o.uvw.data[i] = {0, 0, 0, 0};
+  // A one-voxel sheet across the box near its +x face, in front of the onion for a camera at
+  // azimuth 30 (the eye towards +x and +y), where no voxel has uvw.
+  // The onion is cut flat at x = kSize - 10, so that 7 voxels of air (more than pick_reach's
+  // 3) lie between the sheet and the object.
+  for (std::int64_t k = 0; k < kSize; ++k)
+    for (std::int64_t j = 0; j < kSize; ++j) {
+      for (std::int64_t i = kSize - 10; i < kSize; ++i) {
+        o.volume(i, j, k) = 0;
+        o.uvw.data[std::size_t(o.volume.geom.linear(i, j, k))] = {0, 0, 0, 0};
+      }
+      o.volume(kSize - 3, j, k) = 1000;
+    }
+  o.renderer.set_volume(o.volume);
+  o.renderer.set_uvw(o.uvw);
+  RenderSettings s = settings();
+  s.camera.azimuth_deg = 30;
+  s.camera.elevation_deg = 10;
+  // Above the parametrized isovalue: the onion's uvw is valid at its own crossing, so only the
+  // reach keeps the search from it.
+  s.hit_threshold = 700;
+  const Frame f = o.renderer.render(s);
+  const Vec3f ext = model_extent(o.volume.geom);
+  int sheet = 0, agree = 0, gpu_picked = 0, cpu_picked = 0;
+  for (int y = 0; y < kPx; y += 3)
+    for (int x = 0; x < kPx; x += 3) {
+      // Rays whose intensity crosses first on the sheet (the crossing without uvw: within a
+      // voxel of the sheet's x), then the oracle's pick with uvw.
+      const FirstHit crossing = first_hit(o.volume, nullptr, s, x, y);
+      if (!crossing.hit) continue;
+      const float vx = (crossing.position[0] / ext[0] + 0.5f) * float(kSize) - 0.5f;
+      if (std::abs(vx - float(kSize - 3)) > 1.5f) continue;
+      const FirstHit cpu = first_hit(o.volume, &o.uvw, s, x, y);
+      ++sheet;
+      const bool gpu_hit = pick_at(f, x, y).hit;
+      gpu_picked += gpu_hit ? 1 : 0;
+      cpu_picked += cpu.uvw.valid ? 1 : 0;
+      agree += gpu_hit == cpu.uvw.valid ? 1 : 0;
+    }
+  EXPECT_GT(sheet, 100);
+  EXPECT_EQ(cpu_picked, 0) << "the CPU oracle picked behind the sheet";
+  EXPECT_LE(gpu_picked, sheet / 100) << "the GPU picked behind the sheet";
+  EXPECT_GE(agree, sheet - sheet / 100);
+}
+
 /// A picking frame whose first hits' u is a staircase along x: `per_px` texels a pixel within a
 /// step of `step_px` pixels, then a jump of `jump` texels; v grows smoothly along y.  What a
 /// segmentation gives: its labels are steps, so the first hit's depth jumps a voxel every few

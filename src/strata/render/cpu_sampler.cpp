@@ -220,6 +220,7 @@ FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const Render
   for (int i = 0;; ++i) {
     const float t = start + float(i) * step;
     if (t >= t1) break;
+    if (t_cross >= 0 && t - t_cross > reach) break;  // past the reach: the crossing stands
     if (sample_volume(volume, tc_at(t)) < thr) continue;
     if (!uvw) {
       t_hit = t;
@@ -230,7 +231,6 @@ FirstHit first_hit(const Grid<float>& volume, const UvwVolume* uvw, const Render
       t_hit = t;
       break;
     }
-    if (t - t_cross > reach) break;
   }
   if (t_hit < 0) {
     if (t_cross < 0) return out;

@@ -99,28 +99,31 @@ void main() {
       s.value = sample_value(tc);
 #endif
 #ifdef PICKING
-      if (!hit && s.value >= u_hit_threshold) {
 #ifdef HAS_UVW
-        // The first hit is where the parametrized region begins, not where the intensity
-        // crosses: a transfer function that starts below the parametrized isovalue puts the
-        // crossing in a band of voxels without uvw, whose lookups hold one corner's <u,v> or
-        // have none (holes and flat patches in a painted cutaway).  Within u_pick_reach of the
-        // crossing; beyond it (an object in front without uvw, a sheet thinner than a voxel)
-        // the crossing stands, as before.
+      // The first hit is where the parametrized region begins, not where the intensity
+      // crosses: a transfer function that starts below the parametrized isovalue puts the
+      // crossing in a band of voxels without uvw, whose lookups hold one corner's <u,v> or
+      // have none (holes and flat patches in a painted cutaway).  Within u_pick_reach of the
+      // crossing, whatever lies between; past it (an object in front without uvw, a sheet
+      // thinner than a voxel) the crossing stands, as before.  The reach first, as in
+      // cpu_sampler.cpp's first_hit.
+      if (!hit && t_cross >= 0.0 && t - t_cross > u_pick_reach) {
+        hit = true;
+        t_hit = t_cross;
+        hit_weighted = false;
+      } else if (!hit && s.value >= u_hit_threshold) {
         if (t_cross < 0.0) t_cross = t;
         if (uvw_valid_weight(tc) >= 0.5) {
           hit = true;
           t_hit = t;
-        } else if (t - t_cross > u_pick_reach) {
-          hit = true;
-          t_hit = t_cross;
-          hit_weighted = false;
         }
+      }
 #else
+      if (!hit && s.value >= u_hit_threshold) {
         hit = true;
         t_hit = t;
-#endif
       }
+#endif
 #endif
 #ifdef EFFECT_DISPLACEMENT
       // Candidates also where displacement could move the layer's data in: the neighbourhood

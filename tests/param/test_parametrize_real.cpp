@@ -10,16 +10,30 @@
 
 using namespace strata;
 
+namespace {
+
+/// The README's tooth: the object iso:500 (largest component, cavities filled) and the dentin
+/// iso:750 sealed by 3 voxels as its layer of interest.
+struct Tooth {
+  Mask outer;
+  LayerOfInterest dentin;
+};
+
+Tooth tooth() {
+  const Volume v = read_volume(test::shared_data() / "tooth-ct/tooth.nhdr");
+  return {clean_mask(classify(v, parse_spec("iso:500")), {.largest = true, .fill_cavities = true}),
+          {"iso:750",
+           clean_mask(classify(v, parse_spec("iso:750")),
+                      {.largest = true, .fill_cavities = true, .close_radius = 3}),
+           {}}};
+}
+
+}  // namespace
+
 TEST(ParametrizeReal, ToothWithDentinLayer) {
   STRATA_REQUIRE_SHARED_DATA();
-  const Volume v = read_volume(test::shared_data() / "tooth-ct/tooth.nhdr");
-  const Mask outer =
-      clean_mask(classify(v, parse_spec("iso:500")), {.largest = true, .fill_cavities = true});
-  LayerOfInterest dentin{"iso:750",
-                         clean_mask(classify(v, parse_spec("iso:750")),
-                                    {.largest = true, .fill_cavities = true, .close_radius = 3}),
-                         {}};
-  const PipelineResult r = parametrize_volume(outer, {dentin});
+  const Tooth t = tooth();
+  const PipelineResult r = parametrize_volume(t.outer, {t.dentin});
   const ParamQuality& q = r.param.quality;
   ASSERT_EQ(r.param.layers.size(), 1u);
   const double w = r.param.layers[0].w;
@@ -39,4 +53,24 @@ TEST(ParametrizeReal, ToothWithDentinLayer) {
   EXPECT_GT(q.outer_uv_coverage, 0.9);
   EXPECT_GT(r.param.layers[0].uv_coverage, 0.9);
   EXPECT_TRUE(r.warnings.empty());
+}
+
+// The skeleton of the dentin (--skeleton-from-layer) has 4 forks and 9 branches, two forks two
+// voxels apart in a pit between the roots: there the paths' angles misorder the seam tree's
+// turns, and the Euler tour put a whole branch's visits at mirrored places on the square (34 % of
+// the voxels' frames flipped, 44 % near the surfaces).  The tour's spread chooses those turns.
+TEST(ParametrizeReal, ToothSkeletonFromTheDentinDoesNotFoldTheSurface) {
+  STRATA_REQUIRE_SHARED_DATA();
+  const Tooth t = tooth();
+  const PipelineResult r = parametrize_volume(t.outer, {t.dentin}, {.skeleton_from_layer = true});
+  const ParamQuality& q = r.param.quality;
+  std::printf(
+      "tooth, skeleton from the dentin: %zu forks, %zu turns chosen by the spread, "
+      "flipped %.4f (near the surfaces %.4f)\n",
+      r.skeleton.tree.forks(), q.seam_nodes_reordered, q.flipped_fraction, q.flipped_near_surfaces);
+  ASSERT_GE(r.skeleton.tree.forks(), 2u);
+  EXPECT_GE(q.seam_nodes_reordered, 1u);
+  EXPECT_LT(q.flipped_fraction, 0.05);       // measured 0.025 (0.340 by the angles alone)
+  EXPECT_LT(q.flipped_near_surfaces, 0.05);  // measured 0.012 (0.437)
+  EXPECT_GT(r.param.layers[0].uv_coverage, 0.9);
 }

@@ -136,18 +136,23 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
     if (d <= 0) d += two_pi;
     return d;
   };
-  // Arriving at `node` by path p, the tour leaves by the next path clockwise (p at a leaf).
+
+  // The rotation at each node: its paths in the order the tour takes them (arriving by
+  // rot[i][k], it leaves by rot[i][k + 1], cyclically; a leaf turns back).  First guess: the
+  // paths clockwise around the outward normal, by their angles in the tangent plane.
+  std::vector<std::vector<int>> rot(seam.nodes.size());
+  for (std::size_t i = 0; i < seam.nodes.size(); ++i) {
+    rot[i] = node_paths[i];
+    std::vector<std::pair<double, int>> by_angle;
+    for (int p : rot[i]) by_angle.push_back({-path_angle(p, static_cast<int>(i)), p});
+    std::sort(by_angle.begin(), by_angle.end());
+    for (std::size_t k = 0; k < by_angle.size(); ++k) rot[i][k] = by_angle[k].second;
+  }
   auto next_path = [&](int node, int p) {
-    const auto& inc = node_paths[static_cast<std::size_t>(node)];
-    const double from = path_angle(p, node);
-    int best = p;
-    double best_gap = 3 * two_pi;
-    for (int q : inc) {
-      if (q == p && inc.size() > 1) continue;
-      const double gap = cw_gap(from, path_angle(q, node));
-      if (gap < best_gap) best_gap = gap, best = q;
-    }
-    return best;
+    const auto& r_node = rot[static_cast<std::size_t>(node)];
+    const auto it = std::find(r_node.begin(), r_node.end(), p);
+    const auto k = static_cast<std::size_t>(it - r_node.begin());
+    return r_node[(k + 1) % r_node.size()];
   };
 
   // The tour, from the first leaf.
@@ -156,9 +161,12 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
     if (node_paths[i].size() == 1) start = static_cast<int>(i);
   if (start < 0) throw InputError("boundary uv", "the seam tree has no leaf");
   std::vector<Traversal> tours;
-  std::vector<Visit> visits;
-  std::vector<std::array<int, 2>> walked(P, {0, 0});
-  {
+  std::vector<std::array<std::size_t, 2>> path_walk(P);  // traversal index per path and side
+  std::size_t V = 0;                                     // visits of the tour
+  auto walk_tour = [&] {
+    tours.clear();
+    V = 0;
+    std::vector<std::array<int, 2>> walked(P, {0, 0});
     int node = start, p = node_paths[static_cast<std::size_t>(start)][0];
     int arrive = p;
     for (std::size_t step = 0; step < 2 * P; ++step) {
@@ -169,13 +177,10 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
       t.from_node = node;
       t.to_node = t.side == 0 ? path.b : path.a;
       t.arrive = arrive;
-      t.first_visit = visits.size();
+      t.first_visit = V;
       ++walked[static_cast<std::size_t>(p)][static_cast<std::size_t>(t.side)];
-      const std::size_t K = path.voxels.size();
-      for (std::size_t i = 0; i + 1 < K; ++i) {
-        const Index3& v = t.side == 0 ? path.voxels[i] : path.voxels[K - 1 - i];
-        visits.push_back({surf_at(v), {}});
-      }
+      V += path.voxels.size() - 1;
+      path_walk[static_cast<std::size_t>(p)][static_cast<std::size_t>(t.side)] = tours.size();
       tours.push_back(t);
       arrive = p;
       node = t.to_node;
@@ -191,10 +196,141 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
                                           " paths: its paths touch on the outer surface); try a "
                                           "larger --skeleton-open for a simpler skeleton tree, or "
                                           "a larger --close for a smoother surface");
+  };
+  auto inner_visit = [&](std::size_t t, std::size_t k) {  // path voxel k of walk t
+    const Traversal& tr = tours[t];
+    const std::size_t K = seam.paths[static_cast<std::size_t>(tr.path)].voxels.size();
+    return tr.first_visit + (tr.side == 0 ? k : K - 1 - k);
+  };
+
+  // Which visit a surface neighbour q of a path's inner voxel sees: side A through a kept
+  // spring, B through a cut one.  The seam's neighbours, and the kept springs among them.
+  const std::vector<std::uint16_t> kept = kept_offsets(lat, surf_of_voxel);
+  auto is_seam = [&](std::size_t s) { return node_of_surf[s] >= 0 || path_of_surf[s] >= 0; };
+  struct Seen {
+    std::int32_t path, pos, side;
+  };
+  std::vector<std::int32_t> ring_of(N, -1);             // surface voxel -> index into ring
+  std::vector<std::vector<Seen>> ring_seen;             // per ring voxel
+  std::vector<std::array<std::int32_t, 2>> ring_edges;  // kept springs between ring voxels
+  {
+    auto note = [&](std::size_t q, std::size_t s, bool k) {
+      if (ring_of[q] < 0) {
+        ring_of[q] = static_cast<std::int32_t>(ring_seen.size());
+        ring_seen.emplace_back();
+      }
+      ring_seen[static_cast<std::size_t>(ring_of[q])].push_back(
+          {path_of_surf[s], pos_of_surf[s], k ? 0 : 1});
+    };
+    for (std::size_t p = 0; p < N; ++p) {
+      const Index3& vp = r.voxels[p];
+      for (std::size_t oi = 0; oi < spring_offsets().size(); ++oi) {
+        const Index3& o = spring_offsets()[oi];
+        const std::int32_t q = surf_at({vp[0] + o[0], vp[1] + o[1], vp[2] + o[2]});
+        if (q < 0) continue;
+        const auto qs = static_cast<std::size_t>(q);
+        const bool k = (kept[p] >> oi & 1u) != 0;
+        if (path_of_surf[p] >= 0 && !is_seam(qs)) note(qs, p, k);
+        if (path_of_surf[qs] >= 0 && !is_seam(p)) note(p, qs, k);
+      }
+    }
+    for (std::size_t p = 0; p < N; ++p) {
+      if (ring_of[p] < 0) continue;
+      const Index3& vp = r.voxels[p];
+      for (std::size_t oi = 0; oi < spring_offsets().size(); ++oi) {
+        if ((kept[p] >> oi & 1u) == 0) continue;
+        const Index3& o = spring_offsets()[oi];
+        const std::int32_t q = surf_at({vp[0] + o[0], vp[1] + o[1], vp[2] + o[2]});
+        if (q >= 0 && ring_of[static_cast<std::size_t>(q)] >= 0)
+          ring_edges.push_back({ring_of[p], ring_of[static_cast<std::size_t>(q)]});
+      }
+    }
+  }
+  // How far apart two visits are along the closed tour.
+  auto tour_gap = [&](std::size_t a, std::size_t b) {
+    const std::size_t d = a > b ? a - b : b - a;
+    return std::min(d, V - d);
+  };
+  auto seen_visit = [&](const Seen& x) {
+    return inner_visit(
+        path_walk[static_cast<std::size_t>(x.path)][static_cast<std::size_t>(x.side)],
+        static_cast<std::size_t>(x.pos));
+  };
+  // The tour's spread: how far apart on the tour (in visits) lie the visits that one voxel
+  // sees, or that two voxels joined by a kept spring see (the nearest pair), summed over the
+  // seam's neighbours.  Neighbours on the surface see neighbouring visits where the tour follows
+  // the disc's boundary; a wrong turn at a node puts the visits of a wedge's two sides far
+  // apart, a whole branch's walks between them.  Some spread is there whatever the turns (a
+  // voxel that sees both sides of one path, a seam along a ridge).
+  auto spread = [&] {
+    std::size_t sum = 0;
+    std::vector<std::size_t> va, vb;
+    auto visits_of = [&](std::size_t ring, std::vector<std::size_t>& out) {
+      out.clear();
+      for (const Seen& x : ring_seen[ring]) out.push_back(seen_visit(x));
+    };
+    for (std::size_t i = 0; i < ring_seen.size(); ++i) {
+      visits_of(i, va);
+      for (std::size_t a = 0; a < va.size(); ++a)
+        for (std::size_t b = a + 1; b < va.size(); ++b) sum += tour_gap(va[a], va[b]);
+    }
+    for (const auto& e : ring_edges) {
+      visits_of(static_cast<std::size_t>(e[0]), va);
+      visits_of(static_cast<std::size_t>(e[1]), vb);
+      std::size_t best = V;
+      for (std::size_t a : va)
+        for (std::size_t b : vb) best = std::min(best, tour_gap(a, b));
+      sum += best;
+    }
+    return sum;
+  };
+
+  // Turns where the angles mislead.  Paths that leave a node close together, or bend at once
+  // (two forks two voxels apart in a pit between a tooth's roots), are misordered by their
+  // angles, and one wrong turn puts a whole branch's visits at mirrored places on the square:
+  // the tooth's dentin skeleton (--skeleton-from-layer) had 49 % of its outer surface's area
+  // folded, 34 % of the voxels' frames flipped; 2.5 % with the turns chosen here.  Each fork's
+  // rotation is chosen, fork after fork, as the cyclic order whose tour has the least spread
+  // (ties keep the angles' order), until a pass changes nothing.
+  walk_tour();
+  std::size_t best_spread = spread();
+  const std::vector<std::vector<int>> angle_rot = rot;
+  for (int pass = 0; pass < 4 && best_spread > 0; ++pass) {
+    bool changed = false;
+    for (std::size_t i = 0; i < seam.nodes.size(); ++i) {
+      if (rot[i].size() < 3 || rot[i].size() > 6) continue;  // a leaf, a joint, or 120+ orders
+      // Every cyclic order: the first path stays, the others permuted.
+      std::vector<int> rest(rot[i].begin() + 1, rot[i].end()), best_order = rot[i];
+      std::sort(rest.begin(), rest.end());
+      do {
+        std::vector<int> order{rot[i][0]};
+        order.insert(order.end(), rest.begin(), rest.end());
+        if (order == best_order) continue;
+        const std::vector<int> keep = rot[i];
+        rot[i] = order;
+        walk_tour();
+        const std::size_t sp = spread();
+        if (sp < best_spread) best_spread = sp, best_order = order, changed = true;
+        rot[i] = keep;
+      } while (std::next_permutation(rest.begin(), rest.end()));
+      rot[i] = best_order;
+    }
+    if (!changed) break;
+  }
+  walk_tour();
+  r.tour_spread = best_spread;
+  for (std::size_t i = 0; i < seam.nodes.size(); ++i)
+    r.seam_nodes_reordered += rot[i] != angle_rot[i];
+  std::vector<Visit> visits(V);
+  for (const Traversal& t : tours) {
+    const auto& path = seam.paths[static_cast<std::size_t>(t.path)];
+    const std::size_t K = path.voxels.size();
+    for (std::size_t i = 0; i + 1 < K; ++i)
+      visits[t.first_visit + i].surf =
+          surf_at(t.side == 0 ? path.voxels[i] : path.voxels[K - 1 - i]);
   }
 
   // Perimeter positions by chord length along the tour.
-  const std::size_t V = visits.size();
   std::vector<double> arc(V + 1, 0.0);
   for (std::size_t i = 0; i < V; ++i) {
     const Vec3 a = pos(r.voxels[static_cast<std::size_t>(visits[i].surf)]);
@@ -204,31 +340,48 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
   }
   for (std::size_t i = 0; i < V; ++i) visits[i].uv = perimeter(4.0 * arc[i] / arc[V]);
 
-  // Which visit a neighbour q of seam voxel s sees.
-  std::vector<std::array<std::size_t, 2>> path_walk(P);  // traversal index per path and side
-  for (std::size_t t = 0; t < tours.size(); ++t)
-    path_walk[static_cast<std::size_t>(tours[t].path)][static_cast<std::size_t>(tours[t].side)] = t;
-  auto inner_visit = [&](std::size_t t, std::size_t k) {  // path voxel k of walk t
-    const Traversal& tr = tours[t];
-    const std::size_t K = seam.paths[static_cast<std::size_t>(tr.path)].voxels.size();
-    return tr.first_visit + (tr.side == 0 ? k : K - 1 - k);
-  };
+  // A node's neighbour q sees the node's visit (one per walk leaving the node) nearest on the
+  // tour to the visits that q, or its neighbours through kept springs, see along the paths.
+  // Without such visits (none on the phantoms), the wedge by angle: clockwise from the
+  // arriving path.
   auto node_visit = [&](int node, const Index3& q) {
-    const double aq = frame[static_cast<std::size_t>(node)].angle(pos(q));
-    std::size_t best = tours.size();
-    double best_gap = 3 * two_pi;
+    std::vector<std::size_t> near;
+    auto add = [&](std::int32_t s) {
+      if (s >= 0 && ring_of[static_cast<std::size_t>(s)] >= 0)
+        for (const Seen& x :
+             ring_seen[static_cast<std::size_t>(ring_of[static_cast<std::size_t>(s)])])
+          near.push_back(seen_visit(x));
+    };
+    const std::int32_t sq = surf_at(q);
+    add(sq);
+    for (std::size_t oi = 0; oi < spring_offsets().size() && sq >= 0; ++oi) {
+      const Index3& o = spring_offsets()[oi];
+      for (int sign : {1, -1}) {
+        const Index3 b{q[0] + sign * o[0], q[1] + sign * o[1], q[2] + sign * o[2]};
+        const std::int32_t sb = surf_at(b);
+        if (sb < 0 || is_seam(static_cast<std::size_t>(sb))) continue;
+        const std::int32_t from = sign > 0 ? sq : sb;
+        if ((kept[static_cast<std::size_t>(from)] >> oi & 1u) != 0) add(sb);
+      }
+    }
+    std::size_t best = tours.size(), best_gap = V + 1;
     for (std::size_t t = 0; t < tours.size(); ++t) {
       if (tours[t].from_node != node) continue;
-      // The wedge of this visit: clockwise from the arriving path to the leaving one.
-      const double from = path_angle(tours[t].arrive, node);
-      const double gap = cw_gap(from, aq);
-      if (gap < best_gap) best_gap = gap, best = t;
+      for (std::size_t v : near)
+        if (tour_gap(tours[t].first_visit, v) < best_gap)
+          best_gap = tour_gap(tours[t].first_visit, v), best = t;
+    }
+    if (best < tours.size()) return tours[best].first_visit;
+    const double aq = frame[static_cast<std::size_t>(node)].angle(pos(q));
+    double best_angle = 3 * two_pi;
+    for (std::size_t t = 0; t < tours.size(); ++t) {
+      if (tours[t].from_node != node) continue;
+      const double gap = cw_gap(path_angle(tours[t].arrive, node), aq);
+      if (gap < best_angle) best_angle = gap, best = t;
     }
     return tours[best].first_visit;
   };
 
-  const std::vector<std::uint16_t> kept = kept_offsets(lat, surf_of_voxel);
-  auto is_seam = [&](std::size_t s) { return node_of_surf[s] >= 0 || path_of_surf[s] >= 0; };
   auto seam_visit = [&](std::size_t s, const Index3& q, bool spring_kept) {
     if (node_of_surf[s] >= 0) return node_visit(node_of_surf[s], q);
     const auto p = static_cast<std::size_t>(path_of_surf[s]);

@@ -188,6 +188,7 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   const BoundaryUv buv = boundary_uv(outer, cut, opt.boundary);
   pv.quality.boundary_residual = buv.relative_residual;
   pv.quality.separated_springs = buv.separated_springs;
+  pv.quality.seam_nodes_reordered = buv.seam_nodes_reordered;
   pv.quality.outer_uv_coverage = coverage(buv.uv);
   report("boundary uv", 1);
   pv.seconds_boundary_uv = seconds_since(t0);

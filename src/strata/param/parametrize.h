@@ -88,10 +88,11 @@ struct ParamQuality {
   double flipped_near_surfaces = 0;
   std::size_t near_surface_voxels = 0;
   double w_monotone_fraction = 0;
-  double outer_uv_coverage = 0;       ///< of a 10 x 10 grid by the outer surface's uv
-  double boundary_residual = 0;       ///< step 3's solve
-  std::size_t separated_springs = 0;  ///< step 3: surface springs left out across thin parts
-  std::size_t islands = 0;            ///< components pinned by the relaxation (relax.h)
+  double outer_uv_coverage = 0;          ///< of a 10 x 10 grid by the outer surface's uv
+  double boundary_residual = 0;          ///< step 3's solve
+  std::size_t separated_springs = 0;     ///< step 3: surface springs left out across thin parts
+  std::size_t seam_nodes_reordered = 0;  ///< step 3: forks whose turns the tour spread chose
+  std::size_t islands = 0;               ///< components pinned by the relaxation (relax.h)
   int iterations = 0;
 };
 

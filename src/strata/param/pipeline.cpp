@@ -171,6 +171,7 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
                {{"relative_residual", q.relative_residual},
                 {"boundary_relative_residual", q.boundary_residual},
                 {"separated_springs", q.separated_springs},
+                {"seam_nodes_reordered", q.seam_nodes_reordered},
                 {"flipped_fraction", q.flipped_fraction},
                 {"jacobian_voxels", q.jacobian_voxels},
                 {"flipped_near_surfaces", q.flipped_near_surfaces},

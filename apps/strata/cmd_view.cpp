@@ -21,6 +21,7 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <optional>
 #include <regex>
 #include <sstream>
 
@@ -113,9 +114,21 @@ class Viewer {
     if (data_.uvw) r_.set_uvw(*data_.uvw);
     r_.set_textures(data_.textures, scene_.texture_size);
     r_.set_tam(render::hatching_tam(256));
-    paint_ = data_.paint;
+    paint_ = base_paint_ = data_.paint;
+    // The scene's operations, each an undo step, kept with their views: a save writes them
+    // back as operations (the camera may have moved by then), so that they stay editable.
+    ops_ = scene_.paint;
+    const render::PaintView scene_view{scene_.settings.camera, scene_.settings.width,
+                                       scene_.settings.height};
+    for (auto& op : ops_)
+      if (!op.view) op.view = scene_view;
     try {
-      for (const std::string& w : render::apply_paint(paint_, r_, scene_.settings, scene_.paint))
+      for (const std::string& w :
+           render::apply_paint(paint_, r_, scene_.settings, ops_, [&](std::size_t i) {
+             undo_.push_back(paint_);
+             undo_ops_.push_back(i);
+             if (undo_.size() > 32) undo_.erase(undo_.begin()), undo_ops_.erase(undo_ops_.begin());
+           }))
         std::cerr << "warning: " << a.scene << ": " << w << "\n";
     } catch (const InputError& e) {
       throw InputError(a.scene, e.subject() + ": " + e.reason());  // as strata render says it
@@ -318,13 +331,17 @@ class Viewer {
 
   void push_undo() {
     undo_.push_back(paint_);
-    if (undo_.size() > 32) undo_.erase(undo_.begin());
+    undo_ops_.push_back(ops_.size());
+    if (undo_.size() > 32) undo_.erase(undo_.begin()), undo_ops_.erase(undo_ops_.begin());
   }
 
   void undo() {
     if (undo_.empty()) return;
+    stroke_.reset();
     paint_ = std::move(undo_.back());
     undo_.pop_back();
+    ops_.resize(std::min(ops_.size(), undo_ops_.back()));
+    undo_ops_.pop_back();
     paint_changed_ = true;
     changed(false);
   }
@@ -344,8 +361,25 @@ class Viewer {
       status_ = "warning: " + w;
       if (!args_.script.empty()) std::cerr << "warning: " << w << "\n";  // a script run's log
     }
+    // Kept for the save with the view it was picked in (the frame on screen: shown(s_) at the
+    // view's size), which is what replaying it needs.
+    op.view = render::PaintView{shown(s_).camera, s_.width, s_.height};
+    ops_.push_back(std::move(op));
     paint_changed_ = true;
     changed(false);
+  }
+
+  /// A mouse stroke is painted segment by segment as it is drawn; on release it is painted
+  /// again whole from the paint before it, as one operation, so that what the scene replays
+  /// from its saved operations is what the window showed (a brush's segments overlap at their
+  /// joints, where the whole polyline blends once).
+  void end_stroke() {
+    if (!stroke_ || undo_.empty()) return;
+    render::PaintOp op = std::move(*stroke_);
+    stroke_.reset();
+    paint_ = undo_.back();
+    ops_.resize(undo_ops_.back());
+    paint(std::move(op));
   }
 
   /// The frame a paint operation on `layer` picks from: the one on screen, or for a deeper
@@ -410,7 +444,7 @@ class Viewer {
     render::RenderSettings saved = s_;  // the window's size is not the scene's
     saved.width = scene_.settings.width;
     saved.height = scene_.settings.height;
-    render::save_scene(p, scene_, saved, paint_);
+    render::save_scene(p, scene_, saved, base_paint_, &ops_);
     unsaved_ = false;
     autosaved_ = p == autosave_path_ && p != save_path_;
     if (!autosaved_) edited_ = false;
@@ -459,11 +493,15 @@ class Viewer {
       push_undo();
       last_ = to_image(io.MousePos);
       stroke({last_});
-    } else if (painting && ImGui::IsMouseDown(ImGuiMouseButton_Left) && (d.x != 0 || d.y != 0)) {
+      stroke_ = ops_.back();
+    } else if (painting && stroke_ && ImGui::IsMouseDown(ImGuiMouseButton_Left) &&
+               (d.x != 0 || d.y != 0)) {
       const auto p = to_image(io.MousePos);
       stroke({last_, p});
+      stroke_->polyline.push_back(p);
       last_ = p;
     }
+    if (stroke_ && !ImGui::IsMouseDown(ImGuiMouseButton_Left)) end_stroke();
     if (tool_ == Tool::label && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
       const auto p = to_image(io.MousePos);
       push_undo();
@@ -471,6 +509,7 @@ class Viewer {
         label(p[0], p[1], text_);
       } catch (const InputError& e) {
         undo_.pop_back();
+        undo_ops_.pop_back();
         status_ = e.what();
       }
     }
@@ -765,7 +804,11 @@ class Viewer {
   render::RenderSettings s_;
   render::RenderSettings drawn_;  ///< the last settings render() accepted
   render::PaintSet paint_;
+  render::PaintSet base_paint_;       ///< the scene's paint images, under its operations
+  std::vector<render::PaintOp> ops_;  ///< the operations painted, in order, with their views
   std::vector<render::PaintSet> undo_;
+  std::vector<std::size_t> undo_ops_;      ///< ops_.size() at each undo step
+  std::optional<render::PaintOp> stroke_;  ///< the mouse stroke being drawn
   render::Frame frame_;
   bool want_picks_ = false;     ///< a script picked: frames keep their picking attachments
   render::Frame layer_frame_;   ///< picks on a deeper layer's surface (layer_picking)

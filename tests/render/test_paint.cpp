@@ -782,6 +782,17 @@ TEST(Paint, BadPaintKeysExit2NamingTheKey) {
   EXPECT_NE(r.err.find("paint[0].txt: unknown key"), std::string::npos) << r.err;
   EXPECT_EQ(test::line_count(r.err), 1u);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+  // A view (the viewer's) needs its camera and its size.
+  test::write_file(dir / "view.json", R"({"volume": {"phantom": "onion", "size": 24},
+    "uvw": {"analytic": "onion"},
+    "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}],
+    "texture_layers": [{"range": [400, 1e9]}],
+    "paint": [{"op": "brush", "polyline": [[4, 4]], "view": {"camera": {"azimuth": 10}}}]})");
+  const auto v = test::run_cli("render " + test::quoted(dir / "view.json") + " -o " +
+                               test::quoted(dir / "x.png"));
+  EXPECT_EQ(v.exit_code, 2);
+  EXPECT_NE(v.err.find("paint[0].view: expected {\"camera\""), std::string::npos) << v.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
   // A label where the picture has no surface: the scene file and the operation's key named.
   test::write_file(dir / "off.json", R"({"volume": {"phantom": "onion", "size": 24},
     "uvw": {"analytic": "onion"}, "size": [64, 64],

@@ -1,6 +1,7 @@
 // strata view under Xvfb (GLFW 3.3 has no headless platform): the viewer starts, renders frames,
 // takes a scripted cutaway stroke and label, saves, writes a screenshot that is not blank, and
-// exits cleanly; the saved scene renders with the paint.
+// exits cleanly; the saved scene renders with the paint, and its strokes can be undone after
+// reopening it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -28,13 +29,19 @@ bool have_xvfb() { return std::system("command -v xvfb-run > /dev/null 2>&1") ==
     }                                                                         \
   } while (0)
 
+/// A 64x64 scene of the onion phantom (32^3, analytic uvw), its outer shell textured.
+std::string onion_scene(const std::string& texture) {
+  return R"({
+    "volume": {"phantom": "onion", "size": 32}, "uvw": {"analytic": "onion"}, "size": [64, 64],
+    "transfer_function": [{"value": 400, "rgba": [1, 0.9, 0.8, 0]}, {"value": 600, "rgba": [1, 0.9, 0.8, 1]}],
+    "texture_layers": [{"range": [400, 1e9], "texture": ")" +
+         texture + R"(", "scale": [4, 2]}]})";
+}
+
 TEST(Viewer, ScriptedSessionUnderXvfb) {
   REQUIRE_XVFB();
   test::ScratchDir dir;
-  test::write_file(dir / "scene.json", R"({
-    "volume": {"phantom": "onion", "size": 32}, "uvw": {"analytic": "onion"}, "size": [64, 64],
-    "transfer_function": [{"value": 400, "rgba": [1, 0.9, 0.8, 0]}, {"value": 600, "rgba": [1, 0.9, 0.8, 1]}],
-    "texture_layers": [{"range": [400, 1e9], "texture": "brick", "scale": [4, 2]}]})");
+  test::write_file(dir / "scene.json", onion_scene("brick"));
   // Window 320x240 at render scale 0.5: the rendered image is 160x120, the sphere in its middle.
   test::write_file(dir / "script.txt",
                    "frames 2\n"
@@ -68,11 +75,23 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
     colours.insert(std::uint32_t(shot.rgba[i]) << 16 | std::uint32_t(shot.rgba[i + 1]) << 8 |
                    shot.rgba[i + 2]);
   EXPECT_GT(colours.size(), 200u);
-  // Saved: the paint is in an image referenced by the scene, the scene's size kept.
+  // Saved: the two operations with the view each was painted in (the window's 160x120), the
+  // scene's size kept; strata render bakes them into the overlay the viewer showed.
   const Scene saved = load_scene(dir / "saved.json");
-  ASSERT_EQ(saved.paint_images.size(), 1u);
+  ASSERT_EQ(saved.paint.size(), 2u);
+  EXPECT_TRUE(saved.paint_images.empty());
+  for (const PaintOp& op : saved.paint) {
+    ASSERT_TRUE(op.view.has_value());
+    EXPECT_EQ(op.view->width, 160);
+    EXPECT_EQ(op.view->height, 120);
+  }
   EXPECT_EQ(saved.settings.width, 64);
-  const SceneData d = load_scene_data(saved);
+  const std::string bake = "cd " + test::quoted(dir.path()) +
+                           " && " STRATA_CLI
+                           " render saved.json -o saved.png --save-scene baked.json > bake.txt"
+                           " 2>&1";
+  ASSERT_EQ(std::system(bake.c_str()), 0) << test::read_file(dir / "bake.txt");
+  const SceneData d = load_scene_data(load_scene(dir / "baked.json"));
   ASSERT_FALSE(d.paint.layers.at(0).empty());
   int cut = 0, labelled = 0;
   for (const Image& img : d.paint.layers[0].opacity)
@@ -144,6 +163,66 @@ TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
                            Camera{}.azimuth_deg),
                   10);
   EXPECT_NE(test::read_file(dir / "out.txt").find("scene.autosave.json"), std::string::npos);
+}
+
+/// The overlay colour and opacity texels of layer 0 of `scene` baked by strata render.
+std::vector<std::uint8_t> baked_paint(const test::ScratchDir& dir, const std::string& scene) {
+  const std::string cmd = "cd " + test::quoted(dir.path()) + " && " STRATA_CLI " render " + scene +
+                          " -o out.png --save-scene baked.json > bake.txt 2>&1";
+  if (std::system(cmd.c_str()) != 0) return {};
+  const SceneData d = load_scene_data(load_scene(dir / "baked.json"));
+  std::vector<std::uint8_t> texels;
+  if (d.paint.layers.empty() || d.paint.layers[0].empty()) return texels;
+  for (const auto* list : {&d.paint.layers[0].color, &d.paint.layers[0].opacity})
+    for (const Image& img : *list) texels.insert(texels.end(), img.rgba.begin(), img.rgba.end());
+  return texels;
+}
+
+// Strokes painted from two cameras (an orbit between them) are saved as operations, each with
+// its own view, and strata render replays them where they were painted, not through the
+// scene's camera; reopened, the scene's last stroke can be undone (before, the viewer baked
+// its paint into images and reopening could undo nothing).
+TEST(Viewer, StrokesFromTwoViewsAreSavedEditable) {
+  REQUIRE_XVFB();
+  test::ScratchDir dir;
+  test::write_file(dir / "scene.json", onion_scene("checker"));
+  test::write_file(dir / "script.txt",
+                   "frames 2\ntool brush\ncolor 0 0 1 1\nradius 5\nstroke 60 60 100 60\n"
+                   "frames 1\norbit 40 0\nframes 2\ncolor 1 0 0 1\nstroke 80 40 80 80\n"
+                   "frames 1\nsave\nquit\n");
+  const std::string view =
+      " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI " view ";
+  const std::string cmd = "cd " + test::quoted(dir.path()) + view +
+                          "scene.json --script script.txt --window-size 320x240"
+                          " --save-as saved.json > out.txt 2> err.txt";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << test::read_file(dir / "err.txt");
+  const Scene saved = load_scene(dir / "saved.json");
+  ASSERT_EQ(saved.paint.size(), 2u);
+  ASSERT_TRUE(saved.paint[0].view && saved.paint[1].view);
+  // The object turns with the mouse: a drag of 40 degrees right lowers the azimuth by 40.
+  EXPECT_NEAR(saved.paint[0].view->camera.azimuth_deg - saved.paint[1].view->camera.azimuth_deg, 40,
+              1e-3);
+  const std::vector<std::uint8_t> with_views = baked_paint(dir, "saved.json");
+  ASSERT_FALSE(with_views.empty()) << test::read_file(dir / "bake.txt");
+  // The same operations without their views land elsewhere: the second stroke through the
+  // scene's camera.
+  nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "saved.json"));
+  j["paint"][1].erase("view");
+  test::write_file(dir / "no_view.json", j.dump());
+  const std::vector<std::uint8_t> without = baked_paint(dir, "no_view.json");
+  ASSERT_EQ(without.size(), with_views.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < without.size(); ++i) differ += without[i] != with_views[i];
+  EXPECT_GT(differ, 100u);
+  // Reopened: undo takes the last stroke back, the first stays.
+  test::write_file(dir / "undo.txt", "frames 1\nundo\nsave\nquit\n");
+  const std::string again = "cd " + test::quoted(dir.path()) + view +
+                            "saved.json --script undo.txt --window-size 320x240"
+                            " --save-as undone.json > out2.txt 2> err2.txt";
+  ASSERT_EQ(std::system(again.c_str()), 0) << test::read_file(dir / "err2.txt");
+  const Scene undone = load_scene(dir / "undone.json");
+  ASSERT_EQ(undone.paint.size(), 1u);
+  EXPECT_EQ(undone.paint[0].color, saved.paint[0].color);
 }
 
 TEST(Viewer, BadScriptCommandExits2) {

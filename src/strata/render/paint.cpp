@@ -521,21 +521,40 @@ std::optional<RenderSettings> layer_picking(const RenderSettings& s, int layer) 
 }
 
 std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
-                                     const std::vector<PaintOp>& ops) {
+                                     const std::vector<PaintOp>& ops,
+                                     const std::function<void(std::size_t)>& before_each) {
   if (ops.empty()) return {};
-  const Frame f = r.render(s);
-  // An operation on a deeper layer picks on that layer's surface: one frame per such layer.
+  // The frames of the view the last operation was painted in: the first hit's, and for an
+  // operation on a deeper layer that layer's own (its surface's picks), rendered when first
+  // needed.  A run of operations in one view (a viewer session between two orbits) shares them.
+  std::optional<PaintView> view;
+  bool started = false;
+  RenderSettings vs = s;
+  std::optional<Frame> f;
   std::vector<std::optional<Frame>> layer_frames(s.layers.size());
   auto picks_for = [&](const PaintOp& op) -> const Frame& {
-    const auto t = layer_picking(s, op.layer);
-    if (!t) return f;
+    if (!started || op.view != view) {
+      started = true;
+      view = op.view;
+      vs = s;
+      if (view) vs.camera = view->camera, vs.width = view->width, vs.height = view->height;
+      f.reset();
+      for (auto& lf : layer_frames) lf.reset();
+    }
+    const auto t = layer_picking(vs, op.layer);
+    if (!t) {
+      if (!f) f = r.render(vs);
+      return *f;
+    }
     auto& lf = layer_frames[std::size_t(op.layer)];
     if (!lf) lf = r.render(*t);
     return *lf;
   };
   std::vector<std::string> warnings;
   for (std::size_t i = 0; i < ops.size(); ++i) try {
-      for (const std::string& w : apply_paint(p, s, picks_for(ops[i]), ops[i]))
+      const Frame& picks = picks_for(ops[i]);
+      if (before_each) before_each(i);
+      for (const std::string& w : apply_paint(p, vs, picks, ops[i]))
         warnings.push_back("paint[" + std::to_string(i) + "]: " + w);
     } catch (const InputError& e) {
       // The scene's key, as its parse errors name it.

@@ -11,6 +11,7 @@
 // picking attachments of a frame rendered with the scene's camera (Frame::first_hit, hit_layer).
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,6 +38,20 @@ struct PaintSet {
 
 enum class PaintKind { cutaway, brush, label };
 
+/// The view an operation was painted in, where it is not the scene's own (the viewer's orbited
+/// camera and window): its pixels are those of a frame of this camera and size.
+struct PaintView {
+  Camera camera;
+  int width = 0, height = 0;
+  bool operator==(const PaintView& o) const {
+    const Camera &a = camera, &b = o.camera;
+    return width == o.width && height == o.height && a.azimuth_deg == b.azimuth_deg &&
+           a.elevation_deg == b.elevation_deg && a.distance == b.distance &&
+           a.fov_deg == b.fov_deg && a.ortho == b.ortho && a.ortho_height == b.ortho_height &&
+           a.target == b.target;
+  }
+};
+
 struct PaintOp {
   PaintKind kind = PaintKind::brush;
   int layer = -1;  ///< texture layer to paint into; -1: the layer picked at each pixel
@@ -51,6 +66,9 @@ struct PaintOp {
   float bevel = 0.5f;    ///< cutaway: how much narrower the opening is at the layer's inner side
   std::string text;      ///< label
   float text_size = 16;  ///< label: glyph height in pixels at the time of painting
+  /// Key "view": the camera and size it was painted in (the viewer's saves); without one, the
+  /// scene's own.
+  std::optional<PaintView> view;
 };
 
 /// The images uploaded with Renderer::set_paint; sets TextureLayer::paint of the painted layers
@@ -76,10 +94,14 @@ std::optional<RenderSettings> layer_picking(const RenderSettings& s, int layer);
 
 /// Renders the picking frame of `s` and applies `ops` in order (picking does not depend on the
 /// paint: the first hit is where the intensity crosses the hit threshold inside the parametrized
-/// region, cpu_sampler.h's first_hit).  Warnings start with
-/// the operation's key, "paint[i]: ".
+/// region, cpu_sampler.h's first_hit).  An operation with a view picks in a frame of `s` with
+/// the view's camera and size instead (one frame per run of operations in the same view).
+/// Warnings start with the operation's key, "paint[i]: ".
+/// `before_each(i)`, when given, is called before operation i is applied (the viewer keeps an
+/// undo step per operation).
 std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSettings& s,
-                                     const std::vector<PaintOp>& ops);
+                                     const std::vector<PaintOp>& ops,
+                                     const std::function<void(std::size_t)>& before_each = {});
 
 /// One PNG per painted layer: its colour images, then its opacity images, stacked vertically
 /// (size x 2 * w_layers * size; re-spread by nearest image if the layer's w_layers changed since

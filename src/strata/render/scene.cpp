@@ -328,7 +328,7 @@ std::array<float, 2> point(const Node& n) { return n.floats<2>(-1e6, 1e6); }
 
 PaintOp parse_paint_op(const Node& n) {
   n.require_object({"op", "layer", "polyline", "at", "radius", "color", "alpha", "depth", "bevel",
-                    "text", "size"});
+                    "text", "size", "view"});
   if (!n.has("op")) n.fail("missing key \"op\" (cutaway, brush or label)");
   const std::string k = n["op"].string();
   PaintOp op;
@@ -361,6 +361,22 @@ PaintOp parse_paint_op(const Node& n) {
   if (n.has("alpha")) op.alpha = n["alpha"].f(0, 1);
   if (n.has("depth")) op.depth = n["depth"].integer(0, 64);
   if (n.has("bevel")) op.bevel = n["bevel"].f(0, 1);
+  if (n.has("view")) {
+    // The viewer's: the camera as the scene's key says it (every key written) and the frame's
+    // size in pixels.
+    const Node v = n["view"];
+    v.require_object({"camera", "size"});
+    if (!v.has("camera") || !v.has("size"))
+      v.fail("expected {\"camera\": {...}, \"size\": [width, height]}");
+    PaintView pv;
+    parse_camera(v["camera"], pv.camera);
+    const Node sz = v["size"];
+    sz.require_array();
+    if (sz.size() != 2) sz.fail("expected [width, height]");
+    pv.width = sz[0].integer(16, 8192);
+    pv.height = sz[1].integer(16, 8192);
+    op.view = pv;
+  }
   return op;
 }
 

@@ -121,10 +121,14 @@ Scene phantom_scene(PhantomKind kind, int size);
 
 /// Writes the scene to `path` with `settings` (camera, light, transfer function, the layers'
 /// textures and effects as edited) and `paint` baked into one PNG per painted layer next to it
-/// (NAME.paint<L>.png); the "paint" operations are dropped, since they are in the images now.
-/// Paths of the original are rewritten when `path` is in another folder.  Every file is
-/// written to a temporary name and renamed.
+/// (NAME.paint<L>.png).  Without `ops` the "paint" operations are dropped, since they are in the
+/// images now (strata render --save-scene).  With `ops` (the viewer's) `paint` is what lies
+/// under them and the operations are written as "paint", each with its view when it has one,
+/// so that reopening the scene can undo them and a text editor can change them.  Paths of the
+/// original are rewritten when `path` is in another folder.  Every file is written to a
+/// temporary name and renamed.
 void save_scene(const std::filesystem::path& path, const Scene& scene,
-                const RenderSettings& settings, const PaintSet& paint);
+                const RenderSettings& settings, const PaintSet& paint,
+                const std::vector<PaintOp>* ops = nullptr);
 
 }  // namespace strata::render

@@ -1,4 +1,5 @@
-// save_scene (scene.h): the scene as edited in the viewer, with its paint baked into images.
+// save_scene (scene.h): the scene as edited in the viewer, with its paint baked into images or
+// kept as operations.
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -95,10 +96,44 @@ json layer_json(const TextureLayer& L, const Scene& sc, const std::filesystem::p
   return j;
 }
 
+json camera_json(const Camera& c) {
+  return {{"azimuth", c.azimuth_deg}, {"elevation", c.elevation_deg},
+          {"distance", c.distance},   {"fov", c.fov_deg},
+          {"ortho", c.ortho},         {"ortho_height", c.ortho_height},
+          {"target", c.target}};
+}
+
+/// A paint operation as parse_paint_op reads it (every key it has, the view's camera whole).
+json paint_op_json(const PaintOp& op) {
+  json j;
+  j["op"] = op.kind == PaintKind::cutaway ? "cutaway"
+            : op.kind == PaintKind::brush ? "brush"
+                                          : "label";
+  if (op.layer >= 0) j["layer"] = op.layer;
+  if (op.kind == PaintKind::label) {
+    j["at"] = op.at;
+    j["text"] = op.text;
+    j["size"] = op.text_size;
+  } else {
+    j["polyline"] = op.polyline;
+    j["radius"] = op.radius;
+  }
+  if (op.kind != PaintKind::cutaway) j["color"] = op.color;
+  if (op.kind == PaintKind::cutaway) {
+    j["alpha"] = op.alpha;
+    j["bevel"] = op.bevel;
+  }
+  if (op.kind == PaintKind::brush) j["depth"] = op.depth;
+  if (op.view)
+    j["view"] = {{"camera", camera_json(op.view->camera)},
+                 {"size", {op.view->width, op.view->height}}};
+  return j;
+}
+
 }  // namespace
 
 void save_scene(const std::filesystem::path& path, const Scene& sc, const RenderSettings& s,
-                const PaintSet& paint) {
+                const PaintSet& paint, const std::vector<PaintOp>* ops) {
   const std::filesystem::path dir = path.parent_path().empty() ? "." : path.parent_path();
   std::error_code ec;
   const bool same_dir =
@@ -117,11 +152,7 @@ void save_scene(const std::filesystem::path& path, const Scene& sc, const Render
       j["uvw"] = path_for(sc.uvw->path, dir, same_dir);
     }
   }
-  const Camera& c = s.camera;
-  j["camera"] = {{"azimuth", c.azimuth_deg}, {"elevation", c.elevation_deg},
-                 {"distance", c.distance},   {"fov", c.fov_deg},
-                 {"ortho", c.ortho},         {"ortho_height", c.ortho_height},
-                 {"target", c.target}};
+  j["camera"] = camera_json(s.camera);
   json tf = json::array();
   for (const auto& p : s.tf.points) tf.push_back({{"value", p.value}, {"rgba", p.rgba}});
   j["transfer_function"] = tf;
@@ -140,6 +171,11 @@ void save_scene(const std::filesystem::path& path, const Scene& sc, const Render
   else
     j.erase("displacement_mode");
   j.erase("paint");
+  if (ops && !ops->empty()) {
+    json list = json::array();
+    for (const PaintOp& op : *ops) list.push_back(paint_op_json(op));
+    j["paint"] = list;
+  }
   json images = json::array();
   for (std::size_t L = 0; L < paint.layers.size() && L < s.layers.size(); ++L) {
     if (paint.layers[L].empty()) continue;

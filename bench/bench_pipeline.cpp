@@ -25,7 +25,9 @@ struct Scan {
   int layer_close = 0;
   int skeleton_open = 0;
   int downsample = 1;  ///< strata parametrize --downsample: masks made here, parametrized coarser
-  bool hold_cut_uv = false;  ///< ParamOptions::hold_cut_uv (the paper's reading of step 3)
+  bool hold_cut_uv = false;          ///< ParamOptions::hold_cut_uv (the paper's reading of step 3)
+  bool skeleton_from_layer = false;  ///< PipelineOptions::skeleton_from_layer
+  bool turns_by_angle = false;       ///< BoundaryUvOptions::choose_turns off (before session 18)
 };
 
 void row(const std::filesystem::path& shared, const Scan& s) {
@@ -51,6 +53,8 @@ void row(const std::filesystem::path& shared, const Scan& s) {
   PipelineOptions opt;
   opt.skeleton.open_radius = s.skeleton_open;
   opt.param.hold_cut_uv = s.hold_cut_uv;
+  opt.skeleton_from_layer = s.skeleton_from_layer;
+  opt.param.boundary.choose_turns = !s.turns_by_angle;
   const PipelineResult r = parametrize_volume(outer_mask, {layer}, opt);
   const ParamVolume& p = r.param;
   std::size_t voxels = 0;
@@ -95,6 +99,21 @@ int main(int argc, char** argv) {
                {.largest = true, .fill_cavities = true},
                3,
                0});
+  // A forked seam tree: the dentin's skeleton (4 forks), each fork's turns chosen by the tour's
+  // spread against the paths' angles alone (boundary_uv.h).
+  for (const bool by_angle : {true, false})
+    row(shared, {by_angle ? "the same, --skeleton-from-layer, turns by the paths' angles alone"
+                          : "the same, --skeleton-from-layer (turns by the tour's spread)",
+                 "tooth-ct/tooth.nhdr",
+                 "iso:500",
+                 "iso:750",
+                 {.largest = true, .fill_cavities = true},
+                 3,
+                 0,
+                 1,
+                 false,
+                 true,
+                 by_angle});
   row(shared, {"cranium CT (skin iso:-142 --largest --fill-cavities --close 6, skeleton open 6; "
                "bone iso:226, layer close 3)",
                "cranium-ct/cranium.nhdr",

@@ -253,6 +253,7 @@ class Viewer {
     // at (render(s, false) saves about a sixth of a frame on llvmpipe).
     try {
       frame_ = r_.render(shown(s_), tool_ != Tool::orbit || want_picks_);
+      frame_view_ = render::PaintView{shown(s_).camera, s_.width, s_.height};
       drawn_ = s_;
     } catch (const InputError& e) {
       // A choice the panels offer that the renderer refuses (a layer's texture index whose
@@ -323,6 +324,7 @@ class Viewer {
   /// `view`: what the frame shows changed (camera, size, settings), not only the paint; a
   /// deeper layer's picking frame is stale then (paint()).
   void changed(bool view = true) {
+    if (view) end_stroke();
     dirty_ = true;
     view_changed_ = view_changed_ || view;
     unsaved_ = edited_ = true;
@@ -355,15 +357,29 @@ class Viewer {
     op.depth = op_.depth;
     op.bevel = op_.bevel;
     op.text_size = op_.text_size;
+    // Within what a scene's "paint" accepts (the panel's sliders take typed values past their
+    // ends), since the operation is saved as one.
+    op.radius = std::clamp(op.radius, 0.5f, 4096.0f);
+    op.text_size = std::clamp(op.text_size, 4.0f, 512.0f);
+    op.alpha = std::clamp(op.alpha, 0.0f, 1.0f);
+    op.depth = std::clamp(op.depth, 0, 64);
+    op.bevel = std::clamp(op.bevel, 0.0f, 1.0f);
+    for (float& c : op.color) c = std::clamp(c, 0.0f, 1.0f);
     if (frame_.first_hit.rgba.empty()) render_frame();  // the tool was just chosen: pickable frame
+    paint_op(std::move(op), std::nullopt);
+  }
+
+  /// Applies `op` as it is, picked in the frame on screen (or its layer's), and keeps it for
+  /// the save with the view of that frame, which is what replaying it needs; `view`, when
+  /// given, must be that frame's view (a stroke repainted whole keeps its own).
+  void paint_op(render::PaintOp op, const std::optional<render::PaintView>& view) {
     if (status_.rfind("warning: ", 0) == 0) status_.clear();  // an earlier stroke's, not this one's
-    for (const std::string& w : render::apply_paint(paint_, s_, picks_for(op.layer), op)) {
+    const render::Frame& picks = picks_for(op.layer);
+    op.view = view ? *view : &picks == &layer_frame_ ? layer_view_ : frame_view_;
+    for (const std::string& w : render::apply_paint(paint_, s_, picks, op)) {
       status_ = "warning: " + w;
       if (!args_.script.empty()) std::cerr << "warning: " << w << "\n";  // a script run's log
     }
-    // Kept for the save with the view it was picked in (the frame on screen: shown(s_) at the
-    // view's size), which is what replaying it needs.
-    op.view = render::PaintView{shown(s_).camera, s_.width, s_.height};
     ops_.push_back(std::move(op));
     paint_changed_ = true;
     changed(false);
@@ -373,13 +389,17 @@ class Viewer {
   /// again whole from the paint before it, as one operation, so that what the scene replays
   /// from its saved operations is what the window showed (a brush's segments overlap at their
   /// joints, where the whole polyline blends once).
+  /// Before anything moves the view (orbit, pan, zoom with the button still down), so that the
+  /// frame it picks from is still the one its segments were picked in.
   void end_stroke() {
-    if (!stroke_ || undo_.empty()) return;
+    if (!stroke_) return;
     render::PaintOp op = std::move(*stroke_);
     stroke_.reset();
+    if (undo_.empty()) return;
     paint_ = undo_.back();
     ops_.resize(undo_ops_.back());
-    paint(std::move(op));
+    const std::optional<render::PaintView> view = op.view;
+    paint_op(std::move(op), view);
   }
 
   /// The frame a paint operation on `layer` picks from: the one on screen, or for a deeper
@@ -392,6 +412,7 @@ class Viewer {
       glfwMakeContextCurrent(nullptr);
       try {
         layer_frame_ = r_.render(shown(*t), true);
+        layer_view_ = render::PaintView{shown(*t).camera, t->width, t->height};
       } catch (...) {
         release_egl();
         glfwMakeContextCurrent(win_);
@@ -468,6 +489,8 @@ class Viewer {
 
   void mouse() {
     ImGuiIO& io = ImGui::GetIO();
+    // A stroke ends where the button is let go, over the panel too.
+    if (stroke_ && !ImGui::IsMouseDown(ImGuiMouseButton_Left)) end_stroke();
     if (io.WantCaptureMouse) return;
     const ImVec2 d = io.MouseDelta;
     if (io.MouseWheel != 0) {
@@ -490,6 +513,7 @@ class Viewer {
       changed();
     }
     if (painting && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
+      end_stroke();
       push_undo();
       last_ = to_image(io.MousePos);
       stroke({last_});
@@ -501,7 +525,6 @@ class Viewer {
       stroke_->polyline.push_back(p);
       last_ = p;
     }
-    if (stroke_ && !ImGui::IsMouseDown(ImGuiMouseButton_Left)) end_stroke();
     if (tool_ == Tool::label && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
       const auto p = to_image(io.MousePos);
       push_undo();
@@ -807,8 +830,9 @@ class Viewer {
   render::PaintSet base_paint_;       ///< the scene's paint images, under its operations
   std::vector<render::PaintOp> ops_;  ///< the operations painted, in order, with their views
   std::vector<render::PaintSet> undo_;
-  std::vector<std::size_t> undo_ops_;      ///< ops_.size() at each undo step
-  std::optional<render::PaintOp> stroke_;  ///< the mouse stroke being drawn
+  std::vector<std::size_t> undo_ops_;          ///< ops_.size() at each undo step
+  std::optional<render::PaintOp> stroke_;      ///< the mouse stroke being drawn
+  render::PaintView frame_view_, layer_view_;  ///< the views frame_ and layer_frame_ were drawn in
   render::Frame frame_;
   bool want_picks_ = false;     ///< a script picked: frames keep their picking attachments
   render::Frame layer_frame_;   ///< picks on a deeper layer's surface (layer_picking)

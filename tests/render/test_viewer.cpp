@@ -204,15 +204,15 @@ TEST(Viewer, StrokesFromTwoViewsAreSavedEditable) {
               1e-3);
   const std::vector<std::uint8_t> with_views = baked_paint(dir, "saved.json");
   ASSERT_FALSE(with_views.empty()) << test::read_file(dir / "bake.txt");
-  // The same operations without their views land elsewhere: the second stroke through the
-  // scene's camera.
+  // The first stroke replayed through the second one's camera (the same frame size) lands
+  // elsewhere: the replay follows each operation's own camera.
   nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "saved.json"));
-  j["paint"][1].erase("view");
-  test::write_file(dir / "no_view.json", j.dump());
-  const std::vector<std::uint8_t> without = baked_paint(dir, "no_view.json");
-  ASSERT_EQ(without.size(), with_views.size());
+  j["paint"][0]["view"]["camera"] = j["paint"][1]["view"]["camera"];
+  test::write_file(dir / "other_camera.json", j.dump());
+  const std::vector<std::uint8_t> moved = baked_paint(dir, "other_camera.json");
+  ASSERT_EQ(moved.size(), with_views.size());
   std::size_t differ = 0;
-  for (std::size_t i = 0; i < without.size(); ++i) differ += without[i] != with_views[i];
+  for (std::size_t i = 0; i < moved.size(); ++i) differ += moved[i] != with_views[i];
   EXPECT_GT(differ, 100u);
   // Reopened: undo takes the last stroke back, the first stays.
   test::write_file(dir / "undo.txt", "frames 1\nundo\nsave\nquit\n");

@@ -61,11 +61,11 @@
 //     outward normal (angles of the paths' first few voxels in the tangent plane), and at a leaf
 //     it turns back.  The tour visits every path once per side; it starts at the first leaf.
 //     Where paths leave a fork close together or bend at once, the angles misorder them and a
-//     whole branch folds over on the square; so each fork's cyclic order is then chosen as the
-//     one that minimizes the tour's spread: the distance along the tour between the visits that
-//     neighbouring voxels beside the seam see (3.), summed (seam_nodes_reordered counts the
-//     forks changed).  A node's own neighbours see the node visit nearest on the tour to what
-//     they and their neighbours see along the paths.
+//     whole branch folds over on the square; so each fork's cyclic order is then chosen, fork
+//     after fork (a greedy search, at most 4 passes), as the one that lowers the tour's spread: the
+//     distance along the tour between the visits that neighbouring voxels beside the seam see (3.),
+//     summed (seam_nodes_reordered counts the forks changed).  A node's own neighbours see the node
+//     visit nearest on the tour to what they and their neighbours see along the paths.
 //  2. Square.  Chord length along the tour, normalized to [0, 4), runs counter-clockwise around
 //     the unit square's perimeter from (0, 0): every visit of a seam voxel gets its own point of
 //     the perimeter, so the sides of a path are distinct edges of the square and both u and v
@@ -107,6 +107,9 @@ struct BoundaryUvOptions {
   /// The u and v systems are solved at once on two threads unless this is 1 (0: all cores, at
   /// most 2 used); the result is the same.
   int threads = 0;
+  /// Forked trees: choose each fork's turns by the tour's spread (below); false keeps the
+  /// paths' angles alone (before session 18; for the benchmark's comparison).
+  bool choose_turns = true;
 };
 
 /// The (u, v) of both sides of one seam path, per path voxel (nodes[a] first).  Side 0 (A) is
@@ -131,9 +134,6 @@ struct BoundaryUv {
   /// the spread left (visits apart on the tour, summed over the seam's neighbours; 1.).
   std::size_t seam_nodes_reordered = 0;
   std::size_t tour_spread = 0;
-  /// Forked trees: turns of the Euler tour at seam nodes that the paths' angles decided, where
-  /// the surface's wedges around the node did not tell (see boundary_uv_tree.cpp).
-  std::size_t tour_turns_by_angle = 0;
   std::size_t separated_springs = 0;  ///< left out across thin structures (separate_sides)
 };
 

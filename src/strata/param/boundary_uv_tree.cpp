@@ -163,6 +163,7 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
   std::vector<Traversal> tours;
   std::vector<std::array<std::size_t, 2>> path_walk(P);  // traversal index per path and side
   std::size_t V = 0;                                     // visits of the tour
+  // False when the tour does not close (a seam that is no tree on the surface).
   auto walk_tour = [&] {
     tours.clear();
     V = 0;
@@ -189,7 +190,10 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
     }
     bool closed = node == start && tours.size() == 2 * P;
     for (const auto& w : walked) closed = closed && w[0] == 1 && w[1] == 1;
-    if (!closed)
+    return closed;
+  };
+  auto require_tour = [&] {
+    if (!walk_tour())
       throw InputError("boundary uv", "the Euler tour of the seam tree does not close (" +
                                           std::to_string(tours.size()) + " walks for " +
                                           std::to_string(P) +
@@ -291,33 +295,41 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
   // the tooth's dentin skeleton (--skeleton-from-layer) had 49 % of its outer surface's area
   // folded, 34 % of the voxels' frames flipped; 2.5 % with the turns chosen here.  Each fork's
   // rotation is chosen, fork after fork, as the cyclic order whose tour has the least spread
-  // (ties keep the angles' order), until a pass changes nothing.
-  walk_tour();
+  // (ties keep the angles' order), until a pass changes nothing (at most 4 passes).
+  require_tour();
   std::size_t best_spread = spread();
   const std::vector<std::vector<int>> angle_rot = rot;
-  for (int pass = 0; pass < 4 && best_spread > 0; ++pass) {
+  for (int pass = 0; opt.choose_turns && pass < 4 && best_spread > 0; ++pass) {
     bool changed = false;
     for (std::size_t i = 0; i < seam.nodes.size(); ++i) {
-      if (rot[i].size() < 3 || rot[i].size() > 6) continue;  // a leaf, a joint, or 120+ orders
-      // Every cyclic order: the first path stays, the others permuted.
-      std::vector<int> rest(rot[i].begin() + 1, rot[i].end()), best_order = rot[i];
-      std::sort(rest.begin(), rest.end());
-      do {
-        std::vector<int> order{rot[i][0]};
-        order.insert(order.end(), rest.begin(), rest.end());
-        if (order == best_order) continue;
-        const std::vector<int> keep = rot[i];
+      if (rot[i].size() < 3) continue;  // a leaf or a joint: one order
+      // Every cyclic order (the first path stays, the others permuted: 24 for 5 paths); for 6
+      // paths or more (120 orders and up, each a walk of the tour) only the reverse.
+      std::vector<std::vector<int>> orders;
+      if (rot[i].size() <= 5) {
+        std::vector<int> rest(rot[i].begin() + 1, rot[i].end());
+        std::sort(rest.begin(), rest.end());
+        do {
+          orders.push_back({rot[i][0]});
+          orders.back().insert(orders.back().end(), rest.begin(), rest.end());
+        } while (std::next_permutation(rest.begin(), rest.end()));
+      } else {
+        orders.push_back({rot[i].rbegin(), rot[i].rend()});
+      }
+      std::vector<int> best_order = rot[i];
+      const std::vector<int> keep = rot[i];
+      for (const auto& order : orders) {
+        if (order == keep) continue;
         rot[i] = order;
-        walk_tour();
+        if (!walk_tour()) continue;
         const std::size_t sp = spread();
         if (sp < best_spread) best_spread = sp, best_order = order, changed = true;
-        rot[i] = keep;
-      } while (std::next_permutation(rest.begin(), rest.end()));
+      }
       rot[i] = best_order;
     }
     if (!changed) break;
   }
-  walk_tour();
+  require_tour();
   r.tour_spread = best_spread;
   for (std::size_t i = 0; i < seam.nodes.size(); ++i)
     r.seam_nodes_reordered += rot[i] != angle_rot[i];
@@ -341,9 +353,9 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
   for (std::size_t i = 0; i < V; ++i) visits[i].uv = perimeter(4.0 * arc[i] / arc[V]);
 
   // A node's neighbour q sees the node's visit (one per walk leaving the node) nearest on the
-  // tour to the visits that q, or its neighbours through kept springs, see along the paths.
-  // Without such visits (none on the phantoms), the wedge by angle: clockwise from the
-  // arriving path.
+  // tour to the visits that q, or the nearest voxels through kept springs, see along the paths.
+  // Without such visits within 4 steps (none on the phantoms), the wedge by angle: clockwise
+  // from the arriving path.
   auto node_visit = [&](int node, const Index3& q) {
     std::vector<std::size_t> near;
     auto add = [&](std::int32_t s) {
@@ -352,17 +364,31 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
              ring_seen[static_cast<std::size_t>(ring_of[static_cast<std::size_t>(s)])])
           near.push_back(seen_visit(x));
     };
+    // Out from q through kept springs between non-seam voxels, ring by ring (up to 4), until
+    // a ring sees visits: at a cluster of forks joined by paths without inner voxels the nearest
+    // path voxels can be a few steps away.
     const std::int32_t sq = surf_at(q);
+    std::vector<std::int32_t> ring{sq}, next, reached{sq};
     add(sq);
-    for (std::size_t oi = 0; oi < spring_offsets().size() && sq >= 0; ++oi) {
-      const Index3& o = spring_offsets()[oi];
-      for (int sign : {1, -1}) {
-        const Index3 b{q[0] + sign * o[0], q[1] + sign * o[1], q[2] + sign * o[2]};
-        const std::int32_t sb = surf_at(b);
-        if (sb < 0 || is_seam(static_cast<std::size_t>(sb))) continue;
-        const std::int32_t from = sign > 0 ? sq : sb;
-        if ((kept[static_cast<std::size_t>(from)] >> oi & 1u) != 0) add(sb);
-      }
+    for (int step = 0; step < 4 && near.empty() && sq >= 0; ++step) {
+      next.clear();
+      for (const std::int32_t a : ring)
+        for (std::size_t oi = 0; oi < spring_offsets().size(); ++oi) {
+          const Index3& o = spring_offsets()[oi];
+          const Index3& va = r.voxels[static_cast<std::size_t>(a)];
+          for (int sign : {1, -1}) {
+            const Index3 b{va[0] + sign * o[0], va[1] + sign * o[1], va[2] + sign * o[2]};
+            const std::int32_t sb = surf_at(b);
+            if (sb < 0 || is_seam(static_cast<std::size_t>(sb))) continue;
+            const std::int32_t from = sign > 0 ? a : sb;
+            if ((kept[static_cast<std::size_t>(from)] >> oi & 1u) == 0) continue;
+            if (std::find(reached.begin(), reached.end(), sb) != reached.end()) continue;
+            reached.push_back(sb);
+            next.push_back(sb);
+          }
+        }
+      for (const std::int32_t b : next) add(b);
+      ring.swap(next);
     }
     std::size_t best = tours.size(), best_gap = V + 1;
     for (std::size_t t = 0; t < tours.size(); ++t) {

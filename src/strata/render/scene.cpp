@@ -373,8 +373,8 @@ PaintOp parse_paint_op(const Node& n) {
     const Node sz = v["size"];
     sz.require_array();
     if (sz.size() != 2) sz.fail("expected [width, height]");
-    pv.width = sz[0].integer(16, 8192);
-    pv.height = sz[1].integer(16, 8192);
+    pv.width = sz[0].integer(1, 16384);  // a viewer's window at --render-scale 2 on HiDPI
+    pv.height = sz[1].integer(1, 16384);
     op.view = pv;
   }
   return op;

@@ -220,6 +220,16 @@ class Viewer {
   /// `s` as the view draws it: a view narrower than the scene's picture (the panel beside it,
   /// a tall window) widens the field of view so that it shows the picture's whole width, which
   /// the scene's camera frames.  The settings edited and saved keep the scene's field of view.
+  /// The transfer function's points in order of value.  While a point's value is being typed
+  /// or dragged the panel keeps the points in their places (re-sorting on every keystroke
+  /// moved the rest of the typing into another point: "1600" typed over 600 gave points 1 and
+  /// 1600); frames and saves use them sorted.
+  static render::RenderSettings sorted_tf(render::RenderSettings s) {
+    std::stable_sort(s.tf.points.begin(), s.tf.points.end(),
+                     [](const auto& a, const auto& b) { return a.value < b.value; });
+    return s;
+  }
+
   render::RenderSettings shown(render::RenderSettings s) const {
     const float view = float(s.width) / float(s.height);
     const float own = float(scene_.settings.width) / float(std::max(1, scene_.settings.height));
@@ -252,7 +262,7 @@ class Viewer {
     // The picking attachments only while a paint tool is active: orbiting frames are only looked
     // at (render(s, false) saves about a sixth of a frame on llvmpipe).
     try {
-      frame_ = r_.render(shown(s_), tool_ != Tool::orbit || want_picks_);
+      frame_ = r_.render(shown(sorted_tf(s_)), tool_ != Tool::orbit || want_picks_);
       frame_view_ = render::PaintView{shown(s_).camera, s_.width, s_.height};
       drawn_ = s_;
     } catch (const InputError& e) {
@@ -264,7 +274,7 @@ class Viewer {
       s_ = drawn_;
       s_.width = w;
       s_.height = h;
-      frame_ = r_.render(shown(s_), tool_ != Tool::orbit || want_picks_);
+      frame_ = r_.render(shown(sorted_tf(s_)), tool_ != Tool::orbit || want_picks_);
     }
     if (frame_.bake_ms > 0) last_bake_ms_ = frame_.bake_ms;
     release_egl();
@@ -376,11 +386,14 @@ class Viewer {
     if (status_.rfind("warning: ", 0) == 0) status_.clear();  // an earlier stroke's, not this one's
     const render::Frame& picks = picks_for(op.layer);
     op.view = view ? *view : &picks == &layer_frame_ ? layer_view_ : frame_view_;
-    for (const std::string& w : render::apply_paint(paint_, s_, picks, op)) {
+    bool painted = true;
+    for (const std::string& w : render::apply_paint(paint_, s_, picks, op, &painted)) {
       status_ = "warning: " + w;
       if (!args_.script.empty()) std::cerr << "warning: " << w << "\n";  // a script run's log
     }
-    ops_.push_back(std::move(op));
+    last_op_ = op;
+    // A stroke that painted nothing (off the object) is not kept: replaying it would only warn.
+    if (painted) ops_.push_back(std::move(op));
     paint_changed_ = true;
     changed(false);
   }
@@ -411,7 +424,7 @@ class Viewer {
     if (layer_frame_view_ != view_generation_ || layer_frame_layer_ != layer) {
       glfwMakeContextCurrent(nullptr);
       try {
-        layer_frame_ = r_.render(shown(*t), true);
+        layer_frame_ = r_.render(shown(sorted_tf(*t)), true);
         layer_view_ = render::PaintView{shown(*t).camera, t->width, t->height};
       } catch (...) {
         release_egl();
@@ -462,7 +475,7 @@ class Viewer {
   }
 
   void save(const fs::path& p) {
-    render::RenderSettings saved = s_;  // the window's size is not the scene's
+    render::RenderSettings saved = sorted_tf(s_);  // the window's size is not the scene's
     saved.width = scene_.settings.width;
     saved.height = scene_.settings.height;
     render::save_scene(p, scene_, saved, base_paint_, &ops_);
@@ -517,7 +530,7 @@ class Viewer {
       push_undo();
       last_ = to_image(io.MousePos);
       stroke({last_});
-      stroke_ = ops_.back();
+      stroke_ = last_op_;
     } else if (painting && stroke_ && ImGui::IsMouseDown(ImGuiMouseButton_Left) &&
                (d.x != 0 || d.y != 0)) {
       const auto p = to_image(io.MousePos);
@@ -654,11 +667,8 @@ class Viewer {
       pts.push_back(p);
       ch = true;
     }
-    if (ch) {
-      std::stable_sort(pts.begin(), pts.end(),
-                       [](const auto& a, const auto& b) { return a.value < b.value; });
-      changed();
-    }
+    if (ch) changed();
+    if (!ImGui::IsAnyItemActive()) s_ = sorted_tf(std::move(s_));  // the edit is done
   }
 
   void layers_panel() {
@@ -791,8 +801,20 @@ class Viewer {
       stroke(pl);
     } else if (c == "label") {
       if (l.rest.empty()) fail("label needs X Y TEXT");
+      const float x = num(1), y = num(2);
       push_undo();
-      label(num(1), num(2), l.rest);
+      try {
+        label(x, y, l.rest);
+      } catch (const render::LabelMissed& e) {
+        // Said and passed over, as a click off the object is: the session goes on.
+        undo_.pop_back();
+        undo_ops_.pop_back();
+        std::cerr << "warning: " << args_.script << ": line " << l.number << ": " << e.reason()
+                  << "\n";
+        status_ = "warning: " + e.reason();
+      } catch (const InputError& e) {
+        fail(e.reason());
+      }
     } else if (c == "orbit") {
       orbit(num(1), num(2));
     } else if (c == "zoom") {
@@ -833,6 +855,7 @@ class Viewer {
   std::vector<std::size_t> undo_ops_;          ///< ops_.size() at each undo step
   std::optional<render::PaintOp> stroke_;      ///< the mouse stroke being drawn
   render::PaintView frame_view_, layer_view_;  ///< the views frame_ and layer_frame_ were drawn in
+  render::PaintOp last_op_;                    ///< the last operation applied, kept or not
   render::Frame frame_;
   bool want_picks_ = false;     ///< a script picked: frames keep their picking attachments
   render::Frame layer_frame_;   ///< picks on a deeper layer's surface (layer_picking)

@@ -793,7 +793,9 @@ TEST(Paint, BadPaintKeysExit2NamingTheKey) {
   EXPECT_EQ(v.exit_code, 2);
   EXPECT_NE(v.err.find("paint[0].view: expected {\"camera\""), std::string::npos) << v.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
-  // A label where the picture has no surface: the scene file and the operation's key named.
+  // A label where the picture has no surface: a warning naming the scene file and the
+  // operation's key, and the picture is still rendered (a scene whose camera or transfer
+  // function changed since it was painted must still open).
   test::write_file(dir / "off.json", R"({"volume": {"phantom": "onion", "size": 24},
     "uvw": {"analytic": "onion"}, "size": [64, 64],
     "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}],
@@ -801,11 +803,12 @@ TEST(Paint, BadPaintKeysExit2NamingTheKey) {
     "paint": [{"op": "brush", "polyline": [[32, 32]]}, {"op": "label", "at": [2, 2], "text": "x"}]})");
   const auto off = test::run_cli("render " + test::quoted(dir / "off.json") + " -o " +
                                  test::quoted(dir / "x.png"));
-  EXPECT_EQ(off.exit_code, 2);
-  EXPECT_NE(off.err.find("off.json: paint[1]: label \"x\" at [2, 2]: no parametrized surface"),
+  EXPECT_EQ(off.exit_code, 0) << off.err;
+  EXPECT_NE(off.err.find("off.json: paint[1]: label \"x\" at [2, 2]: no parametrized surface at "
+                         "this pixel: not written"),
             std::string::npos)
       << off.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "x.png"));
 }
 
 }  // namespace

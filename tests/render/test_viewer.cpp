@@ -189,6 +189,7 @@ TEST(Viewer, StrokesFromTwoViewsAreSavedEditable) {
   test::write_file(dir / "script.txt",
                    "frames 2\ntool brush\ncolor 0 0 1 1\nradius 5\nstroke 60 60 100 60\n"
                    "frames 1\norbit 40 0\nframes 2\ncolor 1 0 0 1\nstroke 80 40 80 80\n"
+                   "stroke 2 2 10 2\ntool label\nlabel 2 2 Off\n"
                    "frames 1\nsave\nquit\n");
   const std::string view =
       " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI " view ";
@@ -196,6 +197,11 @@ TEST(Viewer, StrokesFromTwoViewsAreSavedEditable) {
                           "scene.json --script script.txt --window-size 320x240"
                           " --save-as saved.json > out.txt 2> err.txt";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << test::read_file(dir / "err.txt");
+  // The stroke and the label off the object (the corner is background) are said and not
+  // kept; the session goes on to save.
+  const std::string err = test::read_file(dir / "err.txt");
+  EXPECT_NE(err.find("nothing painted"), std::string::npos) << err;
+  EXPECT_NE(err.find("script.txt: line 13: label \"Off\""), std::string::npos) << err;
   const Scene saved = load_scene(dir / "saved.json");
   ASSERT_EQ(saved.paint.size(), 2u);
   ASSERT_TRUE(saved.paint[0].view && saved.paint[1].view);

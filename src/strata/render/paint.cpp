@@ -372,7 +372,7 @@ std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const
   const std::string where =
       "label \"" + op.text + "\" at [" + std::to_string(x) + ", " + std::to_string(y) + "]";
   const Pick pk = pick_at(f, x, y);
-  if (!pk.hit) throw InputError("paint", where + ": no parametrized surface at this pixel");
+  if (!pk.hit) throw LabelMissed("paint", where + ": no parametrized surface at this pixel");
   const int L = op.layer >= 0 ? op.layer : pk.layer;
   if (L < 0 || L >= int(s.layers.size()))
     throw InputError("paint", where + ": no texture layer there (give \"layer\")");
@@ -428,7 +428,7 @@ std::vector<std::string> apply_label(PaintSet& p, const RenderSettings& s, const
       if (meshed[i] < 6 || texels_under(f, px, py, float(p.size)) < 1.0f)
         for_footprint(f, px, py, q, p.size, 0.5f, [&](int tx, int ty) { cover_at(tx, ty, a); });
     }
-  if (written == 0) throw InputError("paint", where + ": the text covers no pixel of the layer");
+  if (written == 0) throw LabelMissed("paint", where + ": the text covers no pixel of the layer");
   LayerPaint& lp = layer_paint(p, s.layers, L);
   for (int ty = 0; ty < p.size; ++ty)
     for (int tx = 0; tx < p.size; ++tx) {
@@ -494,17 +494,20 @@ std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& lay
 }
 
 std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks,
-                                     const PaintOp& op) {
+                                     const PaintOp& op, bool* painted) {
+  if (painted) *painted = true;
   if (op.layer >= int(s.layers.size()))
     throw InputError("paint", "layer " + std::to_string(op.layer) + " does not exist (" +
                                   std::to_string(s.layers.size()) + " texture layers)");
   if (op.kind == PaintKind::label) return apply_label(p, s, picks, op);
-  // A label off the object is an error (its text would be lost); a stroke off it paints
+  // A label off the object throws LabelMissed (its text would be lost); a stroke off it paints
   // nothing, which is said rather than passed over in silence.
-  if (!apply_stroke(p, s, picks, op))
+  if (!apply_stroke(p, s, picks, op)) {
+    if (painted) *painted = false;
     return {std::string(op.kind == PaintKind::cutaway ? "cutaway" : "brush stroke") +
             " reaches no parametrized surface" + (op.layer >= 0 ? " of its layer" : "") +
             " at this camera: nothing " + (op.kind == PaintKind::cutaway ? "cut" : "painted")};
+  }
   return {};
 }
 
@@ -556,6 +559,9 @@ std::vector<std::string> apply_paint(PaintSet& p, Renderer& r, const RenderSetti
       if (before_each) before_each(i);
       for (const std::string& w : apply_paint(p, vs, picks, ops[i]))
         warnings.push_back("paint[" + std::to_string(i) + "]: " + w);
+    } catch (const LabelMissed& e) {
+      // The scene still opens: its camera or transfer function may have changed since.
+      warnings.push_back("paint[" + std::to_string(i) + "]: " + e.reason() + ": not written");
     } catch (const InputError& e) {
       // The scene's key, as its parse errors name it.
       throw InputError("paint[" + std::to_string(i) + "]", e.reason());

@@ -19,6 +19,7 @@
 #include "strata/render/image.h"
 #include "strata/render/renderer.h"
 #include "strata/render/settings.h"
+#include "strata/util/error.h"
 
 namespace strata::render {
 
@@ -75,13 +76,22 @@ struct PaintOp {
 /// (-1 for the others).
 std::vector<Image> paint_array(const PaintSet& p, std::vector<TextureLayer>& layers);
 
-/// Applies one operation, picking through `picks` (a frame rendered with `s`).  InputError when a
-/// label's pixel has no surface or layer to write on; strokes skip pixels without one.  Returns
-/// warnings: a label written where an earlier cutaway removed its layer (the pick does not
+/// A label whose pixel has no parametrized surface, or whose text covers no pixel of its layer:
+/// nothing is written.  The viewer says so and goes on; a scene's replay (apply_paint of its
+/// operations) warns, since a camera or transfer function changed since painting can cause it
+/// and the scene must still open.
+struct LabelMissed : InputError {
+  using InputError::InputError;
+};
+
+/// Applies one operation, picking through `picks` (a frame rendered with `s`).  LabelMissed when
+/// a label's pixel has no surface or layer to write on; strokes skip pixels without one.
+/// `painted`, when given, says whether anything was written (false: a stroke off the object).
+/// Returns warnings: a label written where an earlier cutaway removed its layer (the pick does not
 /// depend on the paint, so it lands on the layer that no longer shows), and a
 /// stroke that reaches no texel at all (drawn off the object).
 std::vector<std::string> apply_paint(PaintSet& p, const RenderSettings& s, const Frame& picks,
-                                     const PaintOp& op);
+                                     const PaintOp& op, bool* painted = nullptr);
 
 /// The settings of the picking frame for an operation on texture layer `layer` (-1: the layer
 /// picked at each pixel): `s`, with the hit threshold raised to the layer's lowest intensity

@@ -475,6 +475,7 @@ class Viewer {
   }
 
   void save(const fs::path& p) {
+    end_stroke();  // a save during a held drag keeps the stroke whole, as one operation
     render::RenderSettings saved = sorted_tf(s_);  // the window's size is not the scene's
     saved.width = scene_.settings.width;
     saved.height = scene_.settings.height;

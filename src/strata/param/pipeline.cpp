@@ -97,8 +97,8 @@ std::vector<std::string> quality_warnings(const ParamVolume& p) {
   std::vector<std::string> out;
   // What the quality figures mean for the picture, where they are far from what the shared
   // scans and the phantoms give (flipped: the phantoms 0.2 %, the cranium and the tooth 1-6 %,
-  // headsq closed by 2 11.5 %, whose textures fold visibly; every
-  // layer's uv covering the square).
+  // headsq 0.2-0.6 %; the brain-skull masks at full resolution 21-43 %, whose outer surface's
+  // <u,v> folds; every layer's uv covering the square).
   const ParamQuality& q = p.quality;
   // Where the frame is flipped, <u,v> runs mirrored or w runs against the depth.  A 2D texture
   // on a surface depends only on that surface's own map (strata eval counts its flipped

@@ -117,17 +117,16 @@ class Viewer {
     paint_ = base_paint_ = data_.paint;
     // The scene's operations, each an undo step, kept with their views: a save writes them
     // back as operations (the camera may have moved by then), so that they stay editable.
-    ops_ = scene_.paint;
+    std::vector<render::PaintOp> loaded = scene_.paint;
     const render::PaintView scene_view{scene_.settings.camera, scene_.settings.width,
                                        scene_.settings.height};
-    for (auto& op : ops_)
+    for (auto& op : loaded)
       if (!op.view) op.view = scene_view;
     try {
       for (const std::string& w :
-           render::apply_paint(paint_, r_, scene_.settings, ops_, [&](std::size_t i) {
-             undo_.push_back(paint_);
-             undo_ops_.push_back(i);
-             if (undo_.size() > 32) undo_.erase(undo_.begin()), undo_ops_.erase(undo_ops_.begin());
+           render::apply_paint(paint_, r_, scene_.settings, loaded, [&](std::size_t i) {
+             push_undo();
+             ops_.push_back(loaded[i]);
            }))
         std::cerr << "warning: " << a.scene << ": " << w << "\n";
     } catch (const InputError& e) {

@@ -38,6 +38,18 @@ std::string onion_scene(const std::string& texture) {
          texture + R"(", "scale": [4, 2]}]})";
 }
 
+/// Runs `strata view SCENE --script SCRIPT --window-size 320x240 --save-as SAVE_AS` in `dir`
+/// under Xvfb, stdout to LOG.txt and stderr to LOG.err; the exit status.
+int view_session(const test::ScratchDir& dir, const std::string& scene, const std::string& script,
+                 const std::string& save_as, const std::string& log) {
+  const std::string cmd = "cd " + test::quoted(dir.path()) +
+                          " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
+                          " view " +
+                          scene + " --script " + script + " --window-size 320x240 --save-as " +
+                          save_as + " > " + log + ".txt 2> " + log + ".err";
+  return std::system(cmd.c_str());
+}
+
 TEST(Viewer, ScriptedSessionUnderXvfb) {
   REQUIRE_XVFB();
   test::ScratchDir dir;
@@ -51,12 +63,8 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
                    "orbit 15 0\nframes 2\n"
                    "save\nscreenshot " +
                        (dir / "shot.png").string() + "\nframes 1\nquit\n");
-  const std::string cmd = "cd " + test::quoted(dir.path()) +
-                          " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
-                          " view scene.json --script script.txt --window-size 320x240"
-                          " --save-as saved.json > out.txt 2> err.txt";
-  const int rc = std::system(cmd.c_str());
-  ASSERT_EQ(rc, 0) << cmd;
+  ASSERT_EQ(view_session(dir, "scene.json", "script.txt", "saved.json", "out"), 0)
+      << test::read_file(dir / "out.err");
   // pick: the sphere's middle is its outer surface (w about 1, texture layer 0), the corner is
   // background.
   const std::string out = test::read_file(dir / "out.txt");
@@ -191,15 +199,11 @@ TEST(Viewer, StrokesFromTwoViewsAreSavedEditable) {
                    "frames 1\norbit 40 0\nframes 2\ncolor 1 0 0 1\nstroke 80 40 80 80\n"
                    "stroke 2 2 10 2\ntool label\nlabel 2 2 Off\n"
                    "frames 1\nsave\nquit\n");
-  const std::string view =
-      " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI " view ";
-  const std::string cmd = "cd " + test::quoted(dir.path()) + view +
-                          "scene.json --script script.txt --window-size 320x240"
-                          " --save-as saved.json > out.txt 2> err.txt";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << test::read_file(dir / "err.txt");
+  ASSERT_EQ(view_session(dir, "scene.json", "script.txt", "saved.json", "out"), 0)
+      << test::read_file(dir / "out.err");
   // The stroke and the label off the object (the corner is background) are said and not
   // kept; the session goes on to save.
-  const std::string err = test::read_file(dir / "err.txt");
+  const std::string err = test::read_file(dir / "out.err");
   EXPECT_NE(err.find("nothing painted"), std::string::npos) << err;
   EXPECT_NE(err.find("script.txt: line 13: label \"Off\""), std::string::npos) << err;
   const Scene saved = load_scene(dir / "saved.json");
@@ -222,10 +226,8 @@ TEST(Viewer, StrokesFromTwoViewsAreSavedEditable) {
   EXPECT_GT(differ, 100u);
   // Reopened: undo takes the last stroke back, the first stays.
   test::write_file(dir / "undo.txt", "frames 1\nundo\nsave\nquit\n");
-  const std::string again = "cd " + test::quoted(dir.path()) + view +
-                            "saved.json --script undo.txt --window-size 320x240"
-                            " --save-as undone.json > out2.txt 2> err2.txt";
-  ASSERT_EQ(std::system(again.c_str()), 0) << test::read_file(dir / "err2.txt");
+  ASSERT_EQ(view_session(dir, "saved.json", "undo.txt", "undone.json", "out2"), 0)
+      << test::read_file(dir / "out2.err");
   const Scene undone = load_scene(dir / "undone.json");
   ASSERT_EQ(undone.paint.size(), 1u);
   EXPECT_EQ(undone.paint[0].color, saved.paint[0].color);

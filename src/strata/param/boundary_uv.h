@@ -130,10 +130,8 @@ struct BoundaryUv {
   std::vector<SeamSideUv> seam_sides;          ///< per seam path
   double relative_residual = 0;                ///< worst |b - A x| / |b| over the two solves
   std::size_t islands = 0;                     ///< free vertices pinned (see above)
-  /// Forked trees: seam nodes whose turns the tour's spread changed from the paths' angles, and
-  /// the spread left (visits apart on the tour, summed over the seam's neighbours; 1.).
+  /// Forked trees: seam nodes whose turns the tour's spread changed from the paths' angles (1.).
   std::size_t seam_nodes_reordered = 0;
-  std::size_t tour_spread = 0;
   std::size_t separated_springs = 0;  ///< left out across thin structures (separate_sides)
 };
 

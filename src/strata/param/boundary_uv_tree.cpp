@@ -330,7 +330,6 @@ BoundaryUv tree_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& o
     if (!changed) break;
   }
   require_tour();
-  r.tour_spread = best_spread;
   for (std::size_t i = 0; i < seam.nodes.size(); ++i)
     r.seam_nodes_reordered += rot[i] != angle_rot[i];
   std::vector<Visit> visits(V);

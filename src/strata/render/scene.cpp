@@ -165,6 +165,13 @@ UvwSource parse_uvw(const Node& n, const std::filesystem::path& base) {
   return u;
 }
 
+/// "size": [width, height], each in [1, max].
+std::array<int, 2> parse_size(const Node& sz, int max) {
+  sz.require_array();
+  if (sz.size() != 2) sz.fail("expected [width, height]");
+  return {sz[0].integer(1, max), sz[1].integer(1, max)};
+}
+
 void parse_camera(const Node& n, Camera& c) {
   n.require_object({"azimuth", "elevation", "distance", "fov", "ortho", "ortho_height", "target"});
   if (n.has("azimuth")) c.azimuth_deg = n["azimuth"].f();
@@ -370,11 +377,9 @@ PaintOp parse_paint_op(const Node& n) {
       v.fail("expected {\"camera\": {...}, \"size\": [width, height]}");
     PaintView pv;
     parse_camera(v["camera"], pv.camera);
-    const Node sz = v["size"];
-    sz.require_array();
-    if (sz.size() != 2) sz.fail("expected [width, height]");
-    pv.width = sz[0].integer(1, 16384);  // a viewer's window at --render-scale 2 on HiDPI
-    pv.height = sz[1].integer(1, 16384);
+    const auto [w, h] = parse_size(v["size"], 16384);  // a window at --render-scale 2, HiDPI
+    pv.width = w;
+    pv.height = h;
     op.view = pv;
   }
   return op;
@@ -507,11 +512,9 @@ Scene parse_scene(const json& j, const std::string& name, const std::filesystem:
   if (root.has("light")) parse_light(root["light"], r.light);
   if (root.has("background")) r.background = root["background"].floats<4>(0, 1);
   if (root.has("size")) {
-    const Node sz = root["size"];
-    sz.require_array();
-    if (sz.size() != 2) sz.fail("expected [width, height]");
-    r.width = sz[0].integer(1, 8192);
-    r.height = sz[1].integer(1, 8192);
+    const auto [w, h] = parse_size(root["size"], 8192);
+    r.width = w;
+    r.height = h;
   }
   if (root.has("sample_distance")) r.sample_distance = root["sample_distance"].f(0.01, 16);
   if (root.has("filter"))

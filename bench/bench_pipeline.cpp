@@ -28,6 +28,7 @@ struct Scan {
   bool hold_cut_uv = false;          ///< ParamOptions::hold_cut_uv (the paper's reading of step 3)
   bool skeleton_from_layer = false;  ///< PipelineOptions::skeleton_from_layer
   bool turns_by_angle = false;       ///< BoundaryUvOptions::choose_turns off (before session 18)
+  bool search_open = false;          ///< --skeleton-open auto (skeleton_open: the first radius)
 };
 
 void row(const std::filesystem::path& shared, const Scan& s) {
@@ -55,15 +56,23 @@ void row(const std::filesystem::path& shared, const Scan& s) {
   opt.param.hold_cut_uv = s.hold_cut_uv;
   opt.skeleton_from_layer = s.skeleton_from_layer;
   opt.param.boundary.choose_turns = !s.turns_by_angle;
+  opt.search_open = s.search_open;
   const PipelineResult r = parametrize_volume(outer_mask, {layer}, opt);
+  std::string name = s.name;
+  if (s.search_open) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, ": radius %d of %zu tried, the others' steps 1-3 %.2f s",
+                  r.skeleton_open, r.opening_tries.size(), r.seconds_search);
+    name += buf;
+  }
   const ParamVolume& p = r.param;
   std::size_t voxels = 0;
   for (auto x : outer_mask.data) voxels += x;
   std::printf(
       "| %s | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %ld | %.3f | %.2e | %.4f | %.3f |\n",
-      s.name.c_str(), voxels, r.seconds_skeleton, r.seconds_cut, p.seconds_boundary_uv,
+      name.c_str(), voxels, r.seconds_skeleton, r.seconds_cut, p.seconds_boundary_uv,
       p.seconds_relax, p.seconds_adapt + p.seconds_quality,
-      r.seconds_skeleton + r.seconds_cut + r.seconds_param, peak_rss_mib(),
+      r.seconds_skeleton + r.seconds_cut + r.seconds_param + r.seconds_search, peak_rss_mib(),
       p.layers.empty() ? 0.0 : p.layers[0].w, p.quality.relative_residual,
       p.quality.flipped_fraction, p.quality.w_monotone_fraction);
 }
@@ -92,6 +101,20 @@ int main(int argc, char** argv) {
                3,
                3,
                2});
+  // Beside it, the radius chosen by the search (strata parametrize's default): the search's
+  // tries cost their steps 1-3; its fold judges the outer surface alone.
+  row(shared, {"the same, --skeleton-open auto",
+               "cranium-ct/cranium.nhdr",
+               "iso:-142",
+               "iso:226",
+               {.largest = true, .fill_cavities = true, .close_radius = 6},
+               3,
+               0,
+               2,
+               false,
+               false,
+               false,
+               true});
   row(shared, {"tooth CT (iso:500 --largest --fill-cavities; iso:750, layer close 3)",
                "tooth-ct/tooth.nhdr",
                "iso:500",

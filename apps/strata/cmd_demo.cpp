@@ -44,10 +44,11 @@ struct DemoArgs {
   std::string output = "demo-out", scan;
   OuterArgs outer;
   std::vector<std::string> layers;
-  int layer_close = 0, skeleton_open = 0;
-  std::string downsample = "1";  // N or auto (parse_downsample)
-  int size = 96;                 ///< the hand phantom's; the others get 2/3 of it (at least 40)
-  int image = 256;               ///< pixels per side of every image
+  int layer_close = 0;
+  std::string skeleton_open = "auto";  // R or auto (add_skeleton_open_option)
+  std::string downsample = "1";        // N or auto (parse_downsample)
+  int size = 96;    ///< the hand phantom's; the others get 2/3 of it (at least 40)
+  int image = 256;  ///< pixels per side of every image
 };
 
 // The 2D texture array of every panel (TextureLayer::texture indexes it; Gallery fills it).
@@ -147,7 +148,7 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   o.volume = mask_volume(om.mask, layers);
   downsample_inputs(om, layers, a.outer, a.scan);
   PipelineOptions opt;
-  opt.skeleton.open_radius = a.skeleton_open;
+  apply_skeleton_open(a.skeleton_open, opt);
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, opt, bar.callback(), om.downsample);
   bar.finish();
@@ -683,9 +684,7 @@ Run add_demo(CLI::App& app, const Globals& g) {
       ->check(layer_spec_check());
   sub->add_option("--layer-close", a->layer_close, "Close the scan's layers by this radius")
       ->check(CLI::Range(0, 64));
-  sub->add_option("--skeleton-open", a->skeleton_open,
-                  "Compute the scan's skeleton of the outer mask opened by this radius")
-      ->check(CLI::Range(0, 64));
+  add_skeleton_open_option(sub, a->skeleton_open, "the scan's outer mask");
   add_downsample_option(sub, a->downsample,
                         "Parametrize the scan on a grid N times coarser (rendered at full "
                         "resolution); auto: the smallest N whose potential field fits in memory");

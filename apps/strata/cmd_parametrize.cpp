@@ -33,7 +33,8 @@ struct ParamArgs {
   std::string springs = "hooke", solver = "pcg";
   bool no_adapt = false, json = false;
   int layer_close = 0;
-  std::string downsample = "1";  // N or auto (parse_downsample)
+  std::string downsample = "1";        // N or auto (parse_downsample)
+  std::string skeleton_open = "auto";  // R or auto (PipelineOptions::search_open)
   double max_memory_mib = 0;
 };
 
@@ -53,6 +54,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   a.opt.param.relax.threads = a.opt.skeleton.threads;  // one --threads for every stage
   a.opt.param.boundary.threads = a.opt.skeleton.threads;
   a.opt.skeleton.max_bytes = static_cast<std::size_t>(a.max_memory_mib * 1024.0 * 1024.0);
+  apply_skeleton_open(a.skeleton_open, a.opt);
   std::error_code ec;
   // The starter scene's object volume: the scan blanked outside the object when every spec is
   // an isovalue above the outer one, else (masks, labels, ranges) the cleaned masks, as strata
@@ -200,7 +202,8 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
                   {"hold_cut_uv", a.opt.param.hold_cut_uv},
                   {"order", a.opt.skeleton.order},
                   {"divergence_percent", a.opt.skeleton.divergence_percent},
-                  {"skeleton_open", a.opt.skeleton.open_radius},
+                  {"skeleton_open", r.skeleton_open},
+                  {"skeleton_open_auto", a.opt.search_open},
                   {"skeleton_from_layer", a.opt.skeleton_from_layer},
                   {"tolerance", a.opt.param.relax.tolerance}};
   const nlohmann::ordered_json report = pipeline_report(r);
@@ -236,13 +239,29 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   // The pipeline's seconds are steps 1-5; reading, classifying and writing come on top.
   std::printf(" (%.1f s in all, with reading, classifying and writing)\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  // The search's tries, one line each: why a smaller opening was not kept.
+  if (!r.opening_tries.empty()) {
+    std::cout << "  skeleton: --skeleton-open " << r.skeleton_open << ", chosen by auto:\n";
+    for (const OpeningTry& t : r.opening_tries) {
+      char buf[96];
+      if (t.failure.empty())
+        std::snprintf(buf, sizeof buf, "%zu branch%s, outer surface folded %.1f %%", t.branches,
+                      t.branches == 1 ? "" : "es", 100 * t.outer_folded);
+      // A failure's own hint (a larger --skeleton-open ...) is what the search did.
+      std::string why = t.failure;
+      if (const auto hint = why.rfind(" ("); hint != std::string::npos && why.back() == ')')
+        why.erase(hint);
+      std::cout << "    radius " << t.radius << ": " << (t.failure.empty() ? buf : why) << "\n";
+    }
+  }
   for (const auto& l : j["layers"])
     std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
               << ", uv coverage " << l["uv_coverage"].get<double>() << "\n";
   std::cout << "  quality: relative residual " << q.relative_residual << ", flipped fraction "
             << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels; "
             << q.flipped_near_surfaces << " of the " << q.near_surface_voxels
-            << " within 2 voxels of the surfaces), w monotone " << q.w_monotone_fraction << "\n";
+            << " within 2 voxels of the surfaces), outer surface folded " << q.outer_folded
+            << ", w monotone " << q.w_monotone_fraction << "\n";
   if (!a.scene.empty()) {
     std::cout << "  scene: " << a.scene << " (the object's volume in " << scene.volume.string()
               << "): strata render " << a.scene << " -o picture.png, or strata view " << a.scene
@@ -325,9 +344,7 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_option("--divergence", a->opt.skeleton.divergence_percent,
                   "Percentage of low-divergence seeds for level 1")
       ->check(CLI::Range(0.0, 100.0));
-  sub->add_option("--skeleton-open", a->opt.skeleton.open_radius,
-                  "Compute the skeleton of the outer mask opened by this radius (voxels)")
-      ->check(CLI::Range(0, 64));
+  add_skeleton_open_option(sub, a->skeleton_open, "the outer mask");
   sub->add_option("--threads", a->opt.skeleton.threads, "Threads (0: all cores); same output")
       ->check(CLI::Range(0, 256));
   sub->add_flag("--json", a->json, "Print the report as JSON");

@@ -262,6 +262,22 @@ void add_downsample_option(CLI::App* sub, std::string& text, const std::string& 
           ""));
 }
 
+void add_skeleton_open_option(CLI::App* sub, std::string& text, const std::string& what) {
+  sub->add_option("--skeleton-open", text,
+                  "Compute the skeleton of " + what +
+                      " opened by this radius (voxels).  auto: the smallest of 0, 2, 4, 6, 8, "
+                      "12, 16 whose seam tree and outer surface map (steps 1-3) succeed "
+                      "without folding over more than 5 % of the surface")
+      ->type_name("R|auto")
+      ->default_str("auto")
+      ->check(CLI::IsMember({"auto"}) | CLI::Range(0, 64));
+}
+
+void apply_skeleton_open(const std::string& text, PipelineOptions& opt) {
+  opt.search_open = text == "auto";
+  opt.skeleton.open_radius = opt.search_open ? 0 : std::stoi(text);
+}
+
 int parse_downsample(const std::string& text) {
   if (text == "auto") return 0;
   const bool digits =

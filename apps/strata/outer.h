@@ -101,6 +101,11 @@ PipelineResult parametrize_with_hint(const Mask& outer, const std::vector<LayerO
 /// box pass (shading without voxel steps).
 Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers);
 
+/// Adds --skeleton-open R|auto to `sub` (`text`: "auto" by default); apply_skeleton_open sets
+/// the pipeline's options from it (auto: PipelineOptions::search_open from radius 0).
+void add_skeleton_open_option(CLI::App* sub, std::string& text, const std::string& what);
+void apply_skeleton_open(const std::string& text, PipelineOptions& opt);
+
 /// Adds --seam-side L|R|A|P|S|I to `sub` (`letter`: empty by default, no preference).
 void add_seam_side_option(CLI::App* sub, std::string& letter);
 

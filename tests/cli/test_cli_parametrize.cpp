@@ -479,3 +479,52 @@ TEST(CliParametrize, ALabelOfALabelMapIsALayerAndAMaskOfOneSaysItMergesThem) {
   EXPECT_NE(r9.err.find("label:9:"), std::string::npos) << r9.err;
   EXPECT_NE(r9.err.find("from 0 to 2"), std::string::npos) << r9.err;
 }
+
+TEST(CliParametrize, SkeletonOpenAutoOpensUntilTheOuterSurfaceDoesNotFold) {
+  // The brain-skull masks on the grid half as fine: the skeleton of the masks as they are forks
+  // at the neck, where the scan cut the head flat, and the outer surface's map folds there; the
+  // default (auto) opens the mask for the skeleton until it does not.
+  STRATA_REQUIRE_SHARED_DATA();
+  ScratchDir dir;
+  const auto d = strata::test::shared_data() / "brain-skull-labels";
+  const std::string base =
+      "parametrize " + q(d / "BrainSkull.nrrd") +
+      " --outer label:1 --close 20 --downsample 2 --layer mask:" + q(d / "Brain.nrrd") + " --json";
+  const auto ra = run_cli(base + " -o " + q(dir / "a.uvw.nrrd"));
+  ASSERT_EQ(ra.exit_code, 0) << ra.err;
+  const auto a = nlohmann::json::parse(ra.out);
+  const auto& tries = a["skeleton"]["open_tries"];
+  ASSERT_GE(tries.size(), 2u) << tries;
+  EXPECT_EQ(tries[0]["radius"], 0);
+  const int chosen = a["skeleton"]["open_radius"].get<int>();
+  EXPECT_EQ(tries.back()["radius"], chosen);
+  EXPECT_EQ(a["options"]["skeleton_open"], chosen);
+  EXPECT_TRUE(a["options"]["skeleton_open_auto"].get<bool>());
+  // Every try before the chosen one failed or folded over the limit; the chosen one did not.
+  for (std::size_t i = 0; i + 1 < tries.size(); ++i)
+    EXPECT_TRUE(tries[i].contains("failure") ||
+                tries[i]["outer_surface_folded"].get<double>() > 0.05)
+        << tries[i];
+  EXPECT_LE(tries.back()["outer_surface_folded"].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(a["quality"]["outer_surface_folded"].get<double>(),
+                   tries.back()["outer_surface_folded"].get<double>());
+  // What the search saves the picture from: the mask's own skeleton (radius 0) folds the frames
+  // near the surfaces at least twice as often.
+  const auto r0 = run_cli(base + " --skeleton-open 0 -o " + q(dir / "z.uvw.nrrd"));
+  ASSERT_EQ(r0.exit_code, 0) << r0.err;
+  const auto z = nlohmann::json::parse(r0.out);
+  EXPECT_TRUE(z["skeleton"]["open_tries"].empty());
+  EXPECT_FALSE(z["options"]["skeleton_open_auto"].get<bool>());
+  if (!tries[0].contains("failure")) {
+    EXPECT_DOUBLE_EQ(z["quality"]["outer_surface_folded"].get<double>(),
+                     tries[0]["outer_surface_folded"].get<double>());
+  }
+  EXPECT_GT(z["quality"]["flipped_near_surfaces"].get<double>(),
+            2 * a["quality"]["flipped_near_surfaces"].get<double>());
+  EXPECT_LT(a["quality"]["flipped_near_surfaces"].get<double>(), 0.05);
+  // Neither a radius nor auto: one line, exit 2, nothing written.
+  const auto rb = run_cli(base + " --skeleton-open wide -o " + q(dir / "b.uvw.nrrd"));
+  EXPECT_EQ(rb.exit_code, 2);
+  EXPECT_NE(rb.err.find("--skeleton-open"), std::string::npos) << rb.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.uvw.nrrd"));
+}

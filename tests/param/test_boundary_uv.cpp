@@ -234,6 +234,38 @@ TEST(BoundaryUv, NoFlippedTrianglesOnTheSphereEquator) {
       << pos << " vs " << neg;
 }
 
+TEST(BoundaryUv, SurfaceFoldCountsAMirroredCap) {
+  // The sphere's map does not fold; with (u, v) swapped (a mirror) on a cap away from the seam,
+  // the fold is the cap's share of the measured voxels, give or take its rim.
+  const Case& c = sphere();
+  BoundaryUv r = boundary_uv(c.mask, c.cut);
+  EXPECT_LT(r.folded_fraction, 0.02);
+  ASSERT_GT(r.fold_voxels, r.voxels.size() / 2);
+  const Frame f = frame_of(c.cut);
+  double radius = 0;
+  for (const auto& v : r.voxels) {
+    const Vec3 d = sub(to_vec(v), f.centre);
+    radius = std::max(radius, std::sqrt(dot(d, d)));
+  }
+  std::size_t cap = 0;
+  for (std::size_t i = 0; i < r.voxels.size(); ++i)
+    if (dot(sub(to_vec(r.voxels[i]), f.centre), f.e2) > 0.5 * radius) {
+      std::swap(r.uv[i][0], r.uv[i][1]);
+      ++cap;
+    }
+  const double share = double(cap) / double(r.voxels.size());
+  ASSERT_GT(share, 0.15);
+  ASSERT_LT(share, 0.35);
+  const SurfaceFold fold = surface_fold(c.mask, c.cut, r);
+  EXPECT_NEAR(fold.fraction, share, 0.05) << cap << " of " << r.voxels.size();
+  // The forked seam tree of the hand does not fold either.
+  const Case h = make_case(PhantomKind::hand, 64);
+  ASSERT_GT(h.cut.seam.paths.size(), 2u);
+  EXPECT_LT(boundary_uv(h.mask, h.cut).folded_fraction, 0.05);
+  // A uv of another surface is refused.
+  EXPECT_THROW(surface_fold(h.mask, h.cut, r), InputError);
+}
+
 TEST(BoundaryUv, Deterministic) {
   // One thread or two (the u and v systems at once): the same bits.  A sphere large enough for
   // the CG path (over 20,000 free surface voxels; smaller systems are factorized directly).

@@ -411,6 +411,79 @@ BoundaryUv single_path_uv(const Mask& outer, const Cut& cut, const BoundaryUvOpt
 
 }  // namespace
 
+SurfaceFold surface_fold(const Mask& outer, const Cut& cut, const BoundaryUv& uv) {
+  using namespace uv_detail;
+  const Geometry& g = outer.geom;
+  SurfaceIndex surf = index_surface(outer);
+  const std::size_t N = surf.voxels.size();
+  if (uv.uv.size() != N) throw InputError("boundary uv", "the uv is not of this outer surface");
+  std::vector<char> on_seam(N, 0);
+  for (const auto& path : cut.seam.paths)
+    for (const Index3& v : path.voxels)
+      if (const std::int32_t s = surf.at(v); s >= 0) on_seam[std::size_t(s)] = 1;
+  const std::vector<std::uint16_t> kept = kept_offsets(cut.lattice, surf.of_voxel);
+  const std::vector<Vec3> outside = outside_directions(outer, surf.voxels);
+  const auto& offs = spring_offsets();
+  std::size_t pos = 0, neg = 0;
+  for (std::size_t p = 0; p < N; ++p) {
+    if (on_seam[p]) continue;
+    const Vec3& n0 = outside[p];
+    const double nl = std::sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]);
+    if (!(nl > 0)) continue;
+    const Vec3 n{n0[0] / nl, n0[1] / nl, n0[2] / nl};
+    // Tangent basis (t1, t2, n) right-handed: t1 across the axis least aligned with n.
+    const int least = std::fabs(n[0]) <= std::fabs(n[1]) && std::fabs(n[0]) <= std::fabs(n[2])
+                          ? 0
+                          : (std::fabs(n[1]) <= std::fabs(n[2]) ? 1 : 2);
+    Vec3 e{0, 0, 0};
+    e[least] = 1;
+    Vec3 t1{n[1] * e[2] - n[2] * e[1], n[2] * e[0] - n[0] * e[2], n[0] * e[1] - n[1] * e[0]};
+    const double tl = std::sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
+    for (auto& c : t1) c /= tl;
+    const Vec3 t2{n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2],
+                  n[0] * t1[1] - n[1] * t1[0]};
+    // Sums of a a^T and du a^T, a the neighbour's tangent-plane offset (world units).
+    double aa[2][2] = {{0, 0}, {0, 0}}, ua[2][2] = {{0, 0}, {0, 0}};
+    const Index3& vp = surf.voxels[p];
+    for (std::size_t o = 0; o < offs.size(); ++o)
+      for (const int sign : {1, -1}) {
+        const Index3 vq{vp[0] + sign * offs[o][0], vp[1] + sign * offs[o][1],
+                        vp[2] + sign * offs[o][2]};
+        const std::int32_t q = surf.at(vq);
+        if (q < 0 || on_seam[std::size_t(q)]) continue;
+        // The spring p -> p + offset is kept at p's bit, p - offset -> p at q's.
+        const bool is_kept = sign > 0 ? (kept[p] >> o & 1u) : (kept[std::size_t(q)] >> o & 1u);
+        if (!is_kept || opposite_sides(outside[p], outside[std::size_t(q)])) continue;
+        const Vec3 d{double(sign * offs[o][0]) * g.spacing[0],
+                     double(sign * offs[o][1]) * g.spacing[1],
+                     double(sign * offs[o][2]) * g.spacing[2]};
+        const double a[2] = {d[0] * t1[0] + d[1] * t1[1] + d[2] * t1[2],
+                             d[0] * t2[0] + d[1] * t2[1] + d[2] * t2[2]};
+        const double du[2] = {uv.uv[std::size_t(q)][0] - uv.uv[p][0],
+                              uv.uv[std::size_t(q)][1] - uv.uv[p][1]};
+        for (int r = 0; r < 2; ++r)
+          for (int c = 0; c < 2; ++c) {
+            aa[r][c] += a[r] * a[c];
+            ua[r][c] += du[r] * a[c];
+          }
+      }
+    // J = ua aa^-1; aa is positive definite where the offsets span the plane, so the sign of
+    // det J is that of det ua.
+    const double det_aa = aa[0][0] * aa[1][1] - aa[0][1] * aa[1][0];
+    const double tr_aa = aa[0][0] + aa[1][1];
+    if (!(det_aa > 1e-3 * tr_aa * tr_aa)) continue;
+    const double det_ua = ua[0][0] * ua[1][1] - ua[0][1] * ua[1][0];
+    if (det_ua > 0)
+      ++pos;
+    else if (det_ua < 0)
+      ++neg;
+  }
+  SurfaceFold f;
+  f.voxels = pos + neg;
+  f.fraction = f.voxels ? double(std::min(pos, neg)) / double(f.voxels) : 0.0;
+  return f;
+}
+
 BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOptions& opt) {
   if (opt.virtual_layers < 0 || opt.virtual_layers > 64)
     throw InputError("boundary uv", "virtual_layers must be in [0, 64]");
@@ -422,8 +495,12 @@ BoundaryUv boundary_uv(const Mask& outer, const Cut& cut, const BoundaryUvOption
   if (!(opt.stretch_exponent > 0 && opt.stretch_exponent <= 4))
     throw InputError("boundary uv", "stretch_exponent must be in (0, 4]");
   if (cut.seam.paths.empty()) throw InputError("boundary uv", "the seam tree has no path");
-  if (cut.seam.paths.size() == 1) return single_path_uv(outer, cut, opt);
-  return uv_detail::tree_uv(outer, cut, opt);
+  BoundaryUv r = cut.seam.paths.size() == 1 ? single_path_uv(outer, cut, opt)
+                                            : uv_detail::tree_uv(outer, cut, opt);
+  const SurfaceFold fold = surface_fold(outer, cut, r);
+  r.folded_fraction = fold.fraction;
+  r.fold_voxels = fold.voxels;
+  return r;
 }
 
 }  // namespace strata

@@ -133,7 +133,24 @@ struct BoundaryUv {
   /// Forked trees: seam nodes whose turns the tour's spread changed from the paths' angles (1.).
   std::size_t seam_nodes_reordered = 0;
   std::size_t separated_springs = 0;  ///< left out across thin structures (separate_sides)
+  /// The outer surface's own fold (surface_fold below), measured as the step ends.
+  double folded_fraction = 0;
+  std::size_t fold_voxels = 0;  ///< surface voxels it was measured at
 };
+
+/// How much of the outer surface's map folds over: at every surface voxel off the seam, the
+/// least-squares Jacobian of (u, v) against the tangent plane (outward normal from the voxel's
+/// background neighbours) over its surface-graph neighbours off the seam (kept springs, not
+/// across a thin structure); `fraction` is the share of those voxels whose Jacobian's sign is
+/// the minority's.  A fork's wrong turn or a cut that does not open its sides mirrors whole
+/// regions of the square; the voxels' uvw frames near the surface (ParamQuality's
+/// flipped_near_surfaces) then flip with it, so this figure judges a seam tree from step 3
+/// alone, before the relaxation (PipelineOptions::auto_skeleton_open).
+struct SurfaceFold {
+  double fraction = 0;
+  std::size_t voxels = 0;  ///< measured (with at least two independent neighbour directions)
+};
+SurfaceFold surface_fold(const Mask& outer, const Cut& cut, const BoundaryUv& uv);
 
 /// Throws InputError("boundary uv", ...) when the seam tree has no path, a seam voxel is not on
 /// the outer surface, the Euler tour of a forked tree does not close, or an option is out of

@@ -161,7 +161,7 @@ double skeleton_outside_fraction(const SkeletonTree& skeleton, const Mask& regio
 
 ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const Cut& cut,
                         const std::vector<LayerOfInterest>& layers, const ParamOptions& opt,
-                        const ProgressFn& progress) {
+                        const ProgressFn& progress, const BoundaryUv* step3) {
   const Geometry& g = outer.geom;
   const SpringLattice& lat = cut.lattice;
   if (!lat.geom.same_grid(g) || lat.mass_of_voxel.size() != g.voxel_count())
@@ -185,10 +185,15 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   // Step 3: the outer surface.
   auto t0 = Clock::now();
   report("boundary uv", 0);
-  const BoundaryUv buv = boundary_uv(outer, cut, opt.boundary);
+  BoundaryUv computed;
+  if (!step3) computed = boundary_uv(outer, cut, opt.boundary);
+  const BoundaryUv& buv = step3 ? *step3 : computed;
+  if (buv.voxels.size() != buv.uv.size() || buv.seam_sides.size() != cut.seam.paths.size())
+    throw InputError("parametrize", "step 3's uv is not of this cut");
   pv.quality.boundary_residual = buv.relative_residual;
   pv.quality.separated_springs = buv.separated_springs;
   pv.quality.seam_nodes_reordered = buv.seam_nodes_reordered;
+  pv.quality.outer_folded = buv.folded_fraction;
   pv.quality.outer_uv_coverage = coverage(buv.uv);
   report("boundary uv", 1);
   pv.seconds_boundary_uv = seconds_since(t0);

@@ -92,7 +92,8 @@ struct ParamQuality {
   double boundary_residual = 0;          ///< step 3's solve
   std::size_t separated_springs = 0;     ///< step 3: surface springs left out across thin parts
   std::size_t seam_nodes_reordered = 0;  ///< step 3: forks whose turns the tour spread chose
-  std::size_t islands = 0;               ///< components pinned by the relaxation (relax.h)
+  double outer_folded = 0;  ///< step 3: the outer surface's map folded over (surface_fold)
+  std::size_t islands = 0;  ///< components pinned by the relaxation (relax.h)
   int iterations = 0;
 };
 
@@ -123,10 +124,12 @@ struct ParamVolume {
 /// `cut` the volumetric cut of `outer`.  Throws InputError when a layer is not on the outer's grid,
 /// is empty inside the outer mask, has a user w outside (0, 1), or the layers' w are not nested
 /// in order of the regions' sizes.  Reports progress("boundary uv" | "relax" | "quality", f).
-/// Deterministic.
+/// Deterministic.  `step3`: step 3's result for this outer mask and cut where the caller has
+/// already computed it with opt.boundary (the pipeline's search for a skeleton opening does);
+/// else it is computed here.
 ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const Cut& cut,
                         const std::vector<LayerOfInterest>& layers, const ParamOptions& opt = {},
-                        const ProgressFn& progress = {});
+                        const ProgressFn& progress = {}, const BoundaryUv* step3 = nullptr);
 
 /// The region a layer of interest encloses inside the outer object: the outer voxels that the
 /// outer object's background cannot reach without crossing `region` (6-connected).  Unlike

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
+#include <string>
 
 #include "strata/cut/seam_tree.h"
 #include "strata/util/atomic_file.h"
@@ -22,6 +24,94 @@ std::size_t count_inside(const Mask& region, const Mask& outer) {
   for (std::size_t i = 0; i < region.data.size() && i < outer.data.size(); ++i)
     n += region.data[i] && outer.data[i];
   return n;
+}
+
+/// PipelineOptions::search_open: steps 1-3 per radius until one's outer surface folds at most
+/// opt.fold_limit; fills r's skeleton, cut, skeleton_open, opening_tries and seconds, and `step3`
+/// with the kept radius's boundary uv.
+void search_opening(const Mask& outer, const Mask& skeleton_of, const PipelineOptions& opt,
+                    const ProgressFn& progress, PipelineResult& r, BoundaryUv& step3,
+                    double& seconds_step3) {
+  std::vector<int> radii{opt.skeleton.open_radius};
+  for (const int x : opt.open_radii)
+    if (x > radii.back()) radii.push_back(x);
+  struct Kept {
+    SkeletonResult skeleton;
+    Cut cut;
+    BoundaryUv uv;
+    double s_skeleton = 0, s_cut = 0, s_uv = 0;
+  };
+  std::optional<Kept> best;
+  double all_seconds = 0;
+  std::string last_failure;
+  for (const int radius : radii) {
+    const std::string prefix = "skeleton-open " + std::to_string(radius) + ": ";
+    const ProgressFn named = progress ? ProgressFn([&](std::string_view stage, double f) {
+      progress(prefix + std::string(stage), f);
+    })
+                                      : ProgressFn{};
+    OpeningTry t;
+    t.radius = radius;
+    Kept k;
+    const auto start = Clock::now();
+    try {
+      SkeletonOptions so = opt.skeleton;
+      so.open_radius = radius;
+      auto t0 = Clock::now();
+      k.skeleton = curve_skeleton(skeleton_of, so, named);
+      k.s_skeleton = seconds_since(t0);
+      t.branches = k.skeleton.tree.branches.size();
+      t0 = Clock::now();
+      k.cut = volumetric_cut(outer, k.skeleton.tree, opt.cut, named);
+      k.s_cut = seconds_since(t0);
+      t0 = Clock::now();
+      if (named) named("boundary uv", 0);
+      k.uv = boundary_uv(outer, k.cut, opt.param.boundary);
+      if (named) named("boundary uv", 1);
+      k.s_uv = seconds_since(t0);
+      t.outer_folded = k.uv.folded_fraction;
+    } catch (const MemoryLimitError&) {
+      throw;  // a larger radius needs the same field
+    } catch (const InputError& e) {
+      t.failure = e.what();
+      last_failure = e.what();
+    }
+    t.seconds = seconds_since(start);
+    all_seconds += t.seconds;
+    r.opening_tries.push_back(t);
+    if (!t.failure.empty()) {
+      // An opening that removes the object removes it at every larger radius too.
+      if (t.failure.find("removes the whole object") != std::string::npos) break;
+      continue;
+    }
+    if (!best || k.uv.folded_fraction < best->uv.folded_fraction) {
+      best = std::move(k);
+      r.skeleton_open = radius;
+    }
+    if (best->uv.folded_fraction <= opt.fold_limit) break;
+  }
+  if (!best) {
+    std::string tried;
+    for (const auto& t : r.opening_tries)
+      tried += (tried.empty() ? "" : ", ") + std::to_string(t.radius);
+    throw InputError("--skeleton-open auto", "no opening radius of " + tried +
+                                                 " gave a seam tree; the last: " + last_failure);
+  }
+  if (best->uv.folded_fraction > opt.fold_limit) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "--skeleton-open auto: no radius kept the outer surface's map from folding "
+                  "over more than %.0f %%; radius %d, the least folded (%.0f %%), is used",
+                  100 * opt.fold_limit, r.skeleton_open, 100 * best->uv.folded_fraction);
+    r.warnings.push_back(buf);
+  }
+  r.skeleton = std::move(best->skeleton);
+  r.cut = std::move(best->cut);
+  step3 = std::move(best->uv);
+  r.seconds_skeleton = best->s_skeleton;
+  r.seconds_cut = best->s_cut;
+  seconds_step3 = best->s_uv;
+  r.seconds_search = all_seconds - best->s_skeleton - best->s_cut - best->s_uv;
 }
 
 }  // namespace
@@ -46,14 +136,21 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
   if (opt.skeleton_from_layer && !inner)
     throw InputError("--skeleton-from-layer", "needs at least one layer of interest");
 
+  if (opt.skeleton_from_layer) r.skeleton_source = inner->name;
+  const Mask& skeleton_of = opt.skeleton_from_layer ? inner_region : outer;
   auto t0 = Clock::now();
-  if (opt.skeleton_from_layer) {
-    r.skeleton = curve_skeleton(inner_region, opt.skeleton, progress);
-    r.skeleton_source = inner->name;
+  BoundaryUv step3;
+  double seconds_step3 = 0;
+  if (!opt.search_open) {
+    r.skeleton = curve_skeleton(skeleton_of, opt.skeleton, progress);
+    r.skeleton_open = opt.skeleton.open_radius;
+    r.seconds_skeleton = seconds_since(t0);
+    t0 = Clock::now();
+    r.cut = volumetric_cut(outer, r.skeleton.tree, opt.cut, progress);
+    r.seconds_cut = seconds_since(t0);
   } else {
-    r.skeleton = curve_skeleton(outer, opt.skeleton, progress);
+    search_opening(outer, skeleton_of, opt, progress, r, step3, seconds_step3);
   }
-  r.seconds_skeleton = seconds_since(t0);
   if (inner) {
     r.skeleton_outside_innermost = skeleton_outside_fraction(r.skeleton.tree, inner_region);
     if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
@@ -84,11 +181,10 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
     }
   }
   t0 = Clock::now();
-  r.cut = volumetric_cut(outer, r.skeleton.tree, opt.cut, progress);
-  r.seconds_cut = seconds_since(t0);
-  t0 = Clock::now();
-  r.param = parametrize(outer, r.skeleton.tree, r.cut, layers, opt.param, progress);
-  r.seconds_param = seconds_since(t0);
+  r.param = parametrize(outer, r.skeleton.tree, r.cut, layers, opt.param, progress,
+                        opt.search_open ? &step3 : nullptr);
+  if (opt.search_open) r.param.seconds_boundary_uv = seconds_step3;
+  r.seconds_param = seconds_since(t0) + (opt.search_open ? seconds_step3 : 0.0);
   for (auto& w : quality_warnings(r.param)) r.warnings.push_back(std::move(w));
   return r;
 }
@@ -97,8 +193,9 @@ std::vector<std::string> quality_warnings(const ParamVolume& p) {
   std::vector<std::string> out;
   // What the quality figures mean for the picture, where they are far from what the shared
   // scans and the phantoms give (flipped: the phantoms 0.2 %, the cranium and the tooth 1-6 %,
-  // headsq 0.2-0.6 %; the brain-skull masks at full resolution 21-43 %, whose outer surface's
-  // <u,v> folds; every layer's uv covering the square).
+  // headsq 0.2-0.6 %; the brain-skull masks at full resolution 21-43 % with --skeleton-open 6,
+  // whose outer surface's <u,v> folds, 1.4 % with the search's 8; every layer's uv covering the
+  // square).
   const ParamQuality& q = p.quality;
   // Where the frame is flipped, <u,v> runs mirrored or w runs against the depth.  A 2D texture
   // on a surface depends only on that surface's own map (strata eval counts its flipped
@@ -149,48 +246,62 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
   for (const auto& path : r.cut.seam.paths)
     seam_paths.push_back({{"a", path.a}, {"b", path.b}, {"voxels", path.voxels.size()}});
   const SkeletonTree& t = r.skeleton.tree;
-  return json{{"layers", layers},
-              {"skeleton",
-               {{"source", r.skeleton_source},
-                {"nodes", t.nodes.size()},
-                {"leaves", t.leaves()},
-                {"forks", t.forks()},
-                {"branches", t.branches.size()},
-                {"voxels_outside_innermost_layer", r.skeleton_outside_innermost}}},
-              {"seam_tree",
-               {{"nodes", seam_nodes},
-                {"paths", seam_paths},
-                {"length_voxels", r.cut.seam.length},
-                {"isomorphic", r.cut.isomorphic}}},
-              {"cut",
-               {{"triangles", r.cut.geometry.triangles.size()},
-                {"springs_total", r.cut.lattice.springs_total},
-                {"springs_cut", r.cut.lattice.springs_cut},
-                {"voxels_next_to_cut", p.cut_adjacent}}},
-              {"quality",
-               {{"relative_residual", q.relative_residual},
-                {"boundary_relative_residual", q.boundary_residual},
-                {"separated_springs", q.separated_springs},
-                {"seam_nodes_reordered", q.seam_nodes_reordered},
-                {"flipped_fraction", q.flipped_fraction},
-                {"jacobian_voxels", q.jacobian_voxels},
-                {"flipped_near_surfaces", q.flipped_near_surfaces},
-                {"near_surface_voxels", q.near_surface_voxels},
-                {"w_monotone_fraction", q.w_monotone_fraction},
-                {"islands", q.islands},
-                {"solver_iterations", q.iterations}}},
-              {"warnings", r.warnings},
-              {"seconds",
-               {{"skeleton", r.seconds_skeleton},
-                {"cut", r.seconds_cut},
-                {"boundary_uv", p.seconds_boundary_uv},
-                {"relax", p.seconds_relax},
-                {"relax_uv", p.seconds_relax_uv},
-                {"relax_w", p.seconds_relax_w},
-                {"linear_solves", p.seconds_solve},
-                {"w_adaption", p.seconds_adapt},
-                {"quality", p.seconds_quality},
-                {"total", r.seconds_skeleton + r.seconds_cut + r.seconds_param}}}};
+  json tries = json::array();
+  for (const OpeningTry& o : r.opening_tries) {
+    json j{{"radius", o.radius}, {"seconds", o.seconds}};
+    if (o.failure.empty())
+      j["branches"] = o.branches, j["outer_surface_folded"] = o.outer_folded;
+    else
+      j["failure"] = o.failure;
+    tries.push_back(j);
+  }
+  return json{
+      {"layers", layers},
+      {"skeleton",
+       {{"source", r.skeleton_source},
+        {"nodes", t.nodes.size()},
+        {"leaves", t.leaves()},
+        {"forks", t.forks()},
+        {"branches", t.branches.size()},
+        {"open_radius", r.skeleton_open},
+        {"open_tries", tries},
+        {"voxels_outside_innermost_layer", r.skeleton_outside_innermost}}},
+      {"seam_tree",
+       {{"nodes", seam_nodes},
+        {"paths", seam_paths},
+        {"length_voxels", r.cut.seam.length},
+        {"isomorphic", r.cut.isomorphic}}},
+      {"cut",
+       {{"triangles", r.cut.geometry.triangles.size()},
+        {"springs_total", r.cut.lattice.springs_total},
+        {"springs_cut", r.cut.lattice.springs_cut},
+        {"voxels_next_to_cut", p.cut_adjacent}}},
+      {"quality",
+       {{"relative_residual", q.relative_residual},
+        {"boundary_relative_residual", q.boundary_residual},
+        {"separated_springs", q.separated_springs},
+        {"seam_nodes_reordered", q.seam_nodes_reordered},
+        {"outer_surface_folded", q.outer_folded},
+        {"flipped_fraction", q.flipped_fraction},
+        {"jacobian_voxels", q.jacobian_voxels},
+        {"flipped_near_surfaces", q.flipped_near_surfaces},
+        {"near_surface_voxels", q.near_surface_voxels},
+        {"w_monotone_fraction", q.w_monotone_fraction},
+        {"islands", q.islands},
+        {"solver_iterations", q.iterations}}},
+      {"warnings", r.warnings},
+      {"seconds",
+       {{"skeleton", r.seconds_skeleton},
+        {"cut", r.seconds_cut},
+        {"boundary_uv", p.seconds_boundary_uv},
+        {"relax", p.seconds_relax},
+        {"relax_uv", p.seconds_relax_uv},
+        {"relax_w", p.seconds_relax_w},
+        {"linear_solves", p.seconds_solve},
+        {"w_adaption", p.seconds_adapt},
+        {"quality", p.seconds_quality},
+        {"opening_search", r.seconds_search},
+        {"total", r.seconds_skeleton + r.seconds_cut + r.seconds_param + r.seconds_search}}}};
 }
 
 void write_surface_uv_vtp(const std::filesystem::path& path, const Mask& outer,

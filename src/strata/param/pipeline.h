@@ -27,6 +27,26 @@ struct PipelineOptions {
   /// handle) before any work.  False only where the caller has just checked the same mask (the
   /// CLI does, with hints that name its options).
   bool check_genus0 = true;
+  /// Choose step 1's opening radius for this object (strata parametrize --skeleton-open auto):
+  /// steps 1-3 with skeleton.open_radius, then with each larger radius of open_radii in turn,
+  /// until one gives a seam tree, a cut and an outer surface whose map folds over (surface_fold)
+  /// at most fold_limit.  Small radii keep the skeleton's branches; where the skeleton tree
+  /// forks close together, or its leaves end on a face that the scan's field of view cut flat
+  /// (the brain-skull masks at the neck), the seam tree fails or the map folds (44 % there at
+  /// radius 6, 1 % at 8).  If no radius meets the limit, the least folded is kept (with a
+  /// warning); if none gives a seam tree, the last failure is thrown, naming every radius's.
+  bool search_open = false;
+  std::vector<int> open_radii{0, 2, 4, 6, 8, 12, 16};
+  double fold_limit = 0.05;
+};
+
+/// One radius tried by the search for a skeleton opening (PipelineOptions::search_open).
+struct OpeningTry {
+  int radius = 0;
+  std::string failure;      ///< the error of steps 1-3 ("" where they succeeded)
+  double outer_folded = 0;  ///< step 3's surface_fold where they succeeded
+  std::size_t branches = 0;
+  double seconds = 0;
 };
 
 struct PipelineResult {
@@ -36,13 +56,19 @@ struct PipelineResult {
   std::string skeleton_source = "outer";  ///< "outer" or the innermost layer's name
   double skeleton_outside_innermost = 0;  ///< fraction of skeleton voxels outside it
   std::vector<std::string> warnings;
-  double seconds_skeleton = 0, seconds_cut = 0, seconds_param = 0;
+  /// The opening radius step 1 used (the search's choice, or skeleton.open_radius), and the
+  /// search's tries in order (empty without the search).
+  int skeleton_open = 0;
+  std::vector<OpeningTry> opening_tries;
+  /// The chosen radius's steps; seconds_search: the search's other tries.
+  double seconds_skeleton = 0, seconds_cut = 0, seconds_param = 0, seconds_search = 0;
 };
 
 /// Steps 1-5 on `outer`, a genus-0 mask (checked unless opt.check_genus0 is false), with the
 /// layers of interest on its grid.  Progress stages, in order: "potential field", "critical
 /// points", "pathlines", "skeleton tree" (step 1), "seam tree", "cut geometry", "cut lattice"
-/// (step 2), "boundary uv" (step 3), "relax" (steps 4-5), "quality"; each ends at 1.  The
+/// (step 2), "boundary uv" (step 3), "relax" (steps 4-5), "quality"; each ends at 1 (with
+/// search_open, steps 1-3's stages are named "skeleton-open R: STAGE" for each radius R).  The
 /// callback's calls never overlap (progress.h); throwing from it cancels.  Throws InputError
 /// (MemoryLimitError for the memory limit) for input the pipeline cannot parametrize: another
 /// topology, a layer that is not nested, a skeleton or cut that fails on this object.

@@ -241,27 +241,32 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
               std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   // The search's tries, one line each: why a smaller opening was not kept.
   if (!r.opening_tries.empty()) {
-    std::cout << "  skeleton: --skeleton-open " << r.skeleton_open << ", chosen by auto:\n";
+    std::cout << "  skeleton: --skeleton-open " << r.skeleton_open;
+    if (om.downsample > 1 && r.skeleton_open > 0)  // the radius is in the coarse grid's voxels
+      std::cout << " (coarse voxels: " << r.skeleton_open * om.downsample << " of the scan's)";
+    std::cout << ", chosen by auto:\n";
     for (const OpeningTry& t : r.opening_tries) {
       char buf[96];
       if (t.failure.empty())
-        std::snprintf(buf, sizeof buf, "%zu branch%s, outer surface folded %.1f %%", t.branches,
-                      t.branches == 1 ? "" : "es", 100 * t.outer_folded);
-      // A failure's own hint (a larger --skeleton-open ...) is what the search did.
-      std::string why = t.failure;
-      if (const auto hint = why.rfind(" ("); hint != std::string::npos && why.back() == ')')
-        why.erase(hint);
-      std::cout << "    radius " << t.radius << ": " << (t.failure.empty() ? buf : why) << "\n";
+        std::snprintf(buf, sizeof buf, "%s, outer surface folded %.1f %%",
+                      t.branches == 0   ? "one node"
+                      : t.branches == 1 ? "1 branch"
+                                        : (std::to_string(t.branches) + " branches").c_str(),
+                      100 * t.outer_folded);
+      std::cout << "    radius " << t.radius << ": " << (t.failure.empty() ? buf : t.failure)
+                << "\n";
     }
   }
   for (const auto& l : j["layers"])
     std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
               << ", uv coverage " << l["uv_coverage"].get<double>() << "\n";
-  std::cout << "  quality: relative residual " << q.relative_residual << ", flipped fraction "
-            << q.flipped_fraction << " (of " << q.jacobian_voxels << " voxels; "
-            << q.flipped_near_surfaces << " of the " << q.near_surface_voxels
-            << " within 2 voxels of the surfaces), outer surface folded " << q.outer_folded
-            << ", w monotone " << q.w_monotone_fraction << "\n";
+  // Percentages, as the search's lines and the warnings give them (the report keeps fractions).
+  std::printf(
+      "  quality: relative residual %.3g, flipped %.1f %% of %zu voxels (%.1f %% of the %zu "
+      "within 2 voxels of the surfaces), outer surface folded %.1f %%, w monotone %.1f %%\n",
+      q.relative_residual, 100 * q.flipped_fraction, q.jacobian_voxels,
+      100 * q.flipped_near_surfaces, q.near_surface_voxels, 100 * q.outer_folded,
+      100 * q.w_monotone_fraction);
   if (!a.scene.empty()) {
     std::cout << "  scene: " << a.scene << " (the object's volume in " << scene.volume.string()
               << "): strata render " << a.scene << " -o picture.png, or strata view " << a.scene
@@ -344,7 +349,8 @@ Run add_parametrize(CLI::App& app, const Globals& g) {
   sub->add_option("--divergence", a->opt.skeleton.divergence_percent,
                   "Percentage of low-divergence seeds for level 1")
       ->check(CLI::Range(0.0, 100.0));
-  add_skeleton_open_option(sub, a->skeleton_open, "the outer mask");
+  add_skeleton_open_option(sub, a->skeleton_open,
+                           "the outer mask (the innermost layer with --skeleton-from-layer)");
   sub->add_option("--threads", a->opt.skeleton.threads, "Threads (0: all cores); same output")
       ->check(CLI::Range(0, 256));
   sub->add_flag("--json", a->json, "Print the report as JSON");

@@ -265,17 +265,40 @@ void add_downsample_option(CLI::App* sub, std::string& text, const std::string& 
 void add_skeleton_open_option(CLI::App* sub, std::string& text, const std::string& what) {
   sub->add_option("--skeleton-open", text,
                   "Compute the skeleton of " + what +
-                      " opened by this radius (voxels).  auto: the smallest of 0, 2, 4, 6, 8, "
-                      "12, 16 whose seam tree and outer surface map (steps 1-3) succeed "
-                      "without folding over more than 5 % of the surface")
+                      " opened by this radius (voxels of the grid parametrized).  auto: the "
+                      "smallest of 0, 2, 4, 6, 8, 12, 16 whose seam tree and outer surface map "
+                      "(steps 1-3) succeed without folding over more than 5 % of the surface "
+                      "(else the least folded, with a warning)")
       ->type_name("R|auto")
       ->default_str("auto")
-      ->check(CLI::IsMember({"auto"}) | CLI::Range(0, 64));
+      ->check(CLI::Validator(
+          [](std::string& t) {
+            try {
+              parse_skeleton_open(t);
+            } catch (const InputError& e) {
+              return e.reason();
+            }
+            return std::string();
+          },
+          ""));
+}
+
+int parse_skeleton_open(const std::string& text) {
+  if (text == "auto") return -1;
+  const bool digits =
+      !text.empty() && text.size() <= 2 &&
+      std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  const int n = digits ? std::stoi(text) : -1;
+  if (n < 0 || n > 64)
+    throw InputError("--skeleton-open",
+                     "'" + text + "' is neither a radius from 0 to 64 (voxels) nor auto");
+  return n;
 }
 
 void apply_skeleton_open(const std::string& text, PipelineOptions& opt) {
-  opt.search_open = text == "auto";
-  opt.skeleton.open_radius = opt.search_open ? 0 : std::stoi(text);
+  const int n = parse_skeleton_open(text);
+  opt.search_open = n < 0;
+  opt.skeleton.open_radius = std::max(0, n);
 }
 
 int parse_downsample(const std::string& text) {

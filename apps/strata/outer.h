@@ -105,6 +105,8 @@ Grid<float> mask_volume(const Mask& outer, const std::vector<LayerOfInterest>& l
 /// the pipeline's options from it (auto: PipelineOptions::search_open from radius 0).
 void add_skeleton_open_option(CLI::App* sub, std::string& text, const std::string& what);
 void apply_skeleton_open(const std::string& text, PipelineOptions& opt);
+/// --skeleton-open's radius: digits in [0, 64], or -1 for "auto".  InputError naming the option.
+int parse_skeleton_open(const std::string& text);
 
 /// Adds --seam-side L|R|A|P|S|I to `sub` (`letter`: empty by default, no preference).
 void add_seam_side_option(CLI::App* sub, std::string& letter);

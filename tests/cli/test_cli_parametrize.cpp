@@ -522,9 +522,17 @@ TEST(CliParametrize, SkeletonOpenAutoOpensUntilTheOuterSurfaceDoesNotFold) {
   EXPECT_GT(z["quality"]["flipped_near_surfaces"].get<double>(),
             2 * a["quality"]["flipped_near_surfaces"].get<double>());
   EXPECT_LT(a["quality"]["flipped_near_surfaces"].get<double>(), 0.05);
+  // The radius it chose, asked for: the same bytes.
+  const auto rc =
+      run_cli(base + " --skeleton-open " + std::to_string(chosen) + " -o " + q(dir / "c.uvw.nrrd"));
+  ASSERT_EQ(rc.exit_code, 0) << rc.err;
+  EXPECT_EQ(read_file(dir / "c.uvw.nrrd"), read_file(dir / "a.uvw.nrrd"));
   // Neither a radius nor auto: one line, exit 2, nothing written.
-  const auto rb = run_cli(base + " --skeleton-open wide -o " + q(dir / "b.uvw.nrrd"));
-  EXPECT_EQ(rb.exit_code, 2);
-  EXPECT_NE(rb.err.find("--skeleton-open"), std::string::npos) << rb.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "b.uvw.nrrd"));
+  for (const char* bad : {"wide", "0x10", "65", "-1", "2.5", "AUTO"}) {
+    const auto rb = run_cli(base + " --skeleton-open " + bad + " -o " + q(dir / "b.uvw.nrrd"));
+    EXPECT_EQ(rb.exit_code, 2) << bad;
+    EXPECT_NE(rb.err.find("is neither a radius from 0 to 64 (voxels) nor auto"), std::string::npos)
+        << rb.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "b.uvw.nrrd"));
+  }
 }

@@ -391,8 +391,89 @@ TEST(Pipeline, QualityFarFromTheScansIsAWarningThatSaysWhatItMeans) {
       << w[0];
   EXPECT_NE(w[0].find("flipped.nrrd"), std::string::npos) << w[0];
   EXPECT_NE(w[1].find("layer iso:750 covers 30 %"), std::string::npos) << w[1];
-  bad.quality.flipped_fraction = 0.10;  // at the limit: no warning
+  bad.quality.flipped_fraction = 0.08;  // at the limit: no warning
   EXPECT_EQ(quality_warnings(bad).size(), 1u);
+  // What it suggests is what the run has not done.
+  bad.quality.flipped_fraction = 0.2;
+  const std::string plain = quality_warnings(bad, {.has_layers = true})[0];
+  EXPECT_NE(plain.find("try another --skeleton-open"), std::string::npos) << plain;
+  EXPECT_NE(plain.find("--skeleton-from-layer"), std::string::npos) << plain;
+  const std::string searched =
+      quality_warnings(bad, {.has_layers = true, .searched_open = true, .skeleton_open = 4})[0];
+  EXPECT_NE(searched.find("a larger --skeleton-open than the 4 that auto chose"), std::string::npos)
+      << searched;
+  const std::string shell = quality_warnings(bad, {.has_layers = true, .inner_is_shell = true})[0];
+  EXPECT_EQ(shell.find("--skeleton-from-layer"), std::string::npos) << shell;
+  const std::string from =
+      quality_warnings(bad, {.has_layers = true, .skeleton_from_layer = true})[0];
+  EXPECT_NE(from.find("without --skeleton-from-layer"), std::string::npos) << from;
+  EXPECT_EQ(from.find("try --skeleton-from-layer"), std::string::npos) << from;
+  EXPECT_EQ(from.find(", --skeleton-from-layer"), std::string::npos) << from;
+}
+
+TEST(Pipeline, OpeningSearchKeepsTheLeastFoldedWhenNoneMeetsTheLimit) {
+  // A limit no map meets: every radius is tried until an opening removes the object (the
+  // ellipsoid's half axis is 8), the least folded is used, with a warning, and its result is
+  // the same as asking for that radius.
+  const Mask m = ellipsoid(16, 8);
+  PipelineOptions opt;
+  opt.search_open = true;
+  opt.fold_limit = -1;
+  opt.open_radii = {0, 2, 12, 16};
+  const PipelineResult r = parametrize_volume(m, {}, opt);
+  ASSERT_EQ(r.opening_tries.size(), 3u);  // 16 is not tried after 12 removed the object
+  EXPECT_TRUE(r.opening_tries[0].failure.empty()) << r.opening_tries[0].failure;
+  EXPECT_TRUE(r.opening_tries[1].failure.empty()) << r.opening_tries[1].failure;
+  EXPECT_EQ(r.opening_tries[2].failure, "skeleton: opening by 12 voxels removes the whole object");
+  const int least = r.opening_tries[0].outer_folded <= r.opening_tries[1].outer_folded ? 0 : 2;
+  EXPECT_EQ(r.skeleton_open, least);
+  EXPECT_NEAR(r.param.quality.outer_folded,
+              std::min(r.opening_tries[0].outer_folded, r.opening_tries[1].outer_folded), 0);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("radius " + std::to_string(least) + ", the least folded"),
+            std::string::npos)
+      << r.warnings[0];
+  PipelineOptions fixed;
+  fixed.skeleton.open_radius = least;
+  const PipelineResult f = parametrize_volume(m, {}, fixed);
+  EXPECT_TRUE(f.opening_tries.empty());
+  EXPECT_EQ(f.param.u, r.param.u);
+  EXPECT_EQ(f.param.w, r.param.w);
+  // The ellipsoid's own map meets the default limit at radius 0: one try, no warning.
+  PipelineOptions plain;
+  plain.search_open = true;
+  const PipelineResult p = parametrize_volume(m, {}, plain);
+  ASSERT_EQ(p.opening_tries.size(), 1u);
+  EXPECT_LE(p.opening_tries[0].outer_folded, plain.fold_limit);
+  EXPECT_TRUE(p.warnings.empty());
+}
+
+TEST(Pipeline, OpeningSearchDoesNotRetryABadOptionOrACancel) {
+  const Mask m = ellipsoid(16, 8);
+  PipelineOptions opt;
+  opt.search_open = true;
+  opt.param.boundary.virtual_layers = -1;
+  try {
+    parametrize_volume(m, {}, opt);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("virtual_layers"), std::string::npos) << e.what();
+  }
+  // A cancel from the callback is the caller's, not a radius's failure, even one worded as a
+  // failure the search would try past.
+  int calls = 0;
+  opt.param.boundary.virtual_layers = 1;
+  try {
+    parametrize_volume(m, {}, opt, [&](std::string_view stage, double) {
+      ++calls;
+      if (stage == "skeleton-open 0: seam tree")
+        throw InputError("seam tree", "cannot connect seam nodes: cancelled");
+    });
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "seam tree: cannot connect seam nodes: cancelled");
+  }
+  EXPECT_GT(calls, 0);
 }
 
 // The mixed cubic law (relax.h) in the <u, v> relaxation: still a valid map.  Its IRLS does not

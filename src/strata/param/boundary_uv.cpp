@@ -416,7 +416,10 @@ SurfaceFold surface_fold(const Mask& outer, const Cut& cut, const BoundaryUv& uv
   const Geometry& g = outer.geom;
   SurfaceIndex surf = index_surface(outer);
   const std::size_t N = surf.voxels.size();
-  if (uv.uv.size() != N) throw InputError("boundary uv", "the uv is not of this outer surface");
+  if (uv.uv.size() != N || uv.voxels.size() != N)
+    throw InputError("boundary uv", "the uv is not of this outer surface");
+  if (!cut.lattice.geom.same_grid(g) || cut.lattice.mass_of_voxel.size() != g.voxel_count())
+    throw InputError("boundary uv", "the cut lattice is not on the outer mask's grid");
   std::vector<char> on_seam(N, 0);
   for (const auto& path : cut.seam.paths)
     for (const Index3& v : path.voxels)
@@ -424,7 +427,7 @@ SurfaceFold surface_fold(const Mask& outer, const Cut& cut, const BoundaryUv& uv
   const std::vector<std::uint16_t> kept = kept_offsets(cut.lattice, surf.of_voxel);
   const std::vector<Vec3> outside = outside_directions(outer, surf.voxels);
   const auto& offs = spring_offsets();
-  std::size_t pos = 0, neg = 0;
+  std::size_t pos = 0, neg = 0, zero = 0;
   for (std::size_t p = 0; p < N; ++p) {
     if (on_seam[p]) continue;
     const Vec3& n0 = outside[p];
@@ -477,10 +480,12 @@ SurfaceFold surface_fold(const Mask& outer, const Cut& cut, const BoundaryUv& uv
       ++pos;
     else if (det_ua < 0)
       ++neg;
+    else
+      ++zero;  // collapsed: counted as folded, as the volume's flipped fraction does
   }
   SurfaceFold f;
-  f.voxels = pos + neg;
-  f.fraction = f.voxels ? double(std::min(pos, neg)) / double(f.voxels) : 0.0;
+  f.voxels = pos + neg + zero;
+  f.fraction = f.voxels ? double(std::min(pos, neg) + zero) / double(f.voxels) : 0.0;
   return f;
 }
 

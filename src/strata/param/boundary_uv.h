@@ -142,14 +142,15 @@ struct BoundaryUv {
 /// least-squares Jacobian of (u, v) against the tangent plane (outward normal from the voxel's
 /// background neighbours) over its surface-graph neighbours off the seam (kept springs, not
 /// across a thin structure); `fraction` is the share of those voxels whose Jacobian's sign is
-/// the minority's.  A fork's wrong turn or a cut that does not open its sides mirrors whole
-/// regions of the square; the voxels' uvw frames near the surface (ParamQuality's
-/// flipped_near_surfaces) then flip with it, so this figure judges a seam tree from step 3
-/// alone, before the relaxation (PipelineOptions::auto_skeleton_open).
+/// the minority's, or zero (a patch collapsed to a point in uv).  A fork's wrong turn or a cut that
+/// does not open its sides mirrors whole regions of the square; the voxels' uvw frames near the
+/// surface (ParamQuality's flipped_near_surfaces) then flip with it, so this figure judges a seam
+/// tree from step 3 alone, before the relaxation (PipelineOptions::search_open).
 struct SurfaceFold {
   double fraction = 0;
   std::size_t voxels = 0;  ///< measured (with at least two independent neighbour directions)
 };
+/// Throws InputError("boundary uv", ...) when `uv` or the cut's lattice is not of `outer`.
 SurfaceFold surface_fold(const Mask& outer, const Cut& cut, const BoundaryUv& uv);
 
 /// Throws InputError("boundary uv", ...) when the seam tree has no path, a seam voxel is not on

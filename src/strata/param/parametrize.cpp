@@ -188,8 +188,11 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
   BoundaryUv computed;
   if (!step3) computed = boundary_uv(outer, cut, opt.boundary);
   const BoundaryUv& buv = step3 ? *step3 : computed;
-  if (buv.voxels.size() != buv.uv.size() || buv.seam_sides.size() != cut.seam.paths.size())
-    throw InputError("parametrize", "step 3's uv is not of this cut");
+  bool of_this_cut =
+      buv.voxels.size() == buv.uv.size() && buv.seam_sides.size() == cut.seam.paths.size();
+  for (std::size_t p = 0; of_this_cut && p < buv.seam_sides.size(); ++p)
+    of_this_cut = buv.seam_sides[p].arc.size() == cut.seam.paths[p].voxels.size();
+  if (!of_this_cut) throw InputError("parametrize", "step 3's uv is not of this cut");
   pv.quality.boundary_residual = buv.relative_residual;
   pv.quality.separated_springs = buv.separated_springs;
   pv.quality.seam_nodes_reordered = buv.seam_nodes_reordered;

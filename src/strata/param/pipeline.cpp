@@ -26,92 +26,140 @@ std::size_t count_inside(const Mask& region, const Mask& outer) {
   return n;
 }
 
+/// Failures of steps 1-3 that another opening radius can change (a simpler skeleton tree, a seam
+/// tree that fits the surface); anything else (a bad option, a cancel) is no reason to retry.
+bool radius_dependent(const InputError& e) {
+  const std::string& s = e.subject();
+  const std::string& r = e.reason();
+  auto has = [&r](const char* t) { return r.find(t) != std::string::npos; };
+  if (s == "skeleton") return has("removes the whole object");
+  if (s == "seam tree")
+    return has("cannot connect seam nodes") || has("not isomorphic") || has("cannot place");
+  if (s == "cut") return has("splits the object");
+  if (s == "cut geometry") return true;
+  if (s == "boundary uv")
+    return has("Euler tour") || has("not on the outer surface") || has("visits a voxel twice");
+  return false;
+}
+
+/// A failure as the search reports it: without the advice to try a larger --skeleton-open (what
+/// the search does) that the errors carry.
+std::string search_reason(const InputError& e, int radius, const std::string& what) {
+  if (e.reason().find("removes the whole object") != std::string::npos)
+    return "skeleton: opening by " + std::to_string(radius) + " voxels removes the whole " + what;
+  std::string t = e.what();
+  // The seam tree's hint is a parenthesis at the end, the Euler tour's a clause.
+  if (const auto q = t.rfind(" (the outer surface is too narrow"); q != std::string::npos)
+    t.erase(q);
+  else if (const auto h = t.find("; try a larger --skeleton-open"); h != std::string::npos)
+    t.erase(h);
+  return t;
+}
+
 /// PipelineOptions::search_open: steps 1-3 per radius until one's outer surface folds at most
 /// opt.fold_limit; fills r's skeleton, cut, skeleton_open, opening_tries and seconds, and `step3`
-/// with the kept radius's boundary uv.
-void search_opening(const Mask& outer, const Mask& skeleton_of, const PipelineOptions& opt,
-                    const ProgressFn& progress, PipelineResult& r, BoundaryUv& step3,
-                    double& seconds_step3) {
+/// with the kept radius's boundary uv.  Only the try at hand is held (a try's lattice and
+/// surface are as large as the potential field's budget allows): where no radius meets the
+/// limit, the least folded one's steps 1-3 run again.
+void search_opening(const Mask& outer, const Mask& skeleton_of, const std::string& what,
+                    const PipelineOptions& opt, const ProgressFn& progress, PipelineResult& r,
+                    BoundaryUv& step3, double& seconds_step3) {
   std::vector<int> radii{opt.skeleton.open_radius};
   for (const int x : opt.open_radii)
     if (x > radii.back()) radii.push_back(x);
-  struct Kept {
+  struct Try {
     SkeletonResult skeleton;
     Cut cut;
     BoundaryUv uv;
     double s_skeleton = 0, s_cut = 0, s_uv = 0;
   };
-  std::optional<Kept> best;
-  double all_seconds = 0;
-  std::string last_failure;
-  for (const int radius : radii) {
+  bool cancelled = false;  // the caller's callback threw: passed on, never a radius's failure
+  auto run = [&](int radius) {
     const std::string prefix = "skeleton-open " + std::to_string(radius) + ": ";
     const ProgressFn named = progress ? ProgressFn([&](std::string_view stage, double f) {
-      progress(prefix + std::string(stage), f);
+      try {
+        progress(prefix + std::string(stage), f);
+      } catch (...) {
+        cancelled = true;
+        throw;
+      }
     })
                                       : ProgressFn{};
+    Try k;
+    SkeletonOptions so = opt.skeleton;
+    so.open_radius = radius;
+    auto t0 = Clock::now();
+    k.skeleton = curve_skeleton(skeleton_of, so, named);
+    k.s_skeleton = seconds_since(t0);
+    t0 = Clock::now();
+    k.cut = volumetric_cut(outer, k.skeleton.tree, opt.cut, named);
+    k.s_cut = seconds_since(t0);
+    t0 = Clock::now();
+    if (named) named("boundary uv", 0);
+    k.uv = boundary_uv(outer, k.cut, opt.param.boundary);
+    if (named) named("boundary uv", 1);
+    k.s_uv = seconds_since(t0);
+    return k;
+  };
+  std::optional<Try> kept;
+  int best_radius = -1;
+  double best_fold = 2, all_seconds = 0;
+  for (const int radius : radii) {
     OpeningTry t;
     t.radius = radius;
-    Kept k;
     const auto start = Clock::now();
+    std::optional<Try> k;
     try {
-      SkeletonOptions so = opt.skeleton;
-      so.open_radius = radius;
-      auto t0 = Clock::now();
-      k.skeleton = curve_skeleton(skeleton_of, so, named);
-      k.s_skeleton = seconds_since(t0);
-      t.branches = k.skeleton.tree.branches.size();
-      t0 = Clock::now();
-      k.cut = volumetric_cut(outer, k.skeleton.tree, opt.cut, named);
-      k.s_cut = seconds_since(t0);
-      t0 = Clock::now();
-      if (named) named("boundary uv", 0);
-      k.uv = boundary_uv(outer, k.cut, opt.param.boundary);
-      if (named) named("boundary uv", 1);
-      k.s_uv = seconds_since(t0);
-      t.outer_folded = k.uv.folded_fraction;
-    } catch (const MemoryLimitError&) {
-      throw;  // a larger radius needs the same field
+      k = run(radius);
+      t.branches = k->skeleton.tree.branches.size();
+      t.outer_folded = k->uv.folded_fraction;
     } catch (const InputError& e) {
-      t.failure = e.what();
-      last_failure = e.what();
+      // A memory limit holds at every radius (the field's box is the mask's); a cancel or a bad
+      // option is the caller's.
+      if (cancelled || dynamic_cast<const MemoryLimitError*>(&e) || !radius_dependent(e)) throw;
+      t.failure = search_reason(e, radius, what);
     }
     t.seconds = seconds_since(start);
     all_seconds += t.seconds;
     r.opening_tries.push_back(t);
-    if (!t.failure.empty()) {
+    if (!k) {
       // An opening that removes the object removes it at every larger radius too.
-      if (t.failure.find("removes the whole object") != std::string::npos) break;
+      if (t.failure.find("removes the whole") != std::string::npos) break;
       continue;
     }
-    if (!best || k.uv.folded_fraction < best->uv.folded_fraction) {
-      best = std::move(k);
-      r.skeleton_open = radius;
+    if (t.outer_folded < best_fold) best_fold = t.outer_folded, best_radius = radius;
+    if (t.outer_folded <= opt.fold_limit) {
+      kept = std::move(k);
+      break;
     }
-    if (best->uv.folded_fraction <= opt.fold_limit) break;
   }
-  if (!best) {
-    std::string tried;
+  if (best_radius < 0) {
+    std::string tries;
     for (const auto& t : r.opening_tries)
-      tried += (tried.empty() ? "" : ", ") + std::to_string(t.radius);
-    throw InputError("--skeleton-open auto", "no opening radius of " + tried +
-                                                 " gave a seam tree; the last: " + last_failure);
+      tries += (tries.empty() ? "" : "; ") + std::to_string(t.radius) + ": " + t.failure;
+    throw InputError("--skeleton-open auto",
+                     "no opening radius gave a seam tree (" + tries +
+                         "); a larger --close (a smoother surface) may help");
   }
-  if (best->uv.folded_fraction > opt.fold_limit) {
-    char buf[160];
+  if (!kept) {
+    char buf[200];
     std::snprintf(buf, sizeof buf,
                   "--skeleton-open auto: no radius kept the outer surface's map from folding "
                   "over more than %.0f %%; radius %d, the least folded (%.0f %%), is used",
-                  100 * opt.fold_limit, r.skeleton_open, 100 * best->uv.folded_fraction);
+                  100 * opt.fold_limit, best_radius, 100 * best_fold);
     r.warnings.push_back(buf);
+    const auto start = Clock::now();
+    kept = run(best_radius);  // deterministic: the same steps 1-3 as its try
+    all_seconds += seconds_since(start);
   }
-  r.skeleton = std::move(best->skeleton);
-  r.cut = std::move(best->cut);
-  step3 = std::move(best->uv);
-  r.seconds_skeleton = best->s_skeleton;
-  r.seconds_cut = best->s_cut;
-  seconds_step3 = best->s_uv;
-  r.seconds_search = all_seconds - best->s_skeleton - best->s_cut - best->s_uv;
+  r.skeleton_open = best_radius;
+  r.skeleton = std::move(kept->skeleton);
+  r.cut = std::move(kept->cut);
+  step3 = std::move(kept->uv);
+  r.seconds_skeleton = kept->s_skeleton;
+  r.seconds_cut = kept->s_cut;
+  seconds_step3 = kept->s_uv;
+  r.seconds_search = all_seconds - kept->s_skeleton - kept->s_cut - kept->s_uv;
 }
 
 }  // namespace
@@ -149,23 +197,32 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
     r.cut = volumetric_cut(outer, r.skeleton.tree, opt.cut, progress);
     r.seconds_cut = seconds_since(t0);
   } else {
-    search_opening(outer, skeleton_of, opt, progress, r, step3, seconds_step3);
+    search_opening(outer, skeleton_of,
+                   opt.skeleton_from_layer ? "innermost layer (" + inner->name + ")" : "object",
+                   opt, progress, r, step3, seconds_step3);
   }
+  bool inner_is_shell = false;
   if (inner) {
+    // A layer that fills little of its own bounding box is a shell, open (a skull open at the
+    // foramen magnum or the scan's edge) or thin: no skeleton lies inside it, and one computed
+    // from its voxels (--skeleton-from-layer) runs through the shell itself.  A ball fills 52 %
+    // of its box, an open skull about a tenth.
+    const VoxelBox vb = voxel_box(inner_region);
+    double box = 1;
+    for (std::size_t a = 0; a < 3; ++a)
+      box *= double(std::max<std::int64_t>(0, vb.hi[a] - vb.lo[a] + 1));
+    inner_is_shell = double(inner_count) < 0.25 * box;
+    if (opt.skeleton_from_layer && inner_is_shell)
+      r.warnings.push_back("--skeleton-from-layer: the innermost layer of interest (" +
+                           inner->name +
+                           ") is a shell (open, or thin; it fills little of its bounding box), "
+                           "so its skeleton runs through the shell itself; the outer object's "
+                           "skeleton (without the option) usually folds the map less");
     r.skeleton_outside_innermost = skeleton_outside_fraction(r.skeleton.tree, inner_region);
     if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * r.skeleton_outside_innermost);
-      // A layer that fills little of its own bounding box is a shell, open (a skull open at
-      // the foramen magnum or the scan's edge) or thin: no skeleton lies inside it, and one
-      // computed from its voxels (--skeleton-from-layer) runs through the shell itself.  A
-      // ball fills 52 % of its box, an open skull about a tenth.
-      const VoxelBox vb = voxel_box(inner_region);
-      double box = 1;
-      for (std::size_t a = 0; a < 3; ++a)
-        box *= double(std::max<std::int64_t>(0, vb.hi[a] - vb.lo[a] + 1));
-      const bool open_shell = double(inner_count) < 0.25 * box;
-      if (open_shell)
+      if (inner_is_shell)
         r.warnings.push_back("the curve-skeleton lies outside the innermost layer of interest (" +
                              inner->name + ") for " + buf +
                              " of its voxels: the layer is a shell (open, or thin; it fills "
@@ -185,11 +242,16 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
                         opt.search_open ? &step3 : nullptr);
   if (opt.search_open) r.param.seconds_boundary_uv = seconds_step3;
   r.seconds_param = seconds_since(t0) + (opt.search_open ? seconds_step3 : 0.0);
-  for (auto& w : quality_warnings(r.param)) r.warnings.push_back(std::move(w));
+  const QualityContext context{.has_layers = inner != nullptr,
+                               .skeleton_from_layer = opt.skeleton_from_layer,
+                               .inner_is_shell = inner_is_shell,
+                               .searched_open = opt.search_open,
+                               .skeleton_open = r.skeleton_open};
+  for (auto& w : quality_warnings(r.param, context)) r.warnings.push_back(std::move(w));
   return r;
 }
 
-std::vector<std::string> quality_warnings(const ParamVolume& p) {
+std::vector<std::string> quality_warnings(const ParamVolume& p, const QualityContext& c) {
   std::vector<std::string> out;
   // What the quality figures mean for the picture, where they are far from what the shared
   // scans and the phantoms give (flipped: the phantoms 0.2 %, the cranium and the tooth 1-6 %,
@@ -202,18 +264,30 @@ std::vector<std::string> quality_warnings(const ParamVolume& p) {
   // triangles), so a checker can look right over a flipped frame; displacement (along grad w)
   // and textures over w ranges fold.  The figure near the surfaces says which part of the
   // volume it is: deep inside a layer the harmonic <u,v> turns freely.
-  if (q.flipped_fraction > 0.10) {
+  if (q.flipped_fraction > 0.08) {
     char pct[128];
     std::snprintf(pct, sizeof pct,
                   "%.0f %% of the voxels' uvw frames are flipped (%.0f %% within 2 voxels of the "
                   "outer surface and the layers; ",
                   100 * q.flipped_fraction, 100 * q.flipped_near_surfaces);
+    // Only what the run has not done already.
+    std::string tries;
+    auto add = [&tries](const std::string& t) { tries += (tries.empty() ? "" : ", ") + t; };
+    if (c.searched_open)
+      add("a larger --skeleton-open than the " + std::to_string(c.skeleton_open) +
+          " that auto chose (it judges the outer surface's map alone)");
+    else
+      add("another --skeleton-open (auto, the default, searches)");
+    if (c.skeleton_from_layer)
+      add("the outer object's skeleton (without --skeleton-from-layer)");
+    else if (c.has_layers && !c.inner_is_shell)
+      add("--skeleton-from-layer");
+    add("a smoother object (--close, a smaller --open) or, on a downsampled grid, a finer one");
     out.push_back(std::string(pct) +
-                  "the cranium and the tooth CT give 1-6 % in all): there <u,v> is mirrored or "
-                  "w runs against the depth, which folds displacement and textures over w "
-                  "ranges (--keep-stages writes flipped.nrrd: where); another --skeleton-open "
-                  "or --skeleton-from-layer, a smoother object (--close, a smaller --open) or, "
-                  "on a downsampled grid, a finer one usually helps");
+                  "the README's commands give 1-6 % in all): there <u,v> is mirrored or w runs "
+                  "against the depth, which folds displacement and textures over w ranges "
+                  "(--keep-stages writes flipped.nrrd: where); try " +
+                  tries);
   }
   if (q.outer_uv_coverage < 0.5)
     out.push_back("the uv of the outer surface covers " +

@@ -33,8 +33,12 @@ struct PipelineOptions {
   /// at most fold_limit.  Small radii keep the skeleton's branches; where the skeleton tree
   /// forks close together, or its leaves end on a face that the scan's field of view cut flat
   /// (the brain-skull masks at the neck), the seam tree fails or the map folds (44 % there at
-  /// radius 6, 1 % at 8).  If no radius meets the limit, the least folded is kept (with a
-  /// warning); if none gives a seam tree, the last failure is thrown, naming every radius's.
+  /// radius 6, 1 % at 8).  Only failures that another radius can change are tried past (the
+  /// seam tree, the cut, the Euler tour, an opening that removes the object, which ends the
+  /// search); a bad option, a memory limit or a cancel from the callback is thrown at once.  If
+  /// no radius meets the limit, the least folded is kept (its steps 1-3 run again, so that only
+  /// one try is held at a time) with a warning; if none gives a seam tree, InputError names
+  /// each radius's reason.
   bool search_open = false;
   std::vector<int> open_radii{0, 2, 4, 6, 8, 12, 16};
   double fold_limit = 0.05;
@@ -75,10 +79,19 @@ struct PipelineResult {
 PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfInterest>& layers,
                                   const PipelineOptions& opt = {}, const ProgressFn& progress = {});
 
+/// What the run did, so that a warning suggests only what is left to try.
+struct QualityContext {
+  bool has_layers = false;
+  bool skeleton_from_layer = false;
+  bool inner_is_shell = false;  ///< the innermost layer is a shell (no skeleton inside it)
+  bool searched_open = false;   ///< --skeleton-open auto chose skeleton_open
+  int skeleton_open = 0;
+};
+
 /// Warnings for quality figures far from what the shared scans and the phantoms give, saying
-/// what they mean for the picture: over 15 % flipped voxels, a layer's uv covering under half
-/// of the texture square.  parametrize_volume adds them to its warnings.
-std::vector<std::string> quality_warnings(const ParamVolume& p);
+/// what they mean for the picture and what to try: over 8 % flipped voxels, a layer's uv
+/// covering under half of the texture square.  parametrize_volume adds them to its warnings.
+std::vector<std::string> quality_warnings(const ParamVolume& p, const QualityContext& c = {});
 
 /// The report of NAME.uvw.json (everything but the caller's options): the layers' w, the seam
 /// tree, the skeleton, the quality report and the seconds of each stage.

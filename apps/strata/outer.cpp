@@ -247,19 +247,28 @@ void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, c
         clean_mask(downsample_mask(l.region, coarse), {.largest = true, .fill_cavities = true});
 }
 
+namespace {
+
+/// A CLI11 check by one of the parse functions here: its InputError's reason, or none.
+CLI::Validator parse_check(int (*parse)(const std::string&)) {
+  return CLI::Validator(
+      [parse](std::string& t) {
+        try {
+          parse(t);
+        } catch (const InputError& e) {
+          return e.reason();
+        }
+        return std::string();
+      },
+      "");
+}
+
+}  // namespace
+
 void add_downsample_option(CLI::App* sub, std::string& text, const std::string& help) {
   sub->add_option("--downsample", text, help)
       ->type_name("N|auto")
-      ->check(CLI::Validator(
-          [](std::string& t) {
-            try {
-              parse_downsample(t);
-            } catch (const InputError& e) {
-              return e.reason();
-            }
-            return std::string();
-          },
-          ""));
+      ->check(parse_check(parse_downsample));
 }
 
 void add_skeleton_open_option(CLI::App* sub, std::string& text, const std::string& what) {
@@ -271,16 +280,7 @@ void add_skeleton_open_option(CLI::App* sub, std::string& text, const std::strin
                       "(else the least folded, with a warning)")
       ->type_name("R|auto")
       ->default_str("auto")
-      ->check(CLI::Validator(
-          [](std::string& t) {
-            try {
-              parse_skeleton_open(t);
-            } catch (const InputError& e) {
-              return e.reason();
-            }
-            return std::string();
-          },
-          ""));
+      ->check(parse_check(parse_skeleton_open));
 }
 
 int parse_skeleton_open(const std::string& text) {

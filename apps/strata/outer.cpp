@@ -143,8 +143,51 @@ Mask mask_on_scan_grid(const OuterSpec& spec, const Geometry& scan, const std::s
   return r;
 }
 
-// The genus-0 check, naming the file, the spec and a --downsample factor above 1.
-void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file, int factor) {
+// The object as make_outer_mask and downsample_inputs make it from the classified `raw` mask,
+// with --close `close` instead of the one given: its handles.
+int handles_with_close(const Mask& raw, const OuterArgs& a, int factor, int close) {
+  MaskOptions o = a.clean;
+  o.close_radius = close;
+  Mask m = clean_mask(raw, o);
+  if (factor > 1)
+    m = clean_mask(downsample_mask(m, coarsened(m.geom, factor)),
+                   {.largest = a.clean.largest, .fill_cavities = a.clean.fill_cavities});
+  return analyze_topology(m).handles;
+}
+
+// For an object with handles: the smallest --close above the one given (at most 64) that seals
+// them all, by doubling and then bisection (a closing and a topology count per step: about a
+// second each at the brain-skull masks' 6 M voxels, 6-8 steps), so that the error names the
+// radius to use instead of a guess that a user doubles run after run.  Bisection assumes that a
+// larger ball seals what a smaller one does, which closings of segmentations almost always
+// satisfy; 0 when 64 leaves a handle.
+int sealing_close(const Mask& raw, const OuterArgs& a, int factor, const ProgressFn& progress) {
+  int lo = a.clean.close_radius, hi = -1, step = 0;
+  auto sealed = [&](int r) {
+    if (progress) progress("sealing radius", std::min(0.95, 0.12 * ++step));
+    return handles_with_close(raw, a, factor, r) == 0;
+  };
+  for (int r = std::max(2, 2 * lo);; r = std::min(64, 2 * r)) {
+    if (sealed(r)) {
+      hi = r;
+      break;
+    }
+    lo = r;
+    if (r == 64) break;
+  }
+  if (hi < 0) return 0;
+  while (hi - lo > 1) {
+    const int mid = (lo + hi) / 2;
+    (sealed(mid) ? hi : lo) = mid;
+  }
+  if (progress) progress("sealing radius", 1.0);
+  return hi;
+}
+
+// The genus-0 check, naming the file, the spec and a --downsample factor above 1.  With the
+// classified mask `raw` (before cleaning), a handle's hint names the --close that seals it.
+void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file, int factor,
+                  const Mask* raw = nullptr, const ProgressFn& progress = {}) {
   std::string subject = std::string(file).append(" (").append(a.spec);
   if (factor > 1) subject.append(", --downsample ").append(std::to_string(factor));
   try {
@@ -154,7 +197,10 @@ void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file
     const std::string otherwise = s.rfind("iso:", 0) == 0     ? "another isovalue"
                                   : s.rfind("range:", 0) == 0 ? "another range"
                                                               : "a mask with its holes filled";
-    require_genus0(t, subject.append(")"), a.clean.close_radius, otherwise);
+    const int sealing = t.components == 1 && t.handles > 0 && raw && a.clean.close_radius < 64
+                            ? sealing_close(*raw, a, factor, progress)
+                            : -1;
+    require_genus0(t, subject.append(")"), a.clean.close_radius, otherwise, sealing);
   } catch (const InputError& e) {
     std::string reason = e.reason();
     // On the coarse grid the vote can close a gap or cut a bridge the scan's grid has.
@@ -192,9 +238,12 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
             " above " + num(st.min));
   }
   if (progress) progress("classify", 0.3);
+  // Kept for a handle's hint (sealing_close), where the topology is checked.
+  Mask raw;
+  if (!a.any_topology) raw = m;
   m = clean_mask(std::move(m), a.clean);
   if (progress) progress("classify", 0.7);
-  OuterMask out{std::move(m), {}, factor, {}};
+  OuterMask out{std::move(m), {}, factor, {}, {}};
   if (factor == 0) {
     AutoDownsample pick = auto_downsample(out.mask, ds.max_bytes, ds.use_fft, file, progress);
     out.downsample = pick.factor;
@@ -210,7 +259,9 @@ OuterMask make_outer_mask(const Volume& v, const std::string& file, const OuterA
   }
   if (out.downsample == 1) {
     out.topology = analyze_topology(out.mask);
-    if (!a.any_topology) check_genus0(out.topology, a, file, 1);
+    if (!a.any_topology) check_genus0(out.topology, a, file, 1, &raw, progress);
+  } else {
+    out.raw = std::move(raw);  // downsample_inputs checks the coarse grid's topology
   }
   if (progress) progress("classify", 1.0);
   return out;
@@ -241,7 +292,9 @@ void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, c
   outer.mask = clean_mask(std::move(vote),
                           {.largest = a.clean.largest, .fill_cavities = a.clean.fill_cavities});
   outer.topology = analyze_topology(outer.mask);
-  if (!a.any_topology) check_genus0(outer.topology, a, file, factor);
+  if (!a.any_topology)
+    check_genus0(outer.topology, a, file, factor, outer.raw.data.empty() ? nullptr : &outer.raw);
+  outer.raw = Mask();
   for (auto& l : layers)
     l.region =
         clean_mask(downsample_mask(l.region, coarse), {.largest = true, .fill_cavities = true});

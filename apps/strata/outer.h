@@ -44,6 +44,9 @@ struct OuterMask {
   Topology topology;   ///< of `mask`; with downsample > 1 filled in by downsample_inputs
   int downsample = 1;  ///< the factor --downsample resolved to
   Mask coarse_vote;    ///< auto's majority vote at that factor (downsample_inputs reuses it)
+  /// With downsample > 1 (and no --any-topology): the classified mask before cleaning, for the
+  /// hint of the coarse grid's genus check (the --close that seals its handles); then dropped.
+  Mask raw;
 };
 
 /// Classifies `v` (read from `file`) by the spec and cleans the mask.  At --downsample 1 it

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 
 #include "strata/util/progress.h"
@@ -178,6 +179,22 @@ TEST(Cli, ClassifyRejectsTorusAndSuggestsAFix) {
   const auto p = run_cli("parametrize " + q(vol) + " --outer iso:500 -o " + q(dir / "t.uvw.nrrd"));
   expect_one_line_error(p, "genus 1");
   EXPECT_EQ(p.err.find("--any-topology"), std::string::npos) << p.err;
+  // The --close it names is the smallest that seals the hole: one less does not.
+  const std::regex named(
+      R"(--close (\d+) seals it \(the smallest closing that does, tried from 0)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.err, m, named)) << r.err;
+  const int close = std::stoi(m[1].str());
+  EXPECT_GT(close, 2);
+  const auto sealed = run_cli("classify " + q(vol) + " --outer iso:500 --close " +
+                              std::to_string(close) + " -o " + q(dir / "m.nrrd"));
+  EXPECT_EQ(sealed.exit_code, 0) << sealed.err;
+  EXPECT_NE(sealed.out.find("genus 0"), std::string::npos) << sealed.out;
+  const auto less = run_cli("classify " + q(vol) + " --outer iso:500 --close " +
+                            std::to_string(close - 1) + " -o " + q(dir / "l.nrrd"));
+  expect_one_line_error(less, "genus 1");
+  EXPECT_NE(less.err.find("--close " + std::to_string(close) + " seals it"), std::string::npos)
+      << less.err;
   // An open torus segment is genus 0 and passes.
   ASSERT_EQ(run_cli("phantom torus --closure 0.75 --size 48 -o " + q(vol)).exit_code, 0);
   EXPECT_EQ(run_cli("classify " + q(vol) + " --outer iso:500 -o " + q(dir / "m.nrrd")).exit_code,

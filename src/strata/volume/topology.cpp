@@ -84,7 +84,7 @@ Topology analyze_topology(const Mask& m) {
 }
 
 void require_genus0(const Topology& t, const std::string& subject, int close_radius,
-                    const std::string& otherwise) {
+                    const std::string& otherwise, int sealing_close) {
   if (t.components == 0)
     throw InputError(subject,
                      "mask is empty: no voxel is inside the object; choose another isovalue, "
@@ -106,8 +106,18 @@ void require_genus0(const Topology& t, const std::string& subject, int close_rad
                                   ? "--close " + std::to_string(std::min(64, 2 * close_radius)) +
                                         " (twice " + std::to_string(close_radius) + ") or "
                                   : std::string("--close 2 or ");
-    add("object has genus " + std::to_string(t.handles) + " (" + what + "); try " + close +
-        otherwise);
+    if (sealing_close > 0)
+      add("object has genus " + std::to_string(t.handles) + " (" + what + "); --close " +
+          std::to_string(sealing_close) + " seals " + (t.handles == 1 ? "it" : "them") +
+          " (the smallest closing that does, tried from " + std::to_string(close_radius) +
+          " up), or " + otherwise);
+    else if (sealing_close == 0)
+      add("object has genus " + std::to_string(t.handles) + " (" + what +
+          "); no --close up to 64 seals " + (t.handles == 1 ? "it" : "them") + ": try " +
+          otherwise);
+    else
+      add("object has genus " + std::to_string(t.handles) + " (" + what + "); try " + close +
+          otherwise);
   }
   if (reason.empty()) return;
   throw InputError(subject, reason +

@@ -35,8 +35,9 @@ Topology analyze_topology(const Mask& m);
 /// Throws InputError(subject, reason) unless t is genus 0 (one component, no cavity, no handle);
 /// the reason lists every problem found and the CLI option that addresses it (`close_radius`:
 /// the --close already applied, so that the hint asks for more; `otherwise`: what else to try
-/// for a handle, after --close).
+/// for a handle, after --close; `sealing_close`: the --close found to seal the handles, 0 when
+/// none up to 64 does, -1 when not looked for: the hint then doubles close_radius).
 void require_genus0(const Topology& t, const std::string& subject, int close_radius = 0,
-                    const std::string& otherwise = "another isovalue");
+                    const std::string& otherwise = "another isovalue", int sealing_close = -1);
 
 }  // namespace strata

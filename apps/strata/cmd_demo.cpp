@@ -146,7 +146,7 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   // Rendered at the scan's resolution; with --downsample parametrized on the coarser grid over
   // the same box, which the renderer looks up at the same texture coordinates.
   o.volume = mask_volume(om.mask, layers);
-  downsample_inputs(om, layers, a.outer, a.scan);
+  downsample_inputs(om, layers, a.outer, a.scan, bar.callback());
   PipelineOptions opt;
   apply_skeleton_open(a.skeleton_open, opt);
   const PipelineResult r =

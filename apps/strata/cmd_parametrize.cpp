@@ -132,7 +132,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   if (!a.scene.empty()) {
     scene.camera = starter_camera(om.mask, v.geom().anatomical);
   }
-  downsample_inputs(om, layers, a.outer, a.file);
+  downsample_inputs(om, layers, a.outer, a.file, bar.callback());
   a.opt.cut.seam.side = seam_side_direction(a.seam_side, om.mask.geom);
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), om.downsample);

@@ -281,7 +281,7 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
 }
 
 void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, const OuterArgs& a,
-                       const std::string& file) {
+                       const std::string& file, const ProgressFn& progress) {
   const int factor = outer.downsample;
   if (factor <= 1) return;
   const Geometry coarse = coarsened(outer.mask.geom, factor);
@@ -293,7 +293,8 @@ void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, c
                           {.largest = a.clean.largest, .fill_cavities = a.clean.fill_cavities});
   outer.topology = analyze_topology(outer.mask);
   if (!a.any_topology)
-    check_genus0(outer.topology, a, file, factor, outer.raw.data.empty() ? nullptr : &outer.raw);
+    check_genus0(outer.topology, a, file, factor, outer.raw.data.empty() ? nullptr : &outer.raw,
+                 progress);
   outer.raw = Mask();
   for (auto& l : layers)
     l.region =

@@ -69,7 +69,7 @@ LayerOfInterest make_layer_of_interest(const Volume& v, const std::string& file,
 /// and the outer mask checked to be genus 0 unless --any-topology (the error names `file`, the
 /// spec and the factor).  Nothing at factor 1.
 void downsample_inputs(OuterMask& outer, std::vector<LayerOfInterest>& layers, const OuterArgs& a,
-                       const std::string& file);
+                       const std::string& file, const ProgressFn& progress = {});
 
 /// Adds --downsample N|auto to `sub` (`text`: "1" by default).
 void add_downsample_option(CLI::App* sub, std::string& text, const std::string& help);

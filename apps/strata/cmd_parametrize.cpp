@@ -258,8 +258,9 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
     }
   }
   for (const auto& l : j["layers"])
-    std::cout << "  layer " << l["name"].get<std::string>() << ": w = " << l["w"].get<double>()
-              << ", uv coverage " << l["uv_coverage"].get<double>() << "\n";
+    std::printf("  layer %s: w = %.3g, uv coverage %.2g, flipped %.1f %% within 2 voxels of it\n",
+                l["name"].get<std::string>().c_str(), l["w"].get<double>(),
+                l["uv_coverage"].get<double>(), 100 * l["flipped_near"].get<double>());
   // Percentages, as the search's lines and the warnings give them (the report keeps fractions).
   std::printf(
       "  quality: relative residual %.3g, flipped %.1f %% of %zu voxels (%.1f %% of the %zu "

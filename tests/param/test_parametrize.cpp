@@ -166,6 +166,23 @@ TEST(Parametrize, OnionLayersSitAtTheirWAndAreSynchronized) {
   EXPECT_NEAR(p.layers[0].w, 0.30 / 0.42, 0.05);
   EXPECT_LT(p.quality.relative_residual, 1e-8);
   EXPECT_LE(p.quality.flipped_fraction, 0.005);
+  // The flips near each surface: the bands around the three surfaces cover the band around all
+  // of them (they overlap where shells lie within 4 voxels), each lies inside it.
+  const ParamQuality& q = p.quality;
+  std::size_t bands = q.near_outer_voxels;
+  EXPECT_GT(q.near_outer_voxels, 0u);
+  EXPECT_LE(q.near_outer_voxels, q.near_surface_voxels);
+  EXPECT_LE(q.flipped_near_outer, 0.01);
+  for (const auto& l : p.layers) {
+    EXPECT_GT(l.near_voxels, 0u) << l.name;
+    EXPECT_LE(l.near_voxels, q.near_surface_voxels) << l.name;
+    EXPECT_LE(l.flipped_near, 0.01) << l.name;
+    bands += l.near_voxels;
+  }
+  EXPECT_GE(bands, q.near_surface_voxels);
+  // The core's shell is a smaller sphere than the middle one: fewer voxels near it (the outer
+  // surface's band has one side in the object, a shell's two).
+  EXPECT_LT(p.layers[1].near_voxels, p.layers[0].near_voxels);
   const Geometry& g = p.geom;
   const auto centre = ph.facts["layers"][0]["center"].get<std::vector<double>>();
   // Outer-surface voxels by direction, to look up the ray's outer uv.
@@ -390,6 +407,9 @@ TEST(Pipeline, QualityFarFromTheScansIsAWarningThatSaysWhatItMeans) {
   EXPECT_EQ(w[0].rfind("29 % of the voxels' uvw frames are flipped (4 % within 2 voxels", 0), 0u)
       << w[0];
   EXPECT_NE(w[0].find("flipped.nrrd"), std::string::npos) << w[0];
+  // It says near which surface (the layers' figures are 0 here).
+  EXPECT_NE(w[0].find("the outer surface "), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find(", iso:750 0 %, iso:900 0 %"), std::string::npos) << w[0];
   EXPECT_NE(w[1].find("layer iso:750 covers 30 %"), std::string::npos) << w[1];
   bad.quality.flipped_fraction = 0.08;  // at the limit: no warning
   EXPECT_EQ(quality_warnings(bad).size(), 1u);

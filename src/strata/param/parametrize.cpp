@@ -561,6 +561,33 @@ ParamVolume parametrize(const Mask& outer, const SkeletonTree& skeleton, const C
         near_flipped += f;
       }
     }
+  // The same per surface: the outer one, and each layer's shell (the layers' masses by shell).
+  auto near_one = [&](const Mask& seed, std::size_t& voxels) {
+    const Grid<float> d2 = squared_distance_to_mask(seed);
+    std::size_t n_near = 0, n_flipped = 0;
+    for (std::size_t m = 0; m < M; ++m)
+      if (measured[m]) {
+        const Index3& v = lat.masses[m];
+        if (d2.data[g.linear(v[0], v[1], v[2])] > 8.0f) continue;
+        ++n_near;
+        n_flipped += det[m] * orient <= 0;
+      }
+    voxels = n_near;
+    return n_near ? static_cast<double>(n_flipped) / static_cast<double>(n_near) : 0.0;
+  };
+  {
+    Mask outer_seed;
+    outer_seed.geom = g;
+    outer_seed.data.assign(NV, 0);
+    for (std::size_t m = 0; m < M; ++m)
+      if (on_outer[m]) {
+        const Index3& v = lat.masses[m];
+        outer_seed.data[g.linear(v[0], v[1], v[2])] = 1;
+      }
+    pv.quality.flipped_near_outer = near_one(outer_seed, pv.quality.near_outer_voxels);
+  }
+  for (std::size_t i = 0; i < shells.size() && i < pv.layers.size(); ++i)
+    pv.layers[i].flipped_near = near_one(shells[i], pv.layers[i].near_voxels);
   pv.quality.near_surface_voxels = near;
   pv.quality.flipped_near_surfaces =
       near ? static_cast<double>(near_flipped) / static_cast<double>(near) : 0.0;

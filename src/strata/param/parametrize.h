@@ -77,6 +77,10 @@ struct LayerReport {
   double d_f = 0;       ///< mean skeleton distance of the shell (voxels)
   std::size_t shell_voxels = 0;
   double uv_coverage = 0;  ///< of a 10 x 10 grid by the shell's uv
+  /// ParamQuality::flipped_near_surfaces of this layer's shell alone (and its voxels counted):
+  /// where the flips near the surfaces are.
+  double flipped_near = 0;
+  std::size_t near_voxels = 0;
 };
 
 struct ParamQuality {
@@ -87,6 +91,8 @@ struct ParamQuality {
   /// shell, where 2D textures show (0 when none was measured there).
   double flipped_near_surfaces = 0;
   std::size_t near_surface_voxels = 0;
+  double flipped_near_outer = 0;  ///< the same within 2 voxels of the outer surface alone
+  std::size_t near_outer_voxels = 0;
   double w_monotone_fraction = 0;
   double outer_uv_coverage = 0;          ///< of a 10 x 10 grid by the outer surface's uv
   double boundary_residual = 0;          ///< step 3's solve

@@ -268,8 +268,20 @@ std::vector<std::string> quality_warnings(const ParamVolume& p, const QualityCon
     char pct[128];
     std::snprintf(pct, sizeof pct,
                   "%.0f %% of the voxels' uvw frames are flipped (%.0f %% within 2 voxels of the "
-                  "outer surface and the layers; ",
+                  "outer surface and the layers",
                   100 * q.flipped_fraction, 100 * q.flipped_near_surfaces);
+    // Which surface, where there are layers: the outer surface's map, or a layer's shell.
+    std::string where = pct;
+    if (!p.layers.empty()) {
+      char one[64];
+      std::snprintf(one, sizeof one, ": the outer surface %.0f %%", 100 * q.flipped_near_outer);
+      where += one;
+      for (const auto& l : p.layers) {
+        std::snprintf(one, sizeof one, " %.0f %%", 100 * l.flipped_near);
+        where += ", " + l.name + one;
+      }
+    }
+    where += "; ";
     // Only what the run has not done already.
     std::string tries;
     auto add = [&tries](const std::string& t) { tries += (tries.empty() ? "" : ", ") + t; };
@@ -283,7 +295,7 @@ std::vector<std::string> quality_warnings(const ParamVolume& p, const QualityCon
     else if (c.has_layers && !c.inner_is_shell)
       add("--skeleton-from-layer");
     add("a smoother object (--close, a smaller --open) or, on a downsampled grid, a finer one");
-    out.push_back(std::string(pct) +
+    out.push_back(where +
                   "the README's commands give 1-6 % in all): there <u,v> is mirrored or w runs "
                   "against the depth, which folds displacement and textures over w ranges "
                   "(--keep-stages writes flipped.nrrd: where); try " +
@@ -306,15 +318,21 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
   const ParamVolume& p = r.param;
   const ParamQuality& q = p.quality;
   json layers = json::array();
-  layers.push_back(
-      {{"name", "outer"}, {"w", 1.0}, {"d", p.d_o}, {"uv_coverage", q.outer_uv_coverage}});
+  layers.push_back({{"name", "outer"},
+                    {"w", 1.0},
+                    {"d", p.d_o},
+                    {"uv_coverage", q.outer_uv_coverage},
+                    {"flipped_near", q.flipped_near_outer},
+                    {"near_voxels", q.near_outer_voxels}});
   for (const auto& l : p.layers)
     layers.push_back({{"name", l.name},
                       {"w", l.w},
                       {"w_source", l.user_w ? "user" : "d_f/d_o"},
                       {"d_f", l.d_f},
                       {"shell_voxels", l.shell_voxels},
-                      {"uv_coverage", l.uv_coverage}});
+                      {"uv_coverage", l.uv_coverage},
+                      {"flipped_near", l.flipped_near},
+                      {"near_voxels", l.near_voxels}});
   json seam_nodes = json::array(), seam_paths = json::array();
   for (const Index3& v : r.cut.seam.nodes) seam_nodes.push_back({v[0], v[1], v[2]});
   for (const auto& path : r.cut.seam.paths)

@@ -94,9 +94,24 @@ class Viewer {
     scene_ = render::load_scene(a.scene);
     save_path_ = a.save_as.empty() ? fs::path(a.scene) : fs::path(a.save_as);
     // Autosaves never rewrite the scene the user opened (a hand-written file, its keys in the
-    // user's order): they go beside it, unless --save-as names where to write.
-    autosave_path_ = a.save_as.empty() ? fs::path(a.scene).replace_extension(".autosave.json")
-                                       : fs::path(a.save_as);
+    // user's order): they go beside it, unless --save-as names where to write.  An autosave
+    // opened to go on from it is the viewer's own file: its autosaves go to it, not to
+    // NAME.autosave.autosave.json.
+    const std::string opened = fs::path(a.scene).filename().string();
+    const std::string suffix = ".autosave.json";
+    const bool opened_autosave =
+        opened.size() > suffix.size() &&
+        opened.compare(opened.size() - suffix.size(), suffix.size(), suffix) == 0;
+    autosave_path_ = !a.save_as.empty() ? fs::path(a.save_as)
+                     : opened_autosave  ? fs::path(a.scene)
+                                        : fs::path(a.scene).replace_extension(suffix);
+    // The changes of a session that ended without a save: said, with how to go on from them.
+    std::error_code ec;
+    if (autosave_path_ != fs::path(a.scene) && fs::exists(autosave_path_, ec) &&
+        fs::last_write_time(autosave_path_, ec) >= fs::last_write_time(a.scene, ec) && !ec)
+      std::cout << "view: " << autosave_path_.string() << " holds changes autosaved after "
+                << a.scene << " was last saved; strata view " << autosave_path_.string()
+                << " --save-as " << a.scene << " goes on from them\n";
     // Every built-in texture is offered for every layer: append those the scene lacks.
     for (const auto name : render::procedural_texture_names()) {
       const render::TextureSource src{std::string(name), {}};
@@ -738,6 +753,11 @@ class Viewer {
                    "close it)\n";
       return;
     }
+    // A script's pick, stroke and label coordinates are the rendered image's pixels: say its
+    // size once, as the first line runs (the window and --render-scale set it).
+    if (next_ == 0)
+      std::cout << "view: " << args_.script << ": coordinates are pixels of the rendered image, "
+                << s_.width << "x" << s_.height << "\n";
     const ScriptLine& l = script_[next_++];
     const auto& w = l.words;
     auto fail = [&](const std::string& why) -> void {

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -75,6 +76,10 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
   EXPECT_GT(std::stod(out.substr(wpos + 4)), 0.9) << out;
   EXPECT_NE(out.find("texture layer 0", at), std::string::npos) << out;
   EXPECT_NE(out.find("view: pick 2 2: no parametrized surface"), std::string::npos) << out;
+  // The script's coordinates are said to be the rendered image's pixels, with its size.
+  EXPECT_NE(out.find("view: script.txt: coordinates are pixels of the rendered image, 160x120\n"),
+            std::string::npos)
+      << out;
   // Not blank: the panel, the background and the rendered sphere give many distinct colours.
   const Image shot = load_image(dir / "shot.png");
   EXPECT_EQ(shot.width, 320);
@@ -171,6 +176,29 @@ TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
                            Camera{}.azimuth_deg),
                   10);
   EXPECT_NE(test::read_file(dir / "out.txt").find("scene.autosave.json"), std::string::npos);
+  // Reopened, the viewer says that the autosave holds newer changes and how to go on from them.
+  test::write_file(dir / "quit.txt", "frames 1\nquit\n");
+  const std::string again = "cd " + test::quoted(dir.path()) +
+                            " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
+                            " view scene.json --script quit.txt --window-size 128x128"
+                            " > again.txt 2> again.err";
+  ASSERT_EQ(std::system(again.c_str()), 0) << again;
+  EXPECT_NE(test::read_file(dir / "again.txt")
+                .find("view: scene.autosave.json holds changes autosaved after scene.json was "
+                      "last saved; strata view scene.autosave.json --save-as scene.json"),
+            std::string::npos)
+      << test::read_file(dir / "again.txt");
+  // Going on from the autosave (another orbit): its autosave is itself, not a chain of names.
+  const std::string from = "cd " + test::quoted(dir.path()) +
+                           " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
+                           " view scene.autosave.json --script script.txt --window-size 128x128"
+                           " > from.txt 2> from.err";
+  ASSERT_EQ(std::system(from.c_str()), 0) << from;
+  EXPECT_FALSE(std::filesystem::exists(dir / "scene.autosave.autosave.json"));
+  EXPECT_FLOAT_EQ(std::abs(load_scene(dir / "scene.autosave.json").settings.camera.azimuth_deg -
+                           Camera{}.azimuth_deg),
+                  20);
+  EXPECT_EQ(test::read_file(dir / "scene.json"), text);
 }
 
 /// The overlay colour and opacity texels of layer 0 of `scene` baked by strata render.

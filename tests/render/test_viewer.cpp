@@ -39,16 +39,21 @@ std::string onion_scene(const std::string& texture) {
          texture + R"(", "scale": [4, 2]}]})";
 }
 
-/// Runs `strata view SCENE --script SCRIPT --window-size 320x240 --save-as SAVE_AS` in `dir`
-/// under Xvfb, stdout to LOG.txt and stderr to LOG.err; the exit status.
-int view_session(const test::ScratchDir& dir, const std::string& scene, const std::string& script,
-                 const std::string& save_as, const std::string& log) {
+/// Runs `strata view ARGS` in `dir` under Xvfb, stdout to LOG.txt and stderr to LOG.err; the
+/// exit status.
+int run_view(const test::ScratchDir& dir, const std::string& args, const std::string& log) {
   const std::string cmd = "cd " + test::quoted(dir.path()) +
                           " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
                           " view " +
-                          scene + " --script " + script + " --window-size 320x240 --save-as " +
-                          save_as + " > " + log + ".txt 2> " + log + ".err";
+                          args + " > " + log + ".txt 2> " + log + ".err";
   return std::system(cmd.c_str());
+}
+
+/// `strata view SCENE --script SCRIPT --window-size 320x240 --save-as SAVE_AS` (run_view).
+int view_session(const test::ScratchDir& dir, const std::string& scene, const std::string& script,
+                 const std::string& save_as, const std::string& log) {
+  return run_view(
+      dir, scene + " --script " + script + " --window-size 320x240 --save-as " + save_as, log);
 }
 
 TEST(Viewer, ScriptedSessionUnderXvfb) {
@@ -164,11 +169,8 @@ TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
     "transfer_function": [{"value": 400, "rgba": [1, 1, 1, 1]}]})";
   test::write_file(dir / "scene.json", text);
   test::write_file(dir / "script.txt", "frames 1\norbit 10 0\nframes 2\nquit\n");
-  const std::string cmd = "cd " + test::quoted(dir.path()) +
-                          " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
-                          " view scene.json --script script.txt --window-size 128x128"
-                          " > out.txt 2> err.txt";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  ASSERT_EQ(run_view(dir, "scene.json --script script.txt --window-size 128x128", "out"), 0)
+      << test::read_file(dir / "out.err");
   EXPECT_EQ(test::read_file(dir / "scene.json"), text);
   const std::string autosaved = test::read_file(dir / "scene.autosave.json");
   EXPECT_NE(autosaved.find("\"ambient\": 0.3,"), std::string::npos) << autosaved;
@@ -178,22 +180,17 @@ TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
   EXPECT_NE(test::read_file(dir / "out.txt").find("scene.autosave.json"), std::string::npos);
   // Reopened, the viewer says that the autosave holds newer changes and how to go on from them.
   test::write_file(dir / "quit.txt", "frames 1\nquit\n");
-  const std::string again = "cd " + test::quoted(dir.path()) +
-                            " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
-                            " view scene.json --script quit.txt --window-size 128x128"
-                            " > again.txt 2> again.err";
-  ASSERT_EQ(std::system(again.c_str()), 0) << again;
+  ASSERT_EQ(run_view(dir, "scene.json --script quit.txt --window-size 128x128", "again"), 0)
+      << test::read_file(dir / "again.err");
   EXPECT_NE(test::read_file(dir / "again.txt")
                 .find("view: scene.autosave.json holds changes autosaved after scene.json was "
                       "last saved; strata view scene.autosave.json --save-as scene.json"),
             std::string::npos)
       << test::read_file(dir / "again.txt");
   // Going on from the autosave (another orbit): its autosave is itself, not a chain of names.
-  const std::string from = "cd " + test::quoted(dir.path()) +
-                           " && xvfb-run -a -s '-screen 0 1280x1024x24 -noreset' " STRATA_CLI
-                           " view scene.autosave.json --script script.txt --window-size 128x128"
-                           " > from.txt 2> from.err";
-  ASSERT_EQ(std::system(from.c_str()), 0) << from;
+  ASSERT_EQ(run_view(dir, "scene.autosave.json --script script.txt --window-size 128x128", "from"),
+            0)
+      << test::read_file(dir / "from.err");
   EXPECT_FALSE(std::filesystem::exists(dir / "scene.autosave.autosave.json"));
   EXPECT_FLOAT_EQ(std::abs(load_scene(dir / "scene.autosave.json").settings.camera.azimuth_deg -
                            Camera{}.azimuth_deg),

@@ -152,6 +152,7 @@ Object parametrize_scan(const DemoArgs& a, const Globals& g) {
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, opt, bar.callback(), om.downsample);
   bar.finish();
+  for (const auto& w : r.notes) std::cerr << "note: " << w << "\n";
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
   o.uvw = render::to_uvw(r.param);
   render::orient_for_display(o.volume, &o.uvw);  // the patient upright, as strata render shows it

@@ -137,6 +137,7 @@ int run_parametrize(ParamArgs& a, const Globals& g) {
   const PipelineResult r =
       parametrize_with_hint(om.mask, layers, a.opt, bar.callback(), om.downsample);
   bar.finish();
+  for (const auto& w : r.notes) std::cerr << "note: " << w << "\n";
   for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
 
   // The scene's volume first (the largest file: if it cannot be written, nothing else is), the

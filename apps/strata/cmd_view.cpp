@@ -15,6 +15,7 @@
 #include <imgui_stdlib.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -105,13 +106,17 @@ class Viewer {
     autosave_path_ = !a.save_as.empty() ? fs::path(a.save_as)
                      : opened_autosave  ? fs::path(a.scene)
                                         : fs::path(a.scene).replace_extension(suffix);
+    // An autosave opened to save elsewhere (--save-as SCENE, as the notice below advises): its
+    // changes are not in SCENE yet, so they count as unsaved (quit autosaves them there).
+    recovering_ = opened_autosave && !a.save_as.empty();
     // The changes of a session that ended without a save: said, with how to go on from them.
     std::error_code ec;
     if (autosave_path_ != fs::path(a.scene) && fs::exists(autosave_path_, ec) &&
         fs::last_write_time(autosave_path_, ec) >= fs::last_write_time(a.scene, ec) && !ec)
       std::cout << "view: " << autosave_path_.string() << " holds changes autosaved after "
                 << a.scene << " was last saved; strata view " << autosave_path_.string()
-                << " --save-as " << a.scene << " goes on from them\n";
+                << " --save-as " << a.scene << " goes on from them (its quit or Ctrl+S writes "
+                << a.scene << ")\n";
     // Every built-in texture is offered for every layer: append those the scene lacks.
     for (const auto name : render::procedural_texture_names()) {
       const render::TextureSource src{std::string(name), {}};
@@ -151,6 +156,10 @@ class Viewer {
     // opening and closing it leaves no autosave behind.
     upload_paint();
     if (!a.script.empty()) script_ = read_script(a.script);
+    // The first frame lays the image out without the docked panel (ImGui sizes it then): a
+    // script starts once the layout holds, so that its coordinates mean one image.
+    if (!script_.empty()) wait_frames_ = 2;
+    unsaved_ = edited_ = recovering_;
     release_egl();
 
     if (!glfwInit())
@@ -753,13 +762,17 @@ class Viewer {
                    "close it)\n";
       return;
     }
-    // A script's pick, stroke and label coordinates are the rendered image's pixels: say its
-    // size once, as the first line runs (the window and --render-scale set it).
-    if (next_ == 0)
-      std::cout << "view: " << args_.script << ": coordinates are pixels of the rendered image, "
-                << s_.width << "x" << s_.height << "\n";
     const ScriptLine& l = script_[next_++];
     const auto& w = l.words;
+    // A script's pick, stroke and label coordinates are the rendered image's pixels: its size
+    // is said before the first line that uses them, and again when it changes (the window, the
+    // docked panel and --render-scale set it; the first frames may lay the panel out anew).
+    if ((w[0] == "pick" || w[0] == "stroke" || w[0] == "label") &&
+        (said_size_[0] != s_.width || said_size_[1] != s_.height)) {
+      said_size_ = {s_.width, s_.height};
+      std::cout << "view: " << args_.script << ": coordinates are pixels of the rendered image, "
+                << s_.width << "x" << s_.height << "\n";
+    }
     auto fail = [&](const std::string& why) -> void {
       throw InputError(args_.script, "line " + std::to_string(l.number) + ": " + why);
     };
@@ -771,6 +784,12 @@ class Viewer {
         fail("\"" + w[i] + "\" is not a number");
       }
       return 0.0f;
+    };
+    // A point off the rendered image picks nothing: said as such, not as a miss of the object.
+    auto warn_outside = [&](float x, float y) {
+      if (x >= 0 && y >= 0 && x < float(s_.width) && y < float(s_.height)) return;
+      std::cerr << "warning: " << args_.script << ": line " << l.number << ": " << x << " " << y
+                << " lies outside the rendered image (" << s_.width << "x" << s_.height << ")\n";
     };
     const std::string& c = w[0];
     // A value out of its range is said, not taken: a colour of 255 or a zoom of 0 would draw
@@ -816,12 +835,16 @@ class Viewer {
       if (tool_ != Tool::cutaway && tool_ != Tool::brush)
         fail("stroke needs tool cutaway or brush");
       std::vector<std::array<float, 2>> pl;
-      for (std::size_t i = 1; i + 1 < w.size(); i += 2) pl.push_back({num(i), num(i + 1)});
+      for (std::size_t i = 1; i + 1 < w.size(); i += 2) {
+        pl.push_back({num(i), num(i + 1)});
+        warn_outside(pl.back()[0], pl.back()[1]);
+      }
       push_undo();
       stroke(pl);
     } else if (c == "label") {
       if (l.rest.empty()) fail("label needs X Y TEXT");
       const float x = num(1), y = num(2);
+      warn_outside(x, y);
       push_undo();
       try {
         label(x, y, l.rest);
@@ -844,6 +867,7 @@ class Viewer {
       // What a label or a stroke at (x, y) would land on, to stdout (the panel shows it under
       // the mouse).
       const float x = num(1), y = num(2);
+      warn_outside(x, y);
       want_picks_ = true;  // from now on every frame is pickable, whatever the tool
       if (frame_.first_hit.rgba.empty()) render_frame();
       std::cout << "view: pick " << w[1] << " " << w[2] << ": "
@@ -892,6 +916,7 @@ class Viewer {
   bool dirty_ = true, paint_changed_ = false, unsaved_ = false, quit_ = false;
   bool view_changed_ = true;  ///< since the last render_frame (changed(true), a resize)
   bool edited_ = false;       ///< changed since the last save to the scene (autosaves do not count)
+  bool recovering_ = false;   ///< an autosave opened with --save-as (see the constructor)
   Tool tool_ = Tool::orbit;
   /// The tools' settings.  Magenta, not white: the starter scenes' checker and bone are white.
   render::PaintOp op_ = [] {
@@ -902,6 +927,7 @@ class Viewer {
   std::string text_ = "label", status_;
   std::array<float, 2> last_{0, 0};
   std::vector<ScriptLine> script_;
+  std::array<int, 2> said_size_{0, 0};  ///< the image size last said to a script
   std::size_t next_ = 0;
   int wait_frames_ = 0;
   long frames_ = 0;

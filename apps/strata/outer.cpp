@@ -197,7 +197,7 @@ void check_genus0(const Topology& t, const OuterArgs& a, const std::string& file
     const std::string otherwise = s.rfind("iso:", 0) == 0     ? "another isovalue"
                                   : s.rfind("range:", 0) == 0 ? "another range"
                                                               : "a mask with its holes filled";
-    const int sealing = t.components == 1 && t.handles > 0 && raw && a.clean.close_radius < 64
+    const int sealing = t.handles > 0 && raw && a.clean.close_radius < 64
                             ? sealing_close(*raw, a, factor, progress)
                             : -1;
     require_genus0(t, subject.append(")"), a.clean.close_radius, otherwise, sealing);

@@ -385,10 +385,13 @@ TEST(Parametrize, SkeletonFromTheInnermostLayer) {
   EXPECT_GT(open.skeleton_outside_innermost, 0.3);
   // (and its uv covers part of the square: a little less than a half shell; measured 0.57 of it
   // with dz < 3, where the held cut of before session 16 gave less than half)
-  ASSERT_EQ(open.warnings.size(), 2u);
-  EXPECT_NE(open.warnings[1].find("the uv of layer shell covers"), std::string::npos);
-  EXPECT_NE(open.warnings[0].find("the layer is a shell"), std::string::npos) << open.warnings[0];
-  EXPECT_EQ(open.warnings[0].find("--skeleton-from-layer"), std::string::npos);
+  // The shell's is a note (nothing to do about it), the coverage a warning.
+  ASSERT_EQ(open.warnings.size(), 1u) << open.warnings[0] << " | " << open.warnings.back();
+  EXPECT_NE(open.warnings[0].find("the uv of layer shell covers"), std::string::npos);
+  ASSERT_EQ(open.notes.size(), 1u);
+  EXPECT_NE(open.notes[0].find("the layer is a shell"), std::string::npos) << open.notes[0];
+  EXPECT_EQ(open.notes[0].find("--skeleton-from-layer"), std::string::npos);
+  EXPECT_TRUE(plain.notes.empty());
 }
 
 TEST(Pipeline, QualityFarFromTheScansIsAWarningThatSaysWhatItMeans) {

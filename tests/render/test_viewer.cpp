@@ -63,7 +63,7 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
   // Window 320x240 at render scale 0.5: the rendered image is 160x120, the sphere in its middle.
   test::write_file(dir / "script.txt",
                    "frames 2\n"
-                   "pick 80 60\npick 2 2\n"
+                   "pick 80 60\npick 2 2\npick 500 60\n"
                    "tool cutaway\nradius 8\nstroke 60 60 100 62\nframes 1\n"
                    "tool label\ncolor 0 0 1 1\nlabel 80 40 Hi\nframes 1\n"
                    "orbit 15 0\nframes 2\n"
@@ -81,6 +81,11 @@ TEST(Viewer, ScriptedSessionUnderXvfb) {
   EXPECT_GT(std::stod(out.substr(wpos + 4)), 0.9) << out;
   EXPECT_NE(out.find("texture layer 0", at), std::string::npos) << out;
   EXPECT_NE(out.find("view: pick 2 2: no parametrized surface"), std::string::npos) << out;
+  // A point off the image is said to be off the image.
+  EXPECT_NE(test::read_file(dir / "out.err")
+                .find("script.txt: line 4: 500 60 lies outside the rendered image (160x120)"),
+            std::string::npos)
+      << test::read_file(dir / "out.err");
   // The script's coordinates are said to be the rendered image's pixels, with its size.
   EXPECT_NE(out.find("view: script.txt: coordinates are pixels of the rendered image, 160x120\n"),
             std::string::npos)
@@ -184,7 +189,8 @@ TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
       << test::read_file(dir / "again.err");
   EXPECT_NE(test::read_file(dir / "again.txt")
                 .find("view: scene.autosave.json holds changes autosaved after scene.json was "
-                      "last saved; strata view scene.autosave.json --save-as scene.json"),
+                      "last saved; strata view scene.autosave.json --save-as scene.json goes on "
+                      "from them (its quit or Ctrl+S writes scene.json)"),
             std::string::npos)
       << test::read_file(dir / "again.txt");
   // Going on from the autosave (another orbit): its autosave is itself, not a chain of names.
@@ -196,6 +202,16 @@ TEST(Viewer, AnAutosaveLeavesTheOpenedSceneAsItWas) {
                            Camera{}.azimuth_deg),
                   20);
   EXPECT_EQ(test::read_file(dir / "scene.json"), text);
+  // Following the advice and quitting at once writes the recovered changes to the scene.
+  ASSERT_EQ(run_view(dir,
+                     "scene.autosave.json --save-as scene.json --script quit.txt "
+                     "--window-size 128x128",
+                     "recover"),
+            0)
+      << test::read_file(dir / "recover.err");
+  EXPECT_FLOAT_EQ(
+      std::abs(load_scene(dir / "scene.json").settings.camera.azimuth_deg - Camera{}.azimuth_deg),
+      20);
 }
 
 /// The overlay colour and opacity texels of layer 0 of `scene` baked by strata render.

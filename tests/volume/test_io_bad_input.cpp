@@ -45,6 +45,14 @@ TEST(BadInput, NoSuchFileDirectoryAndEmptyFile) {
   expect_input_error(dir / "empty.nrrd", "empty");
   write_file(dir / "mystery.bin", "hello, not a volume");
   expect_input_error(dir / "mystery.bin", "unknown file format");
+  // Raw voxels with their header beside them: the error names the header to open.
+  write_file(dir / "scan.raw", std::string(64, '\0'));
+  expect_input_error(dir / "scan.raw", "unknown file format (expected");
+  write_file(dir / "scan.nhdr",
+             "NRRD0004\ntype: uint8\ndimension: 1\nsizes: 64\n"
+             "encoding: raw\ndata file: scan.raw\n\n");
+  expect_input_error(dir / "scan.raw", "raw voxels need their header; open " +
+                                           (dir / "scan.nhdr").string() + " beside it");
 }
 
 // An output that cannot be written is refused before anything is written, naming the file the

@@ -222,12 +222,13 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
     if (!opt.skeleton_from_layer && r.skeleton_outside_innermost > opt.outside_warning_fraction) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * r.skeleton_outside_innermost);
+      // For a shell nothing is to be done: a note, not a warning (a skull gives it every run).
       if (inner_is_shell)
-        r.warnings.push_back("the curve-skeleton lies outside the innermost layer of interest (" +
-                             inner->name + ") for " + buf +
-                             " of its voxels: the layer is a shell (open, or thin; it fills "
-                             "little of its bounding box), so no skeleton lies inside it; it "
-                             "still holds its w");
+        r.notes.push_back("the curve-skeleton lies outside the innermost layer of interest (" +
+                          inner->name + ") for " + buf +
+                          " of its voxels: the layer is a shell (open, or thin; it fills "
+                          "little of its bounding box), so no skeleton lies inside it; it "
+                          "still holds its w");
       else
         r.warnings.push_back("the curve-skeleton lies outside the innermost layer of interest (" +
                              inner->name + ") for " + buf +
@@ -382,6 +383,7 @@ nlohmann::ordered_json pipeline_report(const PipelineResult& r) {
         {"islands", q.islands},
         {"solver_iterations", q.iterations}}},
       {"warnings", r.warnings},
+      {"notes", r.notes},
       {"seconds",
        {{"skeleton", r.seconds_skeleton},
         {"cut", r.seconds_cut},

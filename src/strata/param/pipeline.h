@@ -60,6 +60,8 @@ struct PipelineResult {
   std::string skeleton_source = "outer";  ///< "outer" or the innermost layer's name
   double skeleton_outside_innermost = 0;  ///< fraction of skeleton voxels outside it
   std::vector<std::string> warnings;
+  /// What is worth knowing but needs no action (the skeleton outside a shell layer).
+  std::vector<std::string> notes;
   /// The opening radius step 1 used (the search's choice, or skeleton.open_radius), and the
   /// search's tries in order (empty without the search).
   int skeleton_open = 0;

@@ -88,6 +88,14 @@ FileFormat detect_format(const fs::path& path) {
   if (text.find("ObjectType") != std::string::npos || text.find("NDims") != std::string::npos)
     return FileFormat::metaimage;
   if (got >= 348 && std::memcmp(head + 344, "n+1", 4) == 0) return FileFormat::nifti;
+  // Raw voxels need their header: name it where one lies beside them with the same stem.
+  for (const char* ext : {".nhdr", ".mhd"}) {
+    fs::path header = path;
+    header.replace_extension(ext);
+    if (fs::exists(header, ec))
+      throw InputError(path.string(), "unknown file format: raw voxels need their header; open " +
+                                          header.string() + " beside it");
+  }
   throw InputError(path.string(),
                    "unknown file format (expected .nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, DICOM)");
 }

@@ -418,17 +418,16 @@ TEST(Pipeline, QualityFarFromTheScansIsAWarningThatSaysWhatItMeans) {
   EXPECT_EQ(quality_warnings(bad).size(), 1u);
   // What it suggests is what the run has not done.
   bad.quality.flipped_fraction = 0.2;
-  const std::string plain = quality_warnings(bad, {.has_layers = true})[0];
+  const std::string plain = quality_warnings(bad)[0];
   EXPECT_NE(plain.find("try another --skeleton-open"), std::string::npos) << plain;
   EXPECT_NE(plain.find("--skeleton-from-layer"), std::string::npos) << plain;
   const std::string searched =
-      quality_warnings(bad, {.has_layers = true, .searched_open = true, .skeleton_open = 4})[0];
+      quality_warnings(bad, {.searched_open = true, .skeleton_open = 4})[0];
   EXPECT_NE(searched.find("a larger --skeleton-open than the 4 that auto chose"), std::string::npos)
       << searched;
-  const std::string shell = quality_warnings(bad, {.has_layers = true, .inner_is_shell = true})[0];
+  const std::string shell = quality_warnings(bad, {.inner_is_shell = true})[0];
   EXPECT_EQ(shell.find("--skeleton-from-layer"), std::string::npos) << shell;
-  const std::string from =
-      quality_warnings(bad, {.has_layers = true, .skeleton_from_layer = true})[0];
+  const std::string from = quality_warnings(bad, {.skeleton_from_layer = true})[0];
   EXPECT_NE(from.find("without --skeleton-from-layer"), std::string::npos) << from;
   EXPECT_EQ(from.find("try --skeleton-from-layer"), std::string::npos) << from;
   EXPECT_EQ(from.find(", --skeleton-from-layer"), std::string::npos) << from;

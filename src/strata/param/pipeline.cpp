@@ -243,8 +243,7 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
                         opt.search_open ? &step3 : nullptr);
   if (opt.search_open) r.param.seconds_boundary_uv = seconds_step3;
   r.seconds_param = seconds_since(t0) + (opt.search_open ? seconds_step3 : 0.0);
-  const QualityContext context{.has_layers = inner != nullptr,
-                               .skeleton_from_layer = opt.skeleton_from_layer,
+  const QualityContext context{.skeleton_from_layer = opt.skeleton_from_layer,
                                .inner_is_shell = inner_is_shell,
                                .searched_open = opt.search_open,
                                .skeleton_open = r.skeleton_open};
@@ -293,7 +292,7 @@ std::vector<std::string> quality_warnings(const ParamVolume& p, const QualityCon
       add("another --skeleton-open (auto, the default, searches)");
     if (c.skeleton_from_layer)
       add("the outer object's skeleton (without --skeleton-from-layer)");
-    else if (c.has_layers && !c.inner_is_shell)
+    else if (!p.layers.empty() && !c.inner_is_shell)
       add("--skeleton-from-layer");
     add("a smoother object (--close, a smaller --open) or, on a downsampled grid, a finer one");
     out.push_back(where +

@@ -83,7 +83,6 @@ PipelineResult parametrize_volume(const Mask& outer, const std::vector<LayerOfIn
 
 /// What the run did, so that a warning suggests only what is left to try.
 struct QualityContext {
-  bool has_layers = false;
   bool skeleton_from_layer = false;
   bool inner_is_shell = false;  ///< the innermost layer is a shell (no skeleton inside it)
   bool searched_open = false;   ///< --skeleton-open auto chose skeleton_open
